@@ -1,0 +1,89 @@
+//! Error types of the core. The HTTP layer maps them to problem+json once, in `api/`.
+
+use std::fmt;
+
+/// One step of a path into the scenario document: an object key or an array index.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum FieldSegment {
+    Key(String),
+    Index(usize),
+}
+
+/// Location of a field in the scenario document, e.g. `workspace.obstacles[3].vertices`.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct FieldPath(pub Vec<FieldSegment>);
+
+impl FieldPath {
+    pub fn root() -> Self {
+        Self(Vec::new())
+    }
+
+    /// This path extended by an object key.
+    pub fn key(&self, key: &str) -> Self {
+        let mut segments = self.0.clone();
+        segments.push(FieldSegment::Key(key.to_owned()));
+        Self(segments)
+    }
+
+    /// This path extended by an array index.
+    pub fn index(&self, index: usize) -> Self {
+        let mut segments = self.0.clone();
+        segments.push(FieldSegment::Index(index));
+        Self(segments)
+    }
+
+    /// RFC 6901 JSON pointer of the field, e.g. `/workspace/obstacles/3/vertices`.
+    pub fn json_pointer(&self) -> String {
+        let mut pointer = String::new();
+        for segment in &self.0 {
+            pointer.push('/');
+            match segment {
+                FieldSegment::Key(key) => pointer.push_str(&key.replace('~', "~0").replace('/', "~1")),
+                FieldSegment::Index(index) => pointer.push_str(&index.to_string()),
+            }
+        }
+        pointer
+    }
+}
+
+impl fmt::Display for FieldPath {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if self.0.is_empty() {
+            return f.write_str("(document)");
+        }
+        for (position, segment) in self.0.iter().enumerate() {
+            match segment {
+                FieldSegment::Key(key) if position == 0 => write!(f, "{key}")?,
+                FieldSegment::Key(key) => write!(f, ".{key}")?,
+                FieldSegment::Index(index) => write!(f, "[{index}]")?,
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A scenario that cannot be planned as given; `field` names the offending input.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{field}: {message}")]
+pub struct InvalidInput {
+    pub field: FieldPath,
+    pub message: String,
+}
+
+impl InvalidInput {
+    pub fn new(field: FieldPath, message: impl Into<String>) -> Self {
+        Self { field, message: message.into() }
+    }
+}
+
+/// Why a whole planning request failed. A robot whose goal is unreachable is not an error: it is
+/// reported per robot in the result.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PlanError {
+    #[error("invalid input: {0}")]
+    Invalid(#[from] InvalidInput),
+    /// The configuration space could not be computed (for example the polygon library rejected the
+    /// input); the message says what failed.
+    #[error("geometry failure: {0}")]
+    Geometry(String),
+}

@@ -1,0 +1,277 @@
+//! The configuration space of a disc robot: obstacles inflated by the robot's radius (plus any
+//! safety distance), merged where they overlap, inside bounds shrunk by the radius.
+//!
+//! A point robot at the disc's centre is collision-free exactly where it is outside the interior
+//! of every ring. Boundaries count as free: shortest paths touch obstacle corners, and the
+//! inflation is conservative, so touching the inflated boundary keeps the true clearance.
+
+use super::predicates::{on_open_segment, orient, segments_cross_properly, segments_intersect, Orientation};
+use super::ring::Ring;
+use super::{distance, Point};
+use crate::error::PlanError;
+use crate::scenario::{Bounds, Workspace};
+
+/// A convex corner of a configuration-space obstacle: a candidate vertex of shortest paths.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Corner {
+    pub point: Point,
+    /// Index of the ring in [`ConfigurationSpace::rings`].
+    pub ring: usize,
+    /// Index of the corner within its ring.
+    pub index: usize,
+}
+
+/// Obstacles of the configuration space and the region robots' centres may occupy.
+#[derive(Debug, Clone)]
+pub struct ConfigurationSpace {
+    inflation: f64,
+    bounds: Bounds,
+    rings: Vec<Ring>,
+}
+
+impl ConfigurationSpace {
+    /// A configuration space from rings that already have pairwise disjoint interiors and follow
+    /// the interior-on-the-left convention of [`Ring`]. `bounds` is the region allowed to the
+    /// robot's centre (already shrunk by the inflation).
+    pub fn from_rings(bounds: Bounds, inflation: f64, rings: Vec<Ring>) -> Self {
+        Self { inflation, bounds, rings }
+    }
+
+    /// The configuration space of a disc of radius `inflation` (metres) in `workspace`: every
+    /// obstacle grown conservatively by `inflation` (round joins as `arc_segments` circumscribed
+    /// segments per full circle), the grown obstacles merged, the bounds shrunk by `inflation`.
+    pub fn build(workspace: &Workspace, inflation: f64, arc_segments: u32) -> Result<Self, PlanError> {
+        let _ = (workspace, inflation, arc_segments);
+        unimplemented!("ConfigurationSpace::build")
+    }
+
+    /// Distance by which the obstacles were grown, metres.
+    pub fn inflation(&self) -> f64 {
+        self.inflation
+    }
+
+    /// Region the robot's centre must stay in.
+    pub fn bounds(&self) -> Bounds {
+        self.bounds
+    }
+
+    pub fn rings(&self) -> &[Ring] {
+        &self.rings
+    }
+
+    /// Is `point` inside the closed bounds?
+    pub fn in_bounds(&self, point: Point) -> bool {
+        point.x >= self.bounds.min.x
+            && point.x <= self.bounds.max.x
+            && point.y >= self.bounds.min.y
+            && point.y <= self.bounds.max.y
+    }
+
+    /// Is `point` in the closed free space: inside the bounds and not in any obstacle's interior?
+    pub fn point_is_free(&self, point: Point) -> bool {
+        if !self.in_bounds(point) {
+            return false;
+        }
+        let mut winding = 0;
+        for ring in &self.rings {
+            match ring.winding_number(point) {
+                None => return true,
+                Some(w) => winding += w,
+            }
+        }
+        winding == 0
+    }
+
+    /// Does the closed segment [p, q] stay in free space? Both endpoints must already be free
+    /// (see [`Self::point_is_free`]); the bounds are convex, so the segment then stays inside them.
+    /// Grazing a corner, sliding along an edge and starting on the boundary are free; any open
+    /// piece of the segment inside an obstacle is not. Exact.
+    pub fn segment_is_free(&self, p: Point, q: Point) -> bool {
+        if p == q {
+            return true;
+        }
+        self.rings.iter().all(|ring| segment_avoids_ring_interior(ring, p, q))
+    }
+
+    /// Smallest distance from the segment [p, q] to any obstacle boundary, metres (0 when it
+    /// touches one); `None` when there are no obstacles.
+    pub fn clearance(&self, p: Point, q: Point) -> Option<f64> {
+        self.rings
+            .iter()
+            .flat_map(|ring| ring.edges())
+            .map(|(a, b)| segment_distance(p, q, a, b))
+            .min_by(f64::total_cmp)
+    }
+
+    /// Convex corners of all rings that lie inside the bounds.
+    pub fn corners(&self) -> Vec<Corner> {
+        let mut corners = Vec::new();
+        for (ring_index, ring) in self.rings.iter().enumerate() {
+            for index in 0..ring.len() {
+                let point = ring.point(index);
+                if ring.is_convex_corner(index) && self.in_bounds(point) {
+                    corners.push(Corner { point, ring: ring_index, index });
+                }
+            }
+        }
+        corners
+    }
+}
+
+/// Does [p, q] (p ≠ q) avoid the open interior of `ring`? Exact.
+pub fn segment_avoids_ring_interior(ring: &Ring, p: Point, q: Point) -> bool {
+    let n = ring.len();
+    for i in 0..n {
+        let a = ring.point(i);
+        let b = ring.next(i);
+        if segments_cross_properly(p, q, a, b) {
+            return false;
+        }
+        // An endpoint of the segment on the open edge: the segment must not leave into the
+        // interior, which is left of a→b.
+        if on_open_segment(a, b, p) && orient(a, b, q) == Orientation::CounterClockwise {
+            return false;
+        }
+        if on_open_segment(a, b, q) && orient(a, b, p) == Orientation::CounterClockwise {
+            return false;
+        }
+        // A ring corner on the segment: neither direction along the segment may enter there.
+        if a == p {
+            if ring.direction_enters_interior(i, q) {
+                return false;
+            }
+        } else if a == q {
+            if ring.direction_enters_interior(i, p) {
+                return false;
+            }
+        } else if on_open_segment(p, q, a)
+            && (ring.direction_enters_interior(i, q) || ring.direction_enters_interior(i, p))
+        {
+            return false;
+        }
+    }
+    true
+}
+
+/// Distance from point `v` to the segment [a, b], metres.
+pub fn point_segment_distance(v: Point, a: Point, b: Point) -> f64 {
+    let ab = b - a;
+    let length_squared = ab.norm_squared();
+    if length_squared == 0.0 {
+        return distance(v, a);
+    }
+    let t = ((v - a).dot(&ab) / length_squared).clamp(0.0, 1.0);
+    distance(v, a + ab * t)
+}
+
+/// Distance between the segments [p, q] and [a, b], metres (0 when they intersect).
+pub fn segment_distance(p: Point, q: Point, a: Point, b: Point) -> f64 {
+    if segments_intersect(p, q, a, b) {
+        return 0.0;
+    }
+    point_segment_distance(p, a, b)
+        .min(point_segment_distance(q, a, b))
+        .min(point_segment_distance(a, p, q))
+        .min(point_segment_distance(b, p, q))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn p(x: f64, y: f64) -> Point {
+        Point::new(x, y)
+    }
+
+    fn square(x0: f64, y0: f64, x1: f64, y1: f64) -> Ring {
+        Ring::outer(vec![p(x0, y0), p(x1, y0), p(x1, y1), p(x0, y1)])
+    }
+
+    fn space(rings: Vec<Ring>) -> ConfigurationSpace {
+        ConfigurationSpace::from_rings(Bounds { min: p(0.0, 0.0), max: p(10.0, 10.0) }, 0.0, rings)
+    }
+
+    #[test]
+    fn crossing_segment_is_blocked_and_passing_segment_is_free() {
+        let cspace = space(vec![square(4.0, 4.0, 6.0, 6.0)]);
+        assert!(!cspace.segment_is_free(p(1.0, 5.0), p(9.0, 5.0)));
+        assert!(cspace.segment_is_free(p(1.0, 7.0), p(9.0, 7.0)));
+    }
+
+    #[test]
+    fn grazing_a_corner_is_free_but_passing_through_two_opposite_corners_is_not() {
+        let cspace = space(vec![square(4.0, 4.0, 6.0, 6.0)]);
+        assert!(cspace.segment_is_free(p(2.0, 6.0), p(6.0, 2.0)), "touches only the corner (4,4)");
+        assert!(cspace.segment_is_free(p(3.0, 3.0), p(5.0, 3.0)));
+        assert!(cspace.segment_is_free(p(2.0, 2.0), p(4.0, 4.0)), "ends at a corner from outside");
+        assert!(!cspace.segment_is_free(p(2.0, 2.0), p(8.0, 8.0)), "diagonal through the square");
+        assert!(!cspace.segment_is_free(p(4.0, 4.0), p(6.0, 6.0)), "corner to corner through the interior");
+        assert!(!cspace.segment_is_free(p(3.0, 7.0), p(7.0, 3.0)));
+        assert!(!cspace.segment_is_free(p(2.0, 8.0), p(8.0, 2.0)));
+        assert!(cspace.segment_is_free(p(3.0, 5.0), p(5.0, 3.0)), "grazes the corner (4,4)");
+        assert!(cspace.segment_is_free(p(3.0, 5.0), p(4.0, 4.0)));
+        assert!(cspace.segment_is_free(p(2.0, 6.0), p(4.0, 4.0)));
+        // Through corner (4,6) towards outside on both sides: only touches.
+        assert!(cspace.segment_is_free(p(2.0, 4.0), p(6.0, 8.0)));
+    }
+
+    #[test]
+    fn sliding_along_an_edge_is_free() {
+        let cspace = space(vec![square(4.0, 4.0, 6.0, 6.0)]);
+        assert!(cspace.segment_is_free(p(2.0, 4.0), p(8.0, 4.0)));
+        assert!(cspace.segment_is_free(p(4.0, 4.0), p(6.0, 4.0)));
+        assert!(cspace.segment_is_free(p(4.0, 1.0), p(4.0, 9.0)));
+    }
+
+    #[test]
+    fn segments_starting_on_an_edge() {
+        let cspace = space(vec![square(4.0, 4.0, 6.0, 6.0)]);
+        assert!(cspace.segment_is_free(p(5.0, 4.0), p(5.0, 1.0)), "leaves to the free side");
+        assert!(!cspace.segment_is_free(p(5.0, 4.0), p(5.0, 9.0)), "enters the interior");
+        assert!(cspace.segment_is_free(p(5.0, 4.0), p(8.0, 4.0)), "along the edge");
+    }
+
+    #[test]
+    fn reflex_corner_of_an_l_shaped_obstacle() {
+        let l_shape = Ring::outer(vec![p(2.0, 2.0), p(6.0, 2.0), p(6.0, 4.0), p(4.0, 4.0), p(4.0, 6.0), p(2.0, 6.0)]);
+        let cspace = space(vec![l_shape]);
+        assert!(cspace.segment_is_free(p(4.0, 4.0), p(8.0, 8.0)), "out of the notch");
+        assert!(!cspace.segment_is_free(p(4.0, 4.0), p(1.0, 1.0)), "into the material");
+        assert!(cspace.segment_is_free(p(3.0, 7.0), p(7.0, 3.0)), "corner (4,6), notch, corner (6,4)");
+        assert!(!cspace.segment_is_free(p(5.0, 5.0), p(1.0, 1.0)), "through the reflex corner into the material");
+        assert!(cspace.segment_is_free(p(5.0, 5.0), p(8.0, 5.0)));
+    }
+
+    #[test]
+    fn holes_are_free_pockets() {
+        let outer = Ring::outer(vec![p(1.0, 1.0), p(9.0, 1.0), p(9.0, 9.0), p(1.0, 9.0)]);
+        let hole = Ring::hole(vec![p(3.0, 3.0), p(7.0, 3.0), p(7.0, 7.0), p(3.0, 7.0)]);
+        let cspace = space(vec![outer, hole]);
+        assert!(cspace.point_is_free(p(5.0, 5.0)));
+        assert!(!cspace.point_is_free(p(2.0, 5.0)));
+        assert!(cspace.point_is_free(p(0.5, 5.0)));
+        assert!(cspace.segment_is_free(p(4.0, 4.0), p(6.0, 6.0)));
+        assert!(!cspace.segment_is_free(p(5.0, 5.0), p(0.5, 5.0)));
+        assert!(cspace.segment_is_free(p(3.0, 3.0), p(7.0, 3.0)), "along the hole's edge");
+    }
+
+    #[test]
+    fn corners_are_convex_and_inside_bounds() {
+        let l_shape = Ring::outer(vec![p(2.0, 2.0), p(6.0, 2.0), p(6.0, 4.0), p(4.0, 4.0), p(4.0, 6.0), p(2.0, 6.0)]);
+        let sticking_out = square(8.0, 8.0, 12.0, 9.0);
+        let corners = space(vec![l_shape, sticking_out]).corners();
+        let points: Vec<Point> = corners.iter().map(|c| c.point).collect();
+        assert_eq!(points.len(), 5 + 2);
+        assert!(!points.contains(&p(4.0, 4.0)));
+        assert!(!points.contains(&p(12.0, 8.0)));
+    }
+
+    #[test]
+    fn clearance_measures_distance_to_the_nearest_boundary() {
+        let cspace = space(vec![square(4.0, 4.0, 6.0, 6.0)]);
+        let clearance = cspace.clearance(p(1.0, 7.0), p(9.0, 7.0)).unwrap();
+        assert!((clearance - 1.0).abs() < 1e-12);
+        assert_eq!(cspace.clearance(p(4.0, 1.0), p(4.0, 9.0)), Some(0.0));
+        assert_eq!(space(vec![]).clearance(p(1.0, 1.0), p(2.0, 2.0)), None);
+    }
+}

@@ -1,0 +1,20 @@
+//! Planar geometry: exact predicates, obstacle rings and the configuration space.
+//!
+//! Every intersection, visibility and orientation decision goes through [`predicates`], which uses
+//! Shewchuk's adaptive exact orientation test (the `robust` crate). Distances and lengths are plain
+//! floating point: they are measurements, not decisions.
+
+pub mod cspace;
+pub mod predicates;
+pub mod ring;
+
+pub use cspace::ConfigurationSpace;
+pub use ring::Ring;
+
+/// A point in the plane, metres. Serialises as `[x, y]`.
+pub type Point = nalgebra::Point2<f64>;
+
+/// Euclidean distance between two points, metres.
+pub fn distance(a: Point, b: Point) -> f64 {
+    (b - a).norm()
+}

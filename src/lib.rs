@@ -1,0 +1,22 @@
+//! fleetplan: collision-free route planning for fleets of mobile robots in 2D polygonal workspaces.
+//!
+//! The core is pure and synchronous: [`geometry`] (exact predicates, configuration space),
+//! [`graph`] (visibility graphs, roadmaps, shortest paths) and [`planner`] (the paper's MRPP, CA and
+//! OCA planners). [`scenario`] and [`result`] are the plain input and output documents.
+//!
+//! Names from the paper (Alwafi et al., Appendix A): MRPP = multi-robot path planning on the visibility
+//! graph, CA = central algorithm (detours around obstacles crossed by the start–goal "central
+//! baseline"), OCA = optimisation central algorithm (CA with safety-inflated obstacles and a
+//! clearance-weighted edge cost), λ2 = algebraic connectivity of a graph Laplacian.
+
+pub mod error;
+pub mod geometry;
+pub mod graph;
+pub mod planner;
+pub mod result;
+pub mod scenario;
+pub mod validate;
+
+pub use error::{FieldPath, InvalidInput, PlanError};
+pub use result::PlanResult;
+pub use scenario::Scenario;

@@ -1,0 +1,135 @@
+//! The scenario document: a workspace, a fleet of robots, the algorithm and its parameters.
+//! This is also the body of `POST /v1/plan`; field names are a public contract (snake_case).
+
+use serde::{Deserialize, Serialize};
+
+use crate::geometry::Point;
+
+/// Axis-aligned rectangle the robots must stay inside (metres).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Bounds {
+    pub min: Point,
+    pub max: Point,
+}
+
+/// A static obstacle: a simple polygon, in either orientation, convex or not (metres).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Obstacle {
+    pub id: String,
+    pub vertices: Vec<Point>,
+}
+
+/// The map: bounds and obstacles. Overlapping or touching obstacles block as their union.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Workspace {
+    pub bounds: Bounds,
+    #[serde(default)]
+    pub obstacles: Vec<Obstacle>,
+}
+
+/// A disc-shaped robot moving at constant speed from `start` to `goal`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Robot {
+    pub id: String,
+    pub start: Point,
+    pub goal: Point,
+    /// Disc radius, metres, ≥ 0.
+    #[serde(default)]
+    pub radius: f64,
+    /// Cruise speed, metres per second, > 0.
+    #[serde(default = "default_speed")]
+    pub speed: f64,
+}
+
+fn default_speed() -> f64 {
+    1.0
+}
+
+/// The planner to use (Appendix A of the paper).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Algorithm {
+    /// Visibility graph + shortest path search (A.3).
+    #[default]
+    Mrpp,
+    /// Central algorithm: detour waypoints around obstacles crossed by the start–goal baseline (A.4).
+    Ca,
+    /// Optimisation central algorithm: CA on safety-inflated obstacles, clearance-weighted edges (A.5).
+    Oca,
+}
+
+impl Algorithm {
+    pub const ALL: [Algorithm; 3] = [Algorithm::Mrpp, Algorithm::Ca, Algorithm::Oca];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Algorithm::Mrpp => "mrpp",
+            Algorithm::Ca => "ca",
+            Algorithm::Oca => "oca",
+        }
+    }
+}
+
+/// Graph search used on the roadmaps.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Search {
+    /// Dijkstra's algorithm (the paper's choice).
+    #[default]
+    Dijkstra,
+    /// A* with the Euclidean distance to the goal as heuristic (same lengths, fewer expansions).
+    Astar,
+}
+
+/// Tuning parameters. Every field has a default, so `{}` is a valid value.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Parameters {
+    /// OCA safety distance D_s added to the robot radius when inflating obstacles, metres, ≥ 0.
+    /// Default 0.2.
+    pub safety_distance: f64,
+    /// CA/OCA waypoint clearance δ beyond the farthest obstacle vertex, metres, > 0. Default 0.1.
+    pub clearance: f64,
+    /// OCA weight of edge length in w = α·d + β/δ, ≥ 0. Default 1.0.
+    pub alpha: f64,
+    /// OCA weight of inverse clearance in w = α·d + β/δ, metres², ≥ 0. Default 0.1.
+    pub beta: f64,
+    /// Number of straight segments that approximate a full circle when obstacles are inflated
+    /// (round joins, circumscribed), 4–1024. Default 32.
+    pub arc_segments: u32,
+    /// Graph search on the roadmap. Default `dijkstra`.
+    pub search: Search,
+    /// CA/OCA completion: maximum rounds of adding waypoints for obstacles that block candidate
+    /// edges before falling back to the visibility graph, 0–64. Default 8.
+    pub max_refinement_rounds: u32,
+}
+
+impl Default for Parameters {
+    fn default() -> Self {
+        Self {
+            safety_distance: 0.2,
+            clearance: 0.1,
+            alpha: 1.0,
+            beta: 0.1,
+            arc_segments: 32,
+            search: Search::Dijkstra,
+            max_refinement_rounds: 8,
+        }
+    }
+}
+
+/// A complete planning request.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    pub workspace: Workspace,
+    pub robots: Vec<Robot>,
+    #[serde(default)]
+    pub algorithm: Algorithm,
+    #[serde(default)]
+    pub parameters: Parameters,
+}
