@@ -72,7 +72,10 @@ pub struct InvalidInput {
 
 impl InvalidInput {
     pub fn new(field: FieldPath, message: impl Into<String>) -> Self {
-        Self { field, message: message.into() }
+        Self {
+            field,
+            message: message.into(),
+        }
     }
 }
 

@@ -14,6 +14,7 @@ pub mod geometry;
 pub mod graph;
 pub mod planner;
 pub mod result;
+pub mod sample_maps;
 pub mod scenario;
 pub mod validate;
 

@@ -34,7 +34,11 @@ impl ConfigurationSpace {
     /// the interior-on-the-left convention of [`Ring`]. `bounds` is the region allowed to the
     /// robot's centre (already shrunk by the inflation).
     pub fn from_rings(bounds: Bounds, inflation: f64, rings: Vec<Ring>) -> Self {
-        Self { inflation, bounds, rings }
+        Self {
+            inflation,
+            bounds,
+            rings,
+        }
     }
 
     /// The configuration space of a disc of radius `inflation` (metres) in `workspace`: every
@@ -90,7 +94,9 @@ impl ConfigurationSpace {
         if p == q {
             return true;
         }
-        self.rings.iter().all(|ring| segment_avoids_ring_interior(ring, p, q))
+        self.rings
+            .iter()
+            .all(|ring| segment_avoids_ring_interior(ring, p, q))
     }
 
     /// Smallest distance from the segment [p, q] to any obstacle boundary, metres (0 when it
@@ -110,7 +116,11 @@ impl ConfigurationSpace {
             for index in 0..ring.len() {
                 let point = ring.point(index);
                 if ring.is_convex_corner(index) && self.in_bounds(point) {
-                    corners.push(Corner { point, ring: ring_index, index });
+                    corners.push(Corner {
+                        point,
+                        ring: ring_index,
+                        index,
+                    });
                 }
             }
         }
@@ -188,7 +198,14 @@ mod tests {
     }
 
     fn space(rings: Vec<Ring>) -> ConfigurationSpace {
-        ConfigurationSpace::from_rings(Bounds { min: p(0.0, 0.0), max: p(10.0, 10.0) }, 0.0, rings)
+        ConfigurationSpace::from_rings(
+            Bounds {
+                min: p(0.0, 0.0),
+                max: p(10.0, 10.0),
+            },
+            0.0,
+            rings,
+        )
     }
 
     #[test]
@@ -201,14 +218,29 @@ mod tests {
     #[test]
     fn grazing_a_corner_is_free_but_passing_through_two_opposite_corners_is_not() {
         let cspace = space(vec![square(4.0, 4.0, 6.0, 6.0)]);
-        assert!(cspace.segment_is_free(p(2.0, 6.0), p(6.0, 2.0)), "touches only the corner (4,4)");
+        assert!(
+            cspace.segment_is_free(p(2.0, 6.0), p(6.0, 2.0)),
+            "touches only the corner (4,4)"
+        );
         assert!(cspace.segment_is_free(p(3.0, 3.0), p(5.0, 3.0)));
-        assert!(cspace.segment_is_free(p(2.0, 2.0), p(4.0, 4.0)), "ends at a corner from outside");
-        assert!(!cspace.segment_is_free(p(2.0, 2.0), p(8.0, 8.0)), "diagonal through the square");
-        assert!(!cspace.segment_is_free(p(4.0, 4.0), p(6.0, 6.0)), "corner to corner through the interior");
+        assert!(
+            cspace.segment_is_free(p(2.0, 2.0), p(4.0, 4.0)),
+            "ends at a corner from outside"
+        );
+        assert!(
+            !cspace.segment_is_free(p(2.0, 2.0), p(8.0, 8.0)),
+            "diagonal through the square"
+        );
+        assert!(
+            !cspace.segment_is_free(p(4.0, 4.0), p(6.0, 6.0)),
+            "corner to corner through the interior"
+        );
         assert!(!cspace.segment_is_free(p(3.0, 7.0), p(7.0, 3.0)));
         assert!(!cspace.segment_is_free(p(2.0, 8.0), p(8.0, 2.0)));
-        assert!(cspace.segment_is_free(p(3.0, 5.0), p(5.0, 3.0)), "grazes the corner (4,4)");
+        assert!(
+            cspace.segment_is_free(p(3.0, 5.0), p(5.0, 3.0)),
+            "grazes the corner (4,4)"
+        );
         assert!(cspace.segment_is_free(p(3.0, 5.0), p(4.0, 4.0)));
         assert!(cspace.segment_is_free(p(2.0, 6.0), p(4.0, 4.0)));
         // Through corner (4,6) towards outside on both sides: only touches.
@@ -226,19 +258,44 @@ mod tests {
     #[test]
     fn segments_starting_on_an_edge() {
         let cspace = space(vec![square(4.0, 4.0, 6.0, 6.0)]);
-        assert!(cspace.segment_is_free(p(5.0, 4.0), p(5.0, 1.0)), "leaves to the free side");
-        assert!(!cspace.segment_is_free(p(5.0, 4.0), p(5.0, 9.0)), "enters the interior");
+        assert!(
+            cspace.segment_is_free(p(5.0, 4.0), p(5.0, 1.0)),
+            "leaves to the free side"
+        );
+        assert!(
+            !cspace.segment_is_free(p(5.0, 4.0), p(5.0, 9.0)),
+            "enters the interior"
+        );
         assert!(cspace.segment_is_free(p(5.0, 4.0), p(8.0, 4.0)), "along the edge");
     }
 
     #[test]
     fn reflex_corner_of_an_l_shaped_obstacle() {
-        let l_shape = Ring::outer(vec![p(2.0, 2.0), p(6.0, 2.0), p(6.0, 4.0), p(4.0, 4.0), p(4.0, 6.0), p(2.0, 6.0)]);
+        let l_shape = Ring::outer(vec![
+            p(2.0, 2.0),
+            p(6.0, 2.0),
+            p(6.0, 4.0),
+            p(4.0, 4.0),
+            p(4.0, 6.0),
+            p(2.0, 6.0),
+        ]);
         let cspace = space(vec![l_shape]);
-        assert!(cspace.segment_is_free(p(4.0, 4.0), p(8.0, 8.0)), "out of the notch");
-        assert!(!cspace.segment_is_free(p(4.0, 4.0), p(1.0, 1.0)), "into the material");
-        assert!(cspace.segment_is_free(p(3.0, 7.0), p(7.0, 3.0)), "corner (4,6), notch, corner (6,4)");
-        assert!(!cspace.segment_is_free(p(5.0, 5.0), p(1.0, 1.0)), "through the reflex corner into the material");
+        assert!(
+            cspace.segment_is_free(p(4.0, 4.0), p(8.0, 8.0)),
+            "out of the notch"
+        );
+        assert!(
+            !cspace.segment_is_free(p(4.0, 4.0), p(1.0, 1.0)),
+            "into the material"
+        );
+        assert!(
+            cspace.segment_is_free(p(3.0, 7.0), p(7.0, 3.0)),
+            "corner (4,6), notch, corner (6,4)"
+        );
+        assert!(
+            !cspace.segment_is_free(p(5.0, 5.0), p(1.0, 1.0)),
+            "through the reflex corner into the material"
+        );
         assert!(cspace.segment_is_free(p(5.0, 5.0), p(8.0, 5.0)));
     }
 
@@ -252,12 +309,22 @@ mod tests {
         assert!(cspace.point_is_free(p(0.5, 5.0)));
         assert!(cspace.segment_is_free(p(4.0, 4.0), p(6.0, 6.0)));
         assert!(!cspace.segment_is_free(p(5.0, 5.0), p(0.5, 5.0)));
-        assert!(cspace.segment_is_free(p(3.0, 3.0), p(7.0, 3.0)), "along the hole's edge");
+        assert!(
+            cspace.segment_is_free(p(3.0, 3.0), p(7.0, 3.0)),
+            "along the hole's edge"
+        );
     }
 
     #[test]
     fn corners_are_convex_and_inside_bounds() {
-        let l_shape = Ring::outer(vec![p(2.0, 2.0), p(6.0, 2.0), p(6.0, 4.0), p(4.0, 4.0), p(4.0, 6.0), p(2.0, 6.0)]);
+        let l_shape = Ring::outer(vec![
+            p(2.0, 2.0),
+            p(6.0, 2.0),
+            p(6.0, 4.0),
+            p(4.0, 4.0),
+            p(4.0, 6.0),
+            p(2.0, 6.0),
+        ]);
         let sticking_out = square(8.0, 8.0, 12.0, 9.0);
         let corners = space(vec![l_shape, sticking_out]).corners();
         let points: Vec<Point> = corners.iter().map(|c| c.point).collect();

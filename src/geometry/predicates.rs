@@ -93,9 +93,18 @@ mod tests {
 
     #[test]
     fn orientation_signs() {
-        assert_eq!(orient(p(0.0, 0.0), p(1.0, 0.0), p(0.0, 1.0)), Orientation::CounterClockwise);
-        assert_eq!(orient(p(0.0, 0.0), p(1.0, 0.0), p(0.0, -1.0)), Orientation::Clockwise);
-        assert_eq!(orient(p(0.0, 0.0), p(1.0, 1.0), p(3.0, 3.0)), Orientation::Collinear);
+        assert_eq!(
+            orient(p(0.0, 0.0), p(1.0, 0.0), p(0.0, 1.0)),
+            Orientation::CounterClockwise
+        );
+        assert_eq!(
+            orient(p(0.0, 0.0), p(1.0, 0.0), p(0.0, -1.0)),
+            Orientation::Clockwise
+        );
+        assert_eq!(
+            orient(p(0.0, 0.0), p(1.0, 1.0), p(3.0, 3.0)),
+            Orientation::Collinear
+        );
     }
 
     #[test]
@@ -111,17 +120,52 @@ mod tests {
 
     #[test]
     fn proper_crossing_excludes_touching_and_collinear() {
-        assert!(segments_cross_properly(p(0.0, 0.0), p(2.0, 2.0), p(0.0, 2.0), p(2.0, 0.0)));
+        assert!(segments_cross_properly(
+            p(0.0, 0.0),
+            p(2.0, 2.0),
+            p(0.0, 2.0),
+            p(2.0, 0.0)
+        ));
         // T-junction: c lies on (a, b).
-        assert!(!segments_cross_properly(p(0.0, 0.0), p(2.0, 0.0), p(1.0, 0.0), p(1.0, 1.0)));
-        assert!(segments_intersect(p(0.0, 0.0), p(2.0, 0.0), p(1.0, 0.0), p(1.0, 1.0)));
+        assert!(!segments_cross_properly(
+            p(0.0, 0.0),
+            p(2.0, 0.0),
+            p(1.0, 0.0),
+            p(1.0, 1.0)
+        ));
+        assert!(segments_intersect(
+            p(0.0, 0.0),
+            p(2.0, 0.0),
+            p(1.0, 0.0),
+            p(1.0, 1.0)
+        ));
         // Shared endpoint.
-        assert!(!segments_cross_properly(p(0.0, 0.0), p(1.0, 0.0), p(1.0, 0.0), p(1.0, 1.0)));
+        assert!(!segments_cross_properly(
+            p(0.0, 0.0),
+            p(1.0, 0.0),
+            p(1.0, 0.0),
+            p(1.0, 1.0)
+        ));
         // Collinear overlap.
-        assert!(!segments_cross_properly(p(0.0, 0.0), p(2.0, 0.0), p(1.0, 0.0), p(3.0, 0.0)));
-        assert!(segments_intersect(p(0.0, 0.0), p(2.0, 0.0), p(1.0, 0.0), p(3.0, 0.0)));
+        assert!(!segments_cross_properly(
+            p(0.0, 0.0),
+            p(2.0, 0.0),
+            p(1.0, 0.0),
+            p(3.0, 0.0)
+        ));
+        assert!(segments_intersect(
+            p(0.0, 0.0),
+            p(2.0, 0.0),
+            p(1.0, 0.0),
+            p(3.0, 0.0)
+        ));
         // Collinear, disjoint.
-        assert!(!segments_intersect(p(0.0, 0.0), p(1.0, 0.0), p(2.0, 0.0), p(3.0, 0.0)));
+        assert!(!segments_intersect(
+            p(0.0, 0.0),
+            p(1.0, 0.0),
+            p(2.0, 0.0),
+            p(3.0, 0.0)
+        ));
     }
 
     #[test]

@@ -144,8 +144,14 @@ mod tests {
     fn square_corners_are_convex_and_l_shape_has_one_reflex_corner() {
         let square = Ring::outer(unit_square_clockwise());
         assert!((0..4).all(|i| square.is_convex_corner(i)));
-        let l_shape =
-            Ring::outer(vec![p(0.0, 0.0), p(2.0, 0.0), p(2.0, 1.0), p(1.0, 1.0), p(1.0, 2.0), p(0.0, 2.0)]);
+        let l_shape = Ring::outer(vec![
+            p(0.0, 0.0),
+            p(2.0, 0.0),
+            p(2.0, 1.0),
+            p(1.0, 1.0),
+            p(1.0, 2.0),
+            p(0.0, 2.0),
+        ]);
         let reflex: Vec<usize> = (0..6).filter(|&i| !l_shape.is_convex_corner(i)).collect();
         assert_eq!(reflex, vec![3]);
     }
@@ -154,16 +160,31 @@ mod tests {
     fn entering_directions_at_convex_reflex_and_straight_corners() {
         let square = Ring::outer(vec![p(0.0, 0.0), p(1.0, 0.0), p(1.0, 1.0), p(0.0, 1.0)]);
         assert!(square.direction_enters_interior(0, p(0.5, 0.5)));
-        assert!(!square.direction_enters_interior(0, p(2.0, 0.0)), "along an edge is boundary");
+        assert!(
+            !square.direction_enters_interior(0, p(2.0, 0.0)),
+            "along an edge is boundary"
+        );
         assert!(!square.direction_enters_interior(0, p(-1.0, -1.0)));
         assert!(!square.direction_enters_interior(0, p(-1.0, 0.5)));
 
-        let l_shape =
-            Ring::outer(vec![p(0.0, 0.0), p(2.0, 0.0), p(2.0, 1.0), p(1.0, 1.0), p(1.0, 2.0), p(0.0, 2.0)]);
-        assert!(!l_shape.direction_enters_interior(3, p(2.0, 2.0)), "reflex corner, free quadrant");
+        let l_shape = Ring::outer(vec![
+            p(0.0, 0.0),
+            p(2.0, 0.0),
+            p(2.0, 1.0),
+            p(1.0, 1.0),
+            p(1.0, 2.0),
+            p(0.0, 2.0),
+        ]);
+        assert!(
+            !l_shape.direction_enters_interior(3, p(2.0, 2.0)),
+            "reflex corner, free quadrant"
+        );
         assert!(l_shape.direction_enters_interior(3, p(0.0, 0.0)));
         assert!(l_shape.direction_enters_interior(3, p(2.0, 0.5)));
-        assert!(!l_shape.direction_enters_interior(3, p(3.0, 1.0)), "along the edge");
+        assert!(
+            !l_shape.direction_enters_interior(3, p(3.0, 1.0)),
+            "along the edge"
+        );
 
         let with_straight_corner = Ring::outer(vec![p(0.0, 0.0), p(1.0, 0.0), p(2.0, 0.0), p(2.0, 1.0)]);
         assert!(with_straight_corner.direction_enters_interior(1, p(1.0, 0.5)));

@@ -13,7 +13,11 @@ pub struct Roadmap {
 impl Roadmap {
     pub fn new(points: Vec<Point>) -> Self {
         let neighbours = vec![Vec::new(); points.len()];
-        Self { points, neighbours, edge_count: 0 }
+        Self {
+            points,
+            neighbours,
+            edge_count: 0,
+        }
     }
 
     /// Adds a vertex and returns its index.
