@@ -9,6 +9,7 @@
 //! baseline"), OCA = optimisation central algorithm (CA with safety-inflated obstacles and a
 //! clearance-weighted edge cost), λ2 = algebraic connectivity of a graph Laplacian.
 
+pub mod coordination;
 pub mod error;
 pub mod geometry;
 pub mod graph;

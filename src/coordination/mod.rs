@@ -1,0 +1,8 @@
+//! Multi-robot coordination in continuous time: timed motions, exact closest approach between
+//! robots, and the algebraic connectivity λ2 of the team's communication graph. Pure, no I/O.
+
+pub mod connectivity;
+pub mod motion;
+
+pub use connectivity::{best_relay_link, connectivity, Connectivity, RelaySuggestion};
+pub use motion::{closest_approach, ClosestApproach, Motion, TimedPoint};
