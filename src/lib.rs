@@ -9,11 +9,13 @@
 //! baseline"), OCA = optimisation central algorithm (CA with safety-inflated obstacles and a
 //! clearance-weighted edge cost), λ2 = algebraic connectivity of a graph Laplacian.
 
+pub mod cli;
 pub mod coordination;
 pub mod error;
 pub mod geometry;
 pub mod graph;
 pub mod planner;
+pub mod render;
 pub mod result;
 pub mod sample_maps;
 pub mod scenario;

@@ -1,0 +1,192 @@
+//! The command line, as typed clap structures: every option of every subcommand lives here.
+
+use std::path::PathBuf;
+
+use clap::builder::PossibleValue;
+use clap::{Args, Parser, Subcommand, ValueEnum};
+
+use crate::scenario::{Algorithm, Search};
+
+/// Collision-free route planning for robot fleets in 2D polygonal workspaces (MRPP, CA, OCA).
+#[derive(Debug, Clone, PartialEq, Parser)]
+#[command(name = "fleetplan", version, about)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Debug, Clone, PartialEq, Subcommand)]
+pub enum Command {
+    /// Plan every robot of a scenario, print a table and optionally write the JSON result and an SVG.
+    Plan(PlanArgs),
+    /// Print or write one of the built-in sample scenarios as scenario JSON.
+    Example(ExampleArgs),
+}
+
+/// Options of `fleetplan plan`.
+#[derive(Debug, Clone, PartialEq, Args)]
+pub struct PlanArgs {
+    /// Scenario JSON file to plan.
+    #[arg(value_name = "SCENARIO.json", required_unless_present = "example")]
+    pub scenario: Option<PathBuf>,
+    /// Plan a built-in sample scenario instead of a file (`paper` is examples/paper.json,
+    /// `warehouse` is examples/warehouse-500.json).
+    #[arg(long, value_name = "NAME", conflicts_with = "scenario")]
+    pub example: Option<ExampleName>,
+    /// Planner to use instead of the scenario's `algorithm`.
+    #[arg(long)]
+    pub algorithm: Option<Algorithm>,
+    /// Graph search to use instead of the scenario's `parameters.search`.
+    #[arg(long)]
+    pub search: Option<Search>,
+    /// What to print on standard output: the human-readable table or the JSON result document.
+    #[arg(long, value_enum, default_value_t = OutputFormat::Table)]
+    pub format: OutputFormat,
+    /// Write the JSON result document (pretty-printed) to this file.
+    #[arg(long, value_name = "FILE")]
+    pub out: Option<PathBuf>,
+    /// Draw the map, the inflated obstacles and the planned paths into this SVG file.
+    #[arg(long, value_name = "FILE")]
+    pub svg: Option<PathBuf>,
+}
+
+/// Options of `fleetplan example`.
+#[derive(Debug, Clone, PartialEq, Args)]
+pub struct ExampleArgs {
+    /// Which sample scenario.
+    #[arg(value_name = "NAME")]
+    pub name: ExampleName,
+    #[command(flatten)]
+    pub warehouse: WarehouseSize,
+    /// Write the scenario to this file instead of standard output.
+    #[arg(long, value_name = "FILE")]
+    pub out: Option<PathBuf>,
+}
+
+/// Size of the generated warehouse (ignored for the paper map).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Args)]
+pub struct WarehouseSize {
+    /// Rack columns (along x, 2 m apart).
+    #[arg(long, default_value_t = WarehouseSize::DEFAULT.columns)]
+    pub columns: usize,
+    /// Rack rows (along y, 3.6 m apart).
+    #[arg(long, default_value_t = WarehouseSize::DEFAULT.rows)]
+    pub rows: usize,
+    /// Robots, starting along the bottom wall.
+    #[arg(long, default_value_t = WarehouseSize::DEFAULT.robots)]
+    pub robots: usize,
+}
+
+impl WarehouseSize {
+    /// The 500-rack warehouse of `examples/warehouse-500.json`.
+    pub const DEFAULT: WarehouseSize = WarehouseSize {
+        columns: 25,
+        rows: 20,
+        robots: 8,
+    };
+}
+
+/// The built-in sample scenarios of [`crate::sample_maps`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ExampleName {
+    /// The paper-like 10 m × 9 m map with 13 obstacles and 5 robots.
+    Paper,
+    /// A rack-grid warehouse (25 × 20 racks and 8 robots unless sized otherwise).
+    Warehouse,
+}
+
+/// What `fleetplan plan` prints on standard output.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum OutputFormat {
+    /// One row per robot, then the summary and timings.
+    Table,
+    /// The pretty-printed JSON result document.
+    Json,
+}
+
+impl ValueEnum for Algorithm {
+    fn value_variants<'a>() -> &'a [Self] {
+        &Algorithm::ALL
+    }
+
+    fn to_possible_value(&self) -> Option<PossibleValue> {
+        let help = match self {
+            Algorithm::Mrpp => "visibility graph and shortest path (paper A.3)",
+            Algorithm::Ca => "central algorithm: detours around obstacles on the start-goal line (A.4)",
+            Algorithm::Oca => {
+                "optimisation central algorithm: CA with safety distance and clearance cost (A.5)"
+            }
+        };
+        Some(PossibleValue::new(self.name()).help(help))
+    }
+}
+
+impl ValueEnum for Search {
+    fn value_variants<'a>() -> &'a [Self] {
+        &[Search::Dijkstra, Search::Astar]
+    }
+
+    fn to_possible_value(&self) -> Option<PossibleValue> {
+        Some(match self {
+            Search::Dijkstra => PossibleValue::new("dijkstra").help("Dijkstra's algorithm (the paper's)"),
+            Search::Astar => PossibleValue::new("astar").help("A* with the Euclidean heuristic"),
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::CommandFactory;
+
+    #[test]
+    fn command_line_definition_is_consistent() {
+        Cli::command().debug_assert();
+    }
+
+    #[test]
+    fn plan_accepts_a_file_and_overrides() {
+        let cli = Cli::try_parse_from([
+            "fleetplan",
+            "plan",
+            "map.json",
+            "--algorithm",
+            "ca",
+            "--search",
+            "astar",
+            "--out",
+            "result.json",
+        ])
+        .unwrap();
+        let Command::Plan(args) = cli.command else {
+            panic!("expected plan");
+        };
+        assert_eq!(args.scenario, Some(PathBuf::from("map.json")));
+        assert_eq!(args.algorithm, Some(Algorithm::Ca));
+        assert_eq!(args.search, Some(Search::Astar));
+        assert_eq!(args.out, Some(PathBuf::from("result.json")));
+        assert_eq!(args.format, OutputFormat::Table);
+    }
+
+    #[test]
+    fn plan_needs_exactly_one_of_file_and_example() {
+        assert!(Cli::try_parse_from(["fleetplan", "plan"]).is_err());
+        assert!(Cli::try_parse_from(["fleetplan", "plan", "map.json", "--example", "paper"]).is_err());
+        assert!(Cli::try_parse_from(["fleetplan", "plan", "--example", "paper"]).is_ok());
+    }
+
+    #[test]
+    fn unknown_algorithm_is_rejected() {
+        assert!(Cli::try_parse_from(["fleetplan", "plan", "map.json", "--algorithm", "rrt"]).is_err());
+    }
+
+    #[test]
+    fn example_defaults_to_the_500_rack_warehouse() {
+        let cli = Cli::try_parse_from(["fleetplan", "example", "warehouse"]).unwrap();
+        let Command::Example(args) = cli.command else {
+            panic!("expected example");
+        };
+        assert_eq!(args.name, ExampleName::Warehouse);
+        assert_eq!(args.warehouse, WarehouseSize::DEFAULT);
+    }
+}

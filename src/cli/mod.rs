@@ -1,0 +1,168 @@
+//! The `fleetplan` command line: `plan` a scenario file or built-in example, or print an `example`.
+//!
+//! `plan` always writes one report to standard output (the table, or with `--format json` the
+//! result document); `--out` additionally writes the pretty JSON result and `--svg` a drawing.
+//! Exit status: 0 on success, 2 for invalid input or usage (the message names the field), 1 for
+//! any other failure (unreadable file, geometry failure).
+
+pub mod args;
+pub mod input;
+pub mod json;
+pub mod table;
+
+use std::io::Write;
+use std::path::Path;
+use std::time::Instant;
+
+use anyhow::Context;
+use clap::ValueEnum;
+
+pub use args::{Cli, Command, ExampleArgs, ExampleName, OutputFormat, PlanArgs, WarehouseSize};
+
+use crate::error::{InvalidInput, PlanError};
+use crate::render;
+use crate::result::PlanResult;
+use crate::sample_maps::{paper_scenario, warehouse_scenario};
+use crate::scenario::Scenario;
+
+/// Exit status for invalid input, as clap uses for usage errors.
+const EXIT_INVALID_INPUT: u8 = 2;
+/// Exit status for every other failure.
+const EXIT_FAILURE: u8 = 1;
+
+/// Runs one command, writing its report to `stdout`.
+pub fn run(cli: &Cli, stdout: &mut dyn Write) -> anyhow::Result<()> {
+    match &cli.command {
+        Command::Plan(args) => run_plan(args, stdout),
+        Command::Example(args) => run_example(args, stdout),
+    }
+}
+
+/// The process exit status for a failed command: 2 when the input was invalid, 1 otherwise.
+pub fn exit_code(error: &anyhow::Error) -> u8 {
+    let invalid = error.downcast_ref::<InvalidInput>().is_some()
+        || matches!(error.downcast_ref::<PlanError>(), Some(PlanError::Invalid(_)));
+    if invalid {
+        EXIT_INVALID_INPUT
+    } else {
+        EXIT_FAILURE
+    }
+}
+
+/// The built-in scenario `name`; `size` applies to the warehouse only.
+pub fn example_scenario(name: ExampleName, size: WarehouseSize) -> Scenario {
+    match name {
+        ExampleName::Paper => paper_scenario(),
+        ExampleName::Warehouse => warehouse_scenario(size.columns, size.rows, size.robots),
+    }
+}
+
+fn run_plan(args: &PlanArgs, stdout: &mut dyn Write) -> anyhow::Result<()> {
+    let started = Instant::now();
+    let (mut scenario, source) = match (&args.scenario, args.example) {
+        (Some(path), _) => (read_scenario(path)?, path.display().to_string()),
+        (None, Some(name)) => (
+            example_scenario(name, WarehouseSize::DEFAULT),
+            format!("built-in example {}", example_label(name)),
+        ),
+        (None, None) => anyhow::bail!("give a scenario file or --example NAME"),
+    };
+    if let Some(algorithm) = args.algorithm {
+        scenario.algorithm = algorithm;
+    }
+    if let Some(search) = args.search {
+        scenario.parameters.search = search;
+    }
+
+    let result = plan(&scenario).with_context(|| source.clone())?;
+
+    if let Some(path) = &args.svg {
+        let inflated = render::inflated_obstacles(&scenario, result.algorithm)
+            .context("computing the inflated obstacles for the drawing")?;
+        write_file(path, &render::plan_svg(&scenario, &result, &inflated))?;
+    }
+    let document = json::to_pretty_json(&result).context("serialising the result")?;
+    if let Some(path) = &args.out {
+        write_file(path, &document)?;
+    }
+    match args.format {
+        OutputFormat::Table => {
+            let wall_ms = started.elapsed().as_secs_f64() * 1e3;
+            write!(
+                stdout,
+                "scenario: {source}\n{}",
+                table::plan_report(&result, wall_ms)
+            )?;
+        }
+        OutputFormat::Json => stdout.write_all(document.as_bytes())?,
+    }
+    Ok(())
+}
+
+fn example_label(name: ExampleName) -> String {
+    name.to_possible_value()
+        .map_or_else(String::new, |value| value.get_name().to_owned())
+}
+
+fn run_example(args: &ExampleArgs, stdout: &mut dyn Write) -> anyhow::Result<()> {
+    let scenario = example_scenario(args.name, args.warehouse);
+    let document = json::to_pretty_json(&scenario).context("serialising the scenario")?;
+    match &args.out {
+        Some(path) => write_file(path, &document),
+        None => Ok(stdout.write_all(document.as_bytes())?),
+    }
+}
+
+/// Reads and decodes a scenario file; errors start with the file name.
+pub fn read_scenario(path: &Path) -> anyhow::Result<Scenario> {
+    let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    input::parse_scenario(&text).with_context(|| path.display().to_string())
+}
+
+fn write_file(path: &Path, contents: &str) -> anyhow::Result<()> {
+    std::fs::write(path, contents).with_context(|| format!("writing {}", path.display()))
+}
+
+/// Temporary stand-in for `planner::plan`, which the planner work has not landed yet.
+fn plan(scenario: &Scenario) -> Result<PlanResult, PlanError> {
+    let _ = scenario;
+    Err(PlanError::Geometry(
+        "planner::plan is not implemented yet".to_owned(),
+    ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn invalid_input_exits_with_two_even_behind_context() {
+        let invalid = InvalidInput::new(crate::error::FieldPath::root().key("robots"), "empty");
+        let error = anyhow::Error::new(invalid.clone()).context("map.json");
+        assert_eq!(exit_code(&error), 2);
+        assert_eq!(format!("{error:#}"), "map.json: robots: empty");
+        let error = anyhow::Error::new(PlanError::Invalid(invalid)).context("map.json");
+        assert_eq!(exit_code(&error), 2);
+        let error = anyhow::Error::new(PlanError::Geometry("union failed".to_owned()));
+        assert_eq!(exit_code(&error), 1);
+    }
+
+    #[test]
+    fn example_command_prints_the_scenario() {
+        let cli = Cli {
+            command: Command::Example(ExampleArgs {
+                name: ExampleName::Warehouse,
+                warehouse: WarehouseSize {
+                    columns: 3,
+                    rows: 2,
+                    robots: 2,
+                },
+                out: None,
+            }),
+        };
+        let mut stdout = Vec::new();
+        run(&cli, &mut stdout).unwrap();
+        let scenario = input::parse_scenario(std::str::from_utf8(&stdout).unwrap()).unwrap();
+        assert_eq!(scenario, warehouse_scenario(3, 2, 2));
+    }
+}

@@ -1,0 +1,155 @@
+//! The plain-text report of `fleetplan plan`: one row per robot, then the fleet summary and timings.
+
+use crate::result::{PlanResult, RobotPlan, RobotStatus};
+
+const HEADERS: [&str; 7] = [
+    "robot",
+    "status",
+    "length m",
+    "min clearance m",
+    "arrival s",
+    "refinement rounds",
+    "fallback",
+];
+/// Columns whose cells are right-aligned (numbers).
+const NUMERIC: [bool; 7] = [false, false, true, true, true, true, false];
+
+/// The report for `result`; `wall_ms` is the whole command's elapsed time in milliseconds
+/// (reading, planning, drawing and writing).
+pub fn plan_report(result: &PlanResult, wall_ms: f64) -> String {
+    let rows: Vec<[String; 7]> = result.robots.iter().map(robot_row).collect();
+    let mut widths = HEADERS.map(|header| header.chars().count());
+    for row in &rows {
+        for (width, cell) in widths.iter_mut().zip(row) {
+            *width = (*width).max(cell.chars().count());
+        }
+    }
+
+    let mut out = format!("algorithm: {}\n", result.algorithm.name());
+    push_row(&mut out, &HEADERS.map(str::to_owned), &widths);
+    for row in &rows {
+        push_row(&mut out, row, &widths);
+    }
+    for robot in &result.robots {
+        if let Some(reason) = &robot.reason {
+            out.push_str(&format!("{}: {reason}\n", robot.id));
+        }
+    }
+    let summary = &result.summary;
+    out.push_str(&format!(
+        "summary: {} planned, {} unreachable; total length {:.3} m, average {:.3} m\n",
+        summary.planned, summary.unreachable, summary.total_length, summary.average_length
+    ));
+    out.push_str(&format!(
+        "timings: graph build {:.3} ms, search {:.3} ms; whole command {:.1} ms\n",
+        result.timings_ms.graph_build, result.timings_ms.search, wall_ms
+    ));
+    out
+}
+
+fn robot_row(robot: &RobotPlan) -> [String; 7] {
+    let planned = robot.status == RobotStatus::Planned;
+    [
+        robot.id.clone(),
+        match robot.status {
+            RobotStatus::Planned => "planned".to_owned(),
+            RobotStatus::Unreachable => "unreachable".to_owned(),
+        },
+        if planned {
+            format!("{:.3}", robot.length)
+        } else {
+            "-".to_owned()
+        },
+        optional(robot.min_clearance),
+        optional(robot.arrival_time),
+        robot.refinement_rounds.to_string(),
+        if robot.fallback { "yes" } else { "no" }.to_owned(),
+    ]
+}
+
+fn optional(value: Option<f64>) -> String {
+    value.map_or_else(|| "-".to_owned(), |value| format!("{value:.3}"))
+}
+
+fn push_row(out: &mut String, cells: &[String; 7], widths: &[usize; 7]) {
+    let mut line = String::new();
+    for (column, cell) in cells.iter().enumerate() {
+        if column > 0 {
+            line.push_str("  ");
+        }
+        let padding = " ".repeat(widths[column] - cell.chars().count());
+        if NUMERIC[column] {
+            line.push_str(&padding);
+            line.push_str(cell);
+        } else {
+            line.push_str(cell);
+            line.push_str(&padding);
+        }
+    }
+    out.push_str(line.trim_end());
+    out.push('\n');
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::Point;
+    use crate::result::{GraphSize, Summary, Timings};
+    use crate::scenario::Algorithm;
+
+    fn plan(id: &str, status: RobotStatus) -> RobotPlan {
+        let planned = status == RobotStatus::Planned;
+        RobotPlan {
+            id: id.to_owned(),
+            status,
+            waypoints: if planned {
+                vec![Point::new(0.0, 0.0), Point::new(3.0, 4.0)]
+            } else {
+                vec![]
+            },
+            length: if planned { 5.0 } else { 0.0 },
+            min_clearance: planned.then_some(0.25),
+            arrival_time: planned.then_some(2.5),
+            trajectory: vec![],
+            graph: GraphSize::default(),
+            refinement_rounds: 1,
+            fallback: !planned,
+            candidate_waypoints: vec![],
+            reason: (!planned).then(|| "goal enclosed by obstacles".to_owned()),
+        }
+    }
+
+    #[test]
+    fn report_has_a_row_per_robot_and_the_summary() {
+        let result = PlanResult {
+            algorithm: Algorithm::Ca,
+            robots: vec![
+                plan("R1", RobotStatus::Planned),
+                plan("robot-two", RobotStatus::Unreachable),
+            ],
+            summary: Summary {
+                total_length: 5.0,
+                average_length: 5.0,
+                planned: 1,
+                unreachable: 1,
+            },
+            timings_ms: Timings {
+                graph_build: 1.25,
+                search: 0.5,
+            },
+        };
+        let report = plan_report(&result, 12.0);
+        let lines: Vec<&str> = report.lines().collect();
+        assert_eq!(lines[0], "algorithm: ca");
+        assert!(lines[1].starts_with("robot      status       length m  min clearance m"));
+        assert_eq!(
+            lines[2],
+            "R1         planned         5.000            0.250      2.500                  1  no"
+        );
+        assert!(lines[3].starts_with("robot-two  unreachable         -                -          -"));
+        assert!(lines[3].ends_with("1  yes"));
+        assert_eq!(lines[4], "robot-two: goal enclosed by obstacles");
+        assert!(lines[5].contains("1 planned, 1 unreachable; total length 5.000 m, average 5.000 m"));
+        assert!(lines[6].contains("graph build 1.250 ms, search 0.500 ms"));
+    }
+}

@@ -1,0 +1,153 @@
+//! The real `fleetplan` binary, run as a user would.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::time::{SystemTime, UNIX_EPOCH};
+
+use fleetplan::result::RobotStatus;
+use fleetplan::PlanResult;
+
+/// A fresh directory under the system temporary directory, removed on drop.
+struct TemporaryDirectory(PathBuf);
+
+impl TemporaryDirectory {
+    fn new(label: &str) -> Self {
+        let nanos = SystemTime::now().duration_since(UNIX_EPOCH).unwrap().as_nanos();
+        let path = std::env::temp_dir().join(format!("fleetplan-{label}-{}-{nanos}", std::process::id()));
+        std::fs::create_dir_all(&path).unwrap();
+        Self(path)
+    }
+
+    fn join(&self, name: &str) -> PathBuf {
+        self.0.join(name)
+    }
+}
+
+impl Drop for TemporaryDirectory {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+fn fleetplan(arguments: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_fleetplan"))
+        .args(arguments)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap()
+}
+
+fn text(bytes: &[u8]) -> String {
+    String::from_utf8_lossy(bytes).into_owned()
+}
+
+fn example(name: &str) -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("examples")
+        .join(name)
+        .display()
+        .to_string()
+}
+
+#[test]
+fn plans_the_paper_example_into_a_json_result_and_an_svg() {
+    let directory = TemporaryDirectory::new("paper");
+    let out = directory.join("result.json");
+    let svg = directory.join("plan.svg");
+    let output = fleetplan(&[
+        "plan",
+        &example("paper.json"),
+        "--out",
+        out.to_str().unwrap(),
+        "--svg",
+        svg.to_str().unwrap(),
+    ]);
+    let stdout = text(&output.stdout);
+    assert!(
+        output.status.success(),
+        "stdout: {stdout}\nstderr: {}",
+        text(&output.stderr)
+    );
+    assert!(stdout.contains("algorithm: oca"), "{stdout}");
+    assert!(stdout.contains("summary: 5 planned, 0 unreachable"), "{stdout}");
+
+    let result: PlanResult = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    assert_eq!(result.robots.len(), 5);
+    assert!(result
+        .robots
+        .iter()
+        .all(|robot| robot.status == RobotStatus::Planned));
+    for robot in &result.robots {
+        assert!(stdout.contains(&robot.id), "table lists {}", robot.id);
+    }
+
+    let drawing = std::fs::read_to_string(&svg).unwrap();
+    assert!(drawing.starts_with("<svg"));
+    assert_eq!(drawing.matches("<polyline class=\"path\"").count(), 5);
+    assert!(drawing.contains("class=\"inflated-obstacles\""));
+}
+
+#[test]
+fn algorithm_override_and_json_on_standard_output() {
+    let output = fleetplan(&[
+        "plan",
+        "--example",
+        "paper",
+        "--algorithm",
+        "mrpp",
+        "--format",
+        "json",
+    ]);
+    assert!(output.status.success(), "{}", text(&output.stderr));
+    let result: PlanResult = serde_json::from_slice(&output.stdout).unwrap();
+    assert_eq!(result.algorithm.name(), "mrpp");
+    assert_eq!(result.summary.planned, 5);
+}
+
+#[test]
+fn invalid_scenario_exits_non_zero_and_names_the_field() {
+    let directory = TemporaryDirectory::new("invalid");
+    let original = std::fs::read_to_string(example("paper.json")).unwrap();
+    let first_robot = r#"{"id": "R1", "start": [0.4, 0.4], "goal": [9.5, 8.5], "radius": 0.2, "speed": 1.0}"#;
+    assert!(original.contains(first_robot));
+
+    let negative_speed = directory.join("negative-speed.json");
+    std::fs::write(
+        &negative_speed,
+        original.replace(first_robot, &first_robot.replace("1.0}", "-1.0}")),
+    )
+    .unwrap();
+    let output = fleetplan(&["plan", negative_speed.to_str().unwrap()]);
+    let stderr = text(&output.stderr);
+    assert_eq!(output.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("robots[0].speed"), "{stderr}");
+    assert_eq!(stderr.trim_end().lines().count(), 1, "{stderr}");
+
+    let wrong_type = directory.join("wrong-type.json");
+    std::fs::write(
+        &wrong_type,
+        original.replace(first_robot, &first_robot.replace("1.0}", "\"fast\"}")),
+    )
+    .unwrap();
+    let output = fleetplan(&["plan", wrong_type.to_str().unwrap()]);
+    let stderr = text(&output.stderr);
+    assert_eq!(output.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("robots[0].speed: invalid type"), "{stderr}");
+}
+
+#[test]
+fn missing_file_is_a_plain_failure() {
+    let output = fleetplan(&["plan", "no/such/scenario.json"]);
+    assert_eq!(output.status.code(), Some(1));
+    assert!(text(&output.stderr).contains("reading no/such/scenario.json"));
+}
+
+#[test]
+fn example_command_prints_the_committed_file() {
+    let output = fleetplan(&["example", "paper"]);
+    assert!(output.status.success());
+    assert_eq!(
+        text(&output.stdout),
+        std::fs::read_to_string(example("paper.json")).unwrap()
+    );
+}

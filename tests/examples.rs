@@ -1,0 +1,64 @@
+//! The committed scenario files in `examples/` are exactly what the generators print, and parse.
+
+use std::path::{Path, PathBuf};
+
+use fleetplan::cli::input::parse_scenario;
+use fleetplan::cli::json::to_pretty_json;
+use fleetplan::cli::{example_scenario, ExampleName, WarehouseSize};
+
+fn examples_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("examples")
+}
+
+fn assert_committed_file_is_generated(file: &str, name: ExampleName, command: &str) {
+    let committed = std::fs::read_to_string(examples_dir().join(file)).unwrap();
+    let generated = to_pretty_json(&example_scenario(name, WarehouseSize::DEFAULT)).unwrap();
+    assert!(
+        committed == generated,
+        "examples/{file} differs from the generator; regenerate it with `{command}`"
+    );
+}
+
+#[test]
+fn paper_json_is_the_paper_generator_output() {
+    assert_committed_file_is_generated(
+        "paper.json",
+        ExampleName::Paper,
+        "cargo run -- example paper --out examples/paper.json",
+    );
+}
+
+#[test]
+fn warehouse_json_is_the_500_rack_generator_output() {
+    assert_committed_file_is_generated(
+        "warehouse-500.json",
+        ExampleName::Warehouse,
+        "cargo run -- example warehouse --out examples/warehouse-500.json",
+    );
+}
+
+#[test]
+fn every_example_parses_and_the_samples_have_their_promised_size() {
+    let mut parsed = 0;
+    for entry in std::fs::read_dir(examples_dir()).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|extension| extension == "json") {
+            let text = std::fs::read_to_string(&path).unwrap();
+            let scenario =
+                parse_scenario(&text).unwrap_or_else(|error| panic!("{}: {error}", path.display()));
+            assert!(!scenario.robots.is_empty(), "{}", path.display());
+            parsed += 1;
+        }
+    }
+    assert!(parsed >= 2);
+
+    let paper = parse_scenario(&std::fs::read_to_string(examples_dir().join("paper.json")).unwrap()).unwrap();
+    assert_eq!(paper.workspace.bounds.max.x - paper.workspace.bounds.min.x, 10.0);
+    assert_eq!(paper.workspace.bounds.max.y - paper.workspace.bounds.min.y, 9.0);
+    assert_eq!(paper.workspace.obstacles.len(), 13);
+    assert_eq!(paper.robots.len(), 5);
+
+    let warehouse =
+        parse_scenario(&std::fs::read_to_string(examples_dir().join("warehouse-500.json")).unwrap()).unwrap();
+    assert!(warehouse.workspace.obstacles.len() >= 500);
+}
