@@ -4,6 +4,7 @@
 pub mod connectivity;
 pub mod motion;
 pub mod safe_intervals;
+pub mod sipp;
 
 pub use connectivity::{best_relay_link, connectivity, Connectivity, RelaySuggestion};
 pub use motion::{closest_approach, ClosestApproach, Motion, TimedPoint};

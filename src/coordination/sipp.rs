@@ -1,0 +1,377 @@
+//! Safe Interval Path Planning (SIPP) with continuous time and waits on a roadmap: the earliest
+//! arrival of one robot that keeps clear of every reserved motion (Phillips & Likhachev 2011;
+//! continuous-time variant as in AA-SIPP and the low level of CCBS).
+//!
+//! A search state is a roadmap vertex together with one of its safe intervals; its cost is the
+//! earliest arrival time there. From a state the robot may wait (within the interval) and then
+//! traverse an edge at its constant speed, departing at the earliest time whose whole traversal
+//! is conflict-free and that reaches a safe interval of the next vertex. The heuristic is the
+//! exact roadmap distance to the goal divided by the speed, so it is admissible and consistent.
+
+use std::cmp::Ordering;
+use std::collections::{BinaryHeap, HashMap};
+
+use super::motion::{Motion, TimedPoint};
+use super::safe_intervals::{earliest_free_time, safe_intervals_at, unsafe_departures, Interval, MovingDisc};
+use crate::geometry::distance;
+use crate::graph::Roadmap;
+
+/// One robot's space-time planning problem on a roadmap whose vertices are free for its radius.
+#[derive(Debug, Clone, Copy)]
+pub struct SippQuery<'a> {
+    pub roadmap: &'a Roadmap,
+    pub start: usize,
+    pub goal: usize,
+    /// Disc radius, metres.
+    pub radius: f64,
+    /// Constant travel speed, metres per second (> 0).
+    pub speed: f64,
+    /// Time the robot leaves its start, seconds; it sits there from t = 0 until then.
+    pub departure: f64,
+    /// Extra separation required beyond the sum of radii, metres.
+    pub margin: f64,
+    /// Motions of robots planned before this one.
+    pub reserved: &'a [MovingDisc],
+    /// Upper bound on state expansions (guards against pathological inputs).
+    pub max_expansions: usize,
+}
+
+/// A timed plan: positions at every waypoint and at each wait's start and end.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TimedPlan {
+    pub motion: Motion,
+    /// Roadmap vertices visited, start to goal.
+    pub vertices: Vec<usize>,
+    /// Arrival time at the goal, seconds.
+    pub arrival_time: f64,
+    /// Total time spent waiting (including at the start after `departure`), seconds.
+    pub wait_time: f64,
+    /// Distance travelled, metres.
+    pub length: f64,
+}
+
+/// Why no conflict-free plan was found.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+pub enum SippFailure {
+    #[error("another robot's reserved motion reaches the start before the robot can leave it")]
+    StartOccupied,
+    #[error("no conflict-free route to the goal where the robot can stay parked")]
+    NoConflictFreePath,
+    #[error("search stopped after the maximum number of expansions")]
+    ExpansionLimit,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Entry {
+    estimate: f64,
+    arrival: f64,
+    state: usize,
+}
+
+impl Eq for Entry {}
+
+impl Ord for Entry {
+    fn cmp(&self, other: &Self) -> Ordering {
+        other
+            .estimate
+            .total_cmp(&self.estimate)
+            .then_with(|| self.arrival.total_cmp(&other.arrival))
+            .then_with(|| other.state.cmp(&self.state))
+    }
+}
+
+impl PartialOrd for Entry {
+    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+/// A search state: a vertex and the index of one of its safe intervals.
+#[derive(Debug, Clone, Copy)]
+struct State {
+    vertex: usize,
+    interval: Interval,
+    arrival: f64,
+    /// Previous state and the departure time from it.
+    parent: Option<(usize, f64)>,
+}
+
+/// Roadmap distance from every vertex to `goal`, metres (∞ when unreachable).
+fn distances_to(roadmap: &Roadmap, goal: usize) -> Vec<f64> {
+    let mut best = vec![f64::INFINITY; roadmap.vertex_count()];
+    let mut heap = BinaryHeap::new();
+    best[goal] = 0.0;
+    heap.push(Entry {
+        estimate: 0.0,
+        arrival: 0.0,
+        state: goal,
+    });
+    while let Some(Entry { estimate, state, .. }) = heap.pop() {
+        if estimate > best[state] {
+            continue;
+        }
+        for &(next, _) in roadmap.neighbours(state) {
+            let candidate = estimate + distance(roadmap.point(state), roadmap.point(next));
+            if candidate < best[next] {
+                best[next] = candidate;
+                heap.push(Entry {
+                    estimate: candidate,
+                    arrival: candidate,
+                    state: next,
+                });
+            }
+        }
+    }
+    best
+}
+
+/// Earliest-arrival conflict-free plan for one robot.
+pub fn plan_earliest_arrival(query: &SippQuery<'_>) -> Result<TimedPlan, SippFailure> {
+    let roadmap = query.roadmap;
+    let to_goal = distances_to(roadmap, query.goal);
+    if !to_goal[query.start].is_finite() {
+        return Err(SippFailure::NoConflictFreePath);
+    }
+    let mut intervals: HashMap<usize, Vec<Interval>> = HashMap::new();
+    let mut intervals_of = |vertex: usize| -> Vec<Interval> {
+        intervals
+            .entry(vertex)
+            .or_insert_with(|| {
+                safe_intervals_at(roadmap.point(vertex), query.radius, query.reserved, query.margin)
+            })
+            .clone()
+    };
+    let start_interval = intervals_of(query.start)
+        .into_iter()
+        .find(|interval| interval.start <= 0.0 && interval.end >= query.departure)
+        .ok_or(SippFailure::StartOccupied)?;
+
+    let mut states = vec![State {
+        vertex: query.start,
+        interval: start_interval,
+        arrival: query.departure,
+        parent: None,
+    }];
+    let mut state_index: HashMap<(usize, u64), usize> = HashMap::new();
+    state_index.insert((query.start, start_interval.start.to_bits()), 0);
+    let mut closed = vec![false];
+    let mut heap = BinaryHeap::new();
+    let heuristic = |vertex: usize| to_goal[vertex] / query.speed;
+    heap.push(Entry {
+        estimate: query.departure + heuristic(query.start),
+        arrival: query.departure,
+        state: 0,
+    });
+    let mut blocked_edges: HashMap<(usize, usize), Vec<Interval>> = HashMap::new();
+    let mut expansions = 0usize;
+
+    while let Some(Entry { arrival, state, .. }) = heap.pop() {
+        if closed[state] || arrival > states[state].arrival {
+            continue;
+        }
+        closed[state] = true;
+        let current = states[state];
+        if current.vertex == query.goal && current.interval.end == f64::INFINITY {
+            return Ok(reconstruct(query, &states, state));
+        }
+        expansions += 1;
+        if expansions > query.max_expansions {
+            return Err(SippFailure::ExpansionLimit);
+        }
+        for &(next, _) in roadmap.neighbours(current.vertex) {
+            if !to_goal[next].is_finite() {
+                continue;
+            }
+            let from = roadmap.point(current.vertex);
+            let to = roadmap.point(next);
+            let length = distance(from, to);
+            let duration = length / query.speed;
+            let blocked = blocked_edges.entry((current.vertex, next)).or_insert_with(|| {
+                unsafe_departures(from, to, duration, query.radius, query.reserved, query.margin)
+            });
+            for interval in intervals_of(next) {
+                let earliest = current.arrival.max(interval.start - duration);
+                let latest = current.interval.end.min(interval.end - duration);
+                if earliest > latest {
+                    continue;
+                }
+                let Some(depart) = earliest_free_time(blocked, earliest, latest) else {
+                    continue;
+                };
+                let next_arrival = depart + duration;
+                let key = (next, interval.start.to_bits());
+                let index = *state_index.entry(key).or_insert_with(|| {
+                    states.push(State {
+                        vertex: next,
+                        interval,
+                        arrival: f64::INFINITY,
+                        parent: None,
+                    });
+                    closed.push(false);
+                    states.len() - 1
+                });
+                if !closed[index] && next_arrival < states[index].arrival {
+                    states[index].arrival = next_arrival;
+                    states[index].parent = Some((state, depart));
+                    heap.push(Entry {
+                        estimate: next_arrival + heuristic(next),
+                        arrival: next_arrival,
+                        state: index,
+                    });
+                }
+            }
+        }
+    }
+    Err(SippFailure::NoConflictFreePath)
+}
+
+fn reconstruct(query: &SippQuery<'_>, states: &[State], goal_state: usize) -> TimedPlan {
+    let mut chain = vec![(goal_state, None)];
+    let mut cursor = goal_state;
+    while let Some((parent, depart)) = states[cursor].parent {
+        chain.push((parent, Some(depart)));
+        cursor = parent;
+    }
+    chain.reverse();
+    // chain[i] = (state, departure time from the previous state in the chain... shifted by one).
+    let mut points = vec![TimedPoint {
+        t: query.departure,
+        point: query.roadmap.point(query.start),
+    }];
+    let mut vertices = vec![query.start];
+    let mut length = 0.0;
+    for window in chain.windows(2) {
+        let (from_state, _) = window[0];
+        let (to_state, _) = window[1];
+        let depart = states[to_state]
+            .parent
+            .map_or(states[from_state].arrival, |(_, depart)| depart);
+        let from = query.roadmap.point(states[from_state].vertex);
+        let to = query.roadmap.point(states[to_state].vertex);
+        if depart > states[from_state].arrival {
+            points.push(TimedPoint {
+                t: depart,
+                point: from,
+            });
+        }
+        points.push(TimedPoint {
+            t: states[to_state].arrival,
+            point: to,
+        });
+        vertices.push(states[to_state].vertex);
+        length += distance(from, to);
+    }
+    let arrival_time = states[goal_state].arrival;
+    let motion = Motion::new(points).unwrap_or_else(|| Motion::parked(query.roadmap.point(query.start)));
+    TimedPlan {
+        motion,
+        vertices,
+        arrival_time,
+        wait_time: (arrival_time - query.departure - length / query.speed).max(0.0),
+        length,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::coordination::motion::closest_approach;
+    use crate::geometry::Point;
+
+    fn p(x: f64, y: f64) -> Point {
+        Point::new(x, y)
+    }
+
+    /// A corridor along y = 0 from x = 0 to x = 10 with a side pocket at (7, 2).
+    fn corridor_with_pocket() -> Roadmap {
+        let mut roadmap = Roadmap::new(vec![p(0.0, 0.0), p(7.0, 0.0), p(10.0, 0.0), p(7.0, 2.0)]);
+        for (a, b) in [(0, 1), (1, 2), (1, 3)] {
+            let weight = distance(roadmap.point(a), roadmap.point(b));
+            roadmap.add_edge(a, b, weight);
+        }
+        roadmap
+    }
+
+    fn query<'a>(
+        roadmap: &'a Roadmap,
+        start: usize,
+        goal: usize,
+        reserved: &'a [MovingDisc],
+    ) -> SippQuery<'a> {
+        SippQuery {
+            roadmap,
+            start,
+            goal,
+            radius: 0.4,
+            speed: 1.0,
+            departure: 0.0,
+            margin: 0.1,
+            reserved,
+            max_expansions: 10_000,
+        }
+    }
+
+    #[test]
+    fn alone_the_robot_drives_straight_to_the_goal() {
+        let roadmap = corridor_with_pocket();
+        let plan = plan_earliest_arrival(&query(&roadmap, 0, 2, &[])).unwrap();
+        assert!((plan.arrival_time - 10.0).abs() < 1e-9);
+        assert_eq!(plan.vertices, vec![0, 1, 2]);
+        assert_eq!(plan.wait_time, 0.0);
+    }
+
+    #[test]
+    fn head_on_swap_steps_into_the_pocket() {
+        let roadmap = corridor_with_pocket();
+        let first = plan_earliest_arrival(&query(&roadmap, 0, 2, &[])).unwrap();
+        let reserved = [MovingDisc {
+            motion: first.motion.clone(),
+            radius: 0.4,
+        }];
+        let second = plan_earliest_arrival(&query(&roadmap, 2, 0, &reserved)).unwrap();
+        assert!(
+            second.vertices.contains(&3),
+            "must give way in the pocket: {:?}",
+            second.vertices
+        );
+        let approach = closest_approach(&first.motion, &second.motion);
+        assert!(approach.distance >= 0.9, "{approach:?}");
+        assert!(second.motion.max_speed() <= 1.0 + 1e-9);
+    }
+
+    #[test]
+    fn goal_occupied_forever_is_a_failure() {
+        let roadmap = corridor_with_pocket();
+        let parked = [MovingDisc {
+            motion: Motion::parked(p(10.0, 0.0)),
+            radius: 0.4,
+        }];
+        assert_eq!(
+            plan_earliest_arrival(&query(&roadmap, 0, 2, &parked)),
+            Err(SippFailure::NoConflictFreePath)
+        );
+    }
+
+    #[test]
+    fn start_run_over_before_departure_is_reported() {
+        let roadmap = corridor_with_pocket();
+        let passing = Motion::new(vec![
+            TimedPoint {
+                t: 0.0,
+                point: p(-3.0, 0.0),
+            },
+            TimedPoint {
+                t: 6.0,
+                point: p(3.0, 0.0),
+            },
+        ])
+        .unwrap();
+        let reserved = [MovingDisc {
+            motion: passing,
+            radius: 0.4,
+        }];
+        let mut late = query(&roadmap, 0, 2, &reserved);
+        late.departure = 5.0;
+        assert_eq!(plan_earliest_arrival(&late), Err(SippFailure::StartOccupied));
+    }
+}
