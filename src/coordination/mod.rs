@@ -2,7 +2,9 @@
 //! robots, and the algebraic connectivity λ2 of the team's communication graph. Pure, no I/O.
 
 pub mod connectivity;
+pub mod history;
 pub mod motion;
+pub mod prioritized;
 pub mod safe_intervals;
 pub mod sipp;
 
