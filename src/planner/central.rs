@@ -1,0 +1,548 @@
+//! CA, the central algorithm (paper Appendix A.4), made complete.
+//!
+//! The reduced graph holds the start, the goal and the detour waypoints of the obstacles the central
+//! baseline crosses; its edges join mutually visible pairs, visibility tested against every
+//! obstacle. When it does not connect start and goal, completion applies the same baseline step to
+//! blocked candidate edges, so the obstacles blocking them get detour waypoints too, for at most
+//! `max_refinement_rounds` rounds and a bounded number of vertices. Only when that finds nothing is
+//! the visibility graph searched instead (the fallback), which makes CA complete. OCA runs the
+//! same machinery with its own spaces and edge costs.
+
+use std::collections::HashSet;
+use std::time::Duration;
+
+use super::baseline::BaselineStep;
+use super::prepared::PreparedSpace;
+use super::report::Route;
+use crate::geometry::{distance, ConfigurationSpace, Point};
+use crate::graph::search::shortest_path;
+use crate::graph::Roadmap;
+use crate::result::GraphSize;
+use crate::scenario::{Parameters, Search};
+
+/// Reduced-graph vertex of the start.
+pub const START: usize = 0;
+/// Reduced-graph vertex of the goal.
+pub const GOAL: usize = 1;
+
+/// Completion adds no waypoint beyond this many vertices: the pairwise visibility work stays
+/// below ≈ 12,700 segment tests per robot whatever the map.
+const MAX_VERTICES: usize = 160;
+/// Blocked candidate edges used as new baselines in one completion round, shortest detour first.
+const BASELINES_PER_ROUND: usize = 16;
+/// Blocked candidate edges examined in one round when the first ones add nothing.
+const EXAMINED_PER_ROUND: usize = 256;
+
+/// One CA query.
+#[derive(Debug, Clone, Copy)]
+pub struct CentralQuery<'a> {
+    /// Space the baselines are intersected with and in which waypoints and the edges between them
+    /// must be free: the robot's space for CA, the safety-inflated one for OCA.
+    pub detour_space: &'a ConfigurationSpace,
+    /// The robot's own space (inflated by its radius). Waypoints must be free here too; edges at a
+    /// start or goal that is not free in `detour_space` are tested here instead (OCA robots that
+    /// start or stop within the safety distance of an obstacle).
+    pub endpoint_space: &'a ConfigurationSpace,
+    pub start: Point,
+    pub goal: Point,
+    /// δ, the waypoints' offset beyond the obstacle's extent, metres.
+    pub clearance: f64,
+    pub max_refinement_rounds: u32,
+    pub search: Search,
+}
+
+/// Cost of reduced-graph edges.
+pub trait EdgeCost {
+    /// Cost of the visible edge from→to, or `None` to leave it out of the graph.
+    fn cost(&self, from: Point, to: Point) -> Option<f64>;
+    /// A lower bound of cost per metre of straight-line distance: the A* heuristic's factor.
+    fn heuristic_per_metre(&self) -> f64;
+}
+
+/// CA's edge cost: Euclidean length, metres.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct LengthCost;
+
+impl EdgeCost for LengthCost {
+    fn cost(&self, from: Point, to: Point) -> Option<f64> {
+        Some(distance(from, to))
+    }
+
+    fn heuristic_per_metre(&self) -> f64 {
+        1.0
+    }
+}
+
+/// The reduced graph of a query and the path found on it.
+#[derive(Debug, Clone)]
+pub struct ReducedGraph {
+    /// Vertex [`START`], vertex [`GOAL`], then the detour waypoints; weights are edge costs. This
+    /// is the roadmap later coordination plans CA/OCA robots on.
+    pub roadmap: Roadmap,
+    /// Vertices of the cheapest path from start to goal, when one was found.
+    pub path: Option<Vec<usize>>,
+    /// Completion rounds that added waypoints.
+    pub refinement_rounds: u32,
+}
+
+impl ReducedGraph {
+    pub fn size(&self) -> GraphSize {
+        GraphSize {
+            vertices: self.roadmap.vertex_count(),
+            edges: self.roadmap.edge_count(),
+        }
+    }
+
+    /// The path's corners, metres.
+    pub fn waypoints(&self) -> Option<Vec<Point>> {
+        let path = self.path.as_ref()?;
+        Some(path.iter().map(|&vertex| self.roadmap.point(vertex)).collect())
+    }
+
+    /// Every detour waypoint that entered the graph.
+    pub fn candidate_waypoints(&self) -> Vec<Point> {
+        self.roadmap.points().get(2..).unwrap_or_default().to_vec()
+    }
+}
+
+/// Builds the reduced graph of `query` with edge costs from `cost`, completes it as needed and
+/// searches it. Never falls back: see [`plan_ca`] for the complete planner.
+pub fn reduced_graph_search(query: &CentralQuery<'_>, cost: &dyn EdgeCost) -> ReducedGraph {
+    let mut builder = Builder::new(query, cost);
+    for waypoint in builder
+        .step
+        .detour_waypoints(query.start, query.goal, query.clearance)
+    {
+        builder.add_waypoint(waypoint);
+    }
+    let mut refinement_rounds = 0;
+    let path = loop {
+        if let Some(path) = builder.search() {
+            break Some(path);
+        }
+        if refinement_rounds >= query.max_refinement_rounds || builder.refine() == 0 {
+            break None;
+        }
+        refinement_rounds += 1;
+    };
+    ReducedGraph {
+        roadmap: builder.roadmap,
+        path,
+        refinement_rounds,
+    }
+}
+
+/// CA for one robot from `start` to `goal` (free points of `space`, the robot's radius space).
+pub fn plan_ca(start: Point, goal: Point, space: &PreparedSpace, parameters: &Parameters) -> Route {
+    if start == goal {
+        return Route::stationary(start);
+    }
+    let query = CentralQuery {
+        detour_space: space.cspace(),
+        endpoint_space: space.cspace(),
+        start,
+        goal,
+        clearance: parameters.clearance,
+        max_refinement_rounds: parameters.max_refinement_rounds,
+        search: parameters.search,
+    };
+    let reduced = reduced_graph_search(&query, &LengthCost);
+    complete(reduced, &[space], space.cspace(), start, goal, parameters.search)
+}
+
+/// The route of a reduced-graph search, or else of the first visibility graph among `fallbacks`
+/// (tried in order) whose path is also free in `robot_space`.
+pub fn complete(
+    reduced: ReducedGraph,
+    fallbacks: &[&PreparedSpace],
+    robot_space: &ConfigurationSpace,
+    start: Point,
+    goal: Point,
+    search: Search,
+) -> Route {
+    let mut route = Route {
+        waypoints: reduced.waypoints(),
+        graph: reduced.size(),
+        refinement_rounds: reduced.refinement_rounds,
+        fallback: false,
+        candidate_waypoints: reduced.candidate_waypoints(),
+        graph_build: Duration::ZERO,
+    };
+    if route.waypoints.is_some() {
+        return route;
+    }
+    route.fallback = true;
+    for (index, space) in fallbacks.iter().enumerate() {
+        let cspace = space.cspace();
+        let tried = fallbacks[..index]
+            .iter()
+            .any(|earlier| std::ptr::eq(*earlier, *space));
+        if tried || !cspace.point_is_free(start) || !cspace.point_is_free(goal) {
+            continue;
+        }
+        let (graph, build_time) = space.visibility_graph_timed();
+        route.graph_build += build_time;
+        let (path, size) = graph.shortest_path(cspace, start, goal, search);
+        route.graph = size;
+        if let Some(path) = path {
+            if std::ptr::eq(cspace, robot_space) || path_is_free(robot_space, &path.waypoints) {
+                route.waypoints = Some(path.waypoints);
+                return route;
+            }
+        }
+    }
+    route
+}
+
+/// Are all corners and segments of the polyline free in `space`?
+pub fn path_is_free(space: &ConfigurationSpace, waypoints: &[Point]) -> bool {
+    waypoints.iter().all(|&point| space.point_is_free(point))
+        && waypoints
+            .windows(2)
+            .all(|pair| space.segment_is_free(pair[0], pair[1]))
+}
+
+/// Incrementally built reduced graph.
+struct Builder<'q> {
+    query: &'q CentralQuery<'q>,
+    cost: &'q dyn EdgeCost,
+    step: BaselineStep<'q>,
+    roadmap: Roadmap,
+    components: Components,
+    /// Candidate pairs whose segment is not free (or whose cost rejected them).
+    blocked: Vec<(usize, usize)>,
+    /// Blocked pairs already used as baselines.
+    refined: HashSet<(usize, usize)>,
+    /// Start and goal that are not free in the detour space: their edges use the endpoint space.
+    endpoint_only: [bool; 2],
+    separate_spaces: bool,
+}
+
+impl<'q> Builder<'q> {
+    fn new(query: &'q CentralQuery<'q>, cost: &'q dyn EdgeCost) -> Self {
+        let mut builder = Self {
+            query,
+            cost,
+            step: BaselineStep::new(query.detour_space),
+            roadmap: Roadmap::new(vec![query.start, query.goal]),
+            components: Components::new(2),
+            blocked: Vec::new(),
+            refined: HashSet::new(),
+            endpoint_only: [
+                !query.detour_space.point_is_free(query.start),
+                !query.detour_space.point_is_free(query.goal),
+            ],
+            separate_spaces: !std::ptr::eq(query.detour_space, query.endpoint_space),
+        };
+        builder.connect(START, GOAL);
+        builder
+    }
+
+    /// Adds `point` as a vertex joined to every visible vertex, unless it is not free, already
+    /// present or the graph is full. Returns whether it was added.
+    fn add_waypoint(&mut self, point: Point) -> bool {
+        let free = self.query.detour_space.point_is_free(point)
+            && (!self.separate_spaces || self.query.endpoint_space.point_is_free(point));
+        if self.roadmap.vertex_count() >= MAX_VERTICES || !free || self.roadmap.points().contains(&point) {
+            return false;
+        }
+        let vertex = self.roadmap.add_vertex(point);
+        self.components.push();
+        for other in 0..vertex {
+            self.connect(other, vertex);
+        }
+        true
+    }
+
+    fn connect(&mut self, a: usize, b: usize) {
+        let (p, q) = (self.roadmap.point(a), self.roadmap.point(b));
+        let endpoint_only = |vertex: usize| vertex <= GOAL && self.endpoint_only[vertex];
+        let space = if endpoint_only(a) || endpoint_only(b) {
+            self.query.endpoint_space
+        } else {
+            self.query.detour_space
+        };
+        match space
+            .segment_is_free(p, q)
+            .then(|| self.cost.cost(p, q))
+            .flatten()
+        {
+            Some(weight) => {
+                self.roadmap.add_edge(a, b, weight);
+                self.components.union(a, b);
+            }
+            None => self.blocked.push((a, b)),
+        }
+    }
+
+    fn search(&self) -> Option<Vec<usize>> {
+        if !self.components.same(START, GOAL) {
+            return None;
+        }
+        let heuristic = self.cost.heuristic_per_metre();
+        shortest_path(&self.roadmap, START, GOAL, self.query.search, heuristic).map(|found| found.vertices)
+    }
+
+    /// One completion round: blocked pairs joining different components serve as baselines,
+    /// those promising the shortest start→goal detour first. Returns the waypoints added.
+    fn refine(&mut self) -> usize {
+        let (start, goal) = (self.query.start, self.query.goal);
+        let mut candidates: Vec<(f64, usize, usize)> = self
+            .blocked
+            .iter()
+            .filter(|&&(a, b)| !self.refined.contains(&(a, b)) && !self.components.same(a, b))
+            .map(|&(a, b)| {
+                let (p, q) = (self.roadmap.point(a), self.roadmap.point(b));
+                let around =
+                    (distance(start, p) + distance(q, goal)).min(distance(start, q) + distance(p, goal));
+                (around + distance(p, q), a, b)
+            })
+            .collect();
+        candidates.sort_by(|x, y| x.0.total_cmp(&y.0));
+        let mut added = 0;
+        let mut productive = 0;
+        for &(_, a, b) in candidates.iter().take(EXAMINED_PER_ROUND) {
+            if productive >= BASELINES_PER_ROUND || self.roadmap.vertex_count() >= MAX_VERTICES {
+                break;
+            }
+            self.refined.insert((a, b));
+            let (p, q) = (self.roadmap.point(a), self.roadmap.point(b));
+            let before = added;
+            for waypoint in self.step.detour_waypoints(p, q, self.query.clearance) {
+                if self.add_waypoint(waypoint) {
+                    added += 1;
+                }
+            }
+            if added > before {
+                productive += 1;
+            }
+        }
+        added
+    }
+}
+
+/// Connected components of the growing graph (union–find by size).
+#[derive(Debug, Clone)]
+struct Components {
+    parent: Vec<usize>,
+    size: Vec<usize>,
+}
+
+impl Components {
+    fn new(count: usize) -> Self {
+        Self {
+            parent: (0..count).collect(),
+            size: vec![1; count],
+        }
+    }
+
+    fn push(&mut self) {
+        self.parent.push(self.parent.len());
+        self.size.push(1);
+    }
+
+    /// Union by size keeps trees logarithmically shallow, so no path compression is needed.
+    fn root(&self, mut vertex: usize) -> usize {
+        while self.parent[vertex] != vertex {
+            vertex = self.parent[vertex];
+        }
+        vertex
+    }
+
+    fn same(&self, a: usize, b: usize) -> bool {
+        self.root(a) == self.root(b)
+    }
+
+    fn union(&mut self, a: usize, b: usize) {
+        let (mut a, mut b) = (self.root(a), self.root(b));
+        if a == b {
+            return;
+        }
+        if self.size[a] < self.size[b] {
+            std::mem::swap(&mut a, &mut b);
+        }
+        self.parent[b] = a;
+        self.size[a] += self.size[b];
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::Ring;
+    use crate::scenario::Bounds;
+
+    fn p(x: f64, y: f64) -> Point {
+        Point::new(x, y)
+    }
+
+    fn rectangle(x0: f64, y0: f64, x1: f64, y1: f64) -> Ring {
+        Ring::outer(vec![p(x0, y0), p(x1, y0), p(x1, y1), p(x0, y1)])
+    }
+
+    fn prepared(rings: Vec<Ring>) -> PreparedSpace {
+        let bounds = Bounds {
+            min: p(0.0, 0.0),
+            max: p(20.0, 20.0),
+        };
+        PreparedSpace::new(ConfigurationSpace::from_rings(bounds, 0.0, rings))
+    }
+
+    fn parameters(clearance: f64) -> Parameters {
+        Parameters {
+            clearance,
+            ..Parameters::default()
+        }
+    }
+
+    fn assert_free(space: &PreparedSpace, route: &Route) {
+        let waypoints = route.waypoints.as_ref().expect("a path");
+        assert!(path_is_free(space.cspace(), waypoints), "{waypoints:?}");
+    }
+
+    #[test]
+    fn a_single_square_gives_its_four_waypoints_and_a_detour_over_two_of_them() {
+        let space = prepared(vec![rectangle(4.0, 4.0, 6.0, 6.0)]);
+        let route = plan_ca(p(1.0, 5.0), p(9.0, 5.0), &space, &parameters(0.1));
+        let mut candidates = route.candidate_waypoints.clone();
+        candidates.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
+        let expected = [p(4.0, 3.9), p(4.0, 6.1), p(6.0, 3.9), p(6.0, 6.1)];
+        for (actual, expected) in candidates.iter().zip(expected) {
+            assert!((actual - expected).norm() < 1e-12, "{actual:?} vs {expected:?}");
+        }
+        assert_eq!(candidates.len(), 4);
+        // Start, goal, four waypoints; edges: start and goal to the two waypoints on their side,
+        // the two sides' waypoint pairs, and the vertical pairs sliding along the square's edges.
+        assert_eq!(
+            route.graph,
+            GraphSize {
+                vertices: 6,
+                edges: 8
+            }
+        );
+        let waypoints = route.waypoints.clone().unwrap();
+        assert_eq!(waypoints.len(), 4);
+        let length = super::super::report::path_length(&waypoints);
+        assert!((length - (2.0 * 3.0_f64.hypot(1.1) + 2.0)).abs() < 1e-12);
+        assert_eq!((route.refinement_rounds, route.fallback), (0, false));
+        assert_free(&space, &route);
+    }
+
+    #[test]
+    fn a_detour_blocked_by_an_obstacle_off_the_baseline_is_completed_by_refinement() {
+        // The baseline y = 10 crosses only the square; its lower waypoints lie in the wall below,
+        // and every edge from the start to the upper ones is blocked by the small box above the
+        // baseline, which the baseline itself does not cross.
+        let space = prepared(vec![
+            rectangle(8.0, 8.0, 12.0, 12.0),
+            rectangle(4.5, 10.75, 5.5, 11.75),
+            rectangle(6.0, 6.0, 14.0, 7.8),
+        ]);
+        let route = plan_ca(p(2.0, 10.0), p(18.0, 10.0), &space, &parameters(0.5));
+        assert_eq!((route.refinement_rounds, route.fallback), (1, false));
+        assert_free(&space, &route);
+        let without_refinement = Parameters {
+            max_refinement_rounds: 0,
+            ..parameters(0.5)
+        };
+        let route = plan_ca(p(2.0, 10.0), p(18.0, 10.0), &space, &without_refinement);
+        assert_eq!((route.refinement_rounds, route.fallback), (0, true));
+        assert_free(&space, &route);
+    }
+
+    #[test]
+    fn waypoints_buried_in_other_obstacles_make_ca_fall_back_to_the_visibility_graph() {
+        // Both detours' waypoints lie inside the walls above and below; only the 0.2 m corridors
+        // between the square and the walls lead through.
+        let space = prepared(vec![
+            rectangle(8.0, 8.0, 12.0, 12.0),
+            rectangle(6.0, 12.2, 14.0, 14.0),
+            rectangle(6.0, 6.0, 14.0, 7.8),
+        ]);
+        let route = plan_ca(p(2.0, 10.0), p(18.0, 10.0), &space, &parameters(0.5));
+        assert!(route.fallback);
+        assert_eq!(route.refinement_rounds, 0);
+        assert!(route.candidate_waypoints.is_empty());
+        assert_free(&space, &route);
+    }
+
+    #[test]
+    fn a_goal_in_an_enclosed_pocket_is_unreachable() {
+        let outer = rectangle(5.0, 5.0, 15.0, 15.0);
+        let hole = Ring::hole(vec![p(8.0, 8.0), p(12.0, 8.0), p(12.0, 12.0), p(8.0, 12.0)]);
+        let space = prepared(vec![outer, hole]);
+        let route = plan_ca(p(2.0, 2.0), p(10.0, 10.0), &space, &parameters(0.1));
+        assert!(route.waypoints.is_none());
+        assert!(route.fallback);
+    }
+
+    #[test]
+    fn completion_stays_bounded_on_a_maze_of_obstacles() {
+        // A dense grid of small boxes with a closed ring around the goal: every round adds
+        // waypoints until the caps stop it, then the fallback reports the goal unreachable.
+        let mut rings = Vec::new();
+        for i in 0..12 {
+            for j in 0..12 {
+                let (x, y) = (1.0 + 1.5 * i as f64, 1.0 + 1.5 * j as f64);
+                if (x - 10.0).abs() > 2.0 || (y - 10.0).abs() > 2.0 {
+                    rings.push(rectangle(x, y, x + 0.8, y + 0.8));
+                }
+            }
+        }
+        rings.push(Ring::outer(vec![
+            p(8.0, 8.0),
+            p(12.0, 8.0),
+            p(12.0, 12.0),
+            p(8.0, 12.0),
+        ]));
+        rings.push(Ring::hole(vec![
+            p(9.0, 9.0),
+            p(11.0, 9.0),
+            p(11.0, 11.0),
+            p(9.0, 11.0),
+        ]));
+        let space = prepared(rings);
+        let query = CentralQuery {
+            detour_space: space.cspace(),
+            endpoint_space: space.cspace(),
+            start: p(0.5, 0.5),
+            goal: p(10.0, 10.0),
+            clearance: 0.05,
+            max_refinement_rounds: 64,
+            search: Search::Dijkstra,
+        };
+        let reduced = reduced_graph_search(&query, &LengthCost);
+        assert!(reduced.path.is_none());
+        assert!(reduced.roadmap.vertex_count() <= MAX_VERTICES);
+        assert!(reduced.refinement_rounds >= 1);
+    }
+
+    #[test]
+    fn astar_and_dijkstra_agree_on_the_reduced_graph() {
+        let space = prepared(vec![
+            rectangle(8.0, 8.0, 12.0, 12.0),
+            rectangle(4.5, 10.75, 5.5, 11.75),
+            rectangle(13.0, 7.0, 14.0, 10.5),
+        ]);
+        let dijkstra = plan_ca(p(2.0, 10.0), p(18.0, 10.2), &space, &parameters(0.3));
+        let astar = Parameters {
+            search: Search::Astar,
+            ..parameters(0.3)
+        };
+        let astar = plan_ca(p(2.0, 10.0), p(18.0, 10.2), &space, &astar);
+        let length = |route: &Route| super::super::report::path_length(route.waypoints.as_ref().unwrap());
+        assert!((length(&dijkstra) - length(&astar)).abs() < 1e-9);
+    }
+
+    #[test]
+    fn components_join_by_union() {
+        let mut components = Components::new(3);
+        components.push();
+        assert!(!components.same(0, 3));
+        components.union(0, 1);
+        components.union(3, 2);
+        assert!(!components.same(1, 2));
+        components.union(1, 2);
+        assert!(components.same(0, 3));
+    }
+}

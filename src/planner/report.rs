@@ -1,0 +1,230 @@
+//! A robot's route as the planners produce it, and its conversion into the result document:
+//! length, clearance from the original obstacles, and the timed trajectory of a robot planned
+//! alone (time = distance / speed).
+
+use std::time::Duration;
+
+use crate::geometry::{distance, ConfigurationSpace, Point};
+use crate::result::{GraphSize, RobotPlan, RobotStatus, Summary, TrajectoryPoint};
+use crate::scenario::Robot;
+
+/// What a single-robot planner found.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Route {
+    /// Path corners from start to goal (metres); `None` when no path joins them.
+    pub waypoints: Option<Vec<Point>>,
+    /// Roadmap the final search ran on (the reduced graph, or the visibility graph on fallback).
+    pub graph: GraphSize,
+    /// CA/OCA: completion rounds that added waypoints.
+    pub refinement_rounds: u32,
+    /// CA/OCA: the reduced graph found no path and the visibility graph was searched instead.
+    pub fallback: bool,
+    /// CA/OCA: every detour waypoint that entered the reduced graph.
+    pub candidate_waypoints: Vec<Point>,
+    /// Time spent building a shared roadmap (a lazily built visibility graph) while planning this
+    /// robot; belongs to `graph_build`, not to `search`.
+    pub graph_build: Duration,
+}
+
+impl Route {
+    /// The trivial route of a robot whose start is its goal.
+    pub fn stationary(point: Point) -> Self {
+        Self {
+            waypoints: Some(vec![point]),
+            graph: GraphSize {
+                vertices: 1,
+                edges: 0,
+            },
+            ..Self::default()
+        }
+    }
+}
+
+/// Euclidean length of a polyline, metres.
+pub fn path_length(waypoints: &[Point]) -> f64 {
+    waypoints.windows(2).map(|pair| distance(pair[0], pair[1])).sum()
+}
+
+/// Smallest distance from the polyline to the obstacles of `original` (the uninflated
+/// workspace), metres; `None` without obstacles.
+pub fn min_clearance(waypoints: &[Point], original: &ConfigurationSpace) -> Option<f64> {
+    match waypoints {
+        [] => None,
+        [only] => original.clearance(*only, *only),
+        _ => waypoints
+            .windows(2)
+            .filter_map(|pair| original.clearance(pair[0], pair[1]))
+            .min_by(f64::total_cmp),
+    }
+}
+
+/// One (t, x, y) per waypoint, t in seconds at constant `speed` (m/s) from departure at t = 0.
+pub fn trajectory(waypoints: &[Point], speed: f64) -> Vec<TrajectoryPoint> {
+    let mut travelled = 0.0;
+    let mut previous = waypoints.first().copied();
+    waypoints
+        .iter()
+        .map(|&point| {
+            if let Some(before) = previous {
+                travelled += distance(before, point);
+            }
+            previous = Some(point);
+            TrajectoryPoint {
+                t: travelled / speed,
+                x: point.x,
+                y: point.y,
+            }
+        })
+        .collect()
+}
+
+/// The result entry of `robot` for `route`; clearance is measured in `original`.
+pub fn robot_plan(robot: &Robot, route: Route, original: &ConfigurationSpace) -> RobotPlan {
+    let Route {
+        waypoints,
+        graph,
+        refinement_rounds,
+        fallback,
+        candidate_waypoints,
+        graph_build: _,
+    } = route;
+    match waypoints {
+        Some(waypoints) => {
+            let length = path_length(&waypoints);
+            RobotPlan {
+                id: robot.id.clone(),
+                status: RobotStatus::Planned,
+                length,
+                min_clearance: min_clearance(&waypoints, original),
+                arrival_time: Some(length / robot.speed),
+                trajectory: trajectory(&waypoints, robot.speed),
+                waypoints,
+                graph,
+                refinement_rounds,
+                fallback,
+                candidate_waypoints,
+                reason: None,
+            }
+        }
+        None => RobotPlan {
+            id: robot.id.clone(),
+            status: RobotStatus::Unreachable,
+            waypoints: Vec::new(),
+            length: 0.0,
+            min_clearance: None,
+            arrival_time: None,
+            trajectory: Vec::new(),
+            graph,
+            refinement_rounds,
+            fallback,
+            candidate_waypoints,
+            reason: Some(format!(
+                "no collision-free path joins start and goal for a robot of radius {} m: they lie in \
+                 different free regions of the configuration space",
+                robot.radius
+            )),
+        },
+    }
+}
+
+/// Totals over the planned robots.
+pub fn summary(plans: &[RobotPlan]) -> Summary {
+    let planned: Vec<&RobotPlan> = plans
+        .iter()
+        .filter(|plan| plan.status == RobotStatus::Planned)
+        .collect();
+    let total_length: f64 = planned.iter().map(|plan| plan.length).sum();
+    Summary {
+        total_length,
+        average_length: if planned.is_empty() {
+            0.0
+        } else {
+            total_length / planned.len() as f64
+        },
+        planned: planned.len(),
+        unreachable: plans.len() - planned.len(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::Ring;
+    use crate::scenario::Bounds;
+
+    fn p(x: f64, y: f64) -> Point {
+        Point::new(x, y)
+    }
+
+    fn robot(speed: f64) -> Robot {
+        Robot {
+            id: "R1".to_owned(),
+            start: p(0.0, 0.0),
+            goal: p(3.0, 4.0),
+            radius: 0.2,
+            speed,
+        }
+    }
+
+    fn original() -> ConfigurationSpace {
+        let bounds = Bounds {
+            min: p(-10.0, -10.0),
+            max: p(10.0, 10.0),
+        };
+        let square = Ring::outer(vec![p(1.0, -3.0), p(2.0, -3.0), p(2.0, -2.0), p(1.0, -2.0)]);
+        ConfigurationSpace::from_rings(bounds, 0.0, vec![square])
+    }
+
+    #[test]
+    fn a_planned_route_is_timed_at_the_robot_speed() {
+        let route = Route {
+            waypoints: Some(vec![p(0.0, 0.0), p(3.0, 0.0), p(3.0, 4.0)]),
+            ..Route::default()
+        };
+        let plan = robot_plan(&robot(2.0), route, &original());
+        assert_eq!(plan.status, RobotStatus::Planned);
+        assert_eq!(plan.length, 7.0);
+        assert_eq!(plan.arrival_time, Some(3.5));
+        let times: Vec<f64> = plan.trajectory.iter().map(|point| point.t).collect();
+        assert_eq!(times, vec![0.0, 1.5, 3.5]);
+        assert_eq!((plan.trajectory[1].x, plan.trajectory[1].y), (3.0, 0.0));
+        assert!((plan.min_clearance.unwrap() - 2.0).abs() < 1e-12);
+        assert!(plan.reason.is_none());
+    }
+
+    #[test]
+    fn an_unreachable_route_has_a_reason_and_no_path() {
+        let plan = robot_plan(&robot(1.0), Route::default(), &original());
+        assert_eq!(plan.status, RobotStatus::Unreachable);
+        assert!(plan.waypoints.is_empty() && plan.trajectory.is_empty());
+        assert_eq!((plan.arrival_time, plan.min_clearance), (None, None));
+        assert!(plan.reason.unwrap().contains("radius 0.2 m"));
+    }
+
+    #[test]
+    fn a_stationary_robot_arrives_at_once() {
+        let plan = robot_plan(&robot(1.0), Route::stationary(p(0.0, 0.0)), &original());
+        assert_eq!(plan.length, 0.0);
+        assert_eq!(plan.arrival_time, Some(0.0));
+        assert_eq!(plan.trajectory.len(), 1);
+        assert!((plan.min_clearance.unwrap() - 5.0_f64.sqrt()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_summary_counts_only_planned_robots() {
+        let planned = Route {
+            waypoints: Some(vec![p(0.0, 0.0), p(3.0, 4.0)]),
+            ..Route::default()
+        };
+        let plans = vec![
+            robot_plan(&robot(1.0), planned.clone(), &original()),
+            robot_plan(&robot(1.0), Route::default(), &original()),
+            robot_plan(&robot(1.0), planned, &original()),
+        ];
+        let summary = summary(&plans);
+        assert_eq!((summary.planned, summary.unreachable), (2, 1));
+        assert_eq!(summary.total_length, 10.0);
+        assert_eq!(summary.average_length, 5.0);
+        assert_eq!(self::summary(&[]).average_length, 0.0);
+    }
+}
