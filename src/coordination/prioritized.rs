@@ -119,7 +119,7 @@ pub fn plan_fleet(members: &[FleetMember<'_>], settings: &FleetSettings) -> Flee
         let first_failure = attempt.failures.first().map(|&(member, _)| member);
         match first_failure {
             Some(member)
-                if restarts < settings.max_restarts && !front.first().is_some_and(|&m| m == member) =>
+                if restarts < settings.max_restarts && front.first().is_none_or(|&m| m != member) =>
             {
                 front.retain(|&m| m != member);
                 front.insert(0, member);
