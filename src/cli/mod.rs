@@ -20,8 +20,8 @@ use clap::ValueEnum;
 pub use args::{Cli, Command, ExampleArgs, ExampleName, OutputFormat, PlanArgs, WarehouseSize};
 
 use crate::error::{InvalidInput, PlanError};
+use crate::planner::plan;
 use crate::render;
-use crate::result::PlanResult;
 use crate::sample_maps::{paper_scenario, warehouse_scenario};
 use crate::scenario::Scenario;
 
@@ -121,14 +121,6 @@ pub fn read_scenario(path: &Path) -> anyhow::Result<Scenario> {
 
 fn write_file(path: &Path, contents: &str) -> anyhow::Result<()> {
     std::fs::write(path, contents).with_context(|| format!("writing {}", path.display()))
-}
-
-/// Temporary stand-in for `planner::plan`, which the planner work has not landed yet.
-fn plan(scenario: &Scenario) -> Result<PlanResult, PlanError> {
-    let _ = scenario;
-    Err(PlanError::Geometry(
-        "planner::plan is not implemented yet".to_owned(),
-    ))
 }
 
 #[cfg(test)]
