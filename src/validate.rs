@@ -1,11 +1,468 @@
 //! Validation of scenario documents: every rejection names the offending field.
+//!
+//! Supported range: coordinates within ±[`MAX_COORDINATE`] m (10⁶ m); radii, safety distances
+//! and clearances at most [`MAX_LENGTH`] m. Checks run in document order (bounds, obstacles,
+//! robots, parameters) and the first failure is reported.
 
-use crate::error::InvalidInput;
-use crate::scenario::Scenario;
+use std::collections::HashMap;
+
+use crate::error::{FieldPath, InvalidInput};
+use crate::geometry::cspace::ARC_SEGMENTS;
+use crate::geometry::polygon::{all_collinear, without_consecutive_duplicates};
+use crate::geometry::simplicity::{find_simplicity_defect, SimplicityDefect};
+use crate::geometry::Point;
+use crate::scenario::{Bounds, Obstacle, Parameters, Robot, Scenario};
+
+/// Largest accepted coordinate magnitude, metres.
+pub const MAX_COORDINATE: f64 = 1e6;
+/// Largest accepted radius, safety distance or clearance, metres.
+pub const MAX_LENGTH: f64 = 1e6;
+/// Largest accepted `max_refinement_rounds`.
+pub const MAX_REFINEMENT_ROUNDS: u32 = 64;
 
 /// Checks everything about a scenario that does not need the configuration space: finite
 /// numbers, polygon simplicity and area, bounds, unique ids, radii, speeds and parameter ranges.
 pub fn validate_scenario(scenario: &Scenario) -> Result<(), InvalidInput> {
-    let _ = scenario;
-    unimplemented!("validate_scenario")
+    let workspace = FieldPath::root().key("workspace");
+    let bounds = &scenario.workspace.bounds;
+    validate_bounds(bounds, &workspace.key("bounds"))?;
+    let obstacles = workspace.key("obstacles");
+    let mut obstacle_ids: HashMap<&str, usize> = HashMap::new();
+    for (index, obstacle) in scenario.workspace.obstacles.iter().enumerate() {
+        let field = obstacles.index(index);
+        validate_id(
+            &obstacle.id,
+            index,
+            &mut obstacle_ids,
+            &field.key("id"),
+            &obstacles,
+        )?;
+        validate_obstacle(obstacle, &field.key("vertices"))?;
+    }
+    let robots = FieldPath::root().key("robots");
+    if scenario.robots.is_empty() {
+        return Err(InvalidInput::new(robots, "at least one robot is required"));
+    }
+    let mut robot_ids: HashMap<&str, usize> = HashMap::new();
+    for (index, robot) in scenario.robots.iter().enumerate() {
+        let field = robots.index(index);
+        validate_id(&robot.id, index, &mut robot_ids, &field.key("id"), &robots)?;
+        validate_robot(robot, bounds, &field)?;
+    }
+    validate_parameters(&scenario.parameters, &FieldPath::root().key("parameters"))
+}
+
+fn format_point(point: Point) -> String {
+    format!("[{}, {}]", point.x, point.y)
+}
+
+/// A finite point within the supported coordinate range.
+fn validate_point(point: Point, field: &FieldPath) -> Result<(), InvalidInput> {
+    if !(point.x.is_finite() && point.y.is_finite()) {
+        return Err(InvalidInput::new(
+            field.clone(),
+            format!("coordinates must be finite numbers, got {}", format_point(point)),
+        ));
+    }
+    if point.x.abs() > MAX_COORDINATE || point.y.abs() > MAX_COORDINATE {
+        return Err(InvalidInput::new(
+            field.clone(),
+            format!(
+                "coordinates must be within ±{MAX_COORDINATE} m, got {}",
+                format_point(point)
+            ),
+        ));
+    }
+    Ok(())
+}
+
+fn validate_bounds(bounds: &Bounds, field: &FieldPath) -> Result<(), InvalidInput> {
+    validate_point(bounds.min, &field.key("min"))?;
+    validate_point(bounds.max, &field.key("max"))?;
+    if !(bounds.min.x < bounds.max.x && bounds.min.y < bounds.max.y) {
+        return Err(InvalidInput::new(
+            field.clone(),
+            format!(
+                "min must be less than max on both axes, got min {} and max {}",
+                format_point(bounds.min),
+                format_point(bounds.max)
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// A non-empty id not used by an earlier element of the same list (`list`).
+fn validate_id<'a>(
+    id: &'a str,
+    index: usize,
+    seen: &mut HashMap<&'a str, usize>,
+    field: &FieldPath,
+    list: &FieldPath,
+) -> Result<(), InvalidInput> {
+    if id.trim().is_empty() {
+        return Err(InvalidInput::new(field.clone(), "id must not be empty"));
+    }
+    if let Some(&earlier) = seen.get(id) {
+        return Err(InvalidInput::new(
+            field.clone(),
+            format!("duplicate id {id:?}, already used by {}", list.index(earlier)),
+        ));
+    }
+    seen.insert(id, index);
+    Ok(())
+}
+
+/// A simple polygon with at least three distinct vertices and non-zero area; consecutive
+/// duplicate vertices are tolerated. Vertex numbers in messages are indices into `vertices`.
+fn validate_obstacle(obstacle: &Obstacle, field: &FieldPath) -> Result<(), InvalidInput> {
+    for (index, &vertex) in obstacle.vertices.iter().enumerate() {
+        validate_point(vertex, &field.index(index))?;
+    }
+    let (points, original_index) = without_consecutive_duplicates(&obstacle.vertices);
+    if points.len() < 3 {
+        return Err(InvalidInput::new(
+            field.clone(),
+            format!("polygon needs at least 3 distinct vertices, got {}", points.len()),
+        ));
+    }
+    if all_collinear(&points) {
+        return Err(InvalidInput::new(
+            field.clone(),
+            "polygon has zero area: all vertices are collinear",
+        ));
+    }
+    let vertex = |index: usize| original_index[index];
+    let next = |index: usize| original_index[(index + 1) % points.len()];
+    let message = match find_simplicity_defect(&points) {
+        None => return Ok(()),
+        Some(SimplicityDefect::RepeatedVertex {
+            earlier,
+            vertex: later,
+        }) => format!(
+            "polygon touches itself at vertex {}: it repeats vertex {}",
+            vertex(later),
+            vertex(earlier)
+        ),
+        Some(SimplicityDefect::Spike { vertex: at }) => format!(
+            "polygon self-intersects at vertex {}: its two edges there fold back onto each other",
+            vertex(at)
+        ),
+        Some(SimplicityDefect::EdgesMeet { first, second }) => format!(
+            "polygon self-intersects at vertex {}: edge {}→{} meets edge {}→{}",
+            vertex(second),
+            vertex(second),
+            next(second),
+            vertex(first),
+            next(first)
+        ),
+    };
+    Err(InvalidInput::new(field.clone(), message))
+}
+
+fn validate_robot(robot: &Robot, bounds: &Bounds, field: &FieldPath) -> Result<(), InvalidInput> {
+    for (key, point) in [("start", robot.start), ("goal", robot.goal)] {
+        validate_point(point, &field.key(key))?;
+        let inside = point.x >= bounds.min.x
+            && point.x <= bounds.max.x
+            && point.y >= bounds.min.y
+            && point.y <= bounds.max.y;
+        if !inside {
+            return Err(InvalidInput::new(
+                field.key(key),
+                format!(
+                    "{} is outside the workspace bounds [{}, {}] × [{}, {}]",
+                    format_point(point),
+                    bounds.min.x,
+                    bounds.max.x,
+                    bounds.min.y,
+                    bounds.max.y
+                ),
+            ));
+        }
+    }
+    if !(robot.radius.is_finite() && (0.0..=MAX_LENGTH).contains(&robot.radius)) {
+        return Err(InvalidInput::new(
+            field.key("radius"),
+            format!(
+                "must be a finite distance between 0 and {MAX_LENGTH} m, got {}",
+                robot.radius
+            ),
+        ));
+    }
+    if !(robot.speed.is_finite() && robot.speed > 0.0) {
+        return Err(InvalidInput::new(
+            field.key("speed"),
+            format!("must be a finite speed greater than 0 m/s, got {}", robot.speed),
+        ));
+    }
+    Ok(())
+}
+
+fn validate_parameters(parameters: &Parameters, field: &FieldPath) -> Result<(), InvalidInput> {
+    let safety = parameters.safety_distance;
+    if !(safety.is_finite() && (0.0..=MAX_LENGTH).contains(&safety)) {
+        return Err(InvalidInput::new(
+            field.key("safety_distance"),
+            format!("must be a finite distance between 0 and {MAX_LENGTH} m, got {safety}"),
+        ));
+    }
+    let clearance = parameters.clearance;
+    if !(clearance.is_finite() && clearance > 0.0 && clearance <= MAX_LENGTH) {
+        return Err(InvalidInput::new(
+            field.key("clearance"),
+            format!("must be a finite distance greater than 0 and at most {MAX_LENGTH} m, got {clearance}"),
+        ));
+    }
+    for (key, weight) in [("alpha", parameters.alpha), ("beta", parameters.beta)] {
+        if !(weight.is_finite() && weight >= 0.0) {
+            return Err(InvalidInput::new(
+                field.key(key),
+                format!("must be a finite number of at least 0, got {weight}"),
+            ));
+        }
+    }
+    if !(parameters.alpha + parameters.beta > 0.0) {
+        return Err(InvalidInput::new(
+            field.key("alpha"),
+            "alpha and beta must not both be 0: the edge cost would vanish",
+        ));
+    }
+    if !ARC_SEGMENTS.contains(&parameters.arc_segments) {
+        return Err(InvalidInput::new(
+            field.key("arc_segments"),
+            format!(
+                "must be between {} and {}, got {}",
+                ARC_SEGMENTS.start(),
+                ARC_SEGMENTS.end(),
+                parameters.arc_segments
+            ),
+        ));
+    }
+    if parameters.max_refinement_rounds > MAX_REFINEMENT_ROUNDS {
+        return Err(InvalidInput::new(
+            field.key("max_refinement_rounds"),
+            format!(
+                "must be at most {MAX_REFINEMENT_ROUNDS}, got {}",
+                parameters.max_refinement_rounds
+            ),
+        ));
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sample_maps::paper_scenario;
+
+    fn p(x: f64, y: f64) -> Point {
+        Point::new(x, y)
+    }
+
+    /// The error of validating the paper scenario after `change`, as "field: message".
+    fn error_after(change: impl FnOnce(&mut Scenario)) -> String {
+        let mut scenario = paper_scenario();
+        change(&mut scenario);
+        match validate_scenario(&scenario) {
+            Ok(()) => "ok".to_owned(),
+            Err(error) => error.to_string(),
+        }
+    }
+
+    #[test]
+    fn the_sample_scenarios_are_valid() {
+        assert_eq!(validate_scenario(&paper_scenario()), Ok(()));
+        assert_eq!(
+            validate_scenario(&crate::sample_maps::warehouse_scenario(25, 20, 10)),
+            Ok(())
+        );
+    }
+
+    #[test]
+    fn non_finite_and_out_of_range_numbers_name_their_field() {
+        let error = error_after(|s| s.workspace.obstacles[3].vertices[2].x = f64::NAN);
+        assert!(error.starts_with("workspace.obstacles[3].vertices[2]: coordinates must be finite"));
+        let error = error_after(|s| s.workspace.bounds.max.y = f64::INFINITY);
+        assert!(error.starts_with("workspace.bounds.max: "), "{error}");
+        let error = error_after(|s| s.workspace.obstacles[0].vertices[0].y = -2e6);
+        assert!(error.contains("within ±1000000 m"), "{error}");
+        let error = error_after(|s| s.robots[1].goal = p(f64::NAN, 1.0));
+        assert!(
+            error.starts_with("robots[1].goal: coordinates must be finite"),
+            "{error}"
+        );
+    }
+
+    #[test]
+    fn bounds_must_not_be_empty_or_inverted() {
+        let error = error_after(|s| s.workspace.bounds.max.x = 0.0);
+        assert!(
+            error.starts_with("workspace.bounds: min must be less than max"),
+            "{error}"
+        );
+        let error = error_after(|s| s.workspace.bounds.min.y = 20.0);
+        assert!(error.starts_with("workspace.bounds: "), "{error}");
+    }
+
+    #[test]
+    fn degenerate_and_self_intersecting_polygons_are_rejected() {
+        let error = error_after(|s| s.workspace.obstacles[3].vertices = vec![p(1.0, 1.0), p(2.0, 2.0)]);
+        assert_eq!(
+            error,
+            "workspace.obstacles[3].vertices: polygon needs at least 3 distinct vertices, got 2"
+        );
+        let error = error_after(|s| {
+            s.workspace.obstacles[3].vertices = vec![p(1.0, 1.0), p(1.0, 1.0), p(2.0, 2.0), p(1.0, 1.0)]
+        });
+        assert!(error.contains("at least 3 distinct vertices, got 2"), "{error}");
+        let error =
+            error_after(|s| s.workspace.obstacles[0].vertices = vec![p(1.0, 1.0), p(2.0, 2.0), p(3.0, 3.0)]);
+        assert!(error.contains("zero area"), "{error}");
+        let error = error_after(|s| {
+            s.workspace.obstacles[3].vertices = vec![p(1.0, 1.0), p(3.0, 1.0), p(1.0, 3.0), p(3.0, 3.0)]
+        });
+        assert_eq!(
+            error,
+            "workspace.obstacles[3].vertices: polygon self-intersects at vertex 3: edge 3→0 meets edge 1→2"
+        );
+        let error = error_after(|s| {
+            s.workspace.obstacles[5].vertices = vec![
+                p(1.0, 1.0),
+                p(2.0, 1.0),
+                p(2.0, 2.0),
+                p(3.0, 2.0),
+                p(3.0, 3.0),
+                p(2.0, 3.0),
+                p(2.0, 2.0),
+                p(1.0, 2.0),
+            ]
+        });
+        assert_eq!(
+            error,
+            "workspace.obstacles[5].vertices: polygon touches itself at vertex 6: it repeats vertex 2"
+        );
+    }
+
+    #[test]
+    fn consecutive_duplicates_are_tolerated_and_reported_with_original_indices() {
+        let error = error_after(|s| {
+            s.workspace.obstacles[0].vertices = vec![
+                p(1.0, 1.0),
+                p(1.0, 1.0),
+                p(3.0, 3.0),
+                p(3.0, 1.0),
+                p(3.0, 1.0),
+                p(1.0, 3.0),
+                p(1.0, 1.0),
+            ]
+        });
+        assert_eq!(
+            error,
+            "workspace.obstacles[0].vertices: polygon self-intersects at vertex 3: edge 3→5 meets edge 0→2"
+        );
+        assert_eq!(
+            error_after(|s| s.workspace.obstacles[0].vertices.push(p(1.0, 1.0))),
+            "ok",
+            "closing vertex repeated"
+        );
+    }
+
+    #[test]
+    fn ids_must_be_unique_and_present() {
+        let error = error_after(|s| s.workspace.obstacles[4].id = "O1".to_owned());
+        assert_eq!(
+            error,
+            "workspace.obstacles[4].id: duplicate id \"O1\", already used by workspace.obstacles[0]"
+        );
+        let error = error_after(|s| s.robots[2].id = String::new());
+        assert_eq!(error, "robots[2].id: id must not be empty");
+        let error = error_after(|s| s.robots[3].id = "R1".to_owned());
+        assert!(error.starts_with("robots[3].id: duplicate id"), "{error}");
+        assert_eq!(
+            error_after(|s| s.robots.clear()),
+            "robots: at least one robot is required"
+        );
+    }
+
+    #[test]
+    fn robots_need_a_sane_radius_speed_and_endpoints_inside_the_bounds() {
+        let error = error_after(|s| s.robots[0].radius = -0.1);
+        assert_eq!(
+            error,
+            "robots[0].radius: must be a finite distance between 0 and 1000000 m, got -0.1"
+        );
+        let error = error_after(|s| s.robots[0].radius = f64::NAN);
+        assert!(error.starts_with("robots[0].radius: "), "{error}");
+        let error = error_after(|s| s.robots[4].speed = 0.0);
+        assert_eq!(
+            error,
+            "robots[4].speed: must be a finite speed greater than 0 m/s, got 0"
+        );
+        let error = error_after(|s| s.robots[1].start = p(11.0, 3.0));
+        assert_eq!(
+            error,
+            "robots[1].start: [11, 3] is outside the workspace bounds [0, 10] × [0, 9]"
+        );
+        assert_eq!(
+            error_after(|s| s.robots[1].start = p(10.0, 9.0)),
+            "ok",
+            "bounds are closed"
+        );
+    }
+
+    #[test]
+    fn parameters_out_of_range_are_rejected() {
+        let cases: [(fn(&mut Parameters), &str); 8] = [
+            (|p| p.safety_distance = -1.0, "parameters.safety_distance: "),
+            (|p| p.clearance = 0.0, "parameters.clearance: "),
+            (|p| p.alpha = -1.0, "parameters.alpha: "),
+            (|p| p.beta = f64::NAN, "parameters.beta: "),
+            (
+                |p| {
+                    p.alpha = 0.0;
+                    p.beta = 0.0
+                },
+                "parameters.alpha: alpha and beta must not both be 0",
+            ),
+            (
+                |p| p.arc_segments = 3,
+                "parameters.arc_segments: must be between 4 and 1024, got 3",
+            ),
+            (|p| p.arc_segments = 1025, "parameters.arc_segments: "),
+            (
+                |p| p.max_refinement_rounds = 65,
+                "parameters.max_refinement_rounds: must be at most 64, got 65",
+            ),
+        ];
+        for (change, expected) in cases {
+            let error = error_after(|s| change(&mut s.parameters));
+            assert!(
+                error.starts_with(expected),
+                "{error} should start with {expected}"
+            );
+        }
+        assert_eq!(error_after(|s| s.parameters.alpha = 0.0), "ok");
+        assert_eq!(error_after(|s| s.parameters.arc_segments = 4), "ok");
+        assert_eq!(error_after(|s| s.parameters.max_refinement_rounds = 64), "ok");
+    }
+
+    #[test]
+    fn a_large_valid_polygon_validates_quickly() {
+        let circle: Vec<Point> = (0..20_000)
+            .map(|i| {
+                let angle = i as f64 * std::f64::consts::TAU / 20_000.0;
+                p(5.0 + angle.cos() * 2.0, 4.5 + angle.sin() * 2.0)
+            })
+            .collect();
+        let start = std::time::Instant::now();
+        assert_eq!(
+            error_after(|s| s.workspace.obstacles = vec![Obstacle {
+                id: "C".into(),
+                vertices: circle
+            }]),
+            "ok"
+        );
+        assert!(start.elapsed().as_secs_f64() < 2.0);
+    }
 }

@@ -5,11 +5,15 @@
 //! of every ring. Boundaries count as free: shortest paths touch obstacle corners, and the
 //! inflation is conservative, so touching the inflated boundary keeps the true clearance.
 
+use std::ops::ControlFlow;
+
 use super::predicates::{on_open_segment, orient, segments_cross_properly, segments_intersect, Orientation};
 use super::ring::Ring;
+use super::spatial::EdgeGrid;
 use super::{distance, Point};
-use crate::error::PlanError;
-use crate::scenario::{Bounds, Workspace};
+use crate::scenario::Bounds;
+
+pub use super::build::{ARC_SEGMENTS, MAX_BUILD_COORDINATE};
 
 /// A convex corner of a configuration-space obstacle: a candidate vertex of shortest paths.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -22,11 +26,16 @@ pub struct Corner {
 }
 
 /// Obstacles of the configuration space and the region robots' centres may occupy.
+///
+/// Queries go through a uniform grid over the ring edges ([`EdgeGrid`]) that only preselects
+/// candidate edges; every decision is made by the exact predicates, with the same result as the
+/// `*_by_scan` reference methods that test every edge.
 #[derive(Debug, Clone)]
 pub struct ConfigurationSpace {
     inflation: f64,
     bounds: Bounds,
     rings: Vec<Ring>,
+    index: Option<EdgeGrid>,
 }
 
 impl ConfigurationSpace {
@@ -34,19 +43,13 @@ impl ConfigurationSpace {
     /// the interior-on-the-left convention of [`Ring`]. `bounds` is the region allowed to the
     /// robot's centre (already shrunk by the inflation).
     pub fn from_rings(bounds: Bounds, inflation: f64, rings: Vec<Ring>) -> Self {
+        let index = EdgeGrid::new(&rings);
         Self {
             inflation,
             bounds,
             rings,
+            index,
         }
-    }
-
-    /// The configuration space of a disc of radius `inflation` (metres) in `workspace`: every
-    /// obstacle grown conservatively by `inflation` (round joins as `arc_segments` circumscribed
-    /// segments per full circle), the grown obstacles merged, the bounds shrunk by `inflation`.
-    pub fn build(workspace: &Workspace, inflation: f64, arc_segments: u32) -> Result<Self, PlanError> {
-        let _ = (workspace, inflation, arc_segments);
-        unimplemented!("ConfigurationSpace::build")
     }
 
     /// Distance by which the obstacles were grown, metres.
@@ -71,8 +74,31 @@ impl ConfigurationSpace {
             && point.y <= self.bounds.max.y
     }
 
+    /// The spatial index, when one could be built, and only if it can answer about [p, q].
+    fn index_for(&self, p: Point, q: Point) -> Option<&EdgeGrid> {
+        self.index.as_ref().filter(|index| index.serves(p, q))
+    }
+
     /// Is `point` in the closed free space: inside the bounds and not in any obstacle's interior?
     pub fn point_is_free(&self, point: Point) -> bool {
+        if !self.in_bounds(point) {
+            return false;
+        }
+        let Some(index) = self.index_for(point, point) else {
+            return self.point_is_free_by_scan(point);
+        };
+        let mut winding = 0;
+        for edge in index.edges_on_ray(point) {
+            match self.rings[edge.ring as usize].edge_winding(edge.edge as usize, point) {
+                None => return true,
+                Some(w) => winding += w,
+            }
+        }
+        winding == 0
+    }
+
+    /// [`Self::point_is_free`] by testing every ring: the reference for tests and benchmarks.
+    pub fn point_is_free_by_scan(&self, point: Point) -> bool {
         if !self.in_bounds(point) {
             return false;
         }
@@ -94,6 +120,25 @@ impl ConfigurationSpace {
         if p == q {
             return true;
         }
+        let Some(index) = self.index_for(p, q) else {
+            return self.segment_is_free_by_scan(p, q);
+        };
+        index
+            .visit_edges_near_segment(p, q, 0.0, |edge| {
+                if edge_blocks_segment(&self.rings[edge.ring as usize], edge.edge as usize, p, q) {
+                    ControlFlow::Break(())
+                } else {
+                    ControlFlow::Continue(())
+                }
+            })
+            .is_continue()
+    }
+
+    /// [`Self::segment_is_free`] by testing every edge: the reference for tests and benchmarks.
+    pub fn segment_is_free_by_scan(&self, p: Point, q: Point) -> bool {
+        if p == q {
+            return true;
+        }
         self.rings
             .iter()
             .all(|ring| segment_avoids_ring_interior(ring, p, q))
@@ -102,6 +147,36 @@ impl ConfigurationSpace {
     /// Smallest distance from the segment [p, q] to any obstacle boundary, metres (0 when it
     /// touches one); `None` when there are no obstacles.
     pub fn clearance(&self, p: Point, q: Point) -> Option<f64> {
+        let Some(index) = self.index_for(p, q) else {
+            return self.clearance_by_scan(p, q);
+        };
+        let mut reach = index.cell_size();
+        loop {
+            if index.reach_covers_everything(p, q, reach) {
+                return self.clearance_by_scan(p, q);
+            }
+            let mut best = f64::INFINITY;
+            let _ = index.visit_edges_near_segment(p, q, reach, |edge| {
+                let ring = &self.rings[edge.ring as usize];
+                let a = ring.point(edge.edge as usize);
+                let b = ring.next(edge.edge as usize);
+                best = best.min(segment_distance(p, q, a, b));
+                ControlFlow::Continue(())
+            });
+            if best <= reach {
+                return Some(best);
+            }
+            reach = if best.is_finite() { best } else { reach * 4.0 };
+        }
+    }
+
+    /// Smallest distance from `point` to any obstacle boundary, metres; `None` without obstacles.
+    pub fn clearance_from_point(&self, point: Point) -> Option<f64> {
+        self.clearance(point, point)
+    }
+
+    /// [`Self::clearance`] by measuring every edge: the reference for tests and benchmarks.
+    pub fn clearance_by_scan(&self, p: Point, q: Point) -> Option<f64> {
         self.rings
             .iter()
             .flat_map(|ring| ring.edges())
@@ -128,39 +203,37 @@ impl ConfigurationSpace {
     }
 }
 
+/// Does the ring make [p, q] (p ≠ q) enter its open interior at the edge from corner `index` to
+/// the next corner, or at corner `index` itself? Every way of entering is caught at some edge or
+/// corner, so the segment avoids the interior exactly when no index blocks it. Exact.
+pub fn edge_blocks_segment(ring: &Ring, index: usize, p: Point, q: Point) -> bool {
+    let a = ring.point(index);
+    let b = ring.next(index);
+    if segments_cross_properly(p, q, a, b) {
+        return true;
+    }
+    // An endpoint of the segment on the open edge: the segment must not leave into the
+    // interior, which is left of a→b.
+    if on_open_segment(a, b, p) && orient(a, b, q) == Orientation::CounterClockwise {
+        return true;
+    }
+    if on_open_segment(a, b, q) && orient(a, b, p) == Orientation::CounterClockwise {
+        return true;
+    }
+    // A ring corner on the segment: neither direction along the segment may enter there.
+    if a == p {
+        ring.direction_enters_interior(index, q)
+    } else if a == q {
+        ring.direction_enters_interior(index, p)
+    } else {
+        on_open_segment(p, q, a)
+            && (ring.direction_enters_interior(index, q) || ring.direction_enters_interior(index, p))
+    }
+}
+
 /// Does [p, q] (p ≠ q) avoid the open interior of `ring`? Exact.
 pub fn segment_avoids_ring_interior(ring: &Ring, p: Point, q: Point) -> bool {
-    let n = ring.len();
-    for i in 0..n {
-        let a = ring.point(i);
-        let b = ring.next(i);
-        if segments_cross_properly(p, q, a, b) {
-            return false;
-        }
-        // An endpoint of the segment on the open edge: the segment must not leave into the
-        // interior, which is left of a→b.
-        if on_open_segment(a, b, p) && orient(a, b, q) == Orientation::CounterClockwise {
-            return false;
-        }
-        if on_open_segment(a, b, q) && orient(a, b, p) == Orientation::CounterClockwise {
-            return false;
-        }
-        // A ring corner on the segment: neither direction along the segment may enter there.
-        if a == p {
-            if ring.direction_enters_interior(i, q) {
-                return false;
-            }
-        } else if a == q {
-            if ring.direction_enters_interior(i, p) {
-                return false;
-            }
-        } else if on_open_segment(p, q, a)
-            && (ring.direction_enters_interior(i, q) || ring.direction_enters_interior(i, p))
-        {
-            return false;
-        }
-    }
-    true
+    (0..ring.len()).all(|index| !edge_blocks_segment(ring, index, p, q))
 }
 
 /// Distance from point `v` to the segment [a, b], metres.

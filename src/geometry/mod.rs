@@ -4,9 +4,15 @@
 //! Shewchuk's adaptive exact orientation test (the `robust` crate). Distances and lengths are plain
 //! floating point: they are measurements, not decisions.
 
+pub mod build;
 pub mod cspace;
+pub mod inflate;
+pub mod polygon;
 pub mod predicates;
 pub mod ring;
+pub mod simplicity;
+pub mod spatial;
+pub mod union;
 
 pub use cspace::ConfigurationSpace;
 pub use ring::Ring;

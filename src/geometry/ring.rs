@@ -44,6 +44,12 @@ impl Ring {
         Self { points }
     }
 
+    /// Ring of points that already follow the convention (interior on the left of every edge),
+    /// taken as given. For callers that know the orientation exactly, e.g. from a polygon engine.
+    pub fn with_interior_on_left(points: Vec<Point>) -> Self {
+        Self { points }
+    }
+
     pub fn points(&self) -> &[Point] {
         &self.points
     }
@@ -105,20 +111,30 @@ impl Ring {
     /// on the ring. Exact (orientation tests only).
     pub fn winding_number(&self, point: Point) -> Option<i32> {
         let mut winding = 0;
-        for (a, b) in self.edges() {
-            let side = orient(a, b, point);
-            if side == Orientation::Collinear && super::predicates::on_closed_segment(a, b, point) {
-                return None;
-            }
-            if a.y <= point.y {
-                if b.y > point.y && side == Orientation::CounterClockwise {
-                    winding += 1;
-                }
-            } else if b.y <= point.y && side == Orientation::Clockwise {
-                winding -= 1;
-            }
+        for index in 0..self.points.len() {
+            winding += self.edge_winding(index, point)?;
         }
         Some(winding)
+    }
+
+    /// Contribution of the edge from corner `index` to the next corner to the winding number of
+    /// `point` (counting crossings of the ray from `point` towards +x), or `None` when the point
+    /// lies on that edge. Non-zero only for edges that cross that ray. Exact.
+    pub fn edge_winding(&self, index: usize, point: Point) -> Option<i32> {
+        let a = self.point(index);
+        let b = self.next(index);
+        let side = orient(a, b, point);
+        if side == Orientation::Collinear && super::predicates::on_closed_segment(a, b, point) {
+            return None;
+        }
+        if a.y <= point.y {
+            if b.y > point.y && side == Orientation::CounterClockwise {
+                return Some(1);
+            }
+        } else if b.y <= point.y && side == Orientation::Clockwise {
+            return Some(-1);
+        }
+        Some(0)
     }
 }
 

@@ -1,0 +1,385 @@
+//! A uniform grid over the edges of the configuration-space rings, so that segment, point and
+//! clearance queries look only at edges near the query instead of every edge.
+//!
+//! The grid is only a conservative filter: every edge is registered in every cell that contains a
+//! point within a small tolerance of it, and a query visits every cell that contains a point within
+//! the tolerance (plus any requested reach) of the query. Two segments that share a point therefore
+//! always meet in a visited cell; the decision about a candidate edge is then made by the caller
+//! with the exact predicates. Cell lookups are floating point; the tolerance (10⁻¹² of the largest
+//! coordinate served) is far above their rounding error and far below a cell.
+
+use std::ops::ControlFlow;
+
+use super::polygon::Aabb;
+use super::ring::Ring;
+use super::Point;
+
+/// Edge `edge` (from corner `edge` to the next corner) of ring `ring`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct EdgeRef {
+    pub ring: u32,
+    pub edge: u32,
+}
+
+/// Largest number of cells along one axis.
+const MAX_CELLS_PER_AXIS: usize = 2048;
+/// Cells per edge aimed for (a cell then holds about one or two edges).
+const CELLS_PER_EDGE: f64 = 1.0;
+/// Registrations allowed per edge on average before the grid is judged useless (very long edges
+/// crossing the whole map); the queries then scan all edges instead.
+const MAX_ENTRIES_PER_EDGE: usize = 64;
+
+/// Uniform grid of edge registrations in compressed rows: the edges of cell `c` are
+/// `entries[cell_start[c]..cell_start[c + 1]]`.
+#[derive(Debug, Clone)]
+pub struct EdgeGrid {
+    origin: Point,
+    cell_size: f64,
+    columns: usize,
+    rows: usize,
+    cell_start: Vec<u32>,
+    entries: Vec<EdgeRef>,
+    /// Widening of every registration and query, metres.
+    tolerance: f64,
+    /// Box of all ring points.
+    extent: Aabb,
+    /// Queries are answered by the grid only inside this box (the extent grown by its size), where
+    /// coordinates are small enough for the tolerance to dominate rounding.
+    served: Aabb,
+}
+
+impl EdgeGrid {
+    /// The grid over all edges of `rings`, or `None` when there are no edges, a coordinate is not
+    /// finite, or the edges are too long for a grid to help.
+    pub fn new(rings: &[Ring]) -> Option<Self> {
+        let edge_count: usize = rings.iter().map(Ring::len).sum();
+        if edge_count == 0 || rings.len() > u32::MAX as usize {
+            return None;
+        }
+        let all_finite = rings
+            .iter()
+            .flat_map(|ring| ring.points())
+            .all(|point| point.x.is_finite() && point.y.is_finite());
+        let extent = Aabb::of_points(rings.iter().flat_map(|ring| ring.points()));
+        if !all_finite || extent.is_empty() || !extent.max_abs_coordinate().is_finite() {
+            return None;
+        }
+        let width = extent.max.x - extent.min.x;
+        let height = extent.max.y - extent.min.y;
+        let size = width.max(height);
+        let target_cells = (edge_count as f64 * CELLS_PER_EDGE).max(1.0);
+        let mut cell_size = (width * height / target_cells).sqrt();
+        if !(cell_size > 0.0) {
+            cell_size = size / target_cells.min(MAX_CELLS_PER_AXIS as f64);
+        }
+        cell_size = cell_size.max(size / MAX_CELLS_PER_AXIS as f64);
+        if !(cell_size > 0.0 && cell_size.is_finite()) {
+            cell_size = size / MAX_CELLS_PER_AXIS as f64;
+        }
+        if !(cell_size > 0.0 && cell_size.is_finite()) {
+            cell_size = 1.0;
+        }
+        let columns = ((width / cell_size) as usize + 1).clamp(1, MAX_CELLS_PER_AXIS);
+        let rows = ((height / cell_size) as usize + 1).clamp(1, MAX_CELLS_PER_AXIS);
+        let served = extent.expanded(size + cell_size);
+        let tolerance = served.max_abs_coordinate() * 1e-12;
+        let mut grid = Self {
+            origin: extent.min,
+            cell_size,
+            columns,
+            rows,
+            cell_start: vec![0; columns * rows + 1],
+            entries: Vec::new(),
+            tolerance,
+            extent,
+            served,
+        };
+        let limit = edge_count
+            .saturating_mul(MAX_ENTRIES_PER_EDGE)
+            .saturating_add(1 << 20);
+        let mut counts = vec![0usize; columns * rows];
+        let mut total = 0usize;
+        for ring in rings {
+            for (a, b) in ring.edges() {
+                let _ = grid.visit_cells(a, b, tolerance, |cell| {
+                    counts[cell] += 1;
+                    total += 1;
+                    if total > limit {
+                        ControlFlow::Break(())
+                    } else {
+                        ControlFlow::Continue(())
+                    }
+                });
+                if total > limit {
+                    return None;
+                }
+            }
+        }
+        if total > u32::MAX as usize {
+            return None;
+        }
+        let mut running = 0usize;
+        for (cell, &count) in counts.iter().enumerate() {
+            grid.cell_start[cell] = running as u32;
+            running += count;
+        }
+        grid.cell_start[columns * rows] = running as u32;
+        let mut fill: Vec<u32> = grid.cell_start[..columns * rows].to_vec();
+        let mut entries = vec![EdgeRef { ring: 0, edge: 0 }; total];
+        for (ring_index, ring) in rings.iter().enumerate() {
+            for (edge_index, (a, b)) in ring.edges().enumerate() {
+                let edge = EdgeRef {
+                    ring: ring_index as u32,
+                    edge: edge_index as u32,
+                };
+                let _ = grid.visit_cells(a, b, tolerance, |cell| {
+                    entries[fill[cell] as usize] = edge;
+                    fill[cell] += 1;
+                    ControlFlow::Continue(())
+                });
+            }
+        }
+        grid.entries = entries;
+        Some(grid)
+    }
+
+    /// Side of a cell, metres.
+    pub fn cell_size(&self) -> f64 {
+        self.cell_size
+    }
+
+    /// Widening applied to every registration and query, metres.
+    pub fn tolerance(&self) -> f64 {
+        self.tolerance
+    }
+
+    /// Can the grid answer queries about the segment [p, q] (both ends in the served region)?
+    pub fn serves(&self, p: Point, q: Point) -> bool {
+        let inside = |v: Point| {
+            v.x >= self.served.min.x
+                && v.x <= self.served.max.x
+                && v.y >= self.served.min.y
+                && v.y <= self.served.max.y
+        };
+        inside(p) && inside(q)
+    }
+
+    /// Does the region within `reach` of [p, q] cover the whole box of the ring points?
+    pub fn reach_covers_everything(&self, p: Point, q: Point, reach: f64) -> bool {
+        let size = (self.extent.max - self.extent.min).norm();
+        let far_corner = [
+            self.extent.min,
+            self.extent.max,
+            Point::new(self.extent.min.x, self.extent.max.y),
+            Point::new(self.extent.max.x, self.extent.min.y),
+        ]
+        .iter()
+        .map(|&corner| (corner - p).norm().min((corner - q).norm()))
+        .fold(0.0, f64::max);
+        reach >= far_corner.max(size)
+    }
+
+    /// Number of registrations (edge, cell); a measure of the grid's memory.
+    pub fn entry_count(&self) -> usize {
+        self.entries.len()
+    }
+
+    fn column(&self, x: f64) -> usize {
+        let cell = ((x - self.origin.x) / self.cell_size).floor();
+        if cell >= self.columns as f64 {
+            self.columns - 1
+        } else if cell >= 0.0 {
+            cell as usize
+        } else {
+            0
+        }
+    }
+
+    fn row(&self, y: f64) -> usize {
+        let cell = ((y - self.origin.y) / self.cell_size).floor();
+        if cell >= self.rows as f64 {
+            self.rows - 1
+        } else if cell >= 0.0 {
+            cell as usize
+        } else {
+            0
+        }
+    }
+
+    /// Calls `visit` with every cell that contains a point within `reach` of [p, q] (and possibly
+    /// a few more). Cells beyond the grid are folded into its border cells.
+    fn visit_cells(
+        &self,
+        p: Point,
+        q: Point,
+        reach: f64,
+        mut visit: impl FnMut(usize) -> ControlFlow<()>,
+    ) -> ControlFlow<()> {
+        let (segment_low, segment_high) = (p.x.min(q.x), p.x.max(q.x));
+        let reach_box = Aabb {
+            min: Point::new(segment_low - reach, p.y.min(q.y) - reach),
+            max: Point::new(segment_high + reach, p.y.max(q.y) + reach),
+        };
+        if !reach_box.intersects(&self.extent.expanded(self.tolerance)) {
+            return ControlFlow::Continue(());
+        }
+        let first_column = self.column(reach_box.min.x);
+        let last_column = self.column(reach_box.max.x);
+        let y_at = |x: f64| {
+            if p.x == q.x {
+                return (p.y.min(q.y), p.y.max(q.y));
+            }
+            let t = ((x - p.x) / (q.x - p.x)).max(0.0).min(1.0);
+            let y = p.y + t * (q.y - p.y);
+            (y, y)
+        };
+        for column in first_column..=last_column {
+            let column_low = if column == 0 {
+                f64::NEG_INFINITY
+            } else {
+                self.origin.x + column as f64 * self.cell_size - reach
+            };
+            let column_high = if column + 1 == self.columns {
+                f64::INFINITY
+            } else {
+                self.origin.x + (column + 1) as f64 * self.cell_size + reach
+            };
+            let mut low = column_low.max(segment_low);
+            let mut high = column_high.min(segment_high);
+            if low > high {
+                std::mem::swap(&mut low, &mut high);
+            }
+            let (y_low_a, y_high_a) = y_at(low);
+            let (y_low_b, y_high_b) = y_at(high);
+            let first_row = self.row(y_low_a.min(y_low_b) - reach);
+            let last_row = self.row(y_high_a.max(y_high_b) + reach);
+            for row in first_row..=last_row {
+                visit(row * self.columns + column)?;
+            }
+        }
+        ControlFlow::Continue(())
+    }
+
+    /// Calls `visit` with every edge registered in a cell within `reach` of [p, q]; an edge may
+    /// be visited more than once. Every edge with a point within `reach` of the segment is
+    /// visited. Stops early when `visit` breaks.
+    pub fn visit_edges_near_segment(
+        &self,
+        p: Point,
+        q: Point,
+        reach: f64,
+        mut visit: impl FnMut(EdgeRef) -> ControlFlow<()>,
+    ) -> ControlFlow<()> {
+        self.visit_cells(p, q, reach + self.tolerance, |cell| {
+            let range = self.cell_start[cell] as usize..self.cell_start[cell + 1] as usize;
+            for &edge in &self.entries[range] {
+                visit(edge)?;
+            }
+            ControlFlow::Continue(())
+        })
+    }
+
+    /// Every edge (once, sorted) that may meet the ray from `point` towards +x, including every
+    /// edge through `point`.
+    pub fn edges_on_ray(&self, point: Point) -> Vec<EdgeRef> {
+        let far = Point::new(self.extent.max.x.max(point.x), point.y);
+        let mut edges = Vec::new();
+        let _ = self.visit_edges_near_segment(point, far, 0.0, |edge| {
+            edges.push(edge);
+            ControlFlow::Continue(())
+        });
+        edges.sort_unstable();
+        edges.dedup();
+        edges
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn p(x: f64, y: f64) -> Point {
+        Point::new(x, y)
+    }
+
+    fn squares(count: usize) -> Vec<Ring> {
+        (0..count)
+            .map(|i| {
+                let x = (i % 10) as f64 * 3.0;
+                let y = (i / 10) as f64 * 3.0;
+                Ring::outer(vec![p(x, y), p(x + 1.0, y), p(x + 1.0, y + 1.0), p(x, y + 1.0)])
+            })
+            .collect()
+    }
+
+    fn edges_near(grid: &EdgeGrid, a: Point, b: Point, reach: f64) -> Vec<EdgeRef> {
+        let mut edges = Vec::new();
+        let _ = grid.visit_edges_near_segment(a, b, reach, |edge| {
+            edges.push(edge);
+            ControlFlow::Continue(())
+        });
+        edges.sort_unstable();
+        edges.dedup();
+        edges
+    }
+
+    #[test]
+    fn every_edge_touching_a_segment_is_a_candidate_and_far_edges_are_not() {
+        let rings = squares(100);
+        let grid = EdgeGrid::new(&rings).unwrap();
+        // Passes exactly through the corners (1,1), (4,4), ... of the squares on the diagonal.
+        let edges = edges_near(&grid, p(-1.0, -1.0), p(30.0, 30.0), 0.0);
+        for k in 0..10 {
+            let ring = (k * 10 + k) as u32;
+            assert!(
+                (0..4).all(|edge| edges.contains(&EdgeRef { ring, edge })),
+                "square {k}"
+            );
+        }
+        assert!(
+            !edges.iter().any(|e| e.ring == 9),
+            "the square at (27, 0) is far away"
+        );
+        assert!(edges.len() < 4 * 100 / 2);
+    }
+
+    #[test]
+    fn reach_widens_the_candidates() {
+        let rings = squares(100);
+        let grid = EdgeGrid::new(&rings).unwrap();
+        let near = edges_near(&grid, p(1.5, 0.0), p(1.5, 1.0), 0.0);
+        assert!(near.iter().all(|e| e.ring != 0));
+        let wider = edges_near(&grid, p(1.5, 0.0), p(1.5, 1.0), 0.6);
+        assert!(wider.contains(&EdgeRef { ring: 0, edge: 1 }));
+    }
+
+    #[test]
+    fn the_ray_finds_edges_to_the_right_once_each() {
+        let rings = squares(100);
+        let grid = EdgeGrid::new(&rings).unwrap();
+        let edges = edges_on_ray_for(&grid, p(0.5, 0.5));
+        for i in 0..10u32 {
+            assert!(edges.contains(&EdgeRef { ring: i, edge: 1 }));
+            assert!(edges.contains(&EdgeRef { ring: i, edge: 3 }));
+        }
+        let mut unique = edges.clone();
+        unique.dedup();
+        assert_eq!(unique, edges);
+    }
+
+    fn edges_on_ray_for(grid: &EdgeGrid, point: Point) -> Vec<EdgeRef> {
+        grid.edges_on_ray(point)
+    }
+
+    #[test]
+    fn degenerate_and_non_finite_rings_do_not_panic() {
+        assert!(EdgeGrid::new(&[]).is_none());
+        let point_ring = Ring::outer(vec![p(1.0, 1.0); 3]);
+        assert!(EdgeGrid::new(&[point_ring]).is_some());
+        let bad = Ring::outer(vec![p(0.0, 0.0), p(f64::NAN, 1.0), p(1.0, 1.0)]);
+        assert!(EdgeGrid::new(&[bad]).is_none());
+        let huge = Ring::outer(vec![p(-1e300, -1e300), p(1e300, -1e300), p(0.0, 1e300)]);
+        let grid = EdgeGrid::new(&[huge]);
+        assert!(grid.is_none() || grid.is_some_and(|g| g.cell_size() > 0.0));
+    }
+}
