@@ -28,6 +28,9 @@ impl Roadmap {
     }
 
     /// Adds the undirected edge {a, b} with cost `weight`.
+    ///
+    /// # Panics
+    /// When `a` or `b` is not a vertex index.
     pub fn add_edge(&mut self, a: usize, b: usize, weight: f64) {
         self.neighbours[a].push((b, weight));
         self.neighbours[b].push((a, weight));
@@ -47,11 +50,40 @@ impl Roadmap {
         &self.neighbours[vertex]
     }
 
+    /// Every undirected edge once, as (a, b, cost) with a ≤ b.
+    pub fn edges(&self) -> impl Iterator<Item = (usize, usize, f64)> + '_ {
+        self.neighbours.iter().enumerate().flat_map(|(a, list)| {
+            list.iter()
+                .filter(move |&&(b, _)| a < b)
+                .map(move |&(b, cost)| (a, b, cost))
+        })
+    }
+
     pub fn vertex_count(&self) -> usize {
         self.points.len()
     }
 
     pub fn edge_count(&self) -> usize {
         self.edge_count
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn edges_are_undirected_and_counted_once() {
+        let mut roadmap = Roadmap::new(vec![Point::new(0.0, 0.0), Point::new(1.0, 0.0)]);
+        let c = roadmap.add_vertex(Point::new(1.0, 1.0));
+        roadmap.add_edge(0, 1, 1.0);
+        roadmap.add_edge(c, 1, 1.0);
+        assert_eq!(roadmap.vertex_count(), 3);
+        assert_eq!(roadmap.edge_count(), 2);
+        assert_eq!(roadmap.neighbours(1), &[(0, 1.0), (2, 1.0)]);
+        assert_eq!(
+            roadmap.edges().collect::<Vec<_>>(),
+            vec![(0, 1, 1.0), (1, 2, 1.0)]
+        );
     }
 }

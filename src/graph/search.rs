@@ -1,6 +1,15 @@
-//! Shortest paths on a [`Roadmap`]: Dijkstra and A*.
+//! Shortest paths on weighted graphs of points: Dijkstra and A*.
+//!
+//! Hand-written on dense per-vertex arrays and a binary heap rather than `pathfinding`'s
+//! `dijkstra`/`astar`, which key their bookkeeping by hashing vertices and need a totally ordered
+//! cost type (see `benches/visibility.rs` for the comparison). Both searches stop when the goal
+//! is settled.
+
+use std::cmp::Ordering;
+use std::collections::BinaryHeap;
 
 use super::Roadmap;
+use crate::geometry::{distance, Point};
 use crate::scenario::Search;
 
 /// A shortest path found on a roadmap: vertex indices from start to goal and the total cost.
@@ -10,9 +19,37 @@ pub struct PathSearch {
     pub cost: f64,
 }
 
-/// Cheapest path from `start` to `goal`, or `None` when the goal is not reachable.
-/// For [`Search::Astar`] the heuristic is `heuristic_per_metre` × Euclidean distance to the goal;
-/// it must not exceed the true remaining cost (1.0 for length-weighted roadmaps).
+/// An undirected graph whose vertices are points of the plane, as seen by the searches.
+pub trait WeightedGraph {
+    fn vertex_count(&self) -> usize;
+
+    /// Position of `vertex`, metres (used by the A* heuristic).
+    fn position(&self, vertex: usize) -> Point;
+
+    /// Calls `visit(neighbour, cost)` for every edge at `vertex`.
+    fn for_each_neighbour<F: FnMut(usize, f64)>(&self, vertex: usize, visit: F);
+}
+
+impl WeightedGraph for Roadmap {
+    fn vertex_count(&self) -> usize {
+        Roadmap::vertex_count(self)
+    }
+
+    fn position(&self, vertex: usize) -> Point {
+        self.point(vertex)
+    }
+
+    fn for_each_neighbour<F: FnMut(usize, f64)>(&self, vertex: usize, mut visit: F) {
+        for &(neighbour, cost) in self.neighbours(vertex) {
+            visit(neighbour, cost);
+        }
+    }
+}
+
+/// Cheapest path from `start` to `goal`, or `None` when the goal is not reachable (or either index
+/// is out of range). For [`Search::Astar`] the heuristic is `heuristic_per_metre` × Euclidean
+/// distance to the goal; it must not exceed the true remaining cost (1.0 for length-weighted
+/// roadmaps). Edges with a negative or NaN cost are ignored.
 pub fn shortest_path(
     roadmap: &Roadmap,
     start: usize,
@@ -20,6 +57,209 @@ pub fn shortest_path(
     search: Search,
     heuristic_per_metre: f64,
 ) -> Option<PathSearch> {
-    let _ = (roadmap, start, goal, search, heuristic_per_metre);
-    unimplemented!("graph::search::shortest_path")
+    search_graph(roadmap, start, goal, search, heuristic_per_metre)
+}
+
+/// Relative amount by which the A* heuristic is shrunk so that rounding in the edge lengths
+/// (each computed separately) can never make it exceed the true remaining length.
+const HEURISTIC_SHRINK: f64 = 1e-12;
+
+/// [`shortest_path`] on any [`WeightedGraph`].
+pub fn search_graph<G: WeightedGraph>(
+    graph: &G,
+    start: usize,
+    goal: usize,
+    search: Search,
+    heuristic_per_metre: f64,
+) -> Option<PathSearch> {
+    let vertex_count = graph.vertex_count();
+    if start >= vertex_count || goal >= vertex_count {
+        return None;
+    }
+    let heuristic_scale = match search {
+        Search::Dijkstra => 0.0,
+        Search::Astar if heuristic_per_metre.is_finite() && heuristic_per_metre > 0.0 => {
+            heuristic_per_metre * (1.0 - HEURISTIC_SHRINK)
+        }
+        Search::Astar => 0.0,
+    };
+    let goal_point = graph.position(goal);
+    let heuristic = |vertex: usize| {
+        if heuristic_scale == 0.0 {
+            0.0
+        } else {
+            let estimate = heuristic_scale * distance(graph.position(vertex), goal_point);
+            if estimate.is_finite() {
+                estimate
+            } else {
+                0.0
+            }
+        }
+    };
+
+    let mut cost = vec![f64::INFINITY; vertex_count];
+    let mut parent = vec![usize::MAX; vertex_count];
+    let mut settled = vec![false; vertex_count];
+    let mut queue = BinaryHeap::new();
+    cost[start] = 0.0;
+    queue.push(Entry {
+        priority: heuristic(start),
+        vertex: start,
+    });
+    while let Some(Entry { vertex, .. }) = queue.pop() {
+        if settled[vertex] {
+            continue;
+        }
+        settled[vertex] = true;
+        if vertex == goal {
+            return Some(PathSearch {
+                vertices: walk_back(&parent, start, goal),
+                cost: cost[goal],
+            });
+        }
+        let base = cost[vertex];
+        graph.for_each_neighbour(vertex, |neighbour, weight| {
+            // `!(weight >= 0.0)` also rejects NaN.
+            if neighbour >= vertex_count || settled[neighbour] || !(weight >= 0.0) {
+                return;
+            }
+            let candidate = base + weight;
+            if candidate < cost[neighbour] {
+                cost[neighbour] = candidate;
+                parent[neighbour] = vertex;
+                queue.push(Entry {
+                    priority: candidate + heuristic(neighbour),
+                    vertex: neighbour,
+                });
+            }
+        });
+    }
+    None
+}
+
+fn walk_back(parent: &[usize], start: usize, goal: usize) -> Vec<usize> {
+    let mut vertices = vec![goal];
+    let mut vertex = goal;
+    while vertex != start {
+        vertex = parent[vertex];
+        vertices.push(vertex);
+    }
+    vertices.reverse();
+    vertices
+}
+
+/// Queue entry ordered so that the max-heap pops the smallest priority first.
+#[derive(Debug, Clone, Copy)]
+struct Entry {
+    priority: f64,
+    vertex: usize,
+}
+
+impl PartialEq for Entry {
+    fn eq(&self, other: &Self) -> bool {
+        self.cmp(other) == Ordering::Equal
+    }
+}
+
+impl Eq for Entry {}
+
+impl PartialOrd for Entry {
+    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+impl Ord for Entry {
+    fn cmp(&self, other: &Self) -> Ordering {
+        other.priority.total_cmp(&self.priority)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn p(x: f64, y: f64) -> Point {
+        Point::new(x, y)
+    }
+
+    /// Adds an edge weighted by its Euclidean length.
+    fn connect(roadmap: &mut Roadmap, a: usize, b: usize) {
+        let length = distance(roadmap.point(a), roadmap.point(b));
+        roadmap.add_edge(a, b, length);
+    }
+
+    /// A 6 × 6 grid of unit spacing with 4-neighbour edges and a few diagonals.
+    fn grid() -> Roadmap {
+        let mut roadmap = Roadmap::new((0..36).map(|i| p((i % 6) as f64, (i / 6) as f64)).collect());
+        for i in 0..36 {
+            if i % 6 < 5 {
+                connect(&mut roadmap, i, i + 1);
+            }
+            if i < 30 {
+                connect(&mut roadmap, i, i + 6);
+            }
+            if i % 6 < 5 && i < 30 && i % 4 == 0 {
+                connect(&mut roadmap, i, i + 7);
+            }
+        }
+        roadmap
+    }
+
+    #[test]
+    fn dijkstra_finds_the_cheapest_path() {
+        let mut roadmap = Roadmap::new(vec![p(0.0, 0.0), p(1.0, 1.0), p(2.0, 0.0), p(1.0, -5.0)]);
+        connect(&mut roadmap, 0, 1);
+        connect(&mut roadmap, 1, 2);
+        connect(&mut roadmap, 0, 3);
+        connect(&mut roadmap, 3, 2);
+        let found = shortest_path(&roadmap, 0, 2, Search::Dijkstra, 1.0).unwrap();
+        assert_eq!(found.vertices, vec![0, 1, 2]);
+        assert!((found.cost - 2.0 * 2f64.sqrt()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn dijkstra_and_astar_give_the_same_costs() {
+        let roadmap = grid();
+        for start in 0..36 {
+            for goal in 0..36 {
+                let dijkstra = shortest_path(&roadmap, start, goal, Search::Dijkstra, 1.0).unwrap();
+                let astar = shortest_path(&roadmap, start, goal, Search::Astar, 1.0).unwrap();
+                assert!((dijkstra.cost - astar.cost).abs() <= 1e-9 * dijkstra.cost.max(1.0));
+                assert_eq!(astar.vertices.first(), Some(&start));
+                assert_eq!(astar.vertices.last(), Some(&goal));
+            }
+        }
+    }
+
+    #[test]
+    fn start_equal_to_goal_is_a_single_vertex_path() {
+        let found = shortest_path(&grid(), 7, 7, Search::Astar, 1.0).unwrap();
+        assert_eq!(found.vertices, vec![7]);
+        assert_eq!(found.cost, 0.0);
+    }
+
+    #[test]
+    fn unreachable_and_out_of_range_vertices_give_none() {
+        let mut roadmap = Roadmap::new(vec![p(0.0, 0.0), p(1.0, 0.0), p(5.0, 5.0)]);
+        connect(&mut roadmap, 0, 1);
+        assert_eq!(shortest_path(&roadmap, 0, 2, Search::Dijkstra, 1.0), None);
+        assert_eq!(shortest_path(&roadmap, 0, 2, Search::Astar, 1.0), None);
+        assert_eq!(shortest_path(&roadmap, 0, 9, Search::Dijkstra, 1.0), None);
+    }
+
+    #[test]
+    fn negative_and_nan_costs_are_ignored_and_bad_heuristics_fall_back_to_dijkstra() {
+        let mut roadmap = Roadmap::new(vec![p(0.0, 0.0), p(1.0, 0.0), p(2.0, 0.0)]);
+        roadmap.add_edge(0, 1, -1.0);
+        roadmap.add_edge(0, 1, f64::NAN);
+        roadmap.add_edge(0, 2, 3.0);
+        roadmap.add_edge(1, 2, 1.0);
+        let found = shortest_path(&roadmap, 0, 1, Search::Dijkstra, 1.0).unwrap();
+        assert_eq!(found.cost, 4.0);
+        for scale in [f64::NAN, f64::INFINITY, -1.0] {
+            let found = shortest_path(&roadmap, 0, 1, Search::Astar, scale).unwrap();
+            assert_eq!(found.cost, 4.0);
+        }
+    }
 }

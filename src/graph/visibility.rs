@@ -1,13 +1,38 @@
 //! The visibility graph of a configuration space (MRPP's roadmap).
+//!
+//! Vertices are the distinct convex obstacle corners inside the bounds. Edges join mutually
+//! visible corners, weighted by Euclidean length, and are kept only when their line is tangent to
+//! the obstacle at both ends ("bitangent"): a shortest path bends only around a corner it wraps,
+//! so the pruned edges never lie on one. An edge whose open segment passes exactly through
+//! another corner is also left out: the two shorter edges through that corner are kept and give
+//! the same length. Shortest path lengths are therefore those of the full visibility graph.
+//!
+//! The graph is built by triangular expansion over a constrained Delaunay triangulation
+//! ([`expansion`], [`triangulation`]): from every corner, the visible corners are found in time
+//! proportional to the triangles its visible region crosses instead of testing all pairs against
+//! all obstacle edges. A query keeps the triangulation: it locates the start and the goal and
+//! expands from them only. When the rings cannot be triangulated as a valid map (crossing edges,
+//! coordinates beyond the exact predicates' range) both fall back to exact pairwise tests with
+//! [`ConfigurationSpace::segment_is_free`], which is O(n²·e) to build.
 
-use crate::geometry::{ConfigurationSpace, Point};
+mod corners;
+mod expansion;
+mod triangulation;
+
+use corners::CornerSet;
+use expansion::Expansion;
+use triangulation::{FreeSpaceTriangulation, Location, NONE};
+
+use super::search::{search_graph, WeightedGraph};
+use super::Roadmap;
+use crate::geometry::{distance, ConfigurationSpace, Point};
 use crate::result::GraphSize;
 use crate::scenario::Search;
 
 /// A path through the visibility graph between two free points.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RoadmapPath {
-    /// Start, the corners passed, goal.
+    /// Start, the corners passed, goal (two equal points when start equals goal).
     pub waypoints: Vec<Point>,
     /// Euclidean length, metres.
     pub length: f64,
@@ -16,22 +41,152 @@ pub struct RoadmapPath {
 /// Visibility graph over the convex corners of a configuration space, built once per
 /// (map, inflation) and reused by every query.
 #[derive(Debug, Clone)]
-pub struct VisibilityGraph {}
+pub struct VisibilityGraph {
+    corners: CornerSet,
+    /// Adjacency in compressed rows: the edges of corner `c` are
+    /// `neighbours[edge_start[c]..edge_start[c + 1]]`, with lengths in metres alongside.
+    edge_start: Vec<usize>,
+    neighbours: Vec<u32>,
+    lengths: Vec<f64>,
+    sight: Option<SightMap>,
+}
+
+/// The triangulation kept for queries, with the corner at each triangulation vertex.
+#[derive(Debug, Clone)]
+struct SightMap {
+    triangulation: FreeSpaceTriangulation,
+    /// Per triangulation vertex: its corner index, or [`NONE`].
+    corner_of: Vec<u32>,
+    /// Per corner: its triangulation vertex.
+    vertex_of: Vec<u32>,
+    /// Per triangulation vertex: lines of sight end there (a corner, or outside the bounds).
+    stops: Vec<bool>,
+}
+
+/// How a query's start and goal join the corner graph.
+#[derive(Debug, Clone, Default)]
+struct Connections {
+    from_start: Vec<(u32, f64)>,
+    to_goal: Vec<(u32, f64)>,
+    direct: bool,
+}
 
 impl VisibilityGraph {
+    /// Builds the graph by triangular expansion (see the module documentation).
     pub fn build(cspace: &ConfigurationSpace) -> Self {
-        let _ = cspace;
-        unimplemented!("VisibilityGraph::build")
+        let corners = CornerSet::new(cspace);
+        match SightMap::new(cspace, &corners) {
+            Some(sight) => {
+                let edges = sight.bitangent_edges(&corners);
+                Self::assemble(corners, &edges, Some(sight))
+            }
+            None => Self::build_naive_from(cspace, corners),
+        }
+    }
+
+    /// Reference builder: every pair of corners tested with the exact
+    /// [`ConfigurationSpace::segment_is_free`], O(n²·e). Keeps every bitangent edge, including
+    /// those through other corners; queries on it also test pairwise. For small maps and tests.
+    pub fn build_naive(cspace: &ConfigurationSpace) -> Self {
+        Self::build_naive_from(cspace, CornerSet::new(cspace))
+    }
+
+    fn build_naive_from(cspace: &ConfigurationSpace, corners: CornerSet) -> Self {
+        let mut edges = Vec::new();
+        for a in 0..corners.len() {
+            for b in a + 1..corners.len() {
+                let (pa, pb) = (corners.point(a), corners.point(b));
+                if corners.is_tangent(a, pb) && corners.is_tangent(b, pa) && cspace.segment_is_free(pa, pb) {
+                    edges.push((a as u32, b as u32));
+                }
+            }
+        }
+        Self::assemble(corners, &edges, None)
+    }
+
+    fn assemble(corners: CornerSet, edges: &[(u32, u32)], sight: Option<SightMap>) -> Self {
+        let mut edge_start = vec![0usize; corners.len() + 1];
+        for &(a, b) in edges {
+            edge_start[a as usize + 1] += 1;
+            edge_start[b as usize + 1] += 1;
+        }
+        for c in 0..corners.len() {
+            edge_start[c + 1] += edge_start[c];
+        }
+        let mut fill = edge_start.clone();
+        let mut neighbours = vec![0u32; 2 * edges.len()];
+        let mut lengths = vec![0.0; 2 * edges.len()];
+        for &(a, b) in edges {
+            let length = distance(corners.point(a as usize), corners.point(b as usize));
+            for (from, to) in [(a, b), (b, a)] {
+                let slot = &mut fill[from as usize];
+                neighbours[*slot] = to;
+                lengths[*slot] = length;
+                *slot += 1;
+            }
+        }
+        Self {
+            corners,
+            edge_start,
+            neighbours,
+            lengths,
+            sight,
+        }
     }
 
     /// Vertices and edges of the corner graph (without any query's start and goal).
     pub fn size(&self) -> GraphSize {
-        unimplemented!("VisibilityGraph::size")
+        GraphSize {
+            vertices: self.corners.len(),
+            edges: self.neighbours.len() / 2,
+        }
+    }
+
+    /// The corners (graph vertices), metres, in lexicographic (x, y) order.
+    pub fn corners(&self) -> &[Point] {
+        self.corners.points()
+    }
+
+    /// Every edge once, as corner indices (a, b) with a < b.
+    pub fn edges(&self) -> impl Iterator<Item = (usize, usize)> + '_ {
+        (0..self.corners.len()).flat_map(move |a| {
+            self.neighbours_of(a)
+                .filter(move |&(b, _)| a < b)
+                .map(move |(b, _)| (a, b))
+        })
+    }
+
+    /// Neighbours of `corner` with edge lengths, metres.
+    pub fn neighbours_of(&self, corner: usize) -> impl Iterator<Item = (usize, f64)> + '_ {
+        let range = self.edge_start[corner]..self.edge_start[corner + 1];
+        self.neighbours[range.clone()]
+            .iter()
+            .zip(&self.lengths[range])
+            .map(|(&b, &length)| (b as usize, length))
+    }
+
+    /// The corner graph as a [`Roadmap`] (vertex i = corner i), for analyses such as λ2.
+    pub fn to_roadmap(&self) -> Roadmap {
+        let mut roadmap = Roadmap::new(self.corners.points().to_vec());
+        for a in 0..self.corners.len() {
+            for (b, length) in self.neighbours_of(a) {
+                if a < b {
+                    roadmap.add_edge(a, b, length);
+                }
+            }
+        }
+        roadmap
+    }
+
+    /// Was the graph built (and are queries answered) by triangular expansion rather than by the
+    /// pairwise fallback?
+    pub fn is_triangulated(&self) -> bool {
+        self.sight.is_some()
     }
 
     /// Shortest collision-free path from `start` to `goal` (both free points of `cspace`, the
-    /// space this graph was built from), or `None` when they are not connected. The returned
-    /// size counts the corner graph plus start, goal and their connecting edges.
+    /// space this graph was built from), or `None` when they are not connected or not free. The
+    /// returned size counts the corner graph plus start, goal and their connecting edges.
     pub fn shortest_path(
         &self,
         cspace: &ConfigurationSpace,
@@ -39,7 +194,663 @@ impl VisibilityGraph {
         goal: Point,
         search: Search,
     ) -> (Option<RoadmapPath>, GraphSize) {
-        let _ = (cspace, start, goal, search);
-        unimplemented!("VisibilityGraph::shortest_path")
+        let corner_size = self.size();
+        let mut size = GraphSize {
+            vertices: corner_size.vertices + 2,
+            edges: corner_size.edges,
+        };
+        let usable = |q: Point| q.x.is_finite() && q.y.is_finite() && cspace.in_bounds(q);
+        if !usable(start) || !usable(goal) {
+            return (None, size);
+        }
+        let connections = match &self.sight {
+            Some(sight) => sight.connect(&self.corners, cspace, start, goal),
+            None => connect_pairwise(&self.corners, cspace, start, goal),
+        };
+        let Some(connections) = connections else {
+            return (None, size);
+        };
+        size.edges += connections.from_start.len() + connections.to_goal.len() + connections.direct as usize;
+        let query = QueryGraph::new(self, start, goal, &connections);
+        let corner_count = self.corners.len();
+        let path =
+            search_graph(&query, corner_count, corner_count + 1, search, 1.0).map(|found| RoadmapPath {
+                waypoints: found.vertices.iter().map(|&v| query.position(v)).collect(),
+                length: found.cost,
+            });
+        (path, size)
+    }
+}
+
+impl SightMap {
+    fn new(cspace: &ConfigurationSpace, corners: &CornerSet) -> Option<Self> {
+        let triangulation = FreeSpaceTriangulation::build(cspace)?;
+        let mut corner_of = vec![NONE; triangulation.points().len()];
+        let mut vertex_of = Vec::with_capacity(corners.len());
+        for (corner, &point) in corners.points().iter().enumerate() {
+            let vertex = triangulation.vertex_at(point)?;
+            corner_of[vertex as usize] = corner as u32;
+            vertex_of.push(vertex);
+        }
+        let stops = triangulation
+            .points()
+            .iter()
+            .zip(&corner_of)
+            .map(|(&point, &corner)| corner != NONE || !cspace.in_bounds(point))
+            .collect();
+        Some(Self {
+            triangulation,
+            corner_of,
+            vertex_of,
+            stops,
+        })
+    }
+
+    /// Bitangent edges between mutually visible corners, each once as (a, b) with a < b.
+    fn bitangent_edges(&self, corners: &CornerSet) -> Vec<(u32, u32)> {
+        let mut expansion = Expansion::new(&self.triangulation, &self.stops);
+        let mut edges = Vec::new();
+        for (corner, &vertex) in self.vertex_of.iter().enumerate() {
+            let apex = corners.point(corner);
+            let location = Location {
+                vertex: Some(vertex),
+                faces: self.triangulation.faces_around(vertex).to_vec(),
+                ..Location::default()
+            };
+            expansion.run(apex, &location, None, &mut |seen: u32| {
+                let other = self.corner_of[seen as usize];
+                if other != NONE
+                    && other as usize > corner
+                    && corners.is_tangent(corner, corners.point(other as usize))
+                    && corners.is_tangent(other as usize, apex)
+                {
+                    edges.push((corner as u32, other));
+                }
+            });
+        }
+        edges
+    }
+
+    /// Corners seen from `point` along lines tangent at the corner, with distances; a corner at
+    /// `point` itself is joined at distance 0. Also reports what was learned about `target`.
+    fn tangent_corners(
+        &self,
+        expansion: &mut Expansion<'_>,
+        corners: &CornerSet,
+        point: Point,
+        location: &Location,
+        target: Option<(Point, u32)>,
+    ) -> (Vec<(u32, f64)>, expansion::TargetSight) {
+        let mut joined = Vec::new();
+        if let Some(corner) = location
+            .vertex
+            .map(|v| self.corner_of[v as usize])
+            .filter(|&c| c != NONE)
+        {
+            joined.push((corner, 0.0));
+        }
+        let sight = expansion.run(point, location, target, &mut |seen: u32| {
+            let corner = self.corner_of[seen as usize];
+            if corner != NONE && corners.is_tangent(corner as usize, point) {
+                joined.push((corner, distance(point, corners.point(corner as usize))));
+            }
+        });
+        (joined, sight)
+    }
+
+    /// Joins start and goal to the graph; `None` when either lies inside an obstacle.
+    fn connect(
+        &self,
+        corners: &CornerSet,
+        cspace: &ConfigurationSpace,
+        start: Point,
+        goal: Point,
+    ) -> Option<Connections> {
+        let start_location = self.triangulation.locate(start);
+        let goal_location = self.triangulation.locate(goal);
+        if !start_location.is_free() || !goal_location.is_free() {
+            return None;
+        }
+        if start == goal {
+            return Some(Connections {
+                direct: true,
+                ..Connections::default()
+            });
+        }
+        let target = goal_location.inside_face.then(|| (goal, goal_location.faces[0]));
+        let mut expansion = Expansion::new(&self.triangulation, &self.stops);
+        let (from_start, sight) =
+            self.tangent_corners(&mut expansion, corners, start, &start_location, target);
+        let (to_goal, _) = self.tangent_corners(&mut expansion, corners, goal, &goal_location, None);
+        let direct =
+            sight.visible || ((sight.undecided || target.is_none()) && cspace.segment_is_free(start, goal));
+        Some(Connections {
+            from_start,
+            to_goal,
+            direct,
+        })
+    }
+}
+
+/// [`SightMap::connect`] by exact pairwise tests, for graphs built without a triangulation.
+fn connect_pairwise(
+    corners: &CornerSet,
+    cspace: &ConfigurationSpace,
+    start: Point,
+    goal: Point,
+) -> Option<Connections> {
+    if !cspace.point_is_free(start) || !cspace.point_is_free(goal) {
+        return None;
+    }
+    let join = |point: Point| -> Vec<(u32, f64)> {
+        (0..corners.len())
+            .filter(|&c| corners.is_tangent(c, point) && cspace.segment_is_free(point, corners.point(c)))
+            .map(|c| (c as u32, distance(point, corners.point(c))))
+            .collect()
+    };
+    Some(Connections {
+        from_start: join(start),
+        to_goal: join(goal),
+        direct: cspace.segment_is_free(start, goal),
+    })
+}
+
+/// The corner graph with a query's start (index n) and goal (index n + 1) attached, without
+/// copying the corner graph. Edges into the start are omitted: the search settles the start
+/// first and never relaxes them.
+struct QueryGraph<'g> {
+    graph: &'g VisibilityGraph,
+    start: Point,
+    goal: Point,
+    connections: &'g Connections,
+    /// Per corner: length of its edge to the goal, or infinity.
+    to_goal: Vec<f64>,
+}
+
+impl<'g> QueryGraph<'g> {
+    fn new(graph: &'g VisibilityGraph, start: Point, goal: Point, connections: &'g Connections) -> Self {
+        let mut to_goal = vec![f64::INFINITY; graph.corners.len()];
+        for &(corner, length) in &connections.to_goal {
+            to_goal[corner as usize] = length;
+        }
+        Self {
+            graph,
+            start,
+            goal,
+            connections,
+            to_goal,
+        }
+    }
+}
+
+impl WeightedGraph for QueryGraph<'_> {
+    fn vertex_count(&self) -> usize {
+        self.graph.corners.len() + 2
+    }
+
+    fn position(&self, vertex: usize) -> Point {
+        let corner_count = self.graph.corners.len();
+        match vertex {
+            v if v < corner_count => self.graph.corners.point(v),
+            v if v == corner_count => self.start,
+            _ => self.goal,
+        }
+    }
+
+    fn for_each_neighbour<F: FnMut(usize, f64)>(&self, vertex: usize, mut visit: F) {
+        let corner_count = self.graph.corners.len();
+        let (start, goal) = (corner_count, corner_count + 1);
+        let direct = distance(self.start, self.goal);
+        if vertex < corner_count {
+            let range = self.graph.edge_start[vertex]..self.graph.edge_start[vertex + 1];
+            for (&neighbour, &length) in self.graph.neighbours[range.clone()]
+                .iter()
+                .zip(&self.graph.lengths[range])
+            {
+                visit(neighbour as usize, length);
+            }
+            if self.to_goal[vertex].is_finite() {
+                visit(goal, self.to_goal[vertex]);
+            }
+        } else if vertex == start {
+            for &(corner, length) in &self.connections.from_start {
+                visit(corner as usize, length);
+            }
+            if self.connections.direct {
+                visit(goal, direct);
+            }
+        } else {
+            for &(corner, length) in &self.connections.to_goal {
+                visit(corner as usize, length);
+            }
+            if self.connections.direct {
+                visit(start, direct);
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::collections::HashSet;
+
+    use super::*;
+    use crate::geometry::predicates::on_open_segment;
+    use crate::geometry::Ring;
+    use crate::graph::shortest_path;
+    use crate::scenario::Bounds;
+
+    fn p(x: f64, y: f64) -> Point {
+        Point::new(x, y)
+    }
+
+    fn rectangle(x0: f64, y0: f64, x1: f64, y1: f64) -> Ring {
+        Ring::outer(vec![p(x0, y0), p(x1, y0), p(x1, y1), p(x0, y1)])
+    }
+
+    fn space_in(size: f64, rings: Vec<Ring>) -> ConfigurationSpace {
+        let bounds = Bounds {
+            min: p(0.0, 0.0),
+            max: p(size, size),
+        };
+        ConfigurationSpace::from_rings(bounds, 0.0, rings)
+    }
+
+    fn space(rings: Vec<Ring>) -> ConfigurationSpace {
+        space_in(10.0, rings)
+    }
+
+    /// Shortest length by brute force: every ring vertex, all pairs tested against every obstacle
+    /// edge, no pruning, Dijkstra.
+    fn oracle_length(cspace: &ConfigurationSpace, start: Point, goal: Point) -> Option<f64> {
+        let mut points = vec![start, goal];
+        for ring in cspace.rings() {
+            points.extend(ring.points().iter().filter(|&&q| cspace.point_is_free(q)));
+        }
+        let mut roadmap = Roadmap::new(points.clone());
+        for a in 0..points.len() {
+            for b in a + 1..points.len() {
+                if cspace.segment_is_free(points[a], points[b]) {
+                    roadmap.add_edge(a, b, distance(points[a], points[b]));
+                }
+            }
+        }
+        shortest_path(&roadmap, 0, 1, Search::Dijkstra, 1.0).map(|found| found.cost)
+    }
+
+    fn close(a: f64, b: f64) -> bool {
+        (a - b).abs() <= 1e-9 * a.abs().max(b.abs()).max(1.0)
+    }
+
+    /// The path's length from both builders and both searches, after checking that they agree
+    /// with each other and with the oracle and that every segment is collision-free.
+    fn checked_length(cspace: &ConfigurationSpace, start: Point, goal: Point) -> Option<f64> {
+        let fast = VisibilityGraph::build(cspace);
+        assert!(fast.is_triangulated());
+        let naive = VisibilityGraph::build_naive(cspace);
+        let oracle = oracle_length(cspace, start, goal);
+        let mut lengths = Vec::new();
+        for graph in [&fast, &naive] {
+            for search in [Search::Dijkstra, Search::Astar] {
+                let (path, _) = graph.shortest_path(cspace, start, goal, search);
+                if let Some(path) = &path {
+                    assert_eq!(path.waypoints.first(), Some(&start));
+                    assert_eq!(path.waypoints.last(), Some(&goal));
+                    let walked: f64 = path.waypoints.windows(2).map(|w| distance(w[0], w[1])).sum();
+                    assert!(close(walked, path.length));
+                    for w in path.waypoints.windows(2) {
+                        assert!(
+                            cspace.segment_is_free(w[0], w[1]),
+                            "{:?} → {:?} collides",
+                            w[0],
+                            w[1]
+                        );
+                    }
+                }
+                lengths.push(path.map(|path| path.length));
+            }
+        }
+        for length in &lengths {
+            match (length, oracle) {
+                (Some(a), Some(b)) => {
+                    assert!(close(*a, b), "{start:?} → {goal:?}: {lengths:?} vs oracle {b}")
+                }
+                (None, None) => {}
+                _ => panic!("{start:?} → {goal:?}: {lengths:?} vs oracle {oracle:?}"),
+            }
+        }
+        oracle
+    }
+
+    fn edge_set(graph: &VisibilityGraph) -> HashSet<(usize, usize)> {
+        graph.edges().collect()
+    }
+
+    /// The fast graph has a subset of the naive bitangent edges; each one it lacks passes
+    /// exactly through another corner.
+    fn assert_edges_match_naive(cspace: &ConfigurationSpace) {
+        let fast = VisibilityGraph::build(cspace);
+        let naive = VisibilityGraph::build_naive(cspace);
+        assert_eq!(fast.corners(), naive.corners());
+        let (fast_edges, naive_edges) = (edge_set(&fast), edge_set(&naive));
+        assert!(
+            fast_edges.is_subset(&naive_edges),
+            "extra edges: {:?}",
+            fast_edges.difference(&naive_edges)
+        );
+        let corners = fast.corners();
+        for &(a, b) in naive_edges.difference(&fast_edges) {
+            assert!(
+                corners
+                    .iter()
+                    .any(|&c| on_open_segment(corners[a], corners[b], c)),
+                "missing edge {:?} – {:?}",
+                corners[a],
+                corners[b]
+            );
+        }
+    }
+
+    #[test]
+    fn around_a_single_square() {
+        let cspace = space(vec![rectangle(4.0, 4.0, 6.0, 6.0)]);
+        let expected = 2.0 + 2.0 * 10f64.sqrt();
+        assert!(close(
+            checked_length(&cspace, p(1.0, 5.0), p(9.0, 5.0)).unwrap(),
+            expected
+        ));
+        let graph = VisibilityGraph::build(&cspace);
+        assert_eq!(
+            graph.size(),
+            GraphSize {
+                vertices: 4,
+                edges: 4
+            }
+        );
+        let (_, size) = graph.shortest_path(&cspace, p(1.0, 5.0), p(9.0, 5.0), Search::Dijkstra);
+        assert_eq!(
+            size,
+            GraphSize {
+                vertices: 6,
+                edges: 8
+            }
+        );
+    }
+
+    #[test]
+    fn between_two_squares() {
+        let cspace = space(vec![rectangle(2.0, 2.0, 4.0, 4.0), rectangle(6.0, 6.0, 8.0, 8.0)]);
+        let expected = 2.0 * 10f64.sqrt() + 4.0 * 2f64.sqrt();
+        assert!(close(
+            checked_length(&cspace, p(1.0, 1.0), p(9.0, 9.0)).unwrap(),
+            expected
+        ));
+        assert_edges_match_naive(&cspace);
+    }
+
+    #[test]
+    fn through_a_corridor_between_walls_that_reach_the_bounds() {
+        let cspace = space(vec![
+            rectangle(2.0, 0.0, 8.0, 4.0),
+            rectangle(2.0, 6.0, 8.0, 10.0),
+        ]);
+        let expected = 4.0 * 10f64.sqrt();
+        assert!(close(
+            checked_length(&cspace, p(1.0, 1.0), p(9.0, 9.0)).unwrap(),
+            expected
+        ));
+    }
+
+    #[test]
+    fn out_of_the_pocket_of_a_u_shaped_obstacle() {
+        let u_shape = Ring::outer(vec![
+            p(2.0, 2.0),
+            p(8.0, 2.0),
+            p(8.0, 3.0),
+            p(3.0, 3.0),
+            p(3.0, 7.0),
+            p(8.0, 7.0),
+            p(8.0, 8.0),
+            p(2.0, 8.0),
+        ]);
+        let cspace = space(vec![u_shape]);
+        let expected = 20f64.sqrt() + 7.0 + 10f64.sqrt();
+        assert!(close(
+            checked_length(&cspace, p(4.0, 5.0), p(1.0, 5.0)).unwrap(),
+            expected
+        ));
+    }
+
+    #[test]
+    fn an_enclosed_pocket_is_reachable_only_from_inside() {
+        let outer = Ring::outer(vec![p(1.0, 1.0), p(9.0, 1.0), p(9.0, 9.0), p(1.0, 9.0)]);
+        let hole = Ring::hole(vec![p(3.0, 3.0), p(7.0, 3.0), p(7.0, 7.0), p(3.0, 7.0)]);
+        let cspace = space(vec![outer, hole]);
+        assert_eq!(checked_length(&cspace, p(4.0, 4.0), p(0.5, 0.5)), None);
+        let inside = checked_length(&cspace, p(4.0, 4.0), p(6.0, 6.5)).unwrap();
+        assert!(close(inside, (4.0f64 + 6.25).sqrt()));
+        assert!(close(
+            checked_length(&cspace, p(3.0, 3.0), p(7.0, 7.0)).unwrap(),
+            32f64.sqrt()
+        ));
+    }
+
+    #[test]
+    fn start_equal_to_goal_and_mutually_visible_points() {
+        let cspace = space(vec![rectangle(4.0, 4.0, 6.0, 6.0)]);
+        let graph = VisibilityGraph::build(&cspace);
+        let (path, _) = graph.shortest_path(&cspace, p(2.0, 2.0), p(2.0, 2.0), Search::Dijkstra);
+        let path = path.unwrap();
+        assert_eq!(
+            (path.waypoints, path.length),
+            (vec![p(2.0, 2.0), p(2.0, 2.0)], 0.0)
+        );
+        let (path, _) = graph.shortest_path(&cspace, p(1.0, 1.0), p(9.0, 2.0), Search::Astar);
+        assert_eq!(path.unwrap().waypoints, vec![p(1.0, 1.0), p(9.0, 2.0)]);
+        assert!(close(
+            checked_length(&cspace, p(1.0, 1.0), p(9.0, 2.0)).unwrap(),
+            65f64.sqrt()
+        ));
+    }
+
+    #[test]
+    fn without_obstacles_the_path_is_straight() {
+        let cspace = space(vec![]);
+        let graph = VisibilityGraph::build(&cspace);
+        assert_eq!(graph.size(), GraphSize::default());
+        let (path, size) = graph.shortest_path(&cspace, p(1.0, 1.0), p(9.0, 9.0), Search::Dijkstra);
+        assert!(close(path.unwrap().length, 8.0 * 2f64.sqrt()));
+        assert_eq!(
+            size,
+            GraphSize {
+                vertices: 2,
+                edges: 1
+            }
+        );
+    }
+
+    #[test]
+    fn starts_and_goals_on_obstacle_corners_and_edges() {
+        let cspace = space(vec![rectangle(4.0, 4.0, 6.0, 6.0)]);
+        assert!(close(
+            checked_length(&cspace, p(4.0, 4.0), p(6.0, 6.0)).unwrap(),
+            4.0
+        ));
+        assert!(close(
+            checked_length(&cspace, p(5.0, 4.0), p(5.0, 6.0)).unwrap(),
+            2.0 + 2.0
+        ));
+        assert!(close(
+            checked_length(&cspace, p(4.0, 4.0), p(4.0, 6.0)).unwrap(),
+            2.0
+        ));
+        assert!(close(
+            checked_length(&cspace, p(0.0, 0.0), p(10.0, 10.0)).unwrap(),
+            2.0 * 52f64.sqrt()
+        ));
+    }
+
+    #[test]
+    fn points_inside_obstacles_or_outside_the_bounds_are_unreachable() {
+        let cspace = space(vec![rectangle(4.0, 4.0, 6.0, 6.0)]);
+        let graph = VisibilityGraph::build(&cspace);
+        for (start, goal) in [
+            (p(5.0, 5.0), p(1.0, 1.0)),
+            (p(1.0, 1.0), p(5.0, 5.0)),
+            (p(-1.0, 1.0), p(1.0, 1.0)),
+            (p(f64::NAN, 1.0), p(1.0, 1.0)),
+        ] {
+            assert_eq!(
+                graph.shortest_path(&cspace, start, goal, Search::Dijkstra).0,
+                None
+            );
+        }
+    }
+
+    #[test]
+    fn collinear_corners_drop_only_edges_through_a_corner() {
+        let cspace = space(vec![
+            rectangle(1.0, 1.0, 2.0, 2.0),
+            rectangle(4.0, 1.0, 5.0, 2.0),
+            rectangle(7.0, 1.0, 8.0, 2.0),
+            rectangle(4.0, 4.0, 5.0, 5.0),
+            rectangle(7.0, 7.0, 8.0, 8.0),
+        ]);
+        assert_edges_match_naive(&cspace);
+        assert!(
+            VisibilityGraph::build(&cspace).size().edges < VisibilityGraph::build_naive(&cspace).size().edges
+        );
+        assert!(close(
+            checked_length(&cspace, p(0.0, 1.0), p(9.0, 1.0)).unwrap(),
+            9.0
+        ));
+        assert!(checked_length(&cspace, p(0.5, 0.5), p(9.0, 9.0)).is_some());
+        checked_length(&cspace, p(3.0, 1.5), p(9.0, 2.0));
+    }
+
+    #[test]
+    fn lines_of_sight_pass_straight_corners_and_touching_corners() {
+        let with_straight_corner = Ring::outer(vec![
+            p(2.0, 2.0),
+            p(4.0, 2.0),
+            p(6.0, 2.0),
+            p(6.0, 4.0),
+            p(2.0, 4.0),
+        ]);
+        let cspace = space(vec![with_straight_corner]);
+        assert_eq!(
+            edge_set(&VisibilityGraph::build(&cspace)),
+            edge_set(&VisibilityGraph::build_naive(&cspace))
+        );
+        assert!(close(
+            checked_length(&cspace, p(1.0, 2.0), p(7.0, 2.0)).unwrap(),
+            6.0
+        ));
+        assert!(close(
+            checked_length(&cspace, p(1.0, 1.0), p(7.0, 5.0)).unwrap(),
+            26f64.sqrt() + 10f64.sqrt()
+        ));
+
+        let touching = space(vec![rectangle(2.0, 2.0, 4.0, 4.0), rectangle(4.0, 4.0, 6.0, 6.0)]);
+        assert_edges_match_naive(&touching);
+        assert!(close(
+            checked_length(&touching, p(3.0, 5.0), p(5.0, 3.0)).unwrap(),
+            8f64.sqrt()
+        ));
+        assert!(close(
+            checked_length(&touching, p(2.0, 6.0), p(6.0, 2.0)).unwrap(),
+            32f64.sqrt()
+        ));
+        checked_length(&touching, p(1.0, 1.0), p(7.0, 7.0));
+    }
+
+    #[test]
+    fn dijkstra_and_astar_agree_on_the_paper_like_map() {
+        let rings: Vec<Ring> = crate::sample_maps::paper_scenario()
+            .workspace
+            .obstacles
+            .iter()
+            .filter(|o| o.id != "O12" && o.id != "O13")
+            .map(|o| Ring::outer(o.vertices.clone()))
+            .collect();
+        let cspace = space(rings);
+        assert_edges_match_naive(&cspace);
+        let graph = VisibilityGraph::build(&cspace);
+        for (start, goal) in [
+            (p(0.4, 0.4), p(9.5, 8.5)),
+            (p(9.6, 4.5), p(0.4, 4.5)),
+            (p(5.0, 0.3), p(6.5, 8.7)),
+        ] {
+            let dijkstra = graph
+                .shortest_path(&cspace, start, goal, Search::Dijkstra)
+                .0
+                .unwrap();
+            let astar = graph
+                .shortest_path(&cspace, start, goal, Search::Astar)
+                .0
+                .unwrap();
+            assert!(close(dijkstra.length, astar.length));
+            checked_length(&cspace, start, goal);
+        }
+    }
+
+    /// xorshift64*: a tiny deterministic generator for the random maps.
+    struct Random(u64);
+
+    impl Random {
+        fn below(&mut self, bound: u64) -> u64 {
+            self.0 ^= self.0 >> 12;
+            self.0 ^= self.0 << 25;
+            self.0 ^= self.0 >> 27;
+            (self.0.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 32) % bound
+        }
+    }
+
+    /// Up to six axis-aligned rectangles with integer corners on a 12 m square (many collinear
+    /// corners), pairwise disjoint; with `touching`, rectangles may also share a single corner.
+    fn random_map(random: &mut Random, touching: bool) -> ConfigurationSpace {
+        let mut boxes: Vec<[u64; 4]> = Vec::new();
+        let wanted = 1 + random.below(6);
+        for _ in 0..40 {
+            if boxes.len() as u64 == wanted {
+                break;
+            }
+            let (x0, y0) = (random.below(11), random.below(11));
+            let (x1, y1) = (
+                (x0 + 1 + random.below(4)).min(12),
+                (y0 + 1 + random.below(4)).min(12),
+            );
+            let fits = boxes.iter().all(|&[a0, b0, a1, b1]| {
+                let apart = x1 < a0 || a1 < x0 || y1 < b0 || b1 < y0;
+                let corner_to_corner = (x1 == a0 || a1 == x0) && (y1 == b0 || b1 == y0);
+                apart || (touching && corner_to_corner)
+            });
+            if fits {
+                boxes.push([x0, y0, x1, y1]);
+            }
+        }
+        let rings = boxes
+            .iter()
+            .map(|&[x0, y0, x1, y1]| rectangle(x0 as f64, y0 as f64, x1 as f64, y1 as f64))
+            .collect();
+        space_in(12.0, rings)
+    }
+
+    #[test]
+    fn fast_and_naive_builders_agree_on_random_maps() {
+        let mut random = Random(0x9e37_79b9_7f4a_7c15);
+        for map in 0..400 {
+            let cspace = random_map(&mut random, map % 2 == 1);
+            assert_edges_match_naive(&cspace);
+            let mut queries = 0;
+            while queries < 6 {
+                let mut point = || p(random.below(25) as f64 / 2.0, random.below(25) as f64 / 2.0);
+                let (start, goal) = (point(), point());
+                if cspace.point_is_free(start) && cspace.point_is_free(goal) {
+                    checked_length(&cspace, start, goal);
+                    queries += 1;
+                }
+            }
+        }
     }
 }
