@@ -120,7 +120,7 @@ fn invalid_scenario_exits_non_zero_and_names_the_field() {
     let output = fleetplan(&["plan", negative_speed.to_str().unwrap()]);
     let stderr = text(&output.stderr);
     assert_eq!(output.status.code(), Some(2), "{stderr}");
-    assert!(stderr.contains("robots[0].speed"), "{stderr}");
+    assert_eq!(stderr.matches("robots[0].speed").count(), 1, "{stderr}");
     assert_eq!(stderr.trim_end().lines().count(), 1, "{stderr}");
 
     let wrong_type = directory.join("wrong-type.json");

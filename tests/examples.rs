@@ -1,10 +1,14 @@
-//! The committed scenario files in `examples/` are exactly what the generators print, and parse.
+//! The committed scenario files in `examples/` are exactly what the generators print, parse, and
+//! plan.
 
 use std::path::{Path, PathBuf};
 
 use fleetplan::cli::input::parse_scenario;
 use fleetplan::cli::json::to_pretty_json;
 use fleetplan::cli::{example_scenario, ExampleName, WarehouseSize};
+use fleetplan::planner::plan;
+use fleetplan::result::RobotStatus;
+use fleetplan::scenario::Algorithm;
 
 fn examples_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("examples")
@@ -61,4 +65,42 @@ fn every_example_parses_and_the_samples_have_their_promised_size() {
     let warehouse =
         parse_scenario(&std::fs::read_to_string(examples_dir().join("warehouse-500.json")).unwrap()).unwrap();
     assert!(warehouse.workspace.obstacles.len() >= 500);
+}
+
+#[test]
+fn every_example_plans_every_robot_with_every_algorithm_and_mrpp_is_shortest() {
+    for file in ["paper.json", "warehouse-500.json"] {
+        let text = std::fs::read_to_string(examples_dir().join(file)).unwrap();
+        let mut scenario = parse_scenario(&text).unwrap();
+        let mut lengths = Vec::new();
+        for algorithm in Algorithm::ALL {
+            scenario.algorithm = algorithm;
+            let result = plan(&scenario).unwrap_or_else(|error| panic!("{file} {algorithm:?}: {error}"));
+            assert_eq!(result.algorithm, algorithm);
+            assert_eq!(result.summary.unreachable, 0, "{file} {algorithm:?}");
+            assert!(
+                result
+                    .robots
+                    .iter()
+                    .all(|robot| robot.status == RobotStatus::Planned),
+                "{file} {algorithm:?}"
+            );
+            lengths.push(
+                result
+                    .robots
+                    .iter()
+                    .map(|robot| robot.length)
+                    .collect::<Vec<f64>>(),
+            );
+        }
+        for (robot, &shortest) in lengths[0].iter().enumerate() {
+            for (algorithm, other) in Algorithm::ALL.iter().zip(&lengths).skip(1) {
+                assert!(
+                    shortest <= other[robot] * (1.0 + 1e-9),
+                    "{file} robot {robot}: MRPP {shortest} m longer than {algorithm:?} {} m",
+                    other[robot]
+                );
+            }
+        }
+    }
 }

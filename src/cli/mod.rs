@@ -74,7 +74,14 @@ fn run_plan(args: &PlanArgs, stdout: &mut dyn Write) -> anyhow::Result<()> {
         scenario.parameters.search = search;
     }
 
-    let result = plan(&scenario).with_context(|| source.clone())?;
+    let result = plan(&scenario)
+        .map_err(|error| match error {
+            // Shown as the bare `field: message`; PlanError's own Display and its source would
+            // repeat it.
+            PlanError::Invalid(invalid) => anyhow::Error::new(invalid),
+            other => anyhow::Error::new(other),
+        })
+        .with_context(|| source.clone())?;
 
     if let Some(path) = &args.svg {
         let inflated = render::inflated_obstacles(&scenario, result.algorithm)

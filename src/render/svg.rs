@@ -22,7 +22,9 @@ const OBSTACLE_LABEL_LIMIT: usize = 60;
 /// Smallest drawn start/goal marker radius, pixels, for point robots and large maps.
 const MIN_MARKER_PX: f64 = 4.0;
 /// Rough width of one character of the 12 px legend font, pixels.
-const CHARACTER_WIDTH_PX: f64 = 7.0;
+const CHARACTER_WIDTH_PX: f64 = 6.5;
+/// Rough width of one character of the 12 px bold label font, pixels.
+const BOLD_CHARACTER_WIDTH_PX: f64 = 8.0;
 
 const OBSTACLE_FILL: &str = "#a6a6a6";
 const OBSTACLE_STROKE: &str = "#6b6b6b";
@@ -307,18 +309,22 @@ fn draw_robot(svg: &mut String, frame: &Frame, plan: &RobotPlan, robot: Option<&
         RobotStatus::Unreachable => format!("{} (unreachable)", plan.id),
     };
     let offset = marker + 3.0;
+    let right_edge = frame.width() - MARGIN_PX / 2.0;
+    let start_anchor = (start_x, start_y);
     write_label(
         svg,
-        start_x + offset,
-        start_y - offset,
+        start_anchor,
+        offset,
+        right_edge,
         &start_label,
         colour,
         "start-label",
     );
     write_label(
         svg,
-        goal_x + offset,
-        goal_y - offset,
+        (goal_x, goal_y),
+        offset,
+        right_edge,
         &plan.id,
         colour,
         "goal-label",
@@ -326,12 +332,28 @@ fn draw_robot(svg: &mut String, frame: &Frame, plan: &RobotPlan, robot: Option<&
     svg.push_str("</g>\n");
 }
 
-fn write_label(svg: &mut String, x: f64, y: f64, text: &str, colour: &str, class: &str) {
+/// A label above and to the right of `anchor` (pixels), or to its left when it would pass
+/// `right_edge`; `offset` is the distance from the anchor along both axes, pixels.
+fn write_label(
+    svg: &mut String,
+    anchor: (f64, f64),
+    offset: f64,
+    right_edge: f64,
+    text: &str,
+    colour: &str,
+    class: &str,
+) {
+    let width = text.chars().count() as f64 * BOLD_CHARACTER_WIDTH_PX;
+    let (x, text_anchor) = if anchor.0 + offset + width > right_edge {
+        (anchor.0 - offset, "end")
+    } else {
+        (anchor.0 + offset, "start")
+    };
     let _ = writeln!(
         svg,
-        r#"<text class="{class}" x="{}" y="{}" fill="{colour}" font-weight="bold" stroke="white" stroke-width="3" stroke-linejoin="round" paint-order="stroke">{}</text>"#,
+        r#"<text class="{class}" x="{}" y="{}" text-anchor="{text_anchor}" fill="{colour}" font-weight="bold" stroke="white" stroke-width="3" stroke-linejoin="round" paint-order="stroke">{}</text>"#,
         number(x),
-        number(y),
+        number(anchor.1 - offset),
         escape(text)
     );
 }
@@ -356,21 +378,21 @@ fn draw_legend(svg: &mut String, frame: &Frame, central: bool, inflated: &[Confi
         number(x + 5.0),
         number(middle)
     );
-    x = legend_text(svg, x + 14.0, middle, "start");
+    x = legend_text(svg, x + 16.0, middle, "start");
     let _ = writeln!(
         svg,
         r##"<rect x="{}" y="{}" width="10" height="10" fill="white" stroke="#444" stroke-width="1.5"/>"##,
         number(x),
         number(middle - 5.0)
     );
-    x = legend_text(svg, x + 14.0, middle, "goal");
+    x = legend_text(svg, x + 16.0, middle, "goal");
     let _ = writeln!(
         svg,
         r#"<rect x="{}" y="{}" width="14" height="10" fill="{OBSTACLE_FILL}" stroke="{OBSTACLE_STROKE}"/>"#,
         number(x),
         number(middle - 5.0)
     );
-    x = legend_text(svg, x + 18.0, middle, "obstacle");
+    x = legend_text(svg, x + 20.0, middle, "obstacle");
     if !inflated.is_empty() {
         let distances: Vec<String> = inflated
             .iter()
@@ -416,7 +438,7 @@ fn legend_text(svg: &mut String, x: f64, middle: f64, text: &str) -> f64 {
         number(middle),
         escape(text)
     );
-    x + text.chars().count() as f64 * CHARACTER_WIDTH_PX + 16.0
+    x + text.chars().count() as f64 * CHARACTER_WIDTH_PX + 14.0
 }
 
 /// A bar of a round length (1, 2 or 5 × 10^k metres) between about 60 and 150 pixels long.
