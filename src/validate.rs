@@ -222,7 +222,7 @@ fn validate_parameters(parameters: &Parameters, field: &FieldPath) -> Result<(),
             ));
         }
     }
-    if !(parameters.alpha + parameters.beta > 0.0) {
+    if parameters.alpha + parameters.beta <= 0.0 {
         return Err(InvalidInput::new(
             field.key("alpha"),
             "alpha and beta must not both be 0: the edge cost would vanish",
@@ -411,9 +411,12 @@ mod tests {
         );
     }
 
+    /// A change to the parameters and the start of the error it must cause.
+    type ParameterCase = (fn(&mut Parameters), &'static str);
+
     #[test]
     fn parameters_out_of_range_are_rejected() {
-        let cases: [(fn(&mut Parameters), &str); 8] = [
+        let cases: [ParameterCase; 8] = [
             (|p| p.safety_distance = -1.0, "parameters.safety_distance: "),
             (|p| p.clearance = 0.0, "parameters.clearance: "),
             (|p| p.alpha = -1.0, "parameters.alpha: "),

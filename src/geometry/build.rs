@@ -408,7 +408,7 @@ mod tests {
                 distance_to_obstacles(v, &obstacles)
             })
             .fold(f64::INFINITY, f64::min);
-        assert!(nearest >= 0.3 && nearest <= 0.3 + 1e-6, "{nearest}");
+        assert!((0.3..=0.3 + 1e-6).contains(&nearest), "{nearest}");
     }
 
     #[test]

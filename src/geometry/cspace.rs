@@ -87,9 +87,10 @@ impl ConfigurationSpace {
         let Some(index) = self.index_for(point, point) else {
             return self.point_is_free_by_scan(point);
         };
+        let ray = index.shortest_ray(point);
         let mut winding = 0;
-        for edge in index.edges_on_ray(point) {
-            match self.rings[edge.ring as usize].edge_winding(edge.edge as usize, point) {
+        for edge in index.edges_on_ray(point, ray) {
+            match self.rings[edge.ring as usize].edge_winding(edge.edge as usize, point, ray) {
                 None => return true,
                 Some(w) => winding += w,
             }
@@ -261,6 +262,7 @@ pub fn segment_distance(p: Point, q: Point, a: Point, b: Point) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geometry::ring::Ray;
 
     fn p(x: f64, y: f64) -> Point {
         Point::new(x, y)
@@ -413,5 +415,197 @@ mod tests {
         assert!((clearance - 1.0).abs() < 1e-12);
         assert_eq!(cspace.clearance(p(4.0, 1.0), p(4.0, 9.0)), Some(0.0));
         assert_eq!(space(vec![]).clearance(p(1.0, 1.0), p(2.0, 2.0)), None);
+    }
+
+    /// Deterministic pseudo-random numbers in [0, 1) (xorshift64*).
+    struct Random(u64);
+
+    impl Random {
+        fn next(&mut self) -> f64 {
+            self.0 ^= self.0 >> 12;
+            self.0 ^= self.0 << 25;
+            self.0 ^= self.0 >> 27;
+            (self.0.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64
+        }
+
+        fn point_in(&mut self, bounds: Bounds) -> Point {
+            p(
+                bounds.min.x + self.next() * (bounds.max.x - bounds.min.x),
+                bounds.min.y + self.next() * (bounds.max.y - bounds.min.y),
+            )
+        }
+    }
+
+    /// Query points that hit the special cases: ring corners, edge midpoints (exactly on the
+    /// axis-parallel edges), points on the extension of edges, and random points.
+    fn probe_points(cspace: &ConfigurationSpace, random: &mut Random, count: usize) -> Vec<Point> {
+        let mut points = Vec::new();
+        for ring in cspace.rings() {
+            for (a, b) in ring.edges() {
+                if random.next() < 0.2 {
+                    points.extend([a, nalgebra::center(&a, &b), a + (b - a) * 2.0]);
+                }
+            }
+        }
+        points.extend((0..count).map(|_| random.point_in(cspace.bounds())));
+        points
+    }
+
+    #[test]
+    fn the_index_answers_exactly_like_the_scan() {
+        let maps = [
+            (crate::sample_maps::paper_scenario().workspace, 0.0),
+            (crate::sample_maps::paper_scenario().workspace, 0.4),
+            (crate::sample_maps::warehouse_workspace(6, 5), 0.0),
+            (crate::sample_maps::warehouse_workspace(6, 5), 0.3),
+        ];
+        let mut random = Random(0x9e37_79b9_7f4a_7c15);
+        for (workspace, inflation) in maps {
+            let cspace = ConfigurationSpace::build(&workspace, inflation, 16).unwrap();
+            assert!(cspace.index.is_some());
+            let points = probe_points(&cspace, &mut random, 300);
+            for &v in &points {
+                assert_eq!(cspace.point_is_free(v), cspace.point_is_free_by_scan(v), "{v:?}");
+                assert_eq!(
+                    cspace.clearance_from_point(v),
+                    cspace.clearance_by_scan(v, v),
+                    "{v:?}"
+                );
+            }
+            for _ in 0..3000 {
+                let a = points[(random.next() * points.len() as f64) as usize];
+                let b = points[(random.next() * points.len() as f64) as usize];
+                assert_eq!(
+                    cspace.segment_is_free(a, b),
+                    cspace.segment_is_free_by_scan(a, b),
+                    "{a:?} {b:?}"
+                );
+                assert_eq!(
+                    cspace.clearance(a, b),
+                    cspace.clearance_by_scan(a, b),
+                    "{a:?} {b:?}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn queries_outside_the_indexed_region_fall_back_to_the_scan() {
+        let cspace = space(vec![square(4.0, 4.0, 6.0, 6.0)]);
+        let far = p(1e9, 5.0);
+        assert_eq!(cspace.clearance(p(1.0, 5.0), far), Some(0.0));
+        assert!(!cspace.segment_is_free(p(1.0, 5.0), far));
+        assert!(!cspace.point_is_free(p(f64::NAN, 5.0)));
+        assert_eq!(cspace.clearance_from_point(p(5.0, 20.0)), Some(14.0));
+    }
+
+    /// Build time and query throughput on the 2,000-rack warehouse, indexed against the scan.
+    /// `cargo test --release --lib -- --ignored --nocapture query_speed_on_the_large_warehouse`
+    #[test]
+    #[ignore = "timing; run in release"]
+    fn query_speed_on_the_large_warehouse() {
+        use std::time::Instant;
+        let workspace = crate::sample_maps::warehouse_workspace(50, 40);
+        let start = Instant::now();
+        let rounds = 10;
+        for _ in 0..rounds - 1 {
+            let _ = ConfigurationSpace::build(&workspace, 0.3, 32).unwrap();
+        }
+        let cspace = ConfigurationSpace::build(&workspace, 0.3, 32).unwrap();
+        let build = start.elapsed() / rounds;
+        let edges: usize = cspace.rings().iter().map(Ring::len).sum();
+        eprintln!(
+            "build 50x40 racks, inflation 0.3 m, 32 segments: {build:?} per build ({} rings, {edges} edges, {} index entries)",
+            cspace.rings().len(),
+            cspace.index.as_ref().map_or(0, EdgeGrid::entry_count)
+        );
+        let start = Instant::now();
+        let mut pieces = Vec::new();
+        for obstacle in &workspace.obstacles {
+            crate::geometry::inflate::inflation_pieces(&obstacle.vertices, 0.3, 32, &mut pieces);
+        }
+        let inflated = start.elapsed();
+        let window =
+            crate::geometry::polygon::Aabb::of_points([&workspace.bounds.min, &workspace.bounds.max])
+                .expanded(workspace.bounds.max.x.max(workspace.bounds.max.y));
+        let grid = crate::geometry::union::UnionGrid::covering(window.max_abs_coordinate());
+        let rings = crate::geometry::union::union_of_pieces(&pieces, &window, grid);
+        let united = start.elapsed();
+        let index = EdgeGrid::new(&rings);
+        eprintln!(
+            "  of which inflation {inflated:?}, union {:?}, edge grid {:?}",
+            united - inflated,
+            start.elapsed() - united
+        );
+        drop(index);
+        let mut random = Random(42);
+        let corners: Vec<Point> = cspace.corners().iter().map(|c| c.point).collect();
+        let free: Vec<Point> = (0..20_000)
+            .map(|_| random.point_in(cspace.bounds()))
+            .filter(|&v| cspace.point_is_free(v))
+            .take(4000)
+            .collect();
+        let pick = |random: &mut Random, from: &[Point]| from[(random.next() * from.len() as f64) as usize];
+        let long: Vec<(Point, Point)> = (0..4000)
+            .map(|_| (pick(&mut random, &free), pick(&mut random, &free)))
+            .collect();
+        let local: Vec<(Point, Point)> = (0..4000)
+            .map(|_| {
+                let a = pick(&mut random, &corners);
+                let near: Vec<Point> = corners
+                    .iter()
+                    .copied()
+                    .filter(|b| (b - a).norm() < 10.0)
+                    .collect();
+                (a, pick(&mut random, &near))
+            })
+            .collect();
+        for (name, pairs) in [("random free points", &long), ("corners < 10 m apart", &local)] {
+            let time = |query: &dyn Fn(Point, Point) -> bool| {
+                let start = Instant::now();
+                let free = pairs.iter().filter(|&&(a, b)| query(a, b)).count();
+                (start.elapsed() / pairs.len() as u32, free)
+            };
+            let (indexed, free_indexed) = time(&|a, b| cspace.segment_is_free(a, b));
+            let (scanned, free_scanned) = time(&|a, b| cspace.segment_is_free_by_scan(a, b));
+            assert_eq!(free_indexed, free_scanned);
+            let (clear_indexed, _) = time(&|a, b| cspace.clearance(a, b).is_some());
+            let (clear_scanned, _) = time(&|a, b| cspace.clearance_by_scan(a, b).is_some());
+            eprintln!(
+                "{name}: segment_is_free {indexed:?} indexed vs {scanned:?} scan ({free_indexed}/{} free); clearance {clear_indexed:?} vs {clear_scanned:?}",
+                pairs.len()
+            );
+        }
+        let start = Instant::now();
+        let free_count = free.iter().filter(|&&v| cspace.point_is_free(v)).count();
+        let indexed = start.elapsed() / free.len() as u32;
+        let start = Instant::now();
+        assert_eq!(
+            free.iter().filter(|&&v| cspace.point_is_free_by_scan(v)).count(),
+            free_count
+        );
+        eprintln!(
+            "point_is_free {indexed:?} indexed vs {:?} scan",
+            start.elapsed() / free.len() as u32
+        );
+        if let Some(index) = cspace.index.as_ref() {
+            let candidates = |ray: Option<Ray>| {
+                let start = Instant::now();
+                let total: usize = free
+                    .iter()
+                    .map(|&v| {
+                        index
+                            .edges_on_ray(v, ray.unwrap_or_else(|| index.shortest_ray(v)))
+                            .len()
+                    })
+                    .sum();
+                (total / free.len(), start.elapsed() / free.len() as u32)
+            };
+            eprintln!(
+                "  candidates +x {:?}, shortest {:?}",
+                candidates(Some(Ray::PositiveX)),
+                candidates(None)
+            );
+        }
     }
 }

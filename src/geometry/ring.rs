@@ -8,6 +8,19 @@
 use super::predicates::{orient, Orientation};
 use super::Point;
 
+/// An axis-parallel ray from a query point, for winding numbers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Ray {
+    PositiveX,
+    NegativeX,
+    PositiveY,
+    NegativeY,
+}
+
+impl Ray {
+    pub const ALL: [Ray; 4] = [Ray::PositiveX, Ray::NegativeX, Ray::PositiveY, Ray::NegativeY];
+}
+
 /// A closed polygonal ring with the obstacle interior on its left. The closing edge from the last
 /// point to the first is implicit.
 #[derive(Debug, Clone, PartialEq)]
@@ -112,29 +125,39 @@ impl Ring {
     pub fn winding_number(&self, point: Point) -> Option<i32> {
         let mut winding = 0;
         for index in 0..self.points.len() {
-            winding += self.edge_winding(index, point)?;
+            winding += self.edge_winding(index, point, Ray::PositiveX)?;
         }
         Some(winding)
     }
 
     /// Contribution of the edge from corner `index` to the next corner to the winding number of
-    /// `point` (counting crossings of the ray from `point` towards +x), or `None` when the point
-    /// lies on that edge. Non-zero only for edges that cross that ray. Exact.
-    pub fn edge_winding(&self, index: usize, point: Point) -> Option<i32> {
+    /// `point`, counting signed crossings of the axis-parallel `ray` from `point`, or `None` when
+    /// the point lies on that edge. Non-zero only for edges that cross the ray; summed over a ring
+    /// it gives the same winding number for every ray. Exact (orientation tests only).
+    pub fn edge_winding(&self, index: usize, point: Point, ray: Ray) -> Option<i32> {
         let a = self.point(index);
         let b = self.next(index);
         let side = orient(a, b, point);
         if side == Orientation::Collinear && super::predicates::on_closed_segment(a, b, point) {
             return None;
         }
-        if a.y <= point.y {
-            if b.y > point.y && side == Orientation::CounterClockwise {
-                return Some(1);
-            }
-        } else if b.y <= point.y && side == Orientation::Clockwise {
-            return Some(-1);
-        }
-        Some(0)
+        // Half-open rule across the ray's line: an edge counts when it goes from at-or-below
+        // (left-of) to above (right-of) the point's coordinate, or back.
+        let (start, end, at) = match ray {
+            Ray::PositiveX | Ray::NegativeX => (a.y, b.y, point.y),
+            Ray::PositiveY | Ray::NegativeY => (a.x, b.x, point.x),
+        };
+        let rising = start <= at && end > at;
+        let falling = start > at && end <= at;
+        let left = side == Orientation::CounterClockwise;
+        let right = side == Orientation::Clockwise;
+        let contribution = match ray {
+            Ray::PositiveX => i32::from(rising && left) - i32::from(falling && right),
+            Ray::NegativeX => i32::from(falling && left) - i32::from(rising && right),
+            Ray::PositiveY => i32::from(falling && left) - i32::from(rising && right),
+            Ray::NegativeY => i32::from(rising && left) - i32::from(falling && right),
+        };
+        Some(contribution)
     }
 }
 
@@ -216,5 +239,34 @@ mod tests {
         assert_eq!(square.winding_number(p(0.0, 0.0)), None);
         let hole = Ring::hole(unit_square_clockwise());
         assert_eq!(hole.winding_number(p(0.5, 0.5)), Some(-1));
+    }
+
+    #[test]
+    fn every_ray_direction_gives_the_same_winding_number() {
+        // A spiral-like ring with collinear and axis-parallel edges, probed on a lattice that hits
+        // vertices and edges exactly.
+        let ring = Ring::outer(vec![
+            p(0.0, 0.0),
+            p(4.0, 0.0),
+            p(4.0, 4.0),
+            p(1.0, 4.0),
+            p(1.0, 2.0),
+            p(2.0, 2.0),
+            p(2.0, 3.0),
+            p(3.0, 3.0),
+            p(3.0, 1.0),
+            p(0.0, 1.0),
+        ]);
+        for i in -2..=18 {
+            for j in -2..=18 {
+                let point = p(f64::from(i) * 0.25, f64::from(j) * 0.25);
+                let expected = ring.winding_number(point);
+                for ray in Ray::ALL {
+                    let winding: Option<i32> =
+                        (0..ring.len()).map(|k| ring.edge_winding(k, point, ray)).sum();
+                    assert_eq!(winding, expected, "{point:?} {ray:?}");
+                }
+            }
+        }
     }
 }

@@ -11,7 +11,7 @@
 use std::ops::ControlFlow;
 
 use super::polygon::Aabb;
-use super::ring::Ring;
+use super::ring::{Ray, Ring};
 use super::Point;
 
 /// Edge `edge` (from corner `edge` to the next corner) of ring `ring`.
@@ -69,7 +69,7 @@ impl EdgeGrid {
         let size = width.max(height);
         let target_cells = (edge_count as f64 * CELLS_PER_EDGE).max(1.0);
         let mut cell_size = (width * height / target_cells).sqrt();
-        if !(cell_size > 0.0) {
+        if cell_size.is_nan() || cell_size <= 0.0 {
             cell_size = size / target_cells.min(MAX_CELLS_PER_AXIS as f64);
         }
         cell_size = cell_size.max(size / MAX_CELLS_PER_AXIS as f64);
@@ -229,7 +229,7 @@ impl EdgeGrid {
             if p.x == q.x {
                 return (p.y.min(q.y), p.y.max(q.y));
             }
-            let t = ((x - p.x) / (q.x - p.x)).max(0.0).min(1.0);
+            let t = ((x - p.x) / (q.x - p.x)).clamp(0.0, 1.0);
             let y = p.y + t * (q.y - p.y);
             (y, y)
         };
@@ -279,10 +279,29 @@ impl EdgeGrid {
         })
     }
 
-    /// Every edge (once, sorted) that may meet the ray from `point` towards +x, including every
-    /// edge through `point`.
-    pub fn edges_on_ray(&self, point: Point) -> Vec<EdgeRef> {
-        let far = Point::new(self.extent.max.x.max(point.x), point.y);
+    /// The axis-parallel ray from `point` that leaves the box of the ring points soonest.
+    pub fn shortest_ray(&self, point: Point) -> Ray {
+        let lengths = [
+            (self.extent.max.x - point.x, Ray::PositiveX),
+            (point.x - self.extent.min.x, Ray::NegativeX),
+            (self.extent.max.y - point.y, Ray::PositiveY),
+            (point.y - self.extent.min.y, Ray::NegativeY),
+        ];
+        lengths
+            .into_iter()
+            .min_by(|a, b| a.0.total_cmp(&b.0))
+            .map_or(Ray::PositiveX, |(_, ray)| ray)
+    }
+
+    /// Every edge (once, sorted) that may meet `ray` from `point`, including every edge through
+    /// `point`.
+    pub fn edges_on_ray(&self, point: Point, ray: Ray) -> Vec<EdgeRef> {
+        let far = match ray {
+            Ray::PositiveX => Point::new(self.extent.max.x.max(point.x), point.y),
+            Ray::NegativeX => Point::new(self.extent.min.x.min(point.x), point.y),
+            Ray::PositiveY => Point::new(point.x, self.extent.max.y.max(point.y)),
+            Ray::NegativeY => Point::new(point.x, self.extent.min.y.min(point.y)),
+        };
         let mut edges = Vec::new();
         let _ = self.visit_edges_near_segment(point, far, 0.0, |edge| {
             edges.push(edge);
@@ -354,10 +373,12 @@ mod tests {
     }
 
     #[test]
-    fn the_ray_finds_edges_to_the_right_once_each() {
+    fn the_ray_finds_edges_along_it_once_each() {
         let rings = squares(100);
         let grid = EdgeGrid::new(&rings).unwrap();
-        let edges = edges_on_ray_for(&grid, p(0.5, 0.5));
+        assert_eq!(grid.shortest_ray(p(0.5, 0.5)), Ray::NegativeX);
+        assert_eq!(grid.shortest_ray(p(14.0, 26.5)), Ray::PositiveY);
+        let edges = grid.edges_on_ray(p(0.5, 0.5), Ray::PositiveX);
         for i in 0..10u32 {
             assert!(edges.contains(&EdgeRef { ring: i, edge: 1 }));
             assert!(edges.contains(&EdgeRef { ring: i, edge: 3 }));
@@ -365,10 +386,6 @@ mod tests {
         let mut unique = edges.clone();
         unique.dedup();
         assert_eq!(unique, edges);
-    }
-
-    fn edges_on_ray_for(grid: &EdgeGrid, point: Point) -> Vec<EdgeRef> {
-        grid.edges_on_ray(point)
     }
 
     #[test]
