@@ -8,10 +8,26 @@ use fleetplan::cli::json::to_pretty_json;
 use fleetplan::cli::{example_scenario, ExampleName, WarehouseSize};
 use fleetplan::planner::plan;
 use fleetplan::result::RobotStatus;
-use fleetplan::scenario::Algorithm;
+use fleetplan::scenario::{Algorithm, Scenario};
 
 fn examples_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("examples")
+}
+
+/// Every scenario file in `examples/`, sorted.
+fn example_files() -> Vec<PathBuf> {
+    let mut files: Vec<PathBuf> = std::fs::read_dir(examples_dir())
+        .unwrap()
+        .map(|entry| entry.unwrap().path())
+        .filter(|path| path.extension().is_some_and(|extension| extension == "json"))
+        .collect();
+    files.sort();
+    files
+}
+
+fn read_example(path: &Path) -> Scenario {
+    let text = std::fs::read_to_string(path).unwrap();
+    parse_scenario(&text).unwrap_or_else(|error| panic!("{}: {error}", path.display()))
 }
 
 fn assert_committed_file_is_generated(file: &str, name: ExampleName, command: &str) {
@@ -43,35 +59,27 @@ fn warehouse_json_is_the_500_rack_generator_output() {
 
 #[test]
 fn every_example_parses_and_the_samples_have_their_promised_size() {
-    let mut parsed = 0;
-    for entry in std::fs::read_dir(examples_dir()).unwrap() {
-        let path = entry.unwrap().path();
-        if path.extension().is_some_and(|extension| extension == "json") {
-            let text = std::fs::read_to_string(&path).unwrap();
-            let scenario =
-                parse_scenario(&text).unwrap_or_else(|error| panic!("{}: {error}", path.display()));
-            assert!(!scenario.robots.is_empty(), "{}", path.display());
-            parsed += 1;
-        }
+    let files = example_files();
+    assert!(files.len() >= 2);
+    for path in &files {
+        assert!(!read_example(path).robots.is_empty(), "{}", path.display());
     }
-    assert!(parsed >= 2);
 
-    let paper = parse_scenario(&std::fs::read_to_string(examples_dir().join("paper.json")).unwrap()).unwrap();
+    let paper = read_example(&examples_dir().join("paper.json"));
     assert_eq!(paper.workspace.bounds.max.x - paper.workspace.bounds.min.x, 10.0);
     assert_eq!(paper.workspace.bounds.max.y - paper.workspace.bounds.min.y, 9.0);
     assert_eq!(paper.workspace.obstacles.len(), 13);
     assert_eq!(paper.robots.len(), 5);
 
-    let warehouse =
-        parse_scenario(&std::fs::read_to_string(examples_dir().join("warehouse-500.json")).unwrap()).unwrap();
+    let warehouse = read_example(&examples_dir().join("warehouse-500.json"));
     assert!(warehouse.workspace.obstacles.len() >= 500);
 }
 
 #[test]
 fn every_example_plans_every_robot_with_every_algorithm_and_mrpp_is_shortest() {
-    for file in ["paper.json", "warehouse-500.json"] {
-        let text = std::fs::read_to_string(examples_dir().join(file)).unwrap();
-        let mut scenario = parse_scenario(&text).unwrap();
+    for path in example_files() {
+        let file = path.display();
+        let mut scenario = read_example(&path);
         let mut lengths = Vec::new();
         for algorithm in Algorithm::ALL {
             scenario.algorithm = algorithm;
