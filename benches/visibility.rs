@@ -62,20 +62,16 @@ fn build(c: &mut Criterion) {
     group.finish();
 }
 
-/// Start/goal pairs across the floor: from the loading margin into far aisles and corner to corner.
-fn queries(cspace: &ConfigurationSpace) -> Vec<(Point, Point)> {
-    let max = cspace.bounds().max;
+/// Start/goal pairs across the floor of the 50 × 40 warehouse (free in both spaces): corner to
+/// corner both ways, loading margin into a far aisle, left margin into an aisle on the right.
+fn queries() -> Vec<(Point, Point)> {
+    let bounds = warehouse_workspace(50, 40).bounds;
+    let (width, height) = (bounds.max.x, bounds.max.y);
     vec![
-        (Point::new(1.0, 1.0), Point::new(max.x - 1.0, max.y - 1.0)),
-        (Point::new(1.0, max.y - 1.0), Point::new(max.x - 1.0, 1.0)),
-        (
-            Point::new(max.x / 2.0, 1.0),
-            Point::new(max.x / 2.0 + 1.45, max.y - 3.5),
-        ),
-        (
-            Point::new(3.45, max.y / 2.0),
-            Point::new(max.x - 3.55, max.y / 2.0 + 1.3),
-        ),
+        (Point::new(1.0, 1.0), Point::new(width - 1.0, height - 1.0)),
+        (Point::new(1.0, height - 1.0), Point::new(width - 1.0, 1.0)),
+        (Point::new(51.45, 1.0), Point::new(23.45, 129.35)),
+        (Point::new(1.0, 73.0), Point::new(93.45, 75.35)),
     ]
 }
 
@@ -84,7 +80,7 @@ fn query(c: &mut Criterion) {
     let mut group = c.benchmark_group("visibility_query");
     for (name, cspace) in &spaces {
         let graph = VisibilityGraph::build(cspace);
-        let pairs = queries(cspace);
+        let pairs = queries();
         for (start, goal) in &pairs {
             let (path, size) = graph.shortest_path(cspace, *start, *goal, Search::Dijkstra);
             eprintln!(

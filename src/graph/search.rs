@@ -1,12 +1,15 @@
 //! Shortest paths on weighted graphs of points: Dijkstra and A*.
 //!
-//! Hand-written on dense per-vertex arrays and a binary heap rather than `pathfinding`'s
-//! `dijkstra`/`astar`, which key their bookkeeping by hashing vertices and need a totally ordered
-//! cost type (see `benches/visibility.rs` for the comparison). Both searches stop when the goal
-//! is settled.
+//! Hand-written on dense per-vertex arrays and an indexed 4-ary heap with decrease-key rather
+//! than `pathfinding`'s `dijkstra`/`astar`, which key their bookkeeping by hashing vertices: on
+//! the cached 2,000-rack visibility graph (8,000 corners, 196 k edges, ~390 k relaxations and
+//! ~150 k decrease-keys for a query across the floor) `pathfinding` took 20–44 ms for Dijkstra
+//! against 3–4 ms here, and a lazy-deletion `BinaryHeap` or a radix heap took longer than the
+//! indexed heap (2–6×). Both searches stop when the goal is settled.
 
-use std::cmp::Ordering;
-use std::collections::BinaryHeap;
+mod heap;
+
+use heap::IndexedHeap;
 
 use super::Roadmap;
 use crate::geometry::{distance, Point};
@@ -100,16 +103,10 @@ pub fn search_graph<G: WeightedGraph>(
     let mut cost = vec![f64::INFINITY; vertex_count];
     let mut parent = vec![usize::MAX; vertex_count];
     let mut settled = vec![false; vertex_count];
-    let mut queue = BinaryHeap::new();
+    let mut queue = IndexedHeap::new(vertex_count);
     cost[start] = 0.0;
-    queue.push(Entry {
-        priority: heuristic(start),
-        vertex: start,
-    });
-    while let Some(Entry { vertex, .. }) = queue.pop() {
-        if settled[vertex] {
-            continue;
-        }
+    queue.push_or_decrease(start, heuristic(start));
+    while let Some(vertex) = queue.pop() {
         settled[vertex] = true;
         if vertex == goal {
             return Some(PathSearch {
@@ -119,18 +116,15 @@ pub fn search_graph<G: WeightedGraph>(
         }
         let base = cost[vertex];
         graph.for_each_neighbour(vertex, |neighbour, weight| {
-            // `!(weight >= 0.0)` also rejects NaN.
-            if neighbour >= vertex_count || settled[neighbour] || !(weight >= 0.0) {
+            let usable_weight = weight >= 0.0; // false for NaN
+            if neighbour >= vertex_count || settled[neighbour] || !usable_weight {
                 return;
             }
             let candidate = base + weight;
             if candidate < cost[neighbour] {
                 cost[neighbour] = candidate;
                 parent[neighbour] = vertex;
-                queue.push(Entry {
-                    priority: candidate + heuristic(neighbour),
-                    vertex: neighbour,
-                });
+                queue.push_or_decrease(neighbour, candidate + heuristic(neighbour));
             }
         });
     }
@@ -146,33 +140,6 @@ fn walk_back(parent: &[usize], start: usize, goal: usize) -> Vec<usize> {
     }
     vertices.reverse();
     vertices
-}
-
-/// Queue entry ordered so that the max-heap pops the smallest priority first.
-#[derive(Debug, Clone, Copy)]
-struct Entry {
-    priority: f64,
-    vertex: usize,
-}
-
-impl PartialEq for Entry {
-    fn eq(&self, other: &Self) -> bool {
-        self.cmp(other) == Ordering::Equal
-    }
-}
-
-impl Eq for Entry {}
-
-impl PartialOrd for Entry {
-    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
-        Some(self.cmp(other))
-    }
-}
-
-impl Ord for Entry {
-    fn cmp(&self, other: &Self) -> Ordering {
-        other.priority.total_cmp(&self.priority)
-    }
 }
 
 #[cfg(test)]

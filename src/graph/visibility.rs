@@ -20,7 +20,7 @@ mod expansion;
 mod triangulation;
 
 use corners::CornerSet;
-use expansion::Expansion;
+use expansion::{Expansion, Target};
 use triangulation::{FreeSpaceTriangulation, Location, NONE};
 
 use super::search::{search_graph, WeightedGraph};
@@ -257,7 +257,8 @@ impl SightMap {
                 faces: self.triangulation.faces_around(vertex).to_vec(),
                 ..Location::default()
             };
-            expansion.run(apex, &location, None, &mut |seen: u32| {
+            let wedge = corners.single_wedge(corner);
+            expansion.run(apex, &location, None, wedge, &mut |seen: u32| {
                 let other = self.corner_of[seen as usize];
                 if other != NONE
                     && other as usize > corner
@@ -279,7 +280,7 @@ impl SightMap {
         corners: &CornerSet,
         point: Point,
         location: &Location,
-        target: Option<(Point, u32)>,
+        target: Option<Target<'_>>,
     ) -> (Vec<(u32, f64)>, expansion::TargetSight) {
         let mut joined = Vec::new();
         if let Some(corner) = location
@@ -289,7 +290,7 @@ impl SightMap {
         {
             joined.push((corner, 0.0));
         }
-        let sight = expansion.run(point, location, target, &mut |seen: u32| {
+        let sight = expansion.run(point, location, target, None, &mut |seen: u32| {
             let corner = self.corner_of[seen as usize];
             if corner != NONE && corners.is_tangent(corner as usize, point) {
                 joined.push((corner, distance(point, corners.point(corner as usize))));
@@ -317,13 +318,20 @@ impl SightMap {
                 ..Connections::default()
             });
         }
-        let target = goal_location.inside_face.then(|| (goal, goal_location.faces[0]));
+        let target = Target {
+            point: goal,
+            location: &goal_location,
+        };
         let mut expansion = Expansion::new(&self.triangulation, &self.stops);
         let (from_start, sight) =
-            self.tangent_corners(&mut expansion, corners, start, &start_location, target);
+            self.tangent_corners(&mut expansion, corners, start, &start_location, Some(target));
         let (to_goal, _) = self.tangent_corners(&mut expansion, corners, goal, &goal_location, None);
-        let direct =
-            sight.visible || ((sight.undecided || target.is_none()) && cspace.segment_is_free(start, goal));
+        // Only a start or goal on an obstacle boundary with no free face around it can be seen
+        // without a line of sight entering one of its faces.
+        let undecided = sight.undecided
+            || start_location.faces.is_empty()
+            || (goal_location.faces.is_empty() && goal_location.vertex.is_none());
+        let direct = sight.visible || (undecided && cspace.segment_is_free(start, goal));
         Some(Connections {
             from_start,
             to_goal,

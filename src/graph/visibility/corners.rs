@@ -72,6 +72,16 @@ impl CornerSet {
             .ok()
     }
 
+    /// The (previous, next) ring neighbours of the corner when exactly one obstacle corner lies
+    /// there.
+    pub(super) fn single_wedge(&self, corner: usize) -> Option<[Point; 2]> {
+        let wedges = &self.wedges[self.wedge_start[corner]..self.wedge_start[corner + 1]];
+        match wedges {
+            [only] => Some(*only),
+            _ => None,
+        }
+    }
+
     /// Is the line through the corner and `other` tangent to an obstacle at the corner: both ring
     /// neighbours of one of its wedges on the same closed side of the line? Only such lines can
     /// carry a shortest path that bends at, or ends on, the corner. Exact.

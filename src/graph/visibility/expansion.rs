@@ -27,13 +27,26 @@ struct Cone {
     left: u32,
 }
 
-/// What the expansion learned about an optional target point strictly inside a face.
+/// A point whose visibility from the apex is wanted, and where it lies.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Target<'t> {
+    pub point: Point,
+    pub location: &'t Location,
+}
+
+impl Target<'_> {
+    fn in_face(&self, face: u32) -> bool {
+        self.location.faces.contains(&face)
+    }
+}
+
+/// What the expansion learned about the target.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub(super) struct TargetSight {
     /// The target is certainly visible from the apex.
     pub visible: bool,
-    /// A line of sight through a vertex reached the target's face: decide with an exact segment
-    /// test instead.
+    /// A line of sight through a vertex reached one of the target's faces: decide with an exact
+    /// segment test instead.
     pub undecided: bool,
 }
 
@@ -47,12 +60,15 @@ pub(super) struct Expansion<'a> {
     reached: Vec<u32>,
     round: u32,
     stack: Vec<Cone>,
+    /// For the current apex: (apex, next, previous) of its obstacle wedge when only lines tangent
+    /// there are wanted.
+    tangent_only: Option<[Point; 3]>,
 }
 
 /// One expansion's apex, target and reporting callback.
-struct Run<'r, F> {
+struct Run<'r, 't, F> {
     apex: Point,
-    target: Option<(Point, u32)>,
+    target: Option<Target<'t>>,
     sight: TargetSight,
     visit: &'r mut F,
 }
@@ -65,19 +81,24 @@ impl<'a> Expansion<'a> {
             reached: vec![0; triangulation.points().len()],
             round: 0,
             stack: Vec::new(),
+            tangent_only: None,
         }
     }
 
     /// Calls `visit(vertex)` once for every triangulation vertex visible from `apex` (located at
     /// `location`) whose line of sight passes no stop vertex, except the apex's own vertex.
-    /// `target` is a point strictly inside the given face whose visibility is reported back.
+    /// Whether `target` is visible is reported back. With `tangent_wedge` = (previous, next)
+    /// ring neighbours of the apex, cones that hold no line tangent to that wedge are not expanded
+    /// (vertices seen only within them may then go unreported).
     pub(super) fn run<F: FnMut(u32)>(
         &mut self,
         apex: Point,
         location: &Location,
-        target: Option<(Point, u32)>,
+        target: Option<Target<'_>>,
+        tangent_wedge: Option<[Point; 2]>,
         visit: &mut F,
     ) -> TargetSight {
+        self.tangent_only = tangent_wedge.map(|[previous, next]| [apex, next, previous]);
         self.round = self.round.wrapping_add(1);
         if self.round == 0 {
             self.reached.fill(0);
@@ -102,7 +123,7 @@ impl<'a> Expansion<'a> {
         let points = triangulation.points();
         for &face in &location.faces {
             let triangle = triangulation.triangle(face);
-            if target.is_some_and(|(_, target_face)| target_face == face) {
+            if target.is_some_and(|target| target.in_face(face)) {
                 run.sight.visible = true;
             }
             for edge in 0..3 {
@@ -122,6 +143,18 @@ impl<'a> Expansion<'a> {
     }
 
     fn push_across(&mut self, face: u32, edge: usize, right: u32, left: u32) {
+        if let Some([apex, next, previous]) = self.tangent_only {
+            // Both boundary rays in the closed reflection −W of the wedge W: every line through
+            // the apex and a direction strictly inside the cone crosses W, so none is tangent.
+            let points = self.triangulation.points();
+            let reflected = |vertex: u32| {
+                let toward = points[vertex as usize];
+                orient_sign(apex, next, toward) <= 0 && orient_sign(apex, previous, toward) >= 0
+            };
+            if reflected(right) && reflected(left) {
+                return;
+            }
+        }
         if let Some((face, edge)) = self.triangulation.across(face, edge) {
             self.stack.push(Cone {
                 face,
@@ -134,15 +167,15 @@ impl<'a> Expansion<'a> {
 
     /// Processes a cone entering its face: the face's third vertex either lies outside the cone
     /// (the cone leaves through one edge) or splits it in two.
-    fn step<F: FnMut(u32)>(&mut self, run: &mut Run<'_, F>, cone: Cone) {
+    fn step<F: FnMut(u32)>(&mut self, run: &mut Run<'_, '_, F>, cone: Cone) {
         let points = self.triangulation.points();
         let apex = run.apex;
         let right = points[cone.right as usize];
         let left = points[cone.left as usize];
-        if let Some((target, face)) = run.target {
-            if face == cone.face {
-                let right_side = orient_sign(apex, right, target);
-                let left_side = orient_sign(apex, left, target);
+        if let Some(target) = run.target {
+            if target.in_face(cone.face) {
+                let right_side = orient_sign(apex, right, target.point);
+                let left_side = orient_sign(apex, left, target.point);
                 if right_side > 0 && left_side < 0 {
                     run.sight.visible = true;
                 } else if right_side >= 0 && left_side <= 0 {
@@ -167,11 +200,12 @@ impl<'a> Expansion<'a> {
 
     /// Reports a vertex seen from the apex and, unless it stops lines of sight, follows the ray
     /// beyond it.
-    fn reach<F: FnMut(u32)>(&mut self, run: &mut Run<'_, F>, vertex: u32) {
+    fn reach<F: FnMut(u32)>(&mut self, run: &mut Run<'_, '_, F>, vertex: u32) {
         if self.reached[vertex as usize] == self.round {
             return;
         }
         self.reached[vertex as usize] = self.round;
+        self.note_target_vertex(run, vertex);
         (run.visit)(vertex);
         if !self.stops[vertex as usize] {
             self.follow_ray(run, vertex);
@@ -180,7 +214,7 @@ impl<'a> Expansion<'a> {
 
     /// Follows the ray from the apex through `through` beyond that vertex, reporting the vertices
     /// it meets until it is blocked or meets a stop vertex.
-    fn follow_ray<F: FnMut(u32)>(&mut self, run: &mut Run<'_, F>, through: u32) {
+    fn follow_ray<F: FnMut(u32)>(&mut self, run: &mut Run<'_, '_, F>, through: u32) {
         let triangulation = self.triangulation;
         let points = triangulation.points();
         let apex = run.apex;
@@ -249,17 +283,27 @@ impl<'a> Expansion<'a> {
     }
 
     /// A followed ray meets `vertex`: reports it and says whether the ray goes on.
-    fn arrive<F: FnMut(u32)>(&mut self, run: &mut Run<'_, F>, vertex: u32) -> bool {
+    fn arrive<F: FnMut(u32)>(&mut self, run: &mut Run<'_, '_, F>, vertex: u32) -> bool {
         if self.reached[vertex as usize] == self.round {
             return false;
         }
         self.reached[vertex as usize] = self.round;
+        self.note_target_vertex(run, vertex);
         (run.visit)(vertex);
         !self.stops[vertex as usize]
     }
 
-    fn note_target_on_ray<F>(&self, run: &mut Run<'_, F>, face: u32) {
-        if run.target.is_some_and(|(_, target_face)| target_face == face) {
+    fn note_target_vertex<F>(&self, run: &mut Run<'_, '_, F>, vertex: u32) {
+        if run
+            .target
+            .is_some_and(|target| target.location.vertex == Some(vertex))
+        {
+            run.sight.visible = true;
+        }
+    }
+
+    fn note_target_on_ray<F>(&self, run: &mut Run<'_, '_, F>, face: u32) {
+        if run.target.is_some_and(|target| target.in_face(face)) {
             run.sight.undecided = true;
         }
     }

@@ -49,8 +49,6 @@ pub(super) struct Location {
     /// Endpoints of the edge whose relative interior holds the point.
     pub edge: Option<[u32; 2]>,
     pub faces: Vec<u32>,
-    /// The point lies strictly inside `faces[0]`.
-    pub inside_face: bool,
     /// The point lies on an obstacle boundary (a constraint edge or one of its vertices).
     pub on_boundary: bool,
 }
@@ -322,7 +320,6 @@ impl FreeSpaceTriangulation {
             }
             PositionInTriangulation::OnFace(face) => Location {
                 faces: free_inner(Some(face)).into_iter().collect(),
-                inside_face: true,
                 ..Location::default()
             },
             PositionInTriangulation::OutsideOfConvexHull(_) | PositionInTriangulation::NoTriangulation => {
@@ -401,7 +398,7 @@ mod tests {
         assert!((free_area(&triangulation) - (100.0 - 4.0 - 8.0)).abs() < 1e-9);
         assert!(triangulation.locate(p(3.0, 3.0)).faces.is_empty());
         let outside = triangulation.locate(p(5.0, 5.0));
-        assert!(outside.inside_face && outside.faces.len() == 1);
+        assert!(outside.vertex.is_none() && outside.edge.is_none() && outside.faces.len() == 1);
     }
 
     #[test]
