@@ -512,4 +512,64 @@ mod tests {
         };
         assert!(ConfigurationSpace::build(&tiny, 0.0, 32).is_ok());
     }
+
+    /// Deterministic pseudo-random numbers in [0, 1) (xorshift64*).
+    fn next_random(state: &mut u64) -> f64 {
+        *state ^= *state >> 12;
+        *state ^= *state << 25;
+        *state ^= *state >> 27;
+        (state.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    /// A star-shaped polygon around a random centre; snapped to a coarse lattice half of the
+    /// time, which produces collinear edges, touching and overlapping neighbours and sometimes
+    /// non-simple garbage.
+    fn random_polygon(state: &mut u64) -> Vec<Point> {
+        let centre = p(2.0 + 6.0 * next_random(state), 2.0 + 6.0 * next_random(state));
+        let count = 3 + (next_random(state) * 8.0) as usize;
+        let mut angles: Vec<f64> = (0..count).map(|_| next_random(state) * 2.0 * PI).collect();
+        angles.sort_by(f64::total_cmp);
+        let snap = next_random(state) < 0.5;
+        angles
+            .into_iter()
+            .map(|angle| {
+                let radius = 0.2 + 1.3 * next_random(state);
+                let v = centre + nalgebra::Vector2::new(angle.cos(), angle.sin()) * radius;
+                if snap {
+                    p((v.x * 4.0).round() / 4.0, (v.y * 4.0).round() / 4.0)
+                } else {
+                    v
+                }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn random_maps_are_conservative_when_simple_and_never_panic() {
+        use crate::geometry::polygon::without_consecutive_duplicates;
+        use crate::geometry::simplicity::find_simplicity_defect;
+        let mut state = 0x2545_f491_4f6c_dd1d_u64;
+        for round in 0..200 {
+            let obstacles: Vec<Vec<Point>> = (0..1 + round % 5).map(|_| random_polygon(&mut state)).collect();
+            let inflation = [0.0, 0.05, 0.3, 1.0][round % 4];
+            let arc_segments = [4, 5, 16, 32][(round / 4) % 4];
+            let workspace = workspace_with(10.0, obstacles.clone());
+            let cspace = ConfigurationSpace::build(&workspace, inflation, arc_segments).unwrap();
+            let simple = obstacles.iter().all(|o| {
+                let (points, _) = without_consecutive_duplicates(o);
+                points.len() >= 3 && find_simplicity_defect(&points).is_none()
+            });
+            if !simple || inflation == 0.0 {
+                continue;
+            }
+            let limit = inflation / (PI / f64::from(arc_segments)).cos() + 1e-7;
+            for v in boundary_samples(&cspace, 0.02) {
+                let d = distance_to_obstacles(v, &obstacles);
+                assert!(d >= inflation && d <= limit, "round {round}: {d} at {v:?}");
+            }
+            for vertex in obstacles.iter().flatten() {
+                assert!(!cspace.point_is_free(*vertex), "round {round}");
+            }
+        }
+    }
 }

@@ -15,27 +15,32 @@
 
 use std::f64::consts::{PI, TAU};
 
+use nalgebra::Vector2;
+
 use super::polygon::{all_collinear, is_convex_counter_clockwise, is_counter_clockwise};
-use super::predicates::{orient, Orientation};
+use super::predicates::{orient, strictly_between_collinear, Orientation};
 use super::Point;
 
 /// Unit outward normal of the directed edge a→b of a counter-clockwise polygon (its right side).
-fn outward_normal(a: Point, b: Point) -> nalgebra::Vector2<f64> {
+fn outward_normal(a: Point, b: Point) -> Vector2<f64> {
     let direction = b - a;
     let length = direction.norm();
     if length == 0.0 || !length.is_finite() {
-        return nalgebra::Vector2::new(0.0, 0.0);
+        return Vector2::new(0.0, 0.0);
     }
-    nalgebra::Vector2::new(direction.y / length, -direction.x / length)
+    Vector2::new(direction.y / length, -direction.x / length)
 }
 
 /// Appends the circumscribed polyline of the arc of radius `radius` around `corner` that turns
-/// counter-clockwise by `turn` radians (0 ≤ turn ≤ 2π) starting from the unit direction `from`:
-/// the start tangent point, the vertices at the mid-angles, and the end tangent point.
+/// counter-clockwise by `turn` radians (0 ≤ turn ≤ 2π) from the unit direction `from` to the unit
+/// direction `to`: the start tangent point, the vertices at the mid-angles, and the end tangent
+/// point. The tangent points are computed exactly as `corner + from · radius` and
+/// `corner + to · radius`, so pieces meant to share them share them bit for bit (no sliver gaps
+/// between the pieces of one obstacle).
 fn push_arc(
     out: &mut Vec<Point>,
     corner: Point,
-    from: nalgebra::Vector2<f64>,
+    (from, to): (Vector2<f64>, Vector2<f64>),
     turn: f64,
     radius: f64,
     arc_segments: u32,
@@ -53,14 +58,13 @@ fn push_arc(
     out.push(corner + from * radius);
     for j in 0..steps {
         let angle = start_angle + (f64::from(j) + 0.5) * step;
-        out.push(corner + nalgebra::Vector2::new(angle.cos(), angle.sin()) * vertex_radius);
+        out.push(corner + Vector2::new(angle.cos(), angle.sin()) * vertex_radius);
     }
-    let end_angle = start_angle + turn;
-    out.push(corner + nalgebra::Vector2::new(end_angle.cos(), end_angle.sin()) * radius);
+    out.push(corner + to * radius);
 }
 
 /// Counter-clockwise turn from unit direction `from` to unit direction `to`, radians in [0, 2π).
-fn turn_between(from: nalgebra::Vector2<f64>, to: nalgebra::Vector2<f64>) -> f64 {
+fn turn_between(from: Vector2<f64>, to: Vector2<f64>) -> f64 {
     let angle = from.perp(&to).atan2(from.dot(&to));
     if angle < 0.0 {
         angle + TAU
@@ -82,14 +86,8 @@ fn convex_offset(polygon: &[Point], radius: f64, arc_segments: u32) -> Vec<Point
         if orient(before, corner, after) == Orientation::Collinear {
             out.push(corner + outgoing * radius);
         } else {
-            push_arc(
-                &mut out,
-                corner,
-                incoming,
-                turn_between(incoming, outgoing),
-                radius,
-                arc_segments,
-            );
+            let turn = turn_between(incoming, outgoing);
+            push_arc(&mut out, corner, (incoming, outgoing), turn, radius, arc_segments);
         }
     }
     out
@@ -97,34 +95,45 @@ fn convex_offset(polygon: &[Point], radius: f64, arc_segments: u32) -> Vec<Point
 
 /// Offset of a degenerate obstacle (a point or collinear points): a circumscribed disc or capsule.
 fn degenerate_offset(points: &[Point], radius: f64, arc_segments: u32) -> Vec<Point> {
-    let lowest = points
-        .iter()
-        .copied()
-        .min_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
-    let highest = points
-        .iter()
-        .copied()
-        .max_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
+    let order = |a: &Point, b: &Point| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y));
+    let lowest = points.iter().copied().min_by(order);
+    let highest = points.iter().copied().max_by(order);
     let (Some(low), Some(high)) = (lowest, highest) else {
         return Vec::new();
     };
     let mut out = Vec::new();
     if low == high {
-        push_arc(
-            &mut out,
-            low,
-            nalgebra::Vector2::new(1.0, 0.0),
-            TAU,
-            radius,
-            arc_segments,
-        );
+        let east = Vector2::new(1.0, 0.0);
+        push_arc(&mut out, low, (east, east), TAU, radius, arc_segments);
         out.pop();
         return out;
     }
     let normal = outward_normal(low, high);
-    push_arc(&mut out, high, normal, PI, radius, arc_segments);
-    push_arc(&mut out, low, -normal, PI, radius, arc_segments);
+    push_arc(&mut out, high, (normal, -normal), PI, radius, arc_segments);
+    push_arc(&mut out, low, (-normal, normal), PI, radius, arc_segments);
     out
+}
+
+/// The polygon without corners whose neighbours are collinear with them and on either side
+/// (exact). The edge rectangles on both sides of such a corner would meet along two normals that
+/// differ by rounding, leaving a sliver; merging the edges avoids it. Spikes are kept.
+fn without_straight_corners(mut points: Vec<Point>) -> Vec<Point> {
+    let mut index = 0;
+    while index < points.len() && points.len() > 3 {
+        let n = points.len();
+        let before = points[(index + n - 1) % n];
+        let corner = points[index];
+        let after = points[(index + 1) % n];
+        if orient(before, corner, after) == Orientation::Collinear
+            && strictly_between_collinear(before, after, corner)
+        {
+            points.remove(index);
+            index = index.saturating_sub(1);
+        } else {
+            index += 1;
+        }
+    }
+    points
 }
 
 /// Appends to `pieces` counter-clockwise polygons whose union is `polygon` (simple, either
@@ -152,24 +161,21 @@ pub fn inflation_pieces(polygon: &[Point], radius: f64, arc_segments: u32, piece
         pieces.push(convex_offset(&points, radius, arc_segments));
         return;
     }
+    let points = without_straight_corners(points);
     let n = points.len();
+    let normals: Vec<_> = (0..n)
+        .map(|i| outward_normal(points[i], points[(i + 1) % n]))
+        .collect();
     for i in 0..n {
         let a = points[i];
         let b = points[(i + 1) % n];
-        let normal = outward_normal(a, b);
-        pieces.push(vec![a, a + normal * radius, b + normal * radius, b]);
+        pieces.push(vec![a, a + normals[i] * radius, b + normals[i] * radius, b]);
         let before = points[(i + n - 1) % n];
         if orient(before, a, b) == Orientation::CounterClockwise {
-            let incoming = outward_normal(before, a);
+            let incoming = normals[(i + n - 1) % n];
             let mut fan = vec![a];
-            push_arc(
-                &mut fan,
-                a,
-                incoming,
-                turn_between(incoming, normal),
-                radius,
-                arc_segments,
-            );
+            let turn = turn_between(incoming, normals[i]);
+            push_arc(&mut fan, a, (incoming, normals[i]), turn, radius, arc_segments);
             pieces.push(fan);
         }
     }

@@ -31,7 +31,7 @@ const MAX_ENTRIES_PER_EDGE: usize = 64;
 
 /// Uniform grid of edge registrations in compressed rows: the edges of cell `c` are
 /// `entries[cell_start[c]..cell_start[c + 1]]`.
-#[derive(Debug, Clone)]
+#[derive(Clone)]
 pub struct EdgeGrid {
     origin: Point,
     cell_size: f64,
@@ -46,6 +46,17 @@ pub struct EdgeGrid {
     /// Queries are answered by the grid only inside this box (the extent grown by its size), where
     /// coordinates are small enough for the tolerance to dominate rounding.
     served: Aabb,
+}
+
+impl std::fmt::Debug for EdgeGrid {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("EdgeGrid")
+            .field("columns", &self.columns)
+            .field("rows", &self.rows)
+            .field("cell_size", &self.cell_size)
+            .field("entries", &self.entries.len())
+            .finish_non_exhaustive()
+    }
 }
 
 impl EdgeGrid {
