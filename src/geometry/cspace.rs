@@ -162,7 +162,11 @@ impl ConfigurationSpace {
                 let a = ring.point(edge.edge as usize);
                 let b = ring.next(edge.edge as usize);
                 best = best.min(segment_distance(p, q, a, b));
-                ControlFlow::Continue(())
+                if best == 0.0 {
+                    ControlFlow::Break(())
+                } else {
+                    ControlFlow::Continue(())
+                }
             });
             if best <= reach {
                 return Some(best);
@@ -262,7 +266,6 @@ pub fn segment_distance(p: Point, q: Point, a: Point, b: Point) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::geometry::ring::Ray;
 
     fn p(x: f64, y: f64) -> Point {
         Point::new(x, y)
@@ -499,45 +502,48 @@ mod tests {
         assert_eq!(cspace.clearance_from_point(p(5.0, 20.0)), Some(14.0));
     }
 
-    /// Build time and query throughput on the 2,000-rack warehouse, indexed against the scan.
+    /// The fastest of `rounds` runs of `run`: robust against other load on the machine.
+    fn fastest<T>(rounds: u32, mut run: impl FnMut() -> T) -> (std::time::Duration, T) {
+        let mut best = std::time::Duration::MAX;
+        let mut result = None;
+        for _ in 0..rounds {
+            let start = std::time::Instant::now();
+            let value = run();
+            best = best.min(start.elapsed());
+            result = Some(value);
+        }
+        (best, result.expect("at least one round"))
+    }
+
+    /// Build time and query throughput on the 2,000-rack warehouse, indexed against the scan;
+    /// fastest of several runs.
     /// `cargo test --release --lib -- --ignored --nocapture query_speed_on_the_large_warehouse`
     #[test]
     #[ignore = "timing; run in release"]
     fn query_speed_on_the_large_warehouse() {
-        use std::time::Instant;
+        use crate::geometry::{inflate, polygon::Aabb, union};
         let workspace = crate::sample_maps::warehouse_workspace(50, 40);
-        let start = Instant::now();
-        let rounds = 10;
-        for _ in 0..rounds - 1 {
-            let _ = ConfigurationSpace::build(&workspace, 0.3, 32).unwrap();
-        }
-        let cspace = ConfigurationSpace::build(&workspace, 0.3, 32).unwrap();
-        let build = start.elapsed() / rounds;
+        let (build, cspace) = fastest(10, || ConfigurationSpace::build(&workspace, 0.3, 32).unwrap());
         let edges: usize = cspace.rings().iter().map(Ring::len).sum();
         eprintln!(
-            "build 50x40 racks, inflation 0.3 m, 32 segments: {build:?} per build ({} rings, {edges} edges, {} index entries)",
+            "build 50x40 racks, inflation 0.3 m, 32 segments: {build:?} ({} rings, {edges} edges, {} index entries)",
             cspace.rings().len(),
             cspace.index.as_ref().map_or(0, EdgeGrid::entry_count)
         );
-        let start = Instant::now();
-        let mut pieces = Vec::new();
-        for obstacle in &workspace.obstacles {
-            crate::geometry::inflate::inflation_pieces(&obstacle.vertices, 0.3, 32, &mut pieces);
-        }
-        let inflated = start.elapsed();
-        let window =
-            crate::geometry::polygon::Aabb::of_points([&workspace.bounds.min, &workspace.bounds.max])
-                .expanded(workspace.bounds.max.x.max(workspace.bounds.max.y));
-        let grid = crate::geometry::union::UnionGrid::covering(window.max_abs_coordinate());
-        let rings = crate::geometry::union::union_of_pieces(&pieces, &window, grid);
-        let united = start.elapsed();
-        let index = EdgeGrid::new(&rings);
-        eprintln!(
-            "  of which inflation {inflated:?}, union {:?}, edge grid {:?}",
-            united - inflated,
-            start.elapsed() - united
-        );
-        drop(index);
+        let (inflation, pieces) = fastest(10, || {
+            let mut pieces = Vec::new();
+            for obstacle in &workspace.obstacles {
+                inflate::inflation_pieces(&obstacle.vertices, 0.3, 32, &mut pieces);
+            }
+            pieces
+        });
+        let window = Aabb::of_points([&workspace.bounds.min, &workspace.bounds.max])
+            .expanded(workspace.bounds.max.x.max(workspace.bounds.max.y));
+        let grid = union::UnionGrid::covering(window.max_abs_coordinate());
+        let (united, rings) = fastest(10, || union::union_of_pieces(&pieces, &window, grid));
+        let (indexed, _) = fastest(10, || EdgeGrid::new(&rings));
+        eprintln!("  of which inflation {inflation:?}, union {united:?}, edge grid {indexed:?}");
+
         let mut random = Random(42);
         let corners: Vec<Point> = cspace.corners().iter().map(|c| c.point).collect();
         let free: Vec<Point> = (0..20_000)
@@ -561,51 +567,29 @@ mod tests {
             })
             .collect();
         for (name, pairs) in [("random free points", &long), ("corners < 10 m apart", &local)] {
-            let time = |query: &dyn Fn(Point, Point) -> bool| {
-                let start = Instant::now();
-                let free = pairs.iter().filter(|&&(a, b)| query(a, b)).count();
-                (start.elapsed() / pairs.len() as u32, free)
+            let per_query = |rounds: u32, query: &dyn Fn(Point, Point) -> bool| {
+                let (time, count) = fastest(rounds, || pairs.iter().filter(|&&(a, b)| query(a, b)).count());
+                (time / pairs.len() as u32, count)
             };
-            let (indexed, free_indexed) = time(&|a, b| cspace.segment_is_free(a, b));
-            let (scanned, free_scanned) = time(&|a, b| cspace.segment_is_free_by_scan(a, b));
+            let (indexed, free_indexed) = per_query(5, &|a, b| cspace.segment_is_free(a, b));
+            let (scanned, free_scanned) = per_query(2, &|a, b| cspace.segment_is_free_by_scan(a, b));
             assert_eq!(free_indexed, free_scanned);
-            let (clear_indexed, _) = time(&|a, b| cspace.clearance(a, b).is_some());
-            let (clear_scanned, _) = time(&|a, b| cspace.clearance_by_scan(a, b).is_some());
+            let (clear_indexed, _) = per_query(5, &|a, b| cspace.clearance(a, b).is_some());
+            let (clear_scanned, _) = per_query(1, &|a, b| cspace.clearance_by_scan(a, b).is_some());
             eprintln!(
                 "{name}: segment_is_free {indexed:?} indexed vs {scanned:?} scan ({free_indexed}/{} free); clearance {clear_indexed:?} vs {clear_scanned:?}",
                 pairs.len()
             );
         }
-        let start = Instant::now();
-        let free_count = free.iter().filter(|&&v| cspace.point_is_free(v)).count();
-        let indexed = start.elapsed() / free.len() as u32;
-        let start = Instant::now();
-        assert_eq!(
-            free.iter().filter(|&&v| cspace.point_is_free_by_scan(v)).count(),
-            free_count
-        );
+        let (indexed, free_count) = fastest(5, || free.iter().filter(|&&v| cspace.point_is_free(v)).count());
+        let (scanned, scanned_count) = fastest(2, || {
+            free.iter().filter(|&&v| cspace.point_is_free_by_scan(v)).count()
+        });
+        assert_eq!(free_count, scanned_count);
         eprintln!(
-            "point_is_free {indexed:?} indexed vs {:?} scan",
-            start.elapsed() / free.len() as u32
+            "point_is_free {:?} indexed vs {:?} scan",
+            indexed / free.len() as u32,
+            scanned / free.len() as u32
         );
-        if let Some(index) = cspace.index.as_ref() {
-            let candidates = |ray: Option<Ray>| {
-                let start = Instant::now();
-                let total: usize = free
-                    .iter()
-                    .map(|&v| {
-                        index
-                            .edges_on_ray(v, ray.unwrap_or_else(|| index.shortest_ray(v)))
-                            .len()
-                    })
-                    .sum();
-                (total / free.len(), start.elapsed() / free.len() as u32)
-            };
-            eprintln!(
-                "  candidates +x {:?}, shortest {:?}",
-                candidates(Some(Ray::PositiveX)),
-                candidates(None)
-            );
-        }
     }
 }

@@ -73,21 +73,25 @@ fn turn_between(from: Vector2<f64>, to: Vector2<f64>) -> f64 {
     }
 }
 
-/// The offset polygon of a convex counter-clockwise polygon (no consecutive duplicates).
+/// The offset polygon of a convex counter-clockwise polygon (no consecutive duplicates): the
+/// circumscribed arc vertices of every turning corner. The tangent points are left out: each lies
+/// on the line through the last arc vertex of its corner and the first of the next corner (the
+/// edge offset by exactly r), so omitting them changes nothing but the vertex count.
 fn convex_offset(polygon: &[Point], radius: f64, arc_segments: u32) -> Vec<Point> {
     let n = polygon.len();
     let mut out = Vec::with_capacity(n * (arc_segments as usize / 2 + 3));
+    let mut arc = Vec::with_capacity(arc_segments as usize + 2);
     for i in 0..n {
         let before = polygon[(i + n - 1) % n];
         let corner = polygon[i];
         let after = polygon[(i + 1) % n];
-        let incoming = outward_normal(before, corner);
-        let outgoing = outward_normal(corner, after);
-        if orient(before, corner, after) == Orientation::Collinear {
-            out.push(corner + outgoing * radius);
-        } else {
+        if orient(before, corner, after) != Orientation::Collinear {
+            let incoming = outward_normal(before, corner);
+            let outgoing = outward_normal(corner, after);
             let turn = turn_between(incoming, outgoing);
-            push_arc(&mut out, corner, (incoming, outgoing), turn, radius, arc_segments);
+            arc.clear();
+            push_arc(&mut arc, corner, (incoming, outgoing), turn, radius, arc_segments);
+            out.extend_from_slice(&arc[1..arc.len() - 1]);
         }
     }
     out
@@ -211,8 +215,15 @@ mod tests {
             let d = distance_to_polygon(v, &square);
             assert!(d >= 0.5 - 1e-12 && d <= limit, "vertex at {d}");
         }
-        // Each quarter arc of a 16-gon has 4 segments: 2 tangent points + 4 vertices per corner.
-        assert_eq!(offset.len(), 4 * 6);
+        // Each quarter arc of a 16-gon has 4 segments, so 4 circumscribed vertices per corner.
+        assert_eq!(offset.len(), 4 * 4);
+        for i in 0..offset.len() {
+            let (a, b) = (offset[i], offset[(i + 1) % offset.len()]);
+            let edge_distance = (0..100)
+                .map(|k| distance_to_polygon(a + (b - a) * (f64::from(k) / 99.0), &square))
+                .fold(f64::INFINITY, f64::min);
+            assert!(edge_distance >= 0.5 - 1e-12, "edge {i} comes to {edge_distance}");
+        }
     }
 
     #[test]
