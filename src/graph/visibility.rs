@@ -9,21 +9,24 @@
 //!
 //! The graph is built by triangular expansion over a constrained Delaunay triangulation
 //! ([`expansion`], [`triangulation`]): from every corner, the visible corners are found in time
-//! proportional to the triangles its visible region crosses instead of testing all pairs against
-//! all obstacle edges. A query keeps the triangulation: it locates the start and the goal and
-//! expands from them only. When the rings cannot be triangulated as a valid map (crossing edges,
-//! coordinates beyond the exact predicates' range) both fall back to exact pairwise tests with
-//! [`ConfigurationSpace::segment_is_free`], which is O(n²·e) to build.
+//! proportional to the triangles its visible region crosses, and only within the view cones that
+//! can hold lines tangent at the corner, instead of testing all pairs against all obstacle edges.
+//! A query keeps the triangulation: it locates the start and the goal and expands from them only,
+//! then searches the corner graph, passing chains of two-edge corners (the rounded corners of
+//! inflated obstacles) in one step ([`query`]). When the rings cannot be triangulated as a valid
+//! map (crossing edges, coordinates beyond the exact predicates' range) both fall back to exact
+//! pairwise tests with [`ConfigurationSpace::segment_is_free`], which is O(n²·e) to build.
 
 mod corners;
 mod expansion;
+mod query;
 mod triangulation;
 
 use corners::CornerSet;
 use expansion::{Expansion, Target};
+use query::QueryGraph;
 use triangulation::{FreeSpaceTriangulation, Location, NONE};
 
-use super::search::{search_graph, WeightedGraph};
 use super::Roadmap;
 use crate::geometry::{distance, ConfigurationSpace, Point};
 use crate::result::GraphSize;
@@ -48,6 +51,8 @@ pub struct VisibilityGraph {
     edge_start: Vec<usize>,
     neighbours: Vec<u32>,
     lengths: Vec<f64>,
+    /// Per corner: it has exactly two edges, so paths can only run through it along its chain.
+    on_chain: Vec<bool>,
     sight: Option<SightMap>,
 }
 
@@ -125,11 +130,13 @@ impl VisibilityGraph {
                 *slot += 1;
             }
         }
+        let on_chain = edge_start.windows(2).map(|w| w[1] - w[0] == 2).collect();
         Self {
             corners,
             edge_start,
             neighbours,
             lengths,
+            on_chain,
             sight,
         }
     }
@@ -212,12 +219,9 @@ impl VisibilityGraph {
         };
         size.edges += connections.from_start.len() + connections.to_goal.len() + connections.direct as usize;
         let query = QueryGraph::new(self, start, goal, &connections);
-        let corner_count = self.corners.len();
-        let path =
-            search_graph(&query, corner_count, corner_count + 1, search, 1.0).map(|found| RoadmapPath {
-                waypoints: found.vertices.iter().map(|&v| query.position(v)).collect(),
-                length: found.cost,
-            });
+        let path = query
+            .shortest_path(search)
+            .map(|(waypoints, length)| RoadmapPath { waypoints, length });
         (path, size)
     }
 }
@@ -363,81 +367,6 @@ fn connect_pairwise(
     })
 }
 
-/// The corner graph with a query's start (index n) and goal (index n + 1) attached, without
-/// copying the corner graph. Edges into the start are omitted: the search settles the start
-/// first and never relaxes them.
-struct QueryGraph<'g> {
-    graph: &'g VisibilityGraph,
-    start: Point,
-    goal: Point,
-    connections: &'g Connections,
-    /// Per corner: length of its edge to the goal, or infinity.
-    to_goal: Vec<f64>,
-}
-
-impl<'g> QueryGraph<'g> {
-    fn new(graph: &'g VisibilityGraph, start: Point, goal: Point, connections: &'g Connections) -> Self {
-        let mut to_goal = vec![f64::INFINITY; graph.corners.len()];
-        for &(corner, length) in &connections.to_goal {
-            to_goal[corner as usize] = length;
-        }
-        Self {
-            graph,
-            start,
-            goal,
-            connections,
-            to_goal,
-        }
-    }
-}
-
-impl WeightedGraph for QueryGraph<'_> {
-    fn vertex_count(&self) -> usize {
-        self.graph.corners.len() + 2
-    }
-
-    fn position(&self, vertex: usize) -> Point {
-        let corner_count = self.graph.corners.len();
-        match vertex {
-            v if v < corner_count => self.graph.corners.point(v),
-            v if v == corner_count => self.start,
-            _ => self.goal,
-        }
-    }
-
-    fn for_each_neighbour<F: FnMut(usize, f64)>(&self, vertex: usize, mut visit: F) {
-        let corner_count = self.graph.corners.len();
-        let (start, goal) = (corner_count, corner_count + 1);
-        let direct = distance(self.start, self.goal);
-        if vertex < corner_count {
-            let range = self.graph.edge_start[vertex]..self.graph.edge_start[vertex + 1];
-            for (&neighbour, &length) in self.graph.neighbours[range.clone()]
-                .iter()
-                .zip(&self.graph.lengths[range])
-            {
-                visit(neighbour as usize, length);
-            }
-            if self.to_goal[vertex].is_finite() {
-                visit(goal, self.to_goal[vertex]);
-            }
-        } else if vertex == start {
-            for &(corner, length) in &self.connections.from_start {
-                visit(corner as usize, length);
-            }
-            if self.connections.direct {
-                visit(goal, direct);
-            }
-        } else {
-            for &(corner, length) in &self.connections.to_goal {
-                visit(corner as usize, length);
-            }
-            if self.connections.direct {
-                visit(start, direct);
-            }
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use std::collections::HashSet;
@@ -557,6 +486,12 @@ mod tests {
                 corners[b]
             );
         }
+    }
+
+    #[test]
+    fn graphs_can_be_shared_between_threads() {
+        fn shareable<T: Send + Sync>() {}
+        shareable::<VisibilityGraph>();
     }
 
     #[test]
@@ -842,6 +777,87 @@ mod tests {
             .map(|&[x0, y0, x1, y1]| rectangle(x0 as f64, y0 as f64, x1 as f64, y1 as f64))
             .collect();
         space_in(12.0, rings)
+    }
+
+    /// A regular polygon of `sides` vertices around (x, y): its corners form chains of corners
+    /// that see only their ring neighbours, like the rounded corners of inflated obstacles.
+    fn disc(x: f64, y: f64, radius: f64, sides: usize) -> Ring {
+        Ring::outer(
+            (0..sides)
+                .map(|i| {
+                    let angle = std::f64::consts::TAU * i as f64 / sides as f64;
+                    p(x + radius * angle.cos(), y + radius * angle.sin())
+                })
+                .collect(),
+        )
+    }
+
+    #[test]
+    fn paths_wrap_around_chains_of_corners() {
+        let cspace = space(vec![
+            disc(5.0, 5.0, 2.0, 24),
+            disc(2.0, 8.0, 1.0, 12),
+            rectangle(7.5, 1.0, 8.0, 4.0),
+        ]);
+        assert_edges_match_naive(&cspace);
+        let graph = VisibilityGraph::build(&cspace);
+        let chained = (0..graph.corners().len()).filter(|&c| graph.neighbours_of(c).count() == 2);
+        assert!(chained.count() > 10);
+        for (start, goal) in [
+            (p(1.0, 5.0), p(9.0, 5.0)),
+            (p(5.0, 0.5), p(5.0, 9.5)),
+            (p(5.0, 3.0), p(5.0, 7.0)),
+            (p(7.0, 5.0), p(3.0, 5.0)),
+            (p(0.5, 9.5), p(9.5, 0.5)),
+        ] {
+            assert!(checked_length(&cspace, start, goal).is_some());
+        }
+        let around = checked_length(&cspace, p(1.0, 5.0), p(9.0, 5.0)).unwrap();
+        assert!(around > 8.0 && around < 2.0 * 3.0 + std::f64::consts::PI * 2.0);
+    }
+
+    #[test]
+    fn inflated_workspaces_agree_with_the_oracle() {
+        let mut random = Random(0x2545_f491_4f6c_dd1d);
+        let mut scenario = crate::sample_maps::paper_scenario();
+        let mut spaces = vec![ConfigurationSpace::build(&scenario.workspace, 0.2, 16).unwrap()];
+        for _ in 0..12 {
+            scenario.workspace.obstacles = (0..4)
+                .map(|i| {
+                    let (x, y) = (
+                        1.0 + random.below(70) as f64 / 10.0,
+                        1.0 + random.below(60) as f64 / 10.0,
+                    );
+                    let (w, h) = (
+                        0.3 + random.below(20) as f64 / 10.0,
+                        0.3 + random.below(20) as f64 / 10.0,
+                    );
+                    crate::scenario::Obstacle {
+                        id: format!("O{i}"),
+                        vertices: vec![p(x, y), p(x + w, y), p(x + w, y + h), p(x, y + h)],
+                    }
+                })
+                .collect();
+            spaces.push(ConfigurationSpace::build(&scenario.workspace, 0.3, 16).unwrap());
+        }
+        for cspace in &spaces {
+            assert!(VisibilityGraph::build(cspace).is_triangulated());
+            assert_edges_match_naive(cspace);
+            let mut queries = 0;
+            while queries < 5 {
+                let mut point = || {
+                    p(
+                        0.2 + random.below(96) as f64 / 10.0,
+                        0.2 + random.below(86) as f64 / 10.0,
+                    )
+                };
+                let (start, goal) = (point(), point());
+                if cspace.point_is_free(start) && cspace.point_is_free(goal) {
+                    checked_length(cspace, start, goal);
+                    queries += 1;
+                }
+            }
+        }
     }
 
     #[test]

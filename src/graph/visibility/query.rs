@@ -1,0 +1,203 @@
+//! The graph a query searches: the corner graph with the start and goal attached, and chains of
+//! degree-2 corners passed over in one step.
+//!
+//! Inflated obstacles have rounded corners made of many convex vertices that see nothing but
+//! their two ring neighbours (about 50,000 of the 64,000 corners of the inflated 2,000-rack
+//! warehouse). A path can only run along such a chain, so relaxing a chain's entry walks it to
+//! the next corner of another degree (a *hub*) and relaxes that one with the summed length: the
+//! search settles hubs only, with the same lengths. Corners on a chain that see the goal offer
+//! the goal on the way; chain corners seen from the start are walked in both directions.
+
+use super::{Connections, VisibilityGraph};
+use crate::geometry::{distance, Point};
+use crate::graph::search::{search_graph, WeightedGraph};
+use crate::scenario::Search;
+
+/// How one step of the query graph runs through corners that are not search vertices: from
+/// `entry` (reached from `previous`) along its chain up to and including `last`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct ChainRun {
+    previous: u32,
+    entry: u32,
+    last: u32,
+}
+
+/// The corner graph with a query's start (index n) and goal (index n + 1) attached.
+pub(super) struct QueryGraph<'g> {
+    graph: &'g VisibilityGraph,
+    start: Point,
+    goal: Point,
+    connections: &'g Connections,
+    /// Per corner: length of its edge to the goal, or infinity.
+    to_goal: Vec<f64>,
+}
+
+impl<'g> QueryGraph<'g> {
+    pub(super) fn new(
+        graph: &'g VisibilityGraph,
+        start: Point,
+        goal: Point,
+        connections: &'g Connections,
+    ) -> Self {
+        let mut to_goal = vec![f64::INFINITY; graph.corners.len()];
+        for &(corner, length) in &connections.to_goal {
+            to_goal[corner as usize] = to_goal[corner as usize].min(length);
+        }
+        Self {
+            graph,
+            start,
+            goal,
+            connections,
+            to_goal,
+        }
+    }
+
+    /// Shortest path from start to goal as points, and its length in metres.
+    pub(super) fn shortest_path(&self, search: Search) -> Option<(Vec<Point>, f64)> {
+        let start = self.graph.corners.len();
+        let found = search_graph(self, start, start + 1, search, 1.0)?;
+        let mut waypoints = vec![self.start];
+        for step in found.vertices.windows(2) {
+            let (from, to) = (step[0], step[1]);
+            let mut best: Option<(f64, Option<ChainRun>)> = None;
+            self.steps_from(from, |target, length, run| {
+                if target == to && best.is_none_or(|(shortest, _)| length < shortest) {
+                    best = Some((length, run));
+                }
+            });
+            if let Some((_, Some(run))) = best {
+                self.walk_run(run, |corner| {
+                    waypoints.push(self.graph.corners.point(corner as usize))
+                });
+            }
+            waypoints.push(self.position(to));
+        }
+        Some((waypoints, found.cost))
+    }
+
+    /// Is the corner inside a chain (exactly two edges), so not a search vertex?
+    fn on_chain(&self, corner: u32) -> bool {
+        self.graph.on_chain[corner as usize]
+    }
+
+    /// The neighbour of a chain corner other than `previous`, with the edge length.
+    fn onward(&self, corner: u32, previous: u32) -> (u32, f64) {
+        let first = self.graph.edge_start[corner as usize];
+        let index = if self.graph.neighbours[first] == previous {
+            first + 1
+        } else {
+            first
+        };
+        (self.graph.neighbours[index], self.graph.lengths[index])
+    }
+
+    /// Walks the chain from `entry` (reached from `previous` at `length` metres) to the hub at its
+    /// end, offering the goal from every chain corner that sees it, then the hub.
+    fn walk_chain<F: FnMut(usize, f64, Option<ChainRun>)>(
+        &self,
+        previous: u32,
+        entry: u32,
+        mut length: f64,
+        visit: &mut F,
+    ) {
+        let goal = self.graph.corners.len() + 1;
+        let (mut behind, mut corner) = (previous, entry);
+        for _ in 0..self.graph.corners.len() {
+            if !self.on_chain(corner) {
+                let run = ChainRun {
+                    previous,
+                    entry,
+                    last: behind,
+                };
+                visit(corner as usize, length, Some(run));
+                return;
+            }
+            let to_goal = self.to_goal[corner as usize];
+            if to_goal.is_finite() {
+                let run = ChainRun {
+                    previous,
+                    entry,
+                    last: corner,
+                };
+                visit(goal, length + to_goal, Some(run));
+            }
+            let (next, edge) = self.onward(corner, behind);
+            (behind, corner, length) = (corner, next, length + edge);
+            if corner == entry {
+                return;
+            }
+        }
+    }
+
+    /// Calls `visit(corner)` for the corners of a chain run, in order.
+    fn walk_run(&self, run: ChainRun, mut visit: impl FnMut(u32)) {
+        let (mut behind, mut corner) = (run.previous, run.entry);
+        for _ in 0..self.graph.corners.len() {
+            visit(corner);
+            if corner == run.last {
+                return;
+            }
+            let (next, _) = self.onward(corner, behind);
+            (behind, corner) = (corner, next);
+        }
+    }
+
+    /// Every step out of `vertex`: to a search vertex, with its length and the chain corners it
+    /// passes.
+    fn steps_from<F: FnMut(usize, f64, Option<ChainRun>)>(&self, vertex: usize, mut visit: F) {
+        let corner_count = self.graph.corners.len();
+        let (start, goal) = (corner_count, corner_count + 1);
+        if vertex < corner_count {
+            let range = self.graph.edge_start[vertex]..self.graph.edge_start[vertex + 1];
+            for (&neighbour, &length) in self.graph.neighbours[range.clone()]
+                .iter()
+                .zip(&self.graph.lengths[range])
+            {
+                if self.on_chain(neighbour) {
+                    self.walk_chain(vertex as u32, neighbour, length, &mut visit);
+                } else {
+                    visit(neighbour as usize, length, None);
+                }
+            }
+            if self.to_goal[vertex].is_finite() {
+                visit(goal, self.to_goal[vertex], None);
+            }
+        } else if vertex == start {
+            for &(corner, length) in &self.connections.from_start {
+                if self.on_chain(corner) {
+                    let first = self.graph.edge_start[corner as usize];
+                    for side in [first, first + 1] {
+                        let behind = self.graph.neighbours[side];
+                        self.walk_chain(behind, corner, length, &mut visit);
+                    }
+                } else {
+                    visit(corner as usize, length, None);
+                }
+            }
+            if self.connections.direct {
+                visit(goal, distance(self.start, self.goal), None);
+            }
+        }
+    }
+}
+
+impl WeightedGraph for QueryGraph<'_> {
+    fn vertex_count(&self) -> usize {
+        self.graph.corners.len() + 2
+    }
+
+    fn position(&self, vertex: usize) -> Point {
+        let corner_count = self.graph.corners.len();
+        match vertex {
+            v if v < corner_count => self.graph.corners.point(v),
+            v if v == corner_count => self.start,
+            _ => self.goal,
+        }
+    }
+
+    /// Steps out of `vertex`. The search runs from the start and stops at the goal, so steps into
+    /// the start and out of the goal are never needed and not offered.
+    fn for_each_neighbour<F: FnMut(usize, f64)>(&self, vertex: usize, mut visit: F) {
+        self.steps_from(vertex, |target, length, _| visit(target, length));
+    }
+}
