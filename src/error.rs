@@ -83,7 +83,7 @@ impl InvalidInput {
 /// reported per robot in the result.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum PlanError {
-    #[error("invalid input: {0}")]
+    #[error(transparent)]
     Invalid(#[from] InvalidInput),
     /// The configuration space could not be computed (for example the polygon library rejected the
     /// input); the message says what failed.
