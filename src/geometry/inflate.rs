@@ -121,23 +121,32 @@ fn degenerate_offset(points: &[Point], radius: f64, arc_segments: u32) -> Vec<Po
 /// The polygon without corners whose neighbours are collinear with them and on either side
 /// (exact). The edge rectangles on both sides of such a corner would meet along two normals that
 /// differ by rounding, leaving a sliver; merging the edges avoids it. Spikes are kept.
-fn without_straight_corners(mut points: Vec<Point>) -> Vec<Point> {
-    let mut index = 0;
-    while index < points.len() && points.len() > 3 {
-        let n = points.len();
-        let before = points[(index + n - 1) % n];
-        let corner = points[index];
-        let after = points[(index + 1) % n];
-        if orient(before, corner, after) == Orientation::Collinear
+fn without_straight_corners(points: Vec<Point>) -> Vec<Point> {
+    let straight = |before: Point, corner: Point, after: Point| {
+        orient(before, corner, after) == Orientation::Collinear
             && strictly_between_collinear(before, after, corner)
-        {
-            points.remove(index);
-            index = index.saturating_sub(1);
+    };
+    let mut kept: Vec<Point> = Vec::with_capacity(points.len());
+    for point in points {
+        while kept.len() >= 2 && straight(kept[kept.len() - 2], kept[kept.len() - 1], point) {
+            kept.pop();
+        }
+        kept.push(point);
+    }
+    loop {
+        let n = kept.len();
+        if n <= 3 {
+            break;
+        }
+        if straight(kept[n - 2], kept[n - 1], kept[0]) {
+            kept.pop();
+        } else if straight(kept[n - 1], kept[0], kept[1]) {
+            kept.remove(0);
         } else {
-            index += 1;
+            break;
         }
     }
-    points
+    kept
 }
 
 /// Appends to `pieces` counter-clockwise polygons whose union is `polygon` (simple, either
@@ -241,6 +250,27 @@ mod tests {
         assert!(pieces.iter().all(|piece| twice_signed_area(piece) > 0.0));
         // 6 edge rectangles, 5 convex corner fans, the polygon.
         assert_eq!(pieces.len(), 6 + 5 + 1);
+    }
+
+    #[test]
+    fn straight_corners_are_merged_including_around_the_start() {
+        let points = vec![
+            p(1.0, 0.0),
+            p(2.0, 0.0),
+            p(2.0, 1.0),
+            p(2.0, 2.0),
+            p(0.0, 2.0),
+            p(0.0, 0.0),
+        ];
+        assert_eq!(
+            without_straight_corners(points),
+            vec![p(2.0, 0.0), p(2.0, 2.0), p(0.0, 2.0), p(0.0, 0.0)]
+        );
+        let many: Vec<Point> = (0..20_000)
+            .map(|i| p(f64::from(i), 0.0))
+            .chain([p(20_000.0, 5.0), p(0.0, 5.0)])
+            .collect();
+        assert_eq!(without_straight_corners(many).len(), 4);
     }
 
     #[test]
