@@ -3,6 +3,11 @@
 //! Every intersection, visibility and orientation decision goes through [`predicates`], which uses
 //! Shewchuk's adaptive exact orientation test (the `robust` crate). Distances and lengths are plain
 //! floating point: they are measurements, not decisions.
+//!
+//! The configuration space ([`cspace`]) is made by [`build`]: each obstacle is grown
+//! conservatively ([`inflate`]), the pieces are merged by i_overlay on an exact grid ([`union`]),
+//! and queries are filtered by a uniform grid over the ring edges ([`spatial`]). [`polygon`] and
+//! [`simplicity`] hold the polygon helpers shared with scenario validation.
 
 pub mod build;
 pub mod cspace;
