@@ -79,8 +79,11 @@ struct Connections {
 impl VisibilityGraph {
     /// Builds the graph by triangular expansion (see the module documentation).
     pub fn build(cspace: &ConfigurationSpace) -> Self {
-        let corners = CornerSet::new(cspace);
-        match SightMap::new(cspace, &corners) {
+        let Some(triangulation) = FreeSpaceTriangulation::build(cspace) else {
+            return Self::build_naive_from(cspace, CornerSet::new(cspace, &[]));
+        };
+        let corners = CornerSet::new(cspace, &triangulation.convex_obstacle_wedges());
+        match SightMap::new(cspace, &corners, triangulation) {
             Some(sight) => {
                 let edges = sight.bitangent_edges(&corners);
                 Self::assemble(corners, &edges, Some(sight))
@@ -89,11 +92,14 @@ impl VisibilityGraph {
         }
     }
 
-    /// Reference builder: every pair of corners tested with the exact
+    /// Reference builder: the same corners, every pair tested with the exact
     /// [`ConfigurationSpace::segment_is_free`], O(n²·e). Keeps every bitangent edge, including
     /// those through other corners; queries on it also test pairwise. For small maps and tests.
     pub fn build_naive(cspace: &ConfigurationSpace) -> Self {
-        Self::build_naive_from(cspace, CornerSet::new(cspace))
+        let meeting_wedges = FreeSpaceTriangulation::build(cspace)
+            .map(|triangulation| triangulation.convex_obstacle_wedges())
+            .unwrap_or_default();
+        Self::build_naive_from(cspace, CornerSet::new(cspace, &meeting_wedges))
     }
 
     fn build_naive_from(cspace: &ConfigurationSpace, corners: CornerSet) -> Self {
@@ -227,8 +233,11 @@ impl VisibilityGraph {
 }
 
 impl SightMap {
-    fn new(cspace: &ConfigurationSpace, corners: &CornerSet) -> Option<Self> {
-        let triangulation = FreeSpaceTriangulation::build(cspace)?;
+    fn new(
+        cspace: &ConfigurationSpace,
+        corners: &CornerSet,
+        triangulation: FreeSpaceTriangulation,
+    ) -> Option<Self> {
         let mut corner_of = vec![NONE; triangulation.points().len()];
         let mut vertex_of = Vec::with_capacity(corners.len());
         for (corner, &point) in corners.points().iter().enumerate() {
@@ -576,6 +585,28 @@ mod tests {
             checked_length(&cspace, p(3.0, 3.0), p(7.0, 7.0)).unwrap(),
             32f64.sqrt()
         ));
+    }
+
+    #[test]
+    fn paths_bend_where_two_pockets_touch() {
+        // Two square pockets in one block touch at (5, 5): neither hole has a convex corner
+        // there, but the obstacle sector between them is convex and the path bends around it.
+        let block = Ring::outer(vec![p(1.0, 1.0), p(9.0, 1.0), p(9.0, 9.0), p(1.0, 9.0)]);
+        let lower = Ring::hole(vec![p(2.0, 2.0), p(5.0, 2.0), p(5.0, 5.0), p(2.0, 5.0)]);
+        let upper = Ring::hole(vec![p(5.0, 5.0), p(8.0, 5.0), p(8.0, 8.0), p(5.0, 8.0)]);
+        let cspace = space(vec![block, lower, upper]);
+        let graph = VisibilityGraph::build(&cspace);
+        assert!(graph.corners().contains(&p(5.0, 5.0)));
+        // `segment_is_free` judges each ring on its own, and a hole's "interior" there includes
+        // the other pocket, so the pairwise builder and the oracle are not used here.
+        let path = |start, goal| graph.shortest_path(&cspace, start, goal, Search::Dijkstra).0;
+        let bent = path(p(3.0, 4.0), p(7.0, 6.0)).unwrap();
+        assert_eq!(bent.waypoints, vec![p(3.0, 4.0), p(5.0, 5.0), p(7.0, 6.0)]);
+        assert!(close(bent.length, 2.0 * 5f64.sqrt()));
+        let straight = path(p(3.0, 3.0), p(7.0, 7.0)).unwrap();
+        assert!(close(straight.length, 32f64.sqrt()));
+        assert_eq!(path(p(3.0, 3.0), p(0.5, 0.5)), None);
+        assert_eq!(path(p(3.0, 3.0), p(8.5, 5.0)), None);
     }
 
     #[test]

@@ -25,12 +25,13 @@ pub(super) fn lexicographic(a: &Point, b: &Point) -> Ordering {
 }
 
 impl CornerSet {
-    pub(super) fn new(cspace: &ConfigurationSpace) -> Self {
+    /// The convex ring corners of `cspace` inside its bounds, plus the convex obstacle wedges at
+    /// other points (where rings meet) given as (apex, [previous, next]).
+    pub(super) fn new(cspace: &ConfigurationSpace, meeting_wedges: &[(Point, [Point; 2])]) -> Self {
         let rings = cspace.rings();
         let mut entries: Vec<(Point, [Point; 2])> = cspace
             .corners()
             .into_iter()
-            .filter(|corner| corner.point.x.is_finite() && corner.point.y.is_finite())
             .map(|corner| {
                 let ring = &rings[corner.ring];
                 (
@@ -38,8 +39,21 @@ impl CornerSet {
                     [ring.previous(corner.index), ring.next(corner.index)],
                 )
             })
+            .chain(
+                meeting_wedges
+                    .iter()
+                    .copied()
+                    .filter(|&(apex, _)| cspace.in_bounds(apex)),
+            )
+            .filter(|(apex, _)| apex.x.is_finite() && apex.y.is_finite())
             .collect();
-        entries.sort_by(|a, b| lexicographic(&a.0, &b.0));
+        let order = |a: &(Point, [Point; 2]), b: &(Point, [Point; 2])| {
+            lexicographic(&a.0, &b.0)
+                .then_with(|| lexicographic(&a.1[0], &b.1[0]))
+                .then_with(|| lexicographic(&a.1[1], &b.1[1]))
+        };
+        entries.sort_by(order);
+        entries.dedup_by(|a, b| order(a, b).is_eq());
         let mut set = Self::default();
         for (point, wedge) in entries {
             if set.points.last() != Some(&point) {
@@ -110,6 +124,12 @@ mod tests {
         Ring::outer(vec![p(x0, y0), p(x1, y0), p(x1, y1), p(x0, y1)])
     }
 
+    impl CornerSet {
+        fn new_for_test(cspace: &ConfigurationSpace) -> Self {
+            Self::new(cspace, &[])
+        }
+    }
+
     fn space(rings: Vec<Ring>) -> ConfigurationSpace {
         let bounds = Bounds {
             min: p(0.0, 0.0),
@@ -120,7 +140,7 @@ mod tests {
 
     #[test]
     fn corners_are_sorted_and_touching_corners_merged() {
-        let corners = CornerSet::new(&space(vec![
+        let corners = CornerSet::new_for_test(&space(vec![
             square(1.0, 1.0, 2.0, 2.0),
             square(2.0, 2.0, 3.0, 3.0),
         ]));
@@ -136,7 +156,7 @@ mod tests {
 
     #[test]
     fn tangency_at_a_square_corner() {
-        let corners = CornerSet::new(&space(vec![square(4.0, 4.0, 6.0, 6.0)]));
+        let corners = CornerSet::new_for_test(&space(vec![square(4.0, 4.0, 6.0, 6.0)]));
         let corner = corners.find(p(4.0, 4.0)).unwrap();
         assert!(
             corners.is_tangent(corner, p(1.0, 5.0)),

@@ -11,7 +11,7 @@ use spade::handles::{FixedDirectedEdgeHandle, FixedFaceHandle, FixedVertexHandle
 use spade::{ConstrainedDelaunayTriangulation, PositionInTriangulation, Triangulation};
 
 use super::corners::lexicographic;
-use crate::geometry::predicates::on_open_segment;
+use crate::geometry::predicates::{on_open_segment, orient_sign};
 use crate::geometry::{ConfigurationSpace, Point};
 
 /// Marker for "no face" / "blocked" in the compact arrays.
@@ -270,6 +270,56 @@ impl FreeSpaceTriangulation {
     pub(super) fn faces_around(&self, vertex: u32) -> &[u32] {
         let v = vertex as usize;
         &self.around[self.around_start[v] as usize..self.around_start[v + 1] as usize]
+    }
+
+    /// Convex obstacle wedges seen from the free space at every vertex, including those formed by
+    /// the edges of two different rings (two holes touching at a point leave a pinch whose
+    /// obstacle sector is convex although each ring's own corner there is reflex). Each maximal
+    /// counter-clockwise run of obstacle faces around a vertex, with free faces on both sides and
+    /// an angle below 180°, gives (vertex, [previous, next]): `next` ends the run's first edge and
+    /// `previous` its last, as for a ring corner with the obstacle on the left.
+    pub(super) fn convex_obstacle_wedges(&self) -> Vec<(Point, [Point; 2])> {
+        const OUTER: u8 = 0;
+        const FREE: u8 = 1;
+        const OBSTACLE: u8 = 2;
+        let mut wedges = Vec::new();
+        let mut around = Vec::new();
+        for vertex in self.cdt.vertices() {
+            around.clear();
+            around.extend(vertex.out_edges().map(|edge| {
+                let state = match edge.face().as_inner() {
+                    None => OUTER,
+                    Some(face) if self.free[face.fix().index()] => FREE,
+                    Some(_) => OBSTACLE,
+                };
+                (edge.to().fix().index(), state)
+            }));
+            let Some(first_free) = around.iter().position(|&(_, state)| state == FREE) else {
+                continue;
+            };
+            around.rotate_left(first_free);
+            let apex = self.points[vertex.fix().index()];
+            let mut i = 0;
+            while i < around.len() {
+                if around[i].1 != OBSTACLE {
+                    i += 1;
+                    continue;
+                }
+                let run_start = i;
+                while i < around.len() && around[i].1 == OBSTACLE {
+                    i += 1;
+                }
+                let after = around.get(i).map_or(FREE, |&(_, state)| state);
+                if around[run_start - 1].1 == FREE && after == FREE {
+                    let next = self.points[around[run_start].0];
+                    let previous = self.points[around[i % around.len()].0];
+                    if orient_sign(apex, next, previous) > 0 {
+                        wedges.push((apex, [previous, next]));
+                    }
+                }
+            }
+        }
+        wedges
     }
 
     /// Vertices joined to `vertex` by an obstacle boundary edge.
