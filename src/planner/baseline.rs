@@ -6,7 +6,7 @@
 
 use nalgebra::Vector2;
 
-use crate::geometry::cspace::segment_avoids_ring_interior;
+use crate::geometry::cspace::edge_blocks_segment;
 use crate::geometry::predicates::{orient, segments_intersect, Orientation};
 use crate::geometry::ring::twice_signed_area;
 use crate::geometry::{ConfigurationSpace, Point, Ring};
@@ -57,17 +57,15 @@ impl<'a> BaselineStep<'a> {
         let Some(normal) = unit_normal(from, to) else {
             return Vec::new();
         };
-        let (low, high) = (from.coords.inf(&to.coords), from.coords.sup(&to.coords));
+        let segment = (from.coords.inf(&to.coords), from.coords.sup(&to.coords));
         let from_blocked = !self.space.point_is_free(from);
         let to_blocked = !self.space.point_is_free(to);
         let mut found = Vec::new();
-        for (index, (ring, (ring_low, ring_high))) in self.space.rings().iter().zip(&self.boxes).enumerate() {
-            let overlaps =
-                ring_low.x <= high.x && low.x <= ring_high.x && ring_low.y <= high.y && low.y <= ring_high.y;
-            if ring.len() < 3 || !overlaps || segment_avoids_ring_interior(ring, from, to) {
+        for (index, (ring, ring_box)) in self.space.rings().iter().zip(&self.boxes).enumerate() {
+            if ring.len() < 3 || !boxes_meet(*ring_box, segment) {
                 continue;
             }
-            let Some((mut first, mut last)) = boundary_parameter_range(ring, from, to) else {
+            let Some((mut first, mut last)) = crossing_parameters(ring, from, to, segment) else {
                 continue;
             };
             // A baseline that starts or ends inside the obstacle (an OCA start within the safety
@@ -133,9 +131,28 @@ fn bounding_box(ring: &Ring) -> (Vector2<f64>, Vector2<f64>) {
     (low, high)
 }
 
-/// Smallest and largest parameter t ∈ [0, 1] of the points where the segment from→to meets the
-/// ring's boundary (contact decided exactly, the parameter measured in floating point).
-fn boundary_parameter_range(ring: &Ring, from: Point, to: Point) -> Option<(f64, f64)> {
+/// Do two closed boxes (smallest corner, largest corner) share a point? Exact: comparisons only.
+fn boxes_meet(a: (Vector2<f64>, Vector2<f64>), b: (Vector2<f64>, Vector2<f64>)) -> bool {
+    a.0.x <= b.1.x && b.0.x <= a.1.x && a.0.y <= b.1.y && b.0.y <= a.1.y
+}
+
+/// When the segment from→to (with bounding box `segment`) enters the ring's interior: the smallest
+/// and largest parameter t ∈ [0, 1] of its contacts with the ring's boundary. Entering is decided
+/// exactly edge by edge ([`edge_blocks_segment`]), the parameters measured in floating point.
+/// Edges strictly on one side of the segment's line, or whose bounding box misses the segment's,
+/// can neither touch nor block it and are skipped.
+fn crossing_parameters(
+    ring: &Ring,
+    from: Point,
+    to: Point,
+    segment: (Vector2<f64>, Vector2<f64>),
+) -> Option<(f64, f64)> {
+    let sides: Vec<Orientation> = ring
+        .points()
+        .iter()
+        .map(|&vertex| orient(from, to, vertex))
+        .collect();
+    let mut enters = false;
     let mut range: Option<(f64, f64)> = None;
     let mut include = |t: f64| {
         if t.is_finite() {
@@ -143,18 +160,20 @@ fn boundary_parameter_range(ring: &Ring, from: Point, to: Point) -> Option<(f64,
             range = Some(range.map_or((t, t), |(low, high)| (low.min(t), high.max(t))));
         }
     };
-    for (a, b) in ring.edges() {
+    for (index, (a, b)) in ring.edges().enumerate() {
+        let (side_a, side_b) = (sides[index], sides[(index + 1) % sides.len()]);
+        if side_a == side_b && side_a != Orientation::Collinear {
+            continue;
+        }
+        if !boxes_meet((a.coords.inf(&b.coords), a.coords.sup(&b.coords)), segment) {
+            continue;
+        }
+        enters = enters || edge_blocks_segment(ring, index, from, to);
         if !segments_intersect(from, to, a, b) {
             continue;
         }
-        let collinear =
-            orient(from, to, a) == Orientation::Collinear && orient(from, to, b) == Orientation::Collinear;
-        let crossing = if collinear {
-            None
-        } else {
-            line_parameter(from, to, a, b)
-        };
-        match crossing {
+        let collinear = side_a == Orientation::Collinear && side_b == Orientation::Collinear;
+        match (!collinear).then(|| line_parameter(from, to, a, b)).flatten() {
             Some(t) => include(t),
             None => {
                 include(projection_parameter(from, to, a));
@@ -162,7 +181,11 @@ fn boundary_parameter_range(ring: &Ring, from: Point, to: Point) -> Option<(f64,
             }
         }
     }
-    range
+    if enters {
+        range
+    } else {
+        None
+    }
 }
 
 /// Parameter along from→to of its intersection with the line through a and b, when the two are

@@ -2,22 +2,18 @@
 //!
 //! The reduced graph holds the start, the goal and the detour waypoints of the obstacles the central
 //! baseline crosses; its edges join mutually visible pairs, visibility tested against every
-//! obstacle. When it does not connect start and goal, completion applies the same baseline step to
-//! blocked candidate edges, so the obstacles blocking them get detour waypoints too, for at most
-//! `max_refinement_rounds` rounds and a bounded number of vertices. Only when that finds nothing is
-//! the visibility graph searched instead (the fallback), which makes CA complete. OCA runs the
-//! same machinery with its own spaces and edge costs.
+//! obstacle ([`reduced_graph`](super::reduced_graph) builds and searches it, with completion when
+//! it has no path). Only when completion finds nothing is the visibility graph searched instead
+//! (the fallback), which makes CA complete. OCA runs the same machinery with its own spaces and
+//! edge costs.
 
-use std::collections::HashSet;
 use std::time::Duration;
 
-use super::baseline::BaselineStep;
+pub use super::reduced_graph::{reduced_graph_search, ReducedGraph, MAX_VERTICES};
+
 use super::prepared::PreparedSpace;
 use super::report::Route;
 use crate::geometry::{distance, ConfigurationSpace, Point};
-use crate::graph::search::shortest_path;
-use crate::graph::Roadmap;
-use crate::result::GraphSize;
 use crate::scenario::{Parameters, Search};
 
 /// Reduced-graph vertex of the start.
@@ -25,13 +21,15 @@ pub const START: usize = 0;
 /// Reduced-graph vertex of the goal.
 pub const GOAL: usize = 1;
 
-/// Completion adds no waypoint beyond this many vertices: the pairwise visibility work stays
-/// below ≈ 12,700 segment tests per robot whatever the map.
-const MAX_VERTICES: usize = 160;
-/// Blocked candidate edges used as new baselines in one completion round, shortest detour first.
-const BASELINES_PER_ROUND: usize = 16;
-/// Blocked candidate edges examined in one round when the first ones add nothing.
-const EXAMINED_PER_ROUND: usize = 256;
+/// Which candidate pairs of the reduced graph are tested for visibility.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum EdgeEvaluation {
+    /// Only those the search needs (same path cost, much less work).
+    #[default]
+    Lazy,
+    /// Every pair, so that the reduced graph is complete (for space-time coordination on it).
+    All,
+}
 
 /// One CA query.
 #[derive(Debug, Clone, Copy)]
@@ -49,14 +47,16 @@ pub struct CentralQuery<'a> {
     pub clearance: f64,
     pub max_refinement_rounds: u32,
     pub search: Search,
+    pub edges: EdgeEvaluation,
 }
 
 /// Cost of reduced-graph edges.
 pub trait EdgeCost {
     /// Cost of the visible edge from→to, or `None` to leave it out of the graph.
     fn cost(&self, from: Point, to: Point) -> Option<f64>;
-    /// A lower bound of cost per metre of straight-line distance: the A* heuristic's factor.
-    fn heuristic_per_metre(&self) -> f64;
+    /// A lower bound of cost per metre of straight-line distance: the cost assumed for pairs not
+    /// yet tested, and the A* heuristic's factor.
+    fn per_metre_bound(&self) -> f64;
 }
 
 /// CA's edge cost: Euclidean length, metres.
@@ -68,72 +68,19 @@ impl EdgeCost for LengthCost {
         Some(distance(from, to))
     }
 
-    fn heuristic_per_metre(&self) -> f64 {
+    fn per_metre_bound(&self) -> f64 {
         1.0
     }
 }
 
-/// The reduced graph of a query and the path found on it.
-#[derive(Debug, Clone)]
-pub struct ReducedGraph {
-    /// Vertex [`START`], vertex [`GOAL`], then the detour waypoints; weights are edge costs. This
-    /// is the roadmap later coordination plans CA/OCA robots on.
-    pub roadmap: Roadmap,
-    /// Vertices of the cheapest path from start to goal, when one was found.
-    pub path: Option<Vec<usize>>,
-    /// Completion rounds that added waypoints.
-    pub refinement_rounds: u32,
-}
-
-impl ReducedGraph {
-    pub fn size(&self) -> GraphSize {
-        GraphSize {
-            vertices: self.roadmap.vertex_count(),
-            edges: self.roadmap.edge_count(),
-        }
-    }
-
-    /// The path's corners, metres.
-    pub fn waypoints(&self) -> Option<Vec<Point>> {
-        let path = self.path.as_ref()?;
-        Some(path.iter().map(|&vertex| self.roadmap.point(vertex)).collect())
-    }
-
-    /// Every detour waypoint that entered the graph.
-    pub fn candidate_waypoints(&self) -> Vec<Point> {
-        self.roadmap.points().get(2..).unwrap_or_default().to_vec()
-    }
-}
-
-/// Builds the reduced graph of `query` with edge costs from `cost`, completes it as needed and
-/// searches it. Never falls back: see [`plan_ca`] for the complete planner.
-pub fn reduced_graph_search(query: &CentralQuery<'_>, cost: &dyn EdgeCost) -> ReducedGraph {
-    let mut builder = Builder::new(query, cost);
-    for waypoint in builder
-        .step
-        .detour_waypoints(query.start, query.goal, query.clearance)
-    {
-        builder.add_waypoint(waypoint);
-    }
-    let mut refinement_rounds = 0;
-    let path = loop {
-        if let Some(path) = builder.search() {
-            break Some(path);
-        }
-        if refinement_rounds >= query.max_refinement_rounds || builder.refine() == 0 {
-            break None;
-        }
-        refinement_rounds += 1;
-    };
-    ReducedGraph {
-        roadmap: builder.roadmap,
-        path,
-        refinement_rounds,
-    }
-}
-
 /// CA for one robot from `start` to `goal` (free points of `space`, the robot's radius space).
-pub fn plan_ca(start: Point, goal: Point, space: &PreparedSpace, parameters: &Parameters) -> Route {
+pub fn plan_ca(
+    start: Point,
+    goal: Point,
+    space: &PreparedSpace,
+    parameters: &Parameters,
+    edges: EdgeEvaluation,
+) -> Route {
     if start == goal {
         return Route::stationary(start);
     }
@@ -145,6 +92,7 @@ pub fn plan_ca(start: Point, goal: Point, space: &PreparedSpace, parameters: &Pa
         clearance: parameters.clearance,
         max_refinement_rounds: parameters.max_refinement_rounds,
         search: parameters.search,
+        edges,
     };
     let reduced = reduced_graph_search(&query, &LengthCost);
     complete(reduced, &[space], space.cspace(), start, goal, parameters.search)
@@ -167,11 +115,26 @@ pub fn complete(
         fallback: false,
         candidate_waypoints: reduced.candidate_waypoints(),
         graph_build: Duration::ZERO,
+        reduced_graph: None,
     };
-    if route.waypoints.is_some() {
-        return route;
+    if route.waypoints.is_none() {
+        route.fallback = true;
+        route.waypoints = fall_back(&mut route, fallbacks, robot_space, start, goal, search);
     }
-    route.fallback = true;
+    route.reduced_graph = Some(reduced);
+    route
+}
+
+/// The path on the first visibility graph among `fallbacks` that joins start and goal and whose
+/// path is free in `robot_space`; records graph size and build time in `route`.
+fn fall_back(
+    route: &mut Route,
+    fallbacks: &[&PreparedSpace],
+    robot_space: &ConfigurationSpace,
+    start: Point,
+    goal: Point,
+    search: Search,
+) -> Option<Vec<Point>> {
     for (index, space) in fallbacks.iter().enumerate() {
         let cspace = space.cspace();
         let tried = fallbacks[..index]
@@ -186,12 +149,11 @@ pub fn complete(
         route.graph = size;
         if let Some(path) = path {
             if std::ptr::eq(cspace, robot_space) || path_is_free(robot_space, &path.waypoints) {
-                route.waypoints = Some(path.waypoints);
-                return route;
+                return Some(path.waypoints);
             }
         }
     }
-    route
+    None
 }
 
 /// Are all corners and segments of the polyline free in `space`?
@@ -202,174 +164,11 @@ pub fn path_is_free(space: &ConfigurationSpace, waypoints: &[Point]) -> bool {
             .all(|pair| space.segment_is_free(pair[0], pair[1]))
 }
 
-/// Incrementally built reduced graph.
-struct Builder<'q> {
-    query: &'q CentralQuery<'q>,
-    cost: &'q dyn EdgeCost,
-    step: BaselineStep<'q>,
-    roadmap: Roadmap,
-    components: Components,
-    /// Candidate pairs whose segment is not free (or whose cost rejected them).
-    blocked: Vec<(usize, usize)>,
-    /// Blocked pairs already used as baselines.
-    refined: HashSet<(usize, usize)>,
-    /// Start and goal that are not free in the detour space: their edges use the endpoint space.
-    endpoint_only: [bool; 2],
-    separate_spaces: bool,
-}
-
-impl<'q> Builder<'q> {
-    fn new(query: &'q CentralQuery<'q>, cost: &'q dyn EdgeCost) -> Self {
-        let mut builder = Self {
-            query,
-            cost,
-            step: BaselineStep::new(query.detour_space),
-            roadmap: Roadmap::new(vec![query.start, query.goal]),
-            components: Components::new(2),
-            blocked: Vec::new(),
-            refined: HashSet::new(),
-            endpoint_only: [
-                !query.detour_space.point_is_free(query.start),
-                !query.detour_space.point_is_free(query.goal),
-            ],
-            separate_spaces: !std::ptr::eq(query.detour_space, query.endpoint_space),
-        };
-        builder.connect(START, GOAL);
-        builder
-    }
-
-    /// Adds `point` as a vertex joined to every visible vertex, unless it is not free, already
-    /// present or the graph is full. Returns whether it was added.
-    fn add_waypoint(&mut self, point: Point) -> bool {
-        let free = self.query.detour_space.point_is_free(point)
-            && (!self.separate_spaces || self.query.endpoint_space.point_is_free(point));
-        if self.roadmap.vertex_count() >= MAX_VERTICES || !free || self.roadmap.points().contains(&point) {
-            return false;
-        }
-        let vertex = self.roadmap.add_vertex(point);
-        self.components.push();
-        for other in 0..vertex {
-            self.connect(other, vertex);
-        }
-        true
-    }
-
-    fn connect(&mut self, a: usize, b: usize) {
-        let (p, q) = (self.roadmap.point(a), self.roadmap.point(b));
-        let endpoint_only = |vertex: usize| vertex <= GOAL && self.endpoint_only[vertex];
-        let space = if endpoint_only(a) || endpoint_only(b) {
-            self.query.endpoint_space
-        } else {
-            self.query.detour_space
-        };
-        match space
-            .segment_is_free(p, q)
-            .then(|| self.cost.cost(p, q))
-            .flatten()
-        {
-            Some(weight) => {
-                self.roadmap.add_edge(a, b, weight);
-                self.components.union(a, b);
-            }
-            None => self.blocked.push((a, b)),
-        }
-    }
-
-    fn search(&self) -> Option<Vec<usize>> {
-        if !self.components.same(START, GOAL) {
-            return None;
-        }
-        let heuristic = self.cost.heuristic_per_metre();
-        shortest_path(&self.roadmap, START, GOAL, self.query.search, heuristic).map(|found| found.vertices)
-    }
-
-    /// One completion round: blocked pairs joining different components serve as baselines,
-    /// those promising the shortest start→goal detour first. Returns the waypoints added.
-    fn refine(&mut self) -> usize {
-        let (start, goal) = (self.query.start, self.query.goal);
-        let mut candidates: Vec<(f64, usize, usize)> = self
-            .blocked
-            .iter()
-            .filter(|&&(a, b)| !self.refined.contains(&(a, b)) && !self.components.same(a, b))
-            .map(|&(a, b)| {
-                let (p, q) = (self.roadmap.point(a), self.roadmap.point(b));
-                let around =
-                    (distance(start, p) + distance(q, goal)).min(distance(start, q) + distance(p, goal));
-                (around + distance(p, q), a, b)
-            })
-            .collect();
-        candidates.sort_by(|x, y| x.0.total_cmp(&y.0));
-        let mut added = 0;
-        let mut productive = 0;
-        for &(_, a, b) in candidates.iter().take(EXAMINED_PER_ROUND) {
-            if productive >= BASELINES_PER_ROUND || self.roadmap.vertex_count() >= MAX_VERTICES {
-                break;
-            }
-            self.refined.insert((a, b));
-            let (p, q) = (self.roadmap.point(a), self.roadmap.point(b));
-            let before = added;
-            for waypoint in self.step.detour_waypoints(p, q, self.query.clearance) {
-                if self.add_waypoint(waypoint) {
-                    added += 1;
-                }
-            }
-            if added > before {
-                productive += 1;
-            }
-        }
-        added
-    }
-}
-
-/// Connected components of the growing graph (union–find by size).
-#[derive(Debug, Clone)]
-struct Components {
-    parent: Vec<usize>,
-    size: Vec<usize>,
-}
-
-impl Components {
-    fn new(count: usize) -> Self {
-        Self {
-            parent: (0..count).collect(),
-            size: vec![1; count],
-        }
-    }
-
-    fn push(&mut self) {
-        self.parent.push(self.parent.len());
-        self.size.push(1);
-    }
-
-    /// Union by size keeps trees logarithmically shallow, so no path compression is needed.
-    fn root(&self, mut vertex: usize) -> usize {
-        while self.parent[vertex] != vertex {
-            vertex = self.parent[vertex];
-        }
-        vertex
-    }
-
-    fn same(&self, a: usize, b: usize) -> bool {
-        self.root(a) == self.root(b)
-    }
-
-    fn union(&mut self, a: usize, b: usize) {
-        let (mut a, mut b) = (self.root(a), self.root(b));
-        if a == b {
-            return;
-        }
-        if self.size[a] < self.size[b] {
-            std::mem::swap(&mut a, &mut b);
-        }
-        self.parent[b] = a;
-        self.size[a] += self.size[b];
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::geometry::Ring;
+    use crate::result::GraphSize;
     use crate::scenario::Bounds;
 
     fn p(x: f64, y: f64) -> Point {
@@ -403,7 +202,13 @@ mod tests {
     #[test]
     fn a_single_square_gives_its_four_waypoints_and_a_detour_over_two_of_them() {
         let space = prepared(vec![rectangle(4.0, 4.0, 6.0, 6.0)]);
-        let route = plan_ca(p(1.0, 5.0), p(9.0, 5.0), &space, &parameters(0.1));
+        let route = plan_ca(
+            p(1.0, 5.0),
+            p(9.0, 5.0),
+            &space,
+            &parameters(0.1),
+            EdgeEvaluation::All,
+        );
         let mut candidates = route.candidate_waypoints.clone();
         candidates.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
         let expected = [p(4.0, 3.9), p(4.0, 6.1), p(6.0, 3.9), p(6.0, 6.1)];
@@ -426,6 +231,16 @@ mod tests {
         assert!((length - (2.0 * 3.0_f64.hypot(1.1) + 2.0)).abs() < 1e-12);
         assert_eq!((route.refinement_rounds, route.fallback), (0, false));
         assert_free(&space, &route);
+        let lazy = plan_ca(
+            p(1.0, 5.0),
+            p(9.0, 5.0),
+            &space,
+            &parameters(0.1),
+            EdgeEvaluation::Lazy,
+        );
+        let lazy_length = super::super::report::path_length(lazy.waypoints.as_ref().unwrap());
+        assert!((lazy_length - length).abs() < 1e-12);
+        assert!(lazy.graph.edges <= 8 && lazy.graph.vertices == 6);
     }
 
     #[test]
@@ -438,14 +253,26 @@ mod tests {
             rectangle(4.5, 10.75, 5.5, 11.75),
             rectangle(6.0, 6.0, 14.0, 7.8),
         ]);
-        let route = plan_ca(p(2.0, 10.0), p(18.0, 10.0), &space, &parameters(0.5));
+        let route = plan_ca(
+            p(2.0, 10.0),
+            p(18.0, 10.0),
+            &space,
+            &parameters(0.5),
+            EdgeEvaluation::Lazy,
+        );
         assert_eq!((route.refinement_rounds, route.fallback), (1, false));
         assert_free(&space, &route);
         let without_refinement = Parameters {
             max_refinement_rounds: 0,
             ..parameters(0.5)
         };
-        let route = plan_ca(p(2.0, 10.0), p(18.0, 10.0), &space, &without_refinement);
+        let route = plan_ca(
+            p(2.0, 10.0),
+            p(18.0, 10.0),
+            &space,
+            &without_refinement,
+            EdgeEvaluation::Lazy,
+        );
         assert_eq!((route.refinement_rounds, route.fallback), (0, true));
         assert_free(&space, &route);
     }
@@ -459,7 +286,13 @@ mod tests {
             rectangle(6.0, 12.2, 14.0, 14.0),
             rectangle(6.0, 6.0, 14.0, 7.8),
         ]);
-        let route = plan_ca(p(2.0, 10.0), p(18.0, 10.0), &space, &parameters(0.5));
+        let route = plan_ca(
+            p(2.0, 10.0),
+            p(18.0, 10.0),
+            &space,
+            &parameters(0.5),
+            EdgeEvaluation::Lazy,
+        );
         assert!(route.fallback);
         assert_eq!(route.refinement_rounds, 0);
         assert!(route.candidate_waypoints.is_empty());
@@ -471,7 +304,13 @@ mod tests {
         let outer = rectangle(5.0, 5.0, 15.0, 15.0);
         let hole = Ring::hole(vec![p(8.0, 8.0), p(12.0, 8.0), p(12.0, 12.0), p(8.0, 12.0)]);
         let space = prepared(vec![outer, hole]);
-        let route = plan_ca(p(2.0, 2.0), p(10.0, 10.0), &space, &parameters(0.1));
+        let route = plan_ca(
+            p(2.0, 2.0),
+            p(10.0, 10.0),
+            &space,
+            &parameters(0.1),
+            EdgeEvaluation::Lazy,
+        );
         assert!(route.waypoints.is_none());
         assert!(route.fallback);
     }
@@ -510,6 +349,7 @@ mod tests {
             clearance: 0.05,
             max_refinement_rounds: 64,
             search: Search::Dijkstra,
+            edges: EdgeEvaluation::Lazy,
         };
         let reduced = reduced_graph_search(&query, &LengthCost);
         assert!(reduced.path.is_none());
@@ -524,25 +364,19 @@ mod tests {
             rectangle(4.5, 10.75, 5.5, 11.75),
             rectangle(13.0, 7.0, 14.0, 10.5),
         ]);
-        let dijkstra = plan_ca(p(2.0, 10.0), p(18.0, 10.2), &space, &parameters(0.3));
+        let dijkstra = plan_ca(
+            p(2.0, 10.0),
+            p(18.0, 10.2),
+            &space,
+            &parameters(0.3),
+            EdgeEvaluation::Lazy,
+        );
         let astar = Parameters {
             search: Search::Astar,
             ..parameters(0.3)
         };
-        let astar = plan_ca(p(2.0, 10.0), p(18.0, 10.2), &space, &astar);
+        let astar = plan_ca(p(2.0, 10.0), p(18.0, 10.2), &space, &astar, EdgeEvaluation::Lazy);
         let length = |route: &Route| super::super::report::path_length(route.waypoints.as_ref().unwrap());
         assert!((length(&dijkstra) - length(&astar)).abs() < 1e-9);
-    }
-
-    #[test]
-    fn components_join_by_union() {
-        let mut components = Components::new(3);
-        components.push();
-        assert!(!components.same(0, 3));
-        components.union(0, 1);
-        components.union(3, 2);
-        assert!(!components.same(1, 2));
-        components.union(1, 2);
-        assert!(components.same(0, 3));
     }
 }

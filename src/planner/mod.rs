@@ -12,11 +12,13 @@ pub mod mrpp;
 pub mod oca;
 pub mod placement;
 pub mod prepared;
+pub mod reduced_graph;
 pub mod report;
 
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
+pub use central::EdgeEvaluation;
 pub use prepared::{PreparedSpace, RequestSpaces, SpaceKey, SpaceSource};
 pub use report::Route;
 
@@ -44,6 +46,13 @@ pub fn plan(scenario: &Scenario) -> Result<PlanResult, PlanError> {
 /// `search` counts the per-robot work, including CA/OCA reduced graphs, which belong to the query.
 pub fn plan_with(scenario: &Scenario, spaces: &dyn SpaceSource) -> Result<PlanResult, PlanError> {
     validate_scenario(scenario)?;
+    plan_validated(scenario, spaces)
+}
+
+/// [`plan_with`] for a scenario that already passed [`validate_scenario`] (a service may validate
+/// before it queues the work). Unvalidated input gives errors or meaningless numbers, never a
+/// panic. Start and goal placement is still checked here: it needs the configuration space.
+pub fn plan_validated(scenario: &Scenario, spaces: &dyn SpaceSource) -> Result<PlanResult, PlanError> {
     let workspace = &scenario.workspace;
     let parameters = &scenario.parameters;
     let arc_segments = parameters.arc_segments;
@@ -105,17 +114,238 @@ pub fn plan_robot(
     parameters: &Parameters,
     spaces: &RobotSpaces,
 ) -> Route {
+    plan_robot_with(robot, algorithm, parameters, spaces, EdgeEvaluation::Lazy)
+}
+
+/// [`plan_robot`], choosing how much of a CA/OCA reduced graph is evaluated: with
+/// [`EdgeEvaluation::All`] the route's `reduced_graph` holds every visible edge, ready for
+/// space-time planning on it.
+pub fn plan_robot_with(
+    robot: &Robot,
+    algorithm: Algorithm,
+    parameters: &Parameters,
+    spaces: &RobotSpaces,
+    edges: EdgeEvaluation,
+) -> Route {
     let (start, goal) = (robot.start, robot.goal);
     match algorithm {
         Algorithm::Mrpp => mrpp::plan_mrpp(start, goal, &spaces.robot, parameters.search),
-        Algorithm::Ca => central::plan_ca(start, goal, &spaces.robot, parameters),
+        Algorithm::Ca => central::plan_ca(start, goal, &spaces.robot, parameters, edges),
         Algorithm::Oca => {
             let safety = spaces.safety.as_deref().unwrap_or(&spaces.robot);
-            oca::plan_oca(start, goal, &spaces.robot, safety, parameters)
+            oca::plan_oca(start, goal, &spaces.robot, safety, parameters, edges)
         }
     }
 }
 
 fn milliseconds(duration: Duration) -> f64 {
     duration.as_secs_f64() * 1e3
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::Point;
+    use crate::planner::central::path_is_free;
+    use crate::result::RobotStatus;
+    use crate::sample_maps::paper_scenario;
+    use crate::scenario::{Bounds, Obstacle, Search, Workspace};
+
+    fn p(x: f64, y: f64) -> Point {
+        Point::new(x, y)
+    }
+
+    fn run(scenario: &Scenario) -> Result<PlanResult, PlanError> {
+        plan(scenario)
+    }
+
+    fn paper(algorithm: Algorithm) -> Scenario {
+        Scenario {
+            algorithm,
+            ..paper_scenario()
+        }
+    }
+
+    fn robot(id: &str, start: Point, goal: Point) -> Robot {
+        Robot {
+            id: id.to_owned(),
+            start,
+            goal,
+            radius: 0.2,
+            speed: 0.5,
+        }
+    }
+
+    fn rectangle(id: &str, x0: f64, y0: f64, x1: f64, y1: f64) -> Obstacle {
+        Obstacle {
+            id: id.to_owned(),
+            vertices: vec![p(x0, y0), p(x1, y0), p(x1, y1), p(x0, y1)],
+        }
+    }
+
+    fn map(obstacles: Vec<Obstacle>, robots: Vec<Robot>, algorithm: Algorithm) -> Scenario {
+        Scenario {
+            workspace: Workspace {
+                bounds: Bounds {
+                    min: p(0.0, 0.0),
+                    max: p(10.0, 10.0),
+                },
+                obstacles,
+            },
+            robots,
+            algorithm,
+            parameters: Parameters::default(),
+        }
+    }
+
+    #[test]
+    fn every_algorithm_plans_the_paper_map_on_free_segments() {
+        for algorithm in Algorithm::ALL {
+            let scenario = paper(algorithm);
+            let result = run(&scenario).unwrap();
+            assert_eq!(result.algorithm, algorithm);
+            assert_eq!(result.summary.planned, 5, "{algorithm:?}");
+            for (robot, plan) in scenario.robots.iter().zip(&result.robots) {
+                let space = PreparedSpace::build(&scenario.workspace, robot.radius, 32).unwrap();
+                assert_eq!(plan.status, RobotStatus::Planned);
+                assert_eq!(plan.waypoints.first(), Some(&robot.start));
+                assert_eq!(plan.waypoints.last(), Some(&robot.goal));
+                assert!(
+                    path_is_free(space.cspace(), &plan.waypoints),
+                    "{algorithm:?} {}",
+                    robot.id
+                );
+                assert_eq!(plan.trajectory.len(), plan.waypoints.len());
+                assert_eq!(plan.arrival_time, Some(plan.length / robot.speed));
+                assert!(plan.min_clearance.unwrap() >= robot.radius - 1e-9);
+            }
+            let total: f64 = result.robots.iter().map(|plan| plan.length).sum();
+            assert!((result.summary.total_length - total).abs() < 1e-9);
+            assert!(result.timings_ms.graph_build > 0.0);
+        }
+    }
+
+    #[test]
+    fn ca_and_oca_paths_are_never_shorter_than_mrpp() {
+        let shortest = run(&paper(Algorithm::Mrpp)).unwrap();
+        for algorithm in [Algorithm::Ca, Algorithm::Oca] {
+            let result = run(&paper(algorithm)).unwrap();
+            for (central, exact) in result.robots.iter().zip(&shortest.robots) {
+                assert!(
+                    central.length >= exact.length - 1e-9,
+                    "{algorithm:?} {}",
+                    central.id
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn astar_and_dijkstra_give_the_same_lengths() {
+        for algorithm in Algorithm::ALL {
+            let dijkstra = run(&paper(algorithm)).unwrap();
+            let mut scenario = paper(algorithm);
+            scenario.parameters.search = Search::Astar;
+            let astar = run(&scenario).unwrap();
+            for (a, b) in dijkstra.robots.iter().zip(&astar.robots) {
+                assert!(
+                    (a.length - b.length).abs() <= 1e-9 * a.length.max(1.0),
+                    "{algorithm:?} {}",
+                    a.id
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn a_start_inside_an_inflated_obstacle_is_rejected_with_its_field_obstacle_and_radius() {
+        let mut scenario = paper(Algorithm::Ca);
+        scenario.robots[0].start = p(2.1, 1.5);
+        match run(&scenario) {
+            Err(PlanError::Invalid(error)) => {
+                assert_eq!(error.field.to_string(), "robots[0].start");
+                assert!(error.message.contains("obstacle O1"), "{}", error.message);
+                assert!(error.message.contains("radius 0.2 m"), "{}", error.message);
+            }
+            other => panic!("expected an invalid start, got {other:?}"),
+        }
+        let mut scenario = paper(Algorithm::Mrpp);
+        scenario.robots[3].goal = p(4.4, 3.6);
+        let error = run(&scenario).unwrap_err();
+        assert!(error.to_string().contains("robots[3].goal"), "{error}");
+        assert!(error.to_string().contains("inside obstacle O6"), "{error}");
+    }
+
+    #[test]
+    fn a_goal_enclosed_with_the_walls_is_unreachable_while_the_others_plan() {
+        // An L-shaped wall closes the top-right corner of the map into a pocket.
+        let wall = Obstacle {
+            id: "L".to_owned(),
+            vertices: vec![
+                p(6.5, 6.5),
+                p(10.0, 6.5),
+                p(10.0, 7.0),
+                p(7.0, 7.0),
+                p(7.0, 10.0),
+                p(6.5, 10.0),
+            ],
+        };
+        for algorithm in Algorithm::ALL {
+            let robots = vec![
+                robot("trapped", p(1.0, 1.0), p(8.5, 8.5)),
+                robot("free", p(1.0, 1.0), p(5.0, 1.5)),
+            ];
+            let result = run(&map(vec![wall.clone()], robots, algorithm)).unwrap();
+            let trapped = &result.robots[0];
+            assert_eq!(trapped.status, RobotStatus::Unreachable, "{algorithm:?}");
+            assert!(trapped.reason.as_deref().unwrap_or("").contains("radius 0.2 m"));
+            assert!(trapped.waypoints.is_empty() && trapped.arrival_time.is_none());
+            assert_eq!(result.robots[1].status, RobotStatus::Planned);
+            assert_eq!((result.summary.planned, result.summary.unreachable), (1, 1));
+        }
+    }
+
+    #[test]
+    fn oca_passes_a_gap_closed_by_the_safety_distance_by_falling_back() {
+        // 0.8 m between the walls: open for a 0.2 m robot, closed with a 0.3 m safety distance.
+        let obstacles = vec![
+            rectangle("low", 4.0, 0.0, 6.0, 4.6),
+            rectangle("high", 4.0, 5.4, 6.0, 10.0),
+        ];
+        let mut scenario = map(
+            obstacles,
+            vec![robot("R1", p(1.0, 5.0), p(9.0, 5.0))],
+            Algorithm::Oca,
+        );
+        scenario.parameters.safety_distance = 0.3;
+        let plan = &run(&scenario).unwrap().robots[0];
+        assert_eq!(plan.status, RobotStatus::Planned);
+        assert!(plan.fallback);
+        assert!((plan.length - 8.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn spaces_are_built_once_per_distinct_inflation() {
+        let spaces = RequestSpaces::new();
+        plan_with(&paper(Algorithm::Mrpp), &spaces).unwrap();
+        assert_eq!(spaces.len(), 2, "radius 0.2 m and the original obstacles");
+        plan_with(&paper(Algorithm::Oca), &spaces).unwrap();
+        assert_eq!(spaces.len(), 3, "and radius + safety distance 0.4 m");
+    }
+
+    #[test]
+    fn a_robot_at_its_goal_and_a_map_without_obstacles() {
+        let robots = vec![
+            robot("still", p(3.0, 3.0), p(3.0, 3.0)),
+            robot("straight", p(1.0, 1.0), p(4.0, 5.0)),
+        ];
+        for algorithm in Algorithm::ALL {
+            let result = run(&map(Vec::new(), robots.clone(), algorithm)).unwrap();
+            assert_eq!(result.robots[0].waypoints, vec![p(3.0, 3.0)]);
+            assert_eq!(result.robots[0].arrival_time, Some(0.0));
+            assert_eq!(result.robots[1].waypoints, vec![p(1.0, 1.0), p(4.0, 5.0)]);
+            assert_eq!(result.robots[1].arrival_time, Some(10.0));
+            assert_eq!(result.robots[1].min_clearance, None);
+        }
+    }
 }

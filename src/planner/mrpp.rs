@@ -26,7 +26,7 @@ pub fn plan_mrpp(start: Point, goal: Point, space: &PreparedSpace, search: Searc
 mod tests {
     use super::*;
     use crate::geometry::{ConfigurationSpace, Ring};
-    use crate::planner::central::{path_is_free, plan_ca};
+    use crate::planner::central::{path_is_free, plan_ca, EdgeEvaluation};
     use crate::planner::report::path_length;
     use crate::scenario::{Bounds, Parameters};
 
@@ -53,7 +53,13 @@ mod tests {
             assert!(path_is_free(space.cspace(), &waypoints));
             assert!(route.graph.vertices >= 6);
         }
-        let ca = plan_ca(p(1.0, 5.0), p(9.0, 5.0), &space, &Parameters::default());
+        let ca = plan_ca(
+            p(1.0, 5.0),
+            p(9.0, 5.0),
+            &space,
+            &Parameters::default(),
+            EdgeEvaluation::Lazy,
+        );
         assert!(path_length(&ca.waypoints.unwrap()) > 2.0 * 10.0_f64.sqrt() + 2.0);
     }
 

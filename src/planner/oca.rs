@@ -8,7 +8,7 @@
 //! graph of the safety space first and then that of the radius space, so OCA reaches every goal
 //! MRPP reaches; the reported `fallback` says when the safety margin could not be kept.
 
-use super::central::{complete, reduced_graph_search, CentralQuery, EdgeCost};
+use super::central::{complete, reduced_graph_search, CentralQuery, EdgeCost, EdgeEvaluation};
 use super::prepared::PreparedSpace;
 use super::report::Route;
 use crate::geometry::{distance, ConfigurationSpace, Point};
@@ -52,7 +52,7 @@ impl EdgeCost for ClearanceCost<'_> {
         Some(self.alpha * distance(from, to) + self.safety_term(clearance))
     }
 
-    fn heuristic_per_metre(&self) -> f64 {
+    fn per_metre_bound(&self) -> f64 {
         self.alpha
     }
 }
@@ -65,6 +65,7 @@ pub fn plan_oca(
     robot: &PreparedSpace,
     safety: &PreparedSpace,
     parameters: &Parameters,
+    edges: EdgeEvaluation,
 ) -> Route {
     if start == goal {
         return Route::stationary(start);
@@ -77,6 +78,7 @@ pub fn plan_oca(
         clearance: parameters.clearance,
         max_refinement_rounds: parameters.max_refinement_rounds,
         search: parameters.search,
+        edges,
     };
     let cost = ClearanceCost {
         robot_space: robot.cspace(),
@@ -137,7 +139,14 @@ mod tests {
     #[test]
     fn without_the_safety_weight_oca_takes_the_shorter_narrow_detour() {
         let space = slanted_block_under_a_wall();
-        let route = plan_oca(p(2.0, 10.0), p(18.0, 10.0), &space, &space, &parameters(0.0));
+        let route = plan_oca(
+            p(2.0, 10.0),
+            p(18.0, 10.0),
+            &space,
+            &space,
+            &parameters(0.0),
+            EdgeEvaluation::Lazy,
+        );
         let waypoints = route.waypoints.unwrap();
         assert!(waypoints.iter().any(|point| point.y > 12.0), "{waypoints:?}");
         assert!((path_length(&waypoints) - (10.0_f64.hypot(2.5) + 6.0_f64.hypot(2.5))).abs() < 1e-12);
@@ -147,7 +156,14 @@ mod tests {
     #[test]
     fn a_large_safety_weight_makes_oca_take_the_wider_detour() {
         let space = slanted_block_under_a_wall();
-        let route = plan_oca(p(2.0, 10.0), p(18.0, 10.0), &space, &space, &parameters(1.0));
+        let route = plan_oca(
+            p(2.0, 10.0),
+            p(18.0, 10.0),
+            &space,
+            &space,
+            &parameters(1.0),
+            EdgeEvaluation::Lazy,
+        );
         let waypoints = route.waypoints.unwrap();
         assert!(waypoints.iter().all(|point| point.y <= 10.0), "{waypoints:?}");
         assert!((path_length(&waypoints) - 17.0).abs() < 1e-12);
@@ -159,7 +175,14 @@ mod tests {
         let safety = prepared(vec![rectangle(7.5, 7.5, 12.5, 12.5)], 0.5);
         let start = p(7.8, 10.0);
         assert!(robot.cspace().point_is_free(start) && !safety.cspace().point_is_free(start));
-        let route = plan_oca(start, p(18.0, 10.0), &robot, &safety, &parameters(0.1));
+        let route = plan_oca(
+            start,
+            p(18.0, 10.0),
+            &robot,
+            &safety,
+            &parameters(0.1),
+            EdgeEvaluation::Lazy,
+        );
         assert!(!route.fallback);
         assert!(path_is_free(robot.cspace(), route.waypoints.as_ref().unwrap()));
     }
@@ -168,11 +191,18 @@ mod tests {
     fn a_corridor_closed_by_the_safety_distance_falls_back_to_the_radius_space() {
         // Two walls 1 m apart: open at the robot's radius, closed once grown by 0.6 m.
         let robot = prepared(
-            vec![rectangle(5.0, 0.0, 15.0, 9.5), rectangle(5.0, 10.5, 15.0, 20.0)],
+            vec![rectangle(5.0, -1.0, 15.0, 9.5), rectangle(5.0, 10.5, 15.0, 21.0)],
             0.0,
         );
-        let safety = prepared(vec![rectangle(4.4, 0.0, 15.6, 20.0)], 0.6);
-        let route = plan_oca(p(2.0, 10.0), p(18.0, 10.0), &robot, &safety, &parameters(0.1));
+        let safety = prepared(vec![rectangle(4.4, -1.0, 15.6, 21.0)], 0.6);
+        let route = plan_oca(
+            p(2.0, 10.0),
+            p(18.0, 10.0),
+            &robot,
+            &safety,
+            &parameters(0.1),
+            EdgeEvaluation::Lazy,
+        );
         assert!(route.fallback);
         let waypoints = route.waypoints.unwrap();
         assert!(path_is_free(robot.cspace(), &waypoints));
@@ -192,7 +222,7 @@ mod tests {
         let clear = cost.cost(p(2.0, 7.0), p(8.0, 7.0)).unwrap();
         assert!((clear - (6.0 + 0.1)).abs() < 1e-12);
         assert_eq!(cost.cost(p(2.0, 5.0), p(8.0, 5.0)), None, "through the square");
-        assert_eq!(cost.heuristic_per_metre(), 1.0);
+        assert_eq!(cost.per_metre_bound(), 1.0);
         let empty = prepared(Vec::new(), 0.0);
         let cost = ClearanceCost {
             robot_space: empty.cspace(),

@@ -4,12 +4,13 @@
 
 use std::time::Duration;
 
+use super::central::ReducedGraph;
 use crate::geometry::{distance, ConfigurationSpace, Point};
 use crate::result::{GraphSize, RobotPlan, RobotStatus, Summary, TrajectoryPoint};
 use crate::scenario::Robot;
 
 /// What a single-robot planner found.
-#[derive(Debug, Clone, Default, PartialEq)]
+#[derive(Debug, Clone, Default)]
 pub struct Route {
     /// Path corners from start to goal (metres); `None` when no path joins them.
     pub waypoints: Option<Vec<Point>>,
@@ -24,6 +25,9 @@ pub struct Route {
     /// Time spent building a shared roadmap (a lazily built visibility graph) while planning this
     /// robot; belongs to `graph_build`, not to `search`.
     pub graph_build: Duration,
+    /// CA/OCA: the reduced graph (also when the path came from the fallback), the roadmap on
+    /// which coordination can plan this robot in space-time.
+    pub reduced_graph: Option<ReducedGraph>,
 }
 
 impl Route {
@@ -87,6 +91,7 @@ pub fn robot_plan(robot: &Robot, route: Route, original: &ConfigurationSpace) ->
         fallback,
         candidate_waypoints,
         graph_build: _,
+        reduced_graph: _,
     } = route;
     match waypoints {
         Some(waypoints) => {
