@@ -17,11 +17,13 @@
 //! map (crossing edges, coordinates beyond the exact predicates' range) both fall back to exact
 //! pairwise tests with [`ConfigurationSpace::segment_is_free`], which is O(n²·e) to build.
 
+mod chains;
 mod corners;
 mod expansion;
 mod query;
 mod triangulation;
 
+use chains::{HubGraph, Rows};
 use corners::CornerSet;
 use expansion::{Expansion, Target};
 use query::QueryGraph;
@@ -51,8 +53,8 @@ pub struct VisibilityGraph {
     edge_start: Vec<usize>,
     neighbours: Vec<u32>,
     lengths: Vec<f64>,
-    /// Per corner: it has exactly two edges, so paths can only run through it along its chain.
-    on_chain: Vec<bool>,
+    /// The graph between corners of other degrees than two, for searching.
+    hubs: HubGraph,
     sight: Option<SightMap>,
 }
 
@@ -136,13 +138,17 @@ impl VisibilityGraph {
                 *slot += 1;
             }
         }
-        let on_chain = edge_start.windows(2).map(|w| w[1] - w[0] == 2).collect();
+        let hubs = HubGraph::new(&Rows {
+            edge_start: &edge_start,
+            neighbours: &neighbours,
+            lengths: &lengths,
+        });
         Self {
             corners,
             edge_start,
             neighbours,
             lengths,
-            on_chain,
+            hubs,
             sight,
         }
     }
@@ -845,6 +851,30 @@ mod tests {
         }
         let around = checked_length(&cspace, p(1.0, 5.0), p(9.0, 5.0)).unwrap();
         assert!(around > 8.0 && around < 2.0 * 3.0 + std::f64::consts::PI * 2.0);
+    }
+
+    #[test]
+    fn a_chain_that_returns_to_its_hub_still_leads_to_the_goal() {
+        // Inflated by 0.01 m, the lower corners of the left block and of the L-shaped wall form
+        // one chain whose both ends are the left block's upper right corner.
+        let rect = |x0: f64, y0: f64, x1: f64, y1: f64| crate::scenario::Obstacle {
+            id: format!("{x0} {y0}"),
+            vertices: vec![p(x0, y0), p(x1, y0), p(x1, y1), p(x0, y1)],
+        };
+        let workspace = crate::scenario::Workspace {
+            bounds: Bounds {
+                min: p(0.0, 0.0),
+                max: p(5.5, 5.25),
+            },
+            obstacles: vec![
+                rect(0.0, 2.0, 1.75, 4.0),
+                rect(2.0, 2.0, 5.5, 2.25),
+                rect(2.0, 2.0, 2.25, 5.25),
+            ],
+        };
+        let cspace = ConfigurationSpace::build(&workspace, 0.01, 6).unwrap();
+        let length = checked_length(&cspace, p(1.66, 4.07), p(5.25, 0.75)).unwrap();
+        assert!(length > 5.5 && length < 5.7);
     }
 
     #[test]

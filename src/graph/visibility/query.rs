@@ -1,20 +1,20 @@
-//! The graph a query searches: the corner graph with the start and goal attached, and chains of
-//! degree-2 corners passed over in one step.
+//! The graph a query searches: the corner graph with the start and goal attached, stepping
+//! between hubs ([`super::chains`]) so that chains of two-edge corners are passed in one step.
 //!
-//! Inflated obstacles have rounded corners made of many convex vertices that see nothing but
-//! their two ring neighbours (about 50,000 of the 64,000 corners of the inflated 2,000-rack
-//! warehouse). A path can only run along such a chain, so relaxing a chain's entry walks it to
-//! the next corner of another degree (a *hub*) and relaxes that one with the summed length: the
-//! search settles hubs only, with the same lengths. Corners on a chain that see the goal offer
-//! the goal on the way; chain corners seen from the start are walked in both directions.
+//! A chain corner that sees the goal offers the goal on the way: chains holding one are walked
+//! corner by corner in this query, the others use their precomputed arc. Chain corners seen from
+//! the start are walked in both directions.
 
+use super::chains::Rows;
+use super::triangulation::NONE;
 use super::{Connections, VisibilityGraph};
 use crate::geometry::{distance, Point};
 use crate::graph::search::{search_graph, WeightedGraph};
 use crate::scenario::Search;
 
 /// How one step of the query graph runs through corners that are not search vertices: from
-/// `entry` (reached from `previous`) along its chain up to and including `last`.
+/// `entry` (reached from `previous`) along its chain up to and including `last`, or up to the
+/// hub at its end when `last` is [`NONE`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct ChainRun {
     previous: u32,
@@ -30,6 +30,8 @@ pub(super) struct QueryGraph<'g> {
     connections: &'g Connections,
     /// Per corner: length of its edge to the goal, or infinity.
     to_goal: Vec<f64>,
+    /// Per chain: one of its corners sees the goal.
+    goal_on_chain: Vec<bool>,
 }
 
 impl<'g> QueryGraph<'g> {
@@ -40,8 +42,12 @@ impl<'g> QueryGraph<'g> {
         connections: &'g Connections,
     ) -> Self {
         let mut to_goal = vec![f64::INFINITY; graph.corners.len()];
+        let mut goal_on_chain = vec![false; graph.hubs.chain_count()];
         for &(corner, length) in &connections.to_goal {
             to_goal[corner as usize] = to_goal[corner as usize].min(length);
+            if graph.hubs.on_chain(corner) {
+                goal_on_chain[graph.hubs.chain_of(corner) as usize] = true;
+            }
         }
         Self {
             graph,
@@ -49,6 +55,7 @@ impl<'g> QueryGraph<'g> {
             goal,
             connections,
             to_goal,
+            goal_on_chain,
         }
     }
 
@@ -75,20 +82,17 @@ impl<'g> QueryGraph<'g> {
         Some((waypoints, found.cost))
     }
 
-    /// Is the corner inside a chain (exactly two edges), so not a search vertex?
     fn on_chain(&self, corner: u32) -> bool {
-        self.graph.on_chain[corner as usize]
+        self.graph.hubs.on_chain(corner)
     }
 
-    /// The neighbour of a chain corner other than `previous`, with the edge length.
     fn onward(&self, corner: u32, previous: u32) -> (u32, f64) {
-        let first = self.graph.edge_start[corner as usize];
-        let index = if self.graph.neighbours[first] == previous {
-            first + 1
-        } else {
-            first
+        let rows = Rows {
+            edge_start: &self.graph.edge_start,
+            neighbours: &self.graph.neighbours,
+            lengths: &self.graph.lengths,
         };
-        (self.graph.neighbours[index], self.graph.lengths[index])
+        rows.onward(corner, previous)
     }
 
     /// Walks the chain from `entry` (reached from `previous` at `length` metres) to the hub at its
@@ -133,6 +137,9 @@ impl<'g> QueryGraph<'g> {
     fn walk_run(&self, run: ChainRun, mut visit: impl FnMut(u32)) {
         let (mut behind, mut corner) = (run.previous, run.entry);
         for _ in 0..self.graph.corners.len() {
+            if !self.on_chain(corner) {
+                return;
+            }
             visit(corner);
             if corner == run.last {
                 return;
@@ -148,15 +155,18 @@ impl<'g> QueryGraph<'g> {
         let corner_count = self.graph.corners.len();
         let (start, goal) = (corner_count, corner_count + 1);
         if vertex < corner_count {
-            let range = self.graph.edge_start[vertex]..self.graph.edge_start[vertex + 1];
-            for (&neighbour, &length) in self.graph.neighbours[range.clone()]
-                .iter()
-                .zip(&self.graph.lengths[range])
-            {
-                if self.on_chain(neighbour) {
-                    self.walk_chain(vertex as u32, neighbour, length, &mut visit);
+            for arc in self.graph.hubs.arcs(vertex) {
+                if arc.entry == NONE {
+                    visit(arc.target as usize, arc.length, None);
+                } else if self.goal_on_chain[self.graph.hubs.chain_of(arc.entry) as usize] {
+                    self.walk_chain(vertex as u32, arc.entry, arc.entry_length, &mut visit);
                 } else {
-                    visit(neighbour as usize, length, None);
+                    let run = ChainRun {
+                        previous: vertex as u32,
+                        entry: arc.entry,
+                        last: NONE,
+                    };
+                    visit(arc.target as usize, arc.length, Some(run));
                 }
             }
             if self.to_goal[vertex].is_finite() {
