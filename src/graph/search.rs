@@ -22,14 +22,15 @@ pub struct PathSearch {
     pub cost: f64,
 }
 
-/// An undirected graph whose vertices are points of the plane, as seen by the searches.
+/// A graph whose vertices are points of the plane, as seen by the searches: the arcs leaving
+/// each vertex with their costs (a [`Roadmap`] offers every edge in both directions).
 pub trait WeightedGraph {
     fn vertex_count(&self) -> usize;
 
     /// Position of `vertex`, metres (used by the A* heuristic).
     fn position(&self, vertex: usize) -> Point;
 
-    /// Calls `visit(neighbour, cost)` for every edge at `vertex`.
+    /// Calls `visit(neighbour, cost)` for every arc leaving `vertex`.
     fn for_each_neighbour<F: FnMut(usize, f64)>(&self, vertex: usize, visit: F);
 }
 
