@@ -9,11 +9,12 @@
 
 use std::time::Duration;
 
-pub use super::reduced_graph::{reduced_graph_search, ReducedGraph, MAX_VERTICES};
+pub use super::reduced_graph::{reduced_graph_search, reduced_graph_search_with, ReducedGraph, MAX_VERTICES};
 
 use super::prepared::PreparedSpace;
 use super::report::Route;
 use crate::geometry::{distance, ConfigurationSpace, Point};
+use crate::result::GraphSize;
 use crate::scenario::{Parameters, Search};
 
 /// Reduced-graph vertex of the start.
@@ -81,9 +82,6 @@ pub fn plan_ca(
     parameters: &Parameters,
     edges: EdgeEvaluation,
 ) -> Route {
-    if start == goal {
-        return Route::stationary(start);
-    }
     let query = CentralQuery {
         detour_space: space.cspace(),
         endpoint_space: space.cspace(),
@@ -94,20 +92,29 @@ pub fn plan_ca(
         search: parameters.search,
         edges,
     };
-    let reduced = reduced_graph_search(&query, &LengthCost);
-    complete(reduced, &[space], space.cspace(), start, goal, parameters.search)
+    plan_central(&query, &LengthCost, &[space])
 }
 
-/// The route of a reduced-graph search, or else of the first visibility graph among `fallbacks`
-/// (tried in order) whose path is also free in `robot_space`.
-pub fn complete(
-    reduced: ReducedGraph,
-    fallbacks: &[&PreparedSpace],
-    robot_space: &ConfigurationSpace,
-    start: Point,
-    goal: Point,
-    search: Search,
-) -> Route {
+/// The complete central planner: the reduced graph of `query` (see [`reduced_graph_search`]),
+/// else the path of the first visibility graph among `fallbacks`, tried in order, whose path is
+/// free in `query.endpoint_space` (the robot's space). `fallbacks[0]` is the prepared detour space.
+///
+/// Completion is skipped when start and goal are free in the detour space but its visibility
+/// graph does not connect them: every vertex and edge of the reduced graph then lies in that
+/// space, so no amount of waypoints could join them.
+pub fn plan_central(query: &CentralQuery<'_>, cost: &dyn EdgeCost, fallbacks: &[&PreparedSpace]) -> Route {
+    if query.start == query.goal {
+        return Route::stationary(query.start);
+    }
+    let mut paths = FallbackPaths::new(query, fallbacks);
+    let detour_is_first = fallbacks
+        .first()
+        .is_some_and(|space| std::ptr::eq(space.cspace(), query.detour_space));
+    let endpoints_free =
+        query.detour_space.point_is_free(query.start) && query.detour_space.point_is_free(query.goal);
+    let reduced = reduced_graph_search_with(query, cost, &mut || {
+        !(detour_is_first && endpoints_free) || paths.search(0).0.is_some()
+    });
     let mut route = Route {
         waypoints: reduced.waypoints(),
         graph: reduced.size(),
@@ -119,41 +126,72 @@ pub fn complete(
     };
     if route.waypoints.is_none() {
         route.fallback = true;
-        route.waypoints = fall_back(&mut route, fallbacks, robot_space, start, goal, search);
+        for index in 0..fallbacks.len() {
+            let (path, size) = paths.search(index);
+            if let Some(size) = size {
+                route.graph = size;
+            }
+            if path.is_some() {
+                route.waypoints = path;
+                break;
+            }
+        }
     }
+    route.graph_build = paths.graph_build;
     route.reduced_graph = Some(reduced);
     route
 }
 
-/// The path on the first visibility graph among `fallbacks` that joins start and goal and whose
-/// path is free in `robot_space`; records graph size and build time in `route`.
-fn fall_back(
-    route: &mut Route,
-    fallbacks: &[&PreparedSpace],
-    robot_space: &ConfigurationSpace,
-    start: Point,
-    goal: Point,
-    search: Search,
-) -> Option<Vec<Point>> {
-    for (index, space) in fallbacks.iter().enumerate() {
-        let cspace = space.cspace();
-        let tried = fallbacks[..index]
-            .iter()
-            .any(|earlier| std::ptr::eq(*earlier, *space));
-        if tried || !cspace.point_is_free(start) || !cspace.point_is_free(goal) {
-            continue;
-        }
-        let (graph, build_time) = space.visibility_graph_timed();
-        route.graph_build += build_time;
-        let (path, size) = graph.shortest_path(cspace, start, goal, search);
-        route.graph = size;
-        if let Some(path) = path {
-            if std::ptr::eq(cspace, robot_space) || path_is_free(robot_space, &path.waypoints) {
-                return Some(path.waypoints);
-            }
+/// A fallback search's outcome: the path, if any, and the size of the graph searched, if one was.
+type FallbackSearch = (Option<Vec<Point>>, Option<GraphSize>);
+
+/// Visibility-graph paths of the fallback spaces, each searched at most once.
+struct FallbackPaths<'a> {
+    query: &'a CentralQuery<'a>,
+    spaces: &'a [&'a PreparedSpace],
+    found: Vec<Option<FallbackSearch>>,
+    /// Time spent building visibility graphs.
+    graph_build: Duration,
+}
+
+impl<'a> FallbackPaths<'a> {
+    fn new(query: &'a CentralQuery<'a>, spaces: &'a [&'a PreparedSpace]) -> Self {
+        Self {
+            query,
+            spaces,
+            found: vec![None; spaces.len()],
+            graph_build: Duration::ZERO,
         }
     }
-    None
+
+    /// The path from start to goal in the visibility graph of space `index`, if that space has
+    /// both free, connects them, and its path is also free in the robot's space; with the size
+    /// of the graph searched (`None` when none was).
+    fn search(&mut self, index: usize) -> FallbackSearch {
+        if let Some(found) = &self.found[index] {
+            return found.clone();
+        }
+        let query = self.query;
+        let space = self.spaces[index];
+        let cspace = space.cspace();
+        let repeated = self.spaces[..index]
+            .iter()
+            .any(|earlier| std::ptr::eq(*earlier, space));
+        let found = if repeated || !cspace.point_is_free(query.start) || !cspace.point_is_free(query.goal) {
+            (None, None)
+        } else {
+            let (graph, build_time) = space.visibility_graph_timed();
+            self.graph_build += build_time;
+            let (path, size) = graph.shortest_path(cspace, query.start, query.goal, query.search);
+            let robot_space = query.endpoint_space;
+            let path = path.map(|path| path.waypoints).filter(|waypoints| {
+                std::ptr::eq(cspace, robot_space) || path_is_free(robot_space, waypoints)
+            });
+            (path, Some(size))
+        };
+        self.found[index] = Some(found.clone());
+        found
+    }
 }
 
 /// Are all corners and segments of the polyline free in `space`?
@@ -168,7 +206,6 @@ pub fn path_is_free(space: &ConfigurationSpace, waypoints: &[Point]) -> bool {
 mod tests {
     use super::*;
     use crate::geometry::Ring;
-    use crate::result::GraphSize;
     use crate::scenario::Bounds;
 
     fn p(x: f64, y: f64) -> Point {
@@ -313,6 +350,10 @@ mod tests {
         );
         assert!(route.waypoints.is_none());
         assert!(route.fallback);
+        assert_eq!(
+            route.refinement_rounds, 0,
+            "completion is skipped: the space does not connect them"
+        );
     }
 
     #[test]

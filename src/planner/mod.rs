@@ -4,7 +4,8 @@
 //! space, and plans each robot alone (time = distance / speed). Configuration spaces and visibility
 //! graphs come from a [`SpaceSource`], once per distinct inflation: [`plan`] uses a per-call
 //! [`RequestSpaces`]; a service passes a cache keyed by (map hash, [`SpaceKey`]) to [`plan_with`].
-//! Lower layers ([`plan_robot`], [`central::reduced_graph_search`]) are public for coordination.
+//! Lower layers ([`prepare`], [`plan_robot`], [`central::reduced_graph_search`]) are public for
+//! coordination.
 
 pub mod baseline;
 pub mod central;
@@ -53,23 +54,55 @@ pub fn plan_with(scenario: &Scenario, spaces: &dyn SpaceSource) -> Result<PlanRe
 /// before it queues the work). Unvalidated input gives errors or meaningless numbers, never a
 /// panic. Start and goal placement is still checked here: it needs the configuration space.
 pub fn plan_validated(scenario: &Scenario, spaces: &dyn SpaceSource) -> Result<PlanResult, PlanError> {
+    let prepared = prepare(scenario, spaces)?;
+    let mut graph_build = prepared.graph_build;
+    let mut search = Duration::ZERO;
+    let mut robots = Vec::with_capacity(scenario.robots.len());
+    for (robot, spaces) in scenario.robots.iter().zip(&prepared.robots) {
+        let started = Instant::now();
+        let route = plan_robot(robot, scenario.algorithm, &scenario.parameters, spaces);
+        search += started.elapsed().saturating_sub(route.graph_build);
+        graph_build += route.graph_build;
+        robots.push(report::robot_plan(robot, route, prepared.original.cspace()));
+    }
+    Ok(PlanResult {
+        algorithm: scenario.algorithm,
+        summary: report::summary(&robots),
+        robots,
+        timings_ms: Timings {
+            graph_build: milliseconds(graph_build),
+            search: milliseconds(search),
+        },
+    })
+}
+
+/// The spaces a validated scenario is planned in, with every start and goal checked.
+#[derive(Debug, Clone)]
+pub struct PreparedScenario {
+    /// Per robot, in scenario order.
+    pub robots: Vec<RobotSpaces>,
+    /// The uninflated obstacles (inflation 0), for clearances.
+    pub original: Arc<PreparedSpace>,
+    /// Wall-clock time spent obtaining the spaces (and, for MRPP, their visibility graphs).
+    pub graph_build: Duration,
+}
+
+/// Obtains from `spaces` the configuration space of every robot (and for OCA its safety space,
+/// inflated by radius + safety distance), checks every start and goal against the robot's space
+/// ([`placement::check_placement`]), and for MRPP builds the visibility graphs up front.
+pub fn prepare(scenario: &Scenario, spaces: &dyn SpaceSource) -> Result<PreparedScenario, PlanError> {
+    let started = Instant::now();
     let workspace = &scenario.workspace;
     let parameters = &scenario.parameters;
     let arc_segments = parameters.arc_segments;
-    let mut graph_build = Duration::ZERO;
-
     let mut robot_spaces = Vec::with_capacity(scenario.robots.len());
     for (index, robot) in scenario.robots.iter().enumerate() {
-        let started = Instant::now();
         let space = spaces.prepared_space(workspace, robot.radius, arc_segments)?;
-        graph_build += started.elapsed();
         placement::check_placement(scenario, index, space.cspace())?;
         robot_spaces.push(space);
     }
-
-    let started = Instant::now();
     let original = spaces.prepared_space(workspace, 0.0, arc_segments)?;
-    let mut planned_in = Vec::with_capacity(robot_spaces.len());
+    let mut robots = Vec::with_capacity(robot_spaces.len());
     for (robot, space) in scenario.robots.iter().zip(robot_spaces) {
         let safety = match scenario.algorithm {
             Algorithm::Oca => {
@@ -81,28 +114,12 @@ pub fn plan_validated(scenario: &Scenario, spaces: &dyn SpaceSource) -> Result<P
         if scenario.algorithm == Algorithm::Mrpp {
             space.visibility_graph();
         }
-        planned_in.push(RobotSpaces { robot: space, safety });
+        robots.push(RobotSpaces { robot: space, safety });
     }
-    graph_build += started.elapsed();
-
-    let mut search = Duration::ZERO;
-    let mut robots = Vec::with_capacity(scenario.robots.len());
-    for (robot, spaces) in scenario.robots.iter().zip(&planned_in) {
-        let started = Instant::now();
-        let route = plan_robot(robot, scenario.algorithm, parameters, spaces);
-        search += started.elapsed().saturating_sub(route.graph_build);
-        graph_build += route.graph_build;
-        robots.push(report::robot_plan(robot, route, original.cspace()));
-    }
-
-    Ok(PlanResult {
-        algorithm: scenario.algorithm,
-        summary: report::summary(&robots),
+    Ok(PreparedScenario {
         robots,
-        timings_ms: Timings {
-            graph_build: milliseconds(graph_build),
-            search: milliseconds(search),
-        },
+        original,
+        graph_build: started.elapsed(),
     })
 }
 

@@ -8,7 +8,7 @@
 //! graph of the safety space first and then that of the radius space, so OCA reaches every goal
 //! MRPP reaches; the reported `fallback` says when the safety margin could not be kept.
 
-use super::central::{complete, reduced_graph_search, CentralQuery, EdgeCost, EdgeEvaluation};
+use super::central::{plan_central, CentralQuery, EdgeCost, EdgeEvaluation};
 use super::prepared::PreparedSpace;
 use super::report::Route;
 use crate::geometry::{distance, ConfigurationSpace, Point};
@@ -67,9 +67,6 @@ pub fn plan_oca(
     parameters: &Parameters,
     edges: EdgeEvaluation,
 ) -> Route {
-    if start == goal {
-        return Route::stationary(start);
-    }
     let query = CentralQuery {
         detour_space: safety.cspace(),
         endpoint_space: robot.cspace(),
@@ -85,15 +82,7 @@ pub fn plan_oca(
         alpha: parameters.alpha,
         beta: parameters.beta,
     };
-    let reduced = reduced_graph_search(&query, &cost);
-    complete(
-        reduced,
-        &[safety, robot],
-        robot.cspace(),
-        start,
-        goal,
-        parameters.search,
-    )
+    plan_central(&query, &cost, &[safety, robot])
 }
 
 #[cfg(test)]

@@ -25,8 +25,8 @@ use crate::result::GraphSize;
 use crate::scenario::Search;
 
 /// Completion adds no waypoint beyond this many vertices, which bounds the work per robot
-/// (at most 4,560 candidate pairs to test) whatever the map.
-pub const MAX_VERTICES: usize = 96;
+/// (at most 2,016 candidate pairs to test) whatever the map.
+pub const MAX_VERTICES: usize = 64;
 /// Blocked candidate edges used as baselines in one completion round (counting those that added
 /// waypoints), the most promising first.
 const BASELINES_PER_ROUND: usize = 4;
@@ -64,9 +64,20 @@ impl ReducedGraph {
 }
 
 /// Builds the reduced graph of `query` with edge costs from `cost`, completes it as needed and
-/// searches it. Never falls back: see [`plan_ca`](super::central::plan_ca) for the complete
-/// planner.
+/// searches it. Never falls back: see [`plan_central`](super::central::plan_central) for the
+/// complete planner.
 pub fn reduced_graph_search(query: &CentralQuery<'_>, cost: &dyn EdgeCost) -> ReducedGraph {
+    reduced_graph_search_with(query, cost, &mut || true)
+}
+
+/// [`reduced_graph_search`], asking `proceed` once, when the first search failed and completion
+/// would start, whether to go on with it (`false` skips it, for example because start and goal are
+/// known not to be connected in the detour space).
+pub fn reduced_graph_search_with(
+    query: &CentralQuery<'_>,
+    cost: &dyn EdgeCost,
+    proceed: &mut dyn FnMut() -> bool,
+) -> ReducedGraph {
     let mut builder = Builder::new(query, cost);
     if builder.evaluate(START, GOAL) == Pair::Blocked {
         builder.set(START, GOAL, Pair::Refined);
@@ -82,7 +93,8 @@ pub fn reduced_graph_search(query: &CentralQuery<'_>, cost: &dyn EdgeCost) -> Re
         if let Some(path) = builder.search() {
             break Some(path);
         }
-        if refinement_rounds >= query.max_refinement_rounds || builder.refine() == 0 {
+        let go_on = refinement_rounds < query.max_refinement_rounds && (refinement_rounds > 0 || proceed());
+        if !go_on || builder.refine() == 0 {
             break None;
         }
         refinement_rounds += 1;
