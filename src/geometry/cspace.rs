@@ -7,6 +7,7 @@
 
 use std::ops::ControlFlow;
 
+use super::pinch;
 use super::predicates::{on_open_segment, orient, segments_cross_properly, segments_intersect, Orientation};
 use super::ring::Ring;
 use super::spatial::EdgeGrid;
@@ -126,7 +127,9 @@ impl ConfigurationSpace {
         };
         index
             .visit_edges_near_segment(p, q, 0.0, |edge| {
-                if edge_blocks_segment(&self.rings[edge.ring as usize], edge.edge as usize, p, q) {
+                if edge_blocks_segment(&self.rings[edge.ring as usize], edge.edge as usize, p, q)
+                    && !self.blocked_only_at_a_pinch(edge.ring as usize, edge.edge as usize, p, q)
+                {
                     ControlFlow::Break(())
                 } else {
                     ControlFlow::Continue(())
@@ -135,14 +138,83 @@ impl ConfigurationSpace {
             .is_continue()
     }
 
+    /// When one ring's edge or corner calls [p, q] blocked without a proper crossing, is the
+    /// contact point a pinch where other rings meet and where, taking all of them into account,
+    /// the segment's directions in fact stay in free space?
+    fn blocked_only_at_a_pinch(&self, ring_index: usize, edge: usize, p: Point, q: Point) -> bool {
+        let ring = &self.rings[ring_index];
+        let a = ring.point(edge);
+        let b = ring.next(edge);
+        if segments_cross_properly(p, q, a, b) {
+            return false;
+        }
+        let (point, targets): (Point, Vec<Point>) = if a == p || on_open_segment(a, b, p) {
+            (p, vec![q])
+        } else if a == q || on_open_segment(a, b, q) {
+            (q, vec![p])
+        } else {
+            (a, vec![p, q])
+        };
+        let contacts = self.contacts_at(point);
+        if contacts.iter().all(|&(other, _)| other == ring_index) {
+            return false;
+        }
+        let base_winding = self.winding_excluding(point, &contacts);
+        targets.into_iter().all(|target| {
+            pinch::direction_enters_material(&self.rings, &contacts, base_winding, point, target)
+                == Some(false)
+        })
+    }
+
+    /// Every ring passing through `point`, with how it does.
+    fn contacts_at(&self, point: Point) -> Vec<(usize, pinch::Contact)> {
+        let mut contacts = Vec::new();
+        let mut record = |ring: usize, edge: usize| {
+            if let Some(contact) = pinch::contact(&self.rings[ring], edge, point) {
+                if !contacts.contains(&(ring, contact)) {
+                    contacts.push((ring, contact));
+                }
+            }
+        };
+        match self.index_for(point, point) {
+            Some(index) => {
+                let _ = index.visit_edges_near_segment(point, point, 0.0, |edge| {
+                    record(edge.ring as usize, edge.edge as usize);
+                    ControlFlow::Continue(())
+                });
+            }
+            None => {
+                for (ring, edges) in self.rings.iter().enumerate() {
+                    for edge in 0..edges.len() {
+                        record(ring, edge);
+                    }
+                }
+            }
+        }
+        contacts
+    }
+
+    /// Winding number at `point` of the rings that do not pass through it.
+    fn winding_excluding(&self, point: Point, contacts: &[(usize, pinch::Contact)]) -> i32 {
+        let passes = |ring: usize| contacts.iter().any(|&(other, _)| other == ring);
+        self.rings
+            .iter()
+            .enumerate()
+            .filter(|&(ring, _)| !passes(ring))
+            .map(|(_, ring)| ring.winding_number(point).unwrap_or(0))
+            .sum()
+    }
+
     /// [`Self::segment_is_free`] by testing every edge: the reference for tests and benchmarks.
     pub fn segment_is_free_by_scan(&self, p: Point, q: Point) -> bool {
         if p == q {
             return true;
         }
-        self.rings
-            .iter()
-            .all(|ring| segment_avoids_ring_interior(ring, p, q))
+        self.rings.iter().enumerate().all(|(ring_index, ring)| {
+            (0..ring.len()).all(|edge| {
+                !edge_blocks_segment(ring, edge, p, q) || self.blocked_only_at_a_pinch(ring_index, edge, p, q)
+            })
+        })
     }
 
     /// Smallest distance from the segment [p, q] to any obstacle boundary, metres (0 when it

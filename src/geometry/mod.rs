@@ -13,6 +13,7 @@ pub mod build;
 pub mod cspace;
 pub mod inflate;
 pub mod polygon;
+pub mod pinch;
 pub mod predicates;
 pub mod ring;
 pub mod simplicity;
