@@ -240,6 +240,30 @@ fn radius_strategy() -> impl Strategy<Value = f64> {
     ]
 }
 
+/// CA/OCA parameters: mostly the defaults, sometimes extreme but valid values.
+fn parameters_strategy() -> impl Strategy<Value = Parameters> {
+    (
+        prop_oneof![3 => Just(0.2), 1 => Just(0.0), 1 => Just(0.05), 1 => Just(0.5)],
+        prop_oneof![3 => Just(0.1), 1 => Just(0.01), 1 => Just(0.3), 1 => Just(1.0)],
+        prop_oneof![3 => Just(1.0), 1 => Just(0.0), 1 => Just(3.0)],
+        prop_oneof![3 => Just(0.1), 1 => Just(0.0), 1 => Just(2.0)],
+        prop_oneof![Just(Search::Dijkstra), Just(Search::Astar)],
+        prop_oneof![3 => Just(8u32), 1 => Just(0), 1 => Just(1), 1 => Just(64)],
+    )
+        .prop_map(
+            |(safety_distance, clearance, alpha, beta, search, max_refinement_rounds)| Parameters {
+                safety_distance,
+                clearance,
+                alpha,
+                // Both zero is rejected by validation (the edge cost would vanish).
+                beta: if alpha == 0.0 && beta == 0.0 { 0.1 } else { beta },
+                search,
+                max_refinement_rounds,
+                ..Parameters::default()
+            },
+        )
+}
+
 fn map_strategy() -> impl Strategy<Value = MapSpec> {
     (
         (-8..8i32, -8..8i32),
@@ -759,13 +783,24 @@ proptest! {
 // Planners against the oracle
 // ---------------------------------------------------------------------------------------------
 
-fn check_planners(spec: &MapSpec, second_radius: f64, speeds: &[f64]) -> Result<(), TestCaseError> {
+fn check_planners(
+    spec: &MapSpec,
+    second_radius: f64,
+    speeds: &[f64],
+    parameters: &Parameters,
+) -> Result<(), TestCaseError> {
     let radii = [spec.radius, second_radius];
+    let safety = parameters.safety_distance;
     let mut maps = Vec::new();
+    // The OCA spaces: obstacles grown by radius + safety distance.
+    let mut safety_maps = Vec::new();
     for &radius in &radii {
-        match make_map(spec, radius)? {
-            Some(map) => maps.push(map),
-            None => return Ok(()),
+        match (make_map(spec, radius)?, make_map(spec, radius + safety)?) {
+            (Some(map), Some(safety_map)) => {
+                maps.push(map);
+                safety_maps.push(safety_map);
+            }
+            _ => return Ok(()),
         }
     }
     // Robot i uses radius i % 2 and its own pair of free points for that radius.
@@ -788,7 +823,7 @@ fn check_planners(spec: &MapSpec, second_radius: f64, speeds: &[f64]) -> Result<
     prop_assume!(!robots.is_empty());
     let parameters = Parameters {
         arc_segments: spec.arc_segments,
-        ..Parameters::default()
+        ..parameters.clone()
     };
     let oracles: Vec<OracleGraph<'_>> = maps.iter().map(oracle_graph).collect();
     let expected: Vec<Option<OraclePath>> = robots
@@ -796,7 +831,6 @@ fn check_planners(spec: &MapSpec, second_radius: f64, speeds: &[f64]) -> Result<
         .zip(&robot_map)
         .map(|(robot, &which)| oracles[which].shortest_path(robot.start, robot.goal))
         .collect();
-    let mut mrpp_lengths = vec![None; robots.len()];
     for algorithm in Algorithm::ALL {
         let scenario = Scenario {
             workspace: maps[0].workspace.clone(),
@@ -875,7 +909,6 @@ fn check_planners(spec: &MapSpec, second_radius: f64, speeds: &[f64]) -> Result<
                             o.length,
                             o.waypoints
                         );
-                        mrpp_lengths[i] = Some(plan.length);
                     } else {
                         prop_assert!(
                             plan.length >= o.length - 1e-9 * o.length.max(1.0),
@@ -886,6 +919,33 @@ fn check_planners(spec: &MapSpec, second_radius: f64, speeds: &[f64]) -> Result<
                         );
                     }
                     let clearance = path_clearance(&plan.waypoints, &map.polygons);
+                    // OCA without fallback, between points that are free in the safety space,
+                    // keeps radius + safety distance from the obstacles.
+                    let safety_map = &safety_maps[robot_map[i]];
+                    let sb = safety_map.cspace.bounds();
+                    let roomy = |p: Point| in_box(p, sb.min, sb.max) && safety_map.region.point_is_free(p);
+                    if algorithm == Algorithm::Oca
+                        && !plan.fallback
+                        && roomy(robot.start)
+                        && roomy(robot.goal)
+                    {
+                        if let Err(message) = safety_map.region.path_is_free(&plan.waypoints) {
+                            prop_assert!(
+                                false,
+                                "{name}: OCA path without fallback leaves the safety space: {:?}: {message}",
+                                plan.waypoints
+                            );
+                        }
+                        if let Some(c) = clearance {
+                            prop_assert!(
+                                c >= robot.radius + safety - 1e-9,
+                                "{}: OCA clearance {} < radius + safety distance {}",
+                                name,
+                                c,
+                                robot.radius + safety
+                            );
+                        }
+                    }
                     match (clearance, plan.min_clearance) {
                         (Some(mine), Some(reported)) => {
                             prop_assert!(
@@ -957,8 +1017,9 @@ proptest! {
         spec in map_strategy(),
         second_radius in radius_strategy(),
         speeds in prop::collection::vec(prop_oneof![Just(1.0), Just(0.5), Just(1.5), 0.1..3.0f64], 1..=3),
+        parameters in parameters_strategy(),
     ) {
-        check_planners(&spec, second_radius, &speeds)?;
+        check_planners(&spec, second_radius, &speeds, &parameters)?;
     }
 }
 
@@ -1046,7 +1107,7 @@ fn regression_path_bends_where_two_holes_touch() {
         candidates: grid_candidates(&[(0.5, 0.0625), (4.269940533470537 / 4.5, 1.3326559415819061 / 4.0)]),
     };
     check_visibility_graph(&spec).unwrap();
-    check_planners(&spec, 0.0, &[1.0]).unwrap();
+    check_planners(&spec, 0.0, &[1.0], &Parameters::default()).unwrap();
 }
 
 /// The oracle and the visibility graph on one explicit workspace and query.
