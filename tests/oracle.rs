@@ -766,8 +766,61 @@ fn check_checker_against_crate(spec: &MapSpec, picks: &[(usize, usize)]) -> Resu
     Ok(())
 }
 
+/// The checker and `ConfigurationSpace::point_is_free` / `segment_is_free` on built C-spaces
+/// (merged obstacles, holes, rings touching at pinch points), between ring vertices and free
+/// candidates.
+fn check_checker_against_built_cspace(spec: &MapSpec, picks: &[(usize, usize)]) -> Result<(), TestCaseError> {
+    let Some(map) = make_map(spec, spec.radius)? else {
+        return Ok(());
+    };
+    let b = map.cspace.bounds();
+    let mut points = map.free_points.clone();
+    points.extend(
+        map.region
+            .vertices()
+            .into_iter()
+            .filter(|v| in_box(*v, b.min, b.max)),
+    );
+    for p in candidate_points(spec, &map.polygons, &map.workspace.bounds) {
+        if in_box(p, b.min, b.max) {
+            prop_assert_eq!(
+                map.region.point_is_free(p),
+                map.cspace.point_is_free(p),
+                "point {:?}",
+                p
+            );
+        }
+    }
+    prop_assume!(points.len() >= 2);
+    for &(i, j) in picks {
+        let (p, q) = (points[i % points.len()], points[j % points.len()]);
+        prop_assert_eq!(
+            map.region.segment_is_free(p, q),
+            map.cspace.segment_is_free(p, q),
+            "segment {:?} -> {:?} (checker vs crate); rings {:?}",
+            p,
+            q,
+            map.cspace
+                .rings()
+                .iter()
+                .map(|r| r.points().to_vec())
+                .collect::<Vec<_>>()
+        );
+    }
+    Ok(())
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: cases(300), max_global_rejects: 4096, ..ProptestConfig::default() })]
+
+    /// Two independent exact implementations must agree on built configuration spaces.
+    #[test]
+    fn checker_agrees_with_crate_on_built_configuration_spaces(
+        spec in map_strategy(),
+        picks in prop::collection::vec((0..256usize, 0..256usize), 60),
+    ) {
+        check_checker_against_built_cspace(&spec, &picks)?;
+    }
 
     /// Two independent exact implementations must agree on every degenerate grid case.
     #[test]
@@ -1170,5 +1223,58 @@ fn regression_diagonal_through_a_corridor() {
         6,
         pt(1.6613375678793598, 4.074839513739414),
         pt(5.25, 0.75),
+    );
+}
+
+/// A hole ring that touches itself: the pocket [3,7]² holds a triangular island (3,5), (5,5),
+/// (5,6) attached to the pocket's wall at (3,5), all in one ring (as the union can return it).
+/// Sliding along the island's bottom edge from the pinch is free; entering the island is not.
+#[test]
+fn regression_segments_at_a_pinch_inside_one_ring() {
+    use fleetplan::geometry::Ring;
+    let block = Ring::outer(vec![pt(1.0, 1.0), pt(9.0, 1.0), pt(9.0, 9.0), pt(1.0, 9.0)]);
+    let pocket = Ring::hole(vec![
+        pt(3.0, 3.0),
+        pt(3.0, 5.0),
+        pt(5.0, 5.0),
+        pt(5.0, 6.0),
+        pt(3.0, 5.0),
+        pt(3.0, 7.0),
+        pt(7.0, 7.0),
+        pt(7.0, 3.0),
+    ]);
+    let rings = vec![block, pocket];
+    let region = Region::from_rings(&rings);
+    let mut wrong = Vec::new();
+    let cspace = ConfigurationSpace::from_rings(
+        Bounds {
+            min: pt(0.0, 0.0),
+            max: pt(10.0, 10.0),
+        },
+        0.0,
+        rings,
+    );
+    for (p, q, free) in [
+        (pt(3.0, 5.0), pt(5.0, 5.0), true),
+        (pt(3.0, 5.0), pt(4.0, 4.0), true),
+        (pt(3.0, 5.0), pt(4.0, 6.5), true),
+        (pt(3.0, 5.0), pt(6.0, 5.0), true),
+        (pt(3.0, 5.0), pt(3.0, 6.0), true),
+        (pt(3.0, 5.0), pt(4.0, 5.4), false),
+        (pt(3.0, 5.0), pt(2.0, 5.0), false),
+        (pt(4.0, 4.0), pt(4.0, 5.0), true),
+        (pt(4.0, 4.0), pt(4.0, 6.5), false),
+    ] {
+        assert_eq!(region.segment_is_free(p, q), free, "checker: {p:?} -> {q:?}");
+        if cspace.segment_is_free(p, q) != free {
+            wrong.push(format!(
+                "{p:?} -> {q:?} should be {}",
+                if free { "free" } else { "blocked" }
+            ));
+        }
+    }
+    assert!(
+        wrong.is_empty(),
+        "ConfigurationSpace::segment_is_free is wrong on: {wrong:?}"
     );
 }
