@@ -245,71 +245,94 @@ impl<'q> Builder<'q> {
     }
 
     /// Dijkstra (or A* with the cost's lower bound per metre) on the dense candidate graph, with
-    /// lazy edge tests (lazy weighted A*): an untested pair is queued at its lower bound and tested
-    /// only when it comes first in the queue, so that a vertex costs tests only until its cheapest
-    /// visible edge is found. Returns the cheapest path, or else records in `reached` the cost of
-    /// every vertex the start reaches (infinite for the others) for [`Self::refine`].
+    /// lazy edge tests (lazy weighted A*): a pair not known to be visible waits in the queue at
+    /// the lower bound of its cost and is tested only when it comes first, so that a vertex costs
+    /// tests only until its cheapest visible edge is found. A settled vertex sorts its candidate
+    /// successors by that bound (plus heuristic) and keeps only the next one queued, which keeps
+    /// the queue short. Returns the cheapest path, or else records in `reached` the cost of every
+    /// vertex the start reaches (infinite for the others) for [`Self::refine`].
     fn search(&mut self) -> Option<Vec<usize>> {
         let count = self.points.len();
         let per_metre = self.cost.per_metre_bound();
         let goal = self.points[GOAL];
-        let heuristic = |points: &[Point], vertex: usize| match self.query.search {
-            Search::Astar => per_metre * distance(points[vertex], goal),
-            Search::Dijkstra => 0.0,
+        let heuristic: Vec<f64> = match self.query.search {
+            Search::Astar => self
+                .points
+                .iter()
+                .map(|&point| per_metre * distance(point, goal))
+                .collect(),
+            Search::Dijkstra => vec![0.0; count],
         };
         let mut cost = vec![f64::INFINITY; count];
         let mut parent = vec![usize::MAX; count];
+        let mut successors: Vec<Vec<(f64, usize)>> = vec![Vec::new(); count];
+        let mut cursor = vec![0usize; count];
         let mut queue = BinaryHeap::new();
         queue.push(Candidate {
-            key: heuristic(&self.points, START),
+            key: heuristic[START],
             cost: 0.0,
             vertex: START,
             parent: START,
             tested: true,
         });
         while let Some(candidate) = queue.pop() {
-            let vertex = candidate.vertex;
-            if cost[vertex].is_finite() {
-                continue;
-            }
+            let (vertex, from) = (candidate.vertex, candidate.parent);
             if !candidate.tested {
-                if let Pair::Visible(weight) = self.evaluate(candidate.parent, vertex) {
-                    let reach = cost[candidate.parent] + weight;
+                let list = &successors[from];
+                while cursor[from] < list.len() && cost[list[cursor[from]].1].is_finite() {
+                    cursor[from] += 1;
+                }
+                if let Some(&(offset, next)) = list.get(cursor[from]) {
+                    cursor[from] += 1;
                     queue.push(Candidate {
-                        key: reach + heuristic(&self.points, vertex),
-                        cost: reach,
+                        key: cost[from] + offset,
+                        cost: cost[from] + offset - heuristic[next],
+                        vertex: next,
+                        parent: from,
+                        tested: false,
+                    });
+                }
+                if cost[vertex].is_finite() {
+                    continue;
+                }
+                if let Pair::Visible(weight) = self.evaluate(from, vertex) {
+                    queue.push(Candidate {
+                        key: cost[from] + weight + heuristic[vertex],
+                        cost: cost[from] + weight,
                         tested: true,
                         ..candidate
                     });
                 }
                 continue;
             }
+            if cost[vertex].is_finite() {
+                continue;
+            }
             cost[vertex] = candidate.cost;
-            parent[vertex] = candidate.parent;
+            parent[vertex] = from;
             if vertex == GOAL {
                 break;
             }
-            for (other, _) in cost
-                .iter()
-                .enumerate()
-                .filter(|(_, reached)| !reached.is_finite())
-            {
-                let (reach, tested) = match self.get(vertex, other) {
-                    Pair::Visible(weight) => (candidate.cost + weight, true),
-                    Pair::Untested => {
-                        let bound = per_metre * distance(self.points[vertex], self.points[other]);
-                        (candidate.cost + bound, false)
-                    }
-                    Pair::Blocked | Pair::Refined => continue,
-                };
+            let mut next: Vec<(f64, usize)> = (0..count)
+                .filter(|&other| !cost[other].is_finite())
+                .filter(|&other| matches!(self.get(vertex, other), Pair::Untested | Pair::Visible(_)))
+                .map(|other| {
+                    let bound = per_metre * distance(self.points[vertex], self.points[other]);
+                    (bound + heuristic[other], other)
+                })
+                .collect();
+            next.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+            if let Some(&(offset, first)) = next.first() {
+                cursor[vertex] = 1;
                 queue.push(Candidate {
-                    key: reach + heuristic(&self.points, other),
-                    cost: reach,
-                    vertex: other,
+                    key: candidate.cost + offset,
+                    cost: candidate.cost + offset - heuristic[first],
+                    vertex: first,
                     parent: vertex,
-                    tested,
+                    tested: false,
                 });
             }
+            successors[vertex] = next;
         }
         if !cost[GOAL].is_finite() {
             self.reached = cost;
@@ -349,7 +372,7 @@ impl<'q> Builder<'q> {
                 }
             }
         }
-        candidates.sort_by(|x, y| x.0.total_cmp(&y.0));
+        candidates.sort_unstable_by(|x, y| x.0.total_cmp(&y.0).then((x.1, x.2).cmp(&(y.1, y.2))));
         let mut added = 0;
         let mut productive = 0;
         for (_, a, b) in candidates {
