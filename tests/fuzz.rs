@@ -526,7 +526,7 @@ fn scaled_paper_scenario() -> impl Strategy<Value = Scenario> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: cases(256), ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: cases(512), ..ProptestConfig::default() })]
 
     #[test]
     fn garbage_scenarios_never_panic_or_hang(scenario in garbage_scenario()) {

@@ -691,7 +691,7 @@ fn check_visibility_graph(spec: &MapSpec) -> Result<(), TestCaseError> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: cases(512), max_global_rejects: 4096, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: cases(1024), max_global_rejects: 4096, ..ProptestConfig::default() })]
 
     #[test]
     fn visibility_graph_matches_brute_force_oracle(spec in map_strategy()) {
@@ -811,7 +811,7 @@ fn check_checker_against_built_cspace(spec: &MapSpec, picks: &[(usize, usize)]) 
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: cases(300), max_global_rejects: 4096, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: cases(512), max_global_rejects: 4096, ..ProptestConfig::default() })]
 
     /// Two independent exact implementations must agree on built configuration spaces.
     #[test]
@@ -1063,7 +1063,7 @@ fn check_planners(
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: cases(256), max_global_rejects: 4096, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: cases(512), max_global_rejects: 4096, ..ProptestConfig::default() })]
 
     #[test]
     fn planners_agree_with_brute_force_oracle(
