@@ -52,7 +52,7 @@ impl<'a> BaselineStep<'a> {
         Self { space, boxes }
     }
 
-    /// The rings whose interior the segment from→to enters, in ring order.
+    /// The rings whose interior the segment from→to enters, in the order the segment enters them.
     pub fn crossings(&self, from: Point, to: Point) -> Vec<Crossing> {
         let Some(normal) = unit_normal(from, to) else {
             return Vec::new();
@@ -81,14 +81,18 @@ impl<'a> BaselineStep<'a> {
                 .iter()
                 .map(|&vertex| normal.dot(&(vertex - from)).abs())
                 .fold(0.0, f64::max);
-            found.push(Crossing {
-                ring: index,
-                entry: from + (to - from) * first,
-                exit: from + (to - from) * last,
-                extent,
-            });
+            found.push((
+                first,
+                Crossing {
+                    ring: index,
+                    entry: from + (to - from) * first,
+                    exit: from + (to - from) * last,
+                    extent,
+                },
+            ));
         }
-        found
+        found.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.ring.cmp(&b.1.ring)));
+        found.into_iter().map(|(_, crossing)| crossing).collect()
     }
 
     /// The paper's four waypoints per crossed ring, in the order entry + d·n̂, entry − d·n̂,
@@ -349,6 +353,27 @@ mod tests {
         assert_close(found[0].exit, p(5.0, 10.0));
         assert_close(found[1].entry, p(8.0, 10.0));
         assert_close(found[1].exit, p(8.0, 10.0));
+    }
+
+    #[test]
+    fn crossings_come_in_the_order_the_baseline_enters_them() {
+        let cspace = space(vec![
+            rectangle(12.0, 4.0, 13.0, 6.0),
+            rectangle(4.0, 4.0, 5.0, 6.0),
+            rectangle(8.0, 4.0, 9.0, 6.0),
+        ]);
+        let rings: Vec<usize> = BaselineStep::new(&cspace)
+            .crossings(p(1.0, 5.0), p(15.0, 5.0))
+            .iter()
+            .map(|crossing| crossing.ring)
+            .collect();
+        assert_eq!(rings, vec![1, 2, 0]);
+        let backwards: Vec<usize> = BaselineStep::new(&cspace)
+            .crossings(p(15.0, 5.0), p(1.0, 5.0))
+            .iter()
+            .map(|crossing| crossing.ring)
+            .collect();
+        assert_eq!(backwards, vec![0, 2, 1]);
     }
 
     #[test]
