@@ -139,7 +139,7 @@ impl ConfigurationSpace {
     }
 
     /// When one ring's edge or corner calls [p, q] blocked without a proper crossing, is the
-    /// contact point a pinch where other rings meet and where, taking all of them into account,
+    /// contact point a pinch where rings meet (or one ring meets itself) and where, taking all of them into account,
     /// the segment's directions in fact stay in free space?
     fn blocked_only_at_a_pinch(&self, ring_index: usize, edge: usize, p: Point, q: Point) -> bool {
         let ring = &self.rings[ring_index];
@@ -156,7 +156,7 @@ impl ConfigurationSpace {
             (a, vec![p, q])
         };
         let contacts = self.contacts_at(point);
-        if contacts.iter().all(|&(other, _)| other == ring_index) {
+        if contacts.len() <= 1 {
             return false;
         }
         let base_winding = self.winding_excluding(point, &contacts);

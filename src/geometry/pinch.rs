@@ -31,9 +31,9 @@ pub fn contact(ring: &Ring, edge: usize, point: Point) -> Option<Contact> {
 
 /// Does the direction from the boundary point `point` towards `target` lead into obstacle
 /// material? `contacts` lists every ring through `point` (ring index, contact); `base_winding`
-/// is the winding number at `point` of all other rings. `None` when a ring passes through the
-/// point more than once (its local winding cannot be read off one corner); callers then keep
-/// the conservative single-ring verdict.
+/// is the winding number at `point` of all other rings. A direction along a ring's edge is on
+/// the boundary and free. `None` when a ring passes through the point both at a corner and
+/// inside an edge (not produced by the union); callers then keep the conservative verdict.
 pub fn direction_enters_material(
     rings: &[Ring],
     contacts: &[(usize, Contact)],
@@ -41,38 +41,83 @@ pub fn direction_enters_material(
     point: Point,
     target: Point,
 ) -> Option<bool> {
-    for (position, (ring, _)) in contacts.iter().enumerate() {
-        if contacts[position + 1..].iter().any(|(other, _)| other == ring) {
-            return None;
+    let mut winding = base_winding;
+    let mut handled: Vec<usize> = Vec::new();
+    for &(ring_index, contact) in contacts {
+        if handled.contains(&ring_index) {
+            continue;
+        }
+        handled.push(ring_index);
+        let ring = &rings[ring_index];
+        let passes: Vec<Contact> = contacts
+            .iter()
+            .filter(|(other, _)| *other == ring_index)
+            .map(|&(_, c)| c)
+            .collect();
+        if passes.len() == 1 {
+            match local_winding(ring, contact, point, target) {
+                Some(local) => winding += local,
+                None => return Some(false),
+            }
+            continue;
+        }
+        // A ring through the point several times is the sum of the loops it makes between
+        // consecutive passes, each through the point once.
+        let mut corners = Vec::with_capacity(passes.len());
+        for pass in passes {
+            match pass {
+                Contact::Corner(corner) => corners.push(corner),
+                Contact::Edge(_) => return None,
+            }
+        }
+        corners.sort_unstable();
+        for (position, &first) in corners.iter().enumerate() {
+            let end = corners
+                .get(position + 1)
+                .copied()
+                .unwrap_or(corners[0] + ring.len());
+            let points: Vec<Point> = (first..end).map(|i| ring.point(i % ring.len())).collect();
+            if points.len() < 3 {
+                continue;
+            }
+            match local_winding(
+                &Ring::with_interior_on_left(points),
+                Contact::Corner(0),
+                point,
+                target,
+            ) {
+                Some(local) => winding += local,
+                None => return Some(false),
+            }
         }
     }
-    let mut winding = base_winding;
-    for &(ring_index, contact) in contacts {
-        let ring = &rings[ring_index];
-        let inside_left = match contact {
-            Contact::Corner(corner) => {
-                if along_ray(point, ring.next(corner), target)
-                    || along_ray(point, ring.previous(corner), target)
-                {
-                    return Some(false);
-                }
-                ring.direction_enters_interior(corner, target)
-            }
-            Contact::Edge(edge) => match orient(ring.point(edge), ring.next(edge), target) {
-                Orientation::Collinear => return Some(false),
-                side => side == Orientation::CounterClockwise,
-            },
-        };
-        // An outer ring (counter-clockwise) winds +1 around the material on its left; a hole
-        // (clockwise) winds −1 around the free pocket on its right.
-        let is_hole = twice_signed_area(ring.points()) < 0.0;
-        winding += match (is_hole, inside_left) {
-            (false, true) => 1,
-            (true, false) => -1,
-            _ => 0,
-        };
-    }
     Some(winding != 0)
+}
+
+/// Winding number of a ring that passes through `point` once, just beside `point` in the
+/// direction of `target`; `None` when that direction runs along the ring (boundary: free).
+fn local_winding(ring: &Ring, contact: Contact, point: Point, target: Point) -> Option<i32> {
+    let inside_left = match contact {
+        Contact::Corner(corner) => {
+            if along_ray(point, ring.next(corner), target) || along_ray(point, ring.previous(corner), target)
+            {
+                return None;
+            }
+            ring.direction_enters_interior(corner, target)
+        }
+        Contact::Edge(edge) => match orient(ring.point(edge), ring.next(edge), target) {
+            Orientation::Collinear => return None,
+            side => side == Orientation::CounterClockwise,
+        },
+    };
+    // A counter-clockwise ring winds +1 around the material on its left; a clockwise one (a
+    // hole) winds −1 around the free pocket on its right.
+    let is_hole = twice_signed_area(ring.points()) < 0.0;
+    Some(match (is_hole, inside_left) {
+        (false, true) => 1,
+        (true, false) => -1,
+        _ => 0,
+    })
 }
 
 /// Does the ray from `origin` towards `target` run along the ray from `origin` towards `towards`?
@@ -186,6 +231,51 @@ mod tests {
             direction_enters_material(&rings, &found, 0, touch, p(1.0, 0.8)),
             Some(false),
             "between them"
+        );
+    }
+
+    #[test]
+    fn a_ring_touching_itself_is_split_into_its_loops() {
+        // Pocket [3,7]² (a hole of the outer block) with a triangular island attached at (3,5),
+        // all in one ring that passes through (3,5) twice.
+        let rings = vec![
+            Ring::outer(vec![p(1.0, 1.0), p(9.0, 1.0), p(9.0, 9.0), p(1.0, 9.0)]),
+            Ring::hole(vec![
+                p(3.0, 3.0),
+                p(3.0, 5.0),
+                p(5.0, 5.0),
+                p(5.0, 6.0),
+                p(3.0, 5.0),
+                p(3.0, 7.0),
+                p(7.0, 7.0),
+                p(7.0, 3.0),
+            ]),
+        ];
+        let pinch = p(3.0, 5.0);
+        let found = contacts(&rings, pinch);
+        assert_eq!(found.len(), 2);
+        assert_eq!(
+            direction_enters_material(&rings, &found, 1, pinch, p(4.0, 4.0)),
+            Some(false)
+        );
+        assert_eq!(
+            direction_enters_material(&rings, &found, 1, pinch, p(4.0, 6.5)),
+            Some(false)
+        );
+        assert_eq!(
+            direction_enters_material(&rings, &found, 1, pinch, p(4.5, 5.2)),
+            Some(true),
+            "island"
+        );
+        assert_eq!(
+            direction_enters_material(&rings, &found, 1, pinch, p(2.0, 5.0)),
+            Some(true),
+            "wall"
+        );
+        assert_eq!(
+            direction_enters_material(&rings, &found, 1, pinch, p(5.0, 5.0)),
+            Some(false),
+            "along"
         );
     }
 }
