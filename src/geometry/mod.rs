@@ -12,8 +12,8 @@
 pub mod build;
 pub mod cspace;
 pub mod inflate;
-pub mod polygon;
 pub mod pinch;
+pub mod polygon;
 pub mod predicates;
 pub mod ring;
 pub mod simplicity;
