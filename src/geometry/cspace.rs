@@ -343,10 +343,6 @@ mod tests {
         Point::new(x, y)
     }
 
-    fn square(x0: f64, y0: f64, x1: f64, y1: f64) -> Ring {
-        Ring::outer(vec![p(x0, y0), p(x1, y0), p(x1, y1), p(x0, y1)])
-    }
-
     fn space(rings: Vec<Ring>) -> ConfigurationSpace {
         ConfigurationSpace::from_rings(
             Bounds {
@@ -360,14 +356,14 @@ mod tests {
 
     #[test]
     fn crossing_segment_is_blocked_and_passing_segment_is_free() {
-        let cspace = space(vec![square(4.0, 4.0, 6.0, 6.0)]);
+        let cspace = space(vec![Ring::rectangle(4.0, 4.0, 6.0, 6.0)]);
         assert!(!cspace.segment_is_free(p(1.0, 5.0), p(9.0, 5.0)));
         assert!(cspace.segment_is_free(p(1.0, 7.0), p(9.0, 7.0)));
     }
 
     #[test]
     fn grazing_a_corner_is_free_but_passing_through_two_opposite_corners_is_not() {
-        let cspace = space(vec![square(4.0, 4.0, 6.0, 6.0)]);
+        let cspace = space(vec![Ring::rectangle(4.0, 4.0, 6.0, 6.0)]);
         assert!(
             cspace.segment_is_free(p(2.0, 6.0), p(6.0, 2.0)),
             "touches only the corner (4,4)"
@@ -399,7 +395,7 @@ mod tests {
 
     #[test]
     fn sliding_along_an_edge_is_free() {
-        let cspace = space(vec![square(4.0, 4.0, 6.0, 6.0)]);
+        let cspace = space(vec![Ring::rectangle(4.0, 4.0, 6.0, 6.0)]);
         assert!(cspace.segment_is_free(p(2.0, 4.0), p(8.0, 4.0)));
         assert!(cspace.segment_is_free(p(4.0, 4.0), p(6.0, 4.0)));
         assert!(cspace.segment_is_free(p(4.0, 1.0), p(4.0, 9.0)));
@@ -407,7 +403,7 @@ mod tests {
 
     #[test]
     fn segments_starting_on_an_edge() {
-        let cspace = space(vec![square(4.0, 4.0, 6.0, 6.0)]);
+        let cspace = space(vec![Ring::rectangle(4.0, 4.0, 6.0, 6.0)]);
         assert!(
             cspace.segment_is_free(p(5.0, 4.0), p(5.0, 1.0)),
             "leaves to the free side"
@@ -475,7 +471,7 @@ mod tests {
             p(4.0, 6.0),
             p(2.0, 6.0),
         ]);
-        let sticking_out = square(8.0, 8.0, 12.0, 9.0);
+        let sticking_out = Ring::rectangle(8.0, 8.0, 12.0, 9.0);
         let corners = space(vec![l_shape, sticking_out]).corners();
         let points: Vec<Point> = corners.iter().map(|c| c.point).collect();
         assert_eq!(points.len(), 5 + 2);
@@ -485,7 +481,7 @@ mod tests {
 
     #[test]
     fn clearance_measures_distance_to_the_nearest_boundary() {
-        let cspace = space(vec![square(4.0, 4.0, 6.0, 6.0)]);
+        let cspace = space(vec![Ring::rectangle(4.0, 4.0, 6.0, 6.0)]);
         let clearance = cspace.clearance(p(1.0, 7.0), p(9.0, 7.0)).unwrap();
         assert!((clearance - 1.0).abs() < 1e-12);
         assert_eq!(cspace.clearance(p(4.0, 1.0), p(4.0, 9.0)), Some(0.0));
@@ -566,7 +562,7 @@ mod tests {
 
     #[test]
     fn queries_outside_the_indexed_region_fall_back_to_the_scan() {
-        let cspace = space(vec![square(4.0, 4.0, 6.0, 6.0)]);
+        let cspace = space(vec![Ring::rectangle(4.0, 4.0, 6.0, 6.0)]);
         let far = p(1e9, 5.0);
         assert_eq!(cspace.clearance(p(1.0, 5.0), far), Some(0.0));
         assert!(!cspace.segment_is_free(p(1.0, 5.0), far));

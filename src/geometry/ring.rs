@@ -63,6 +63,16 @@ impl Ring {
         Self { points }
     }
 
+    /// The outer ring of the axis-aligned rectangle [x0, x1] × [y0, y1] (metres).
+    pub fn rectangle(x0: f64, y0: f64, x1: f64, y1: f64) -> Self {
+        Self::outer(vec![
+            Point::new(x0, y0),
+            Point::new(x1, y0),
+            Point::new(x1, y1),
+            Point::new(x0, y1),
+        ])
+    }
+
     pub fn points(&self) -> &[Point] {
         &self.points
     }

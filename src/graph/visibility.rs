@@ -396,10 +396,6 @@ mod tests {
         Point::new(x, y)
     }
 
-    fn rectangle(x0: f64, y0: f64, x1: f64, y1: f64) -> Ring {
-        Ring::outer(vec![p(x0, y0), p(x1, y0), p(x1, y1), p(x0, y1)])
-    }
-
     fn space_in(size: f64, rings: Vec<Ring>) -> ConfigurationSpace {
         let bounds = Bounds {
             min: p(0.0, 0.0),
@@ -511,7 +507,7 @@ mod tests {
 
     #[test]
     fn around_a_single_square() {
-        let cspace = space(vec![rectangle(4.0, 4.0, 6.0, 6.0)]);
+        let cspace = space(vec![Ring::rectangle(4.0, 4.0, 6.0, 6.0)]);
         let expected = 2.0 + 2.0 * 10f64.sqrt();
         assert!(close(
             checked_length(&cspace, p(1.0, 5.0), p(9.0, 5.0)).unwrap(),
@@ -537,7 +533,10 @@ mod tests {
 
     #[test]
     fn between_two_squares() {
-        let cspace = space(vec![rectangle(2.0, 2.0, 4.0, 4.0), rectangle(6.0, 6.0, 8.0, 8.0)]);
+        let cspace = space(vec![
+            Ring::rectangle(2.0, 2.0, 4.0, 4.0),
+            Ring::rectangle(6.0, 6.0, 8.0, 8.0),
+        ]);
         let expected = 2.0 * 10f64.sqrt() + 4.0 * 2f64.sqrt();
         assert!(close(
             checked_length(&cspace, p(1.0, 1.0), p(9.0, 9.0)).unwrap(),
@@ -549,8 +548,8 @@ mod tests {
     #[test]
     fn through_a_corridor_between_walls_that_reach_the_bounds() {
         let cspace = space(vec![
-            rectangle(2.0, 0.0, 8.0, 4.0),
-            rectangle(2.0, 6.0, 8.0, 10.0),
+            Ring::rectangle(2.0, 0.0, 8.0, 4.0),
+            Ring::rectangle(2.0, 6.0, 8.0, 10.0),
         ]);
         let expected = 4.0 * 10f64.sqrt();
         assert!(close(
@@ -617,7 +616,7 @@ mod tests {
 
     #[test]
     fn start_equal_to_goal_and_mutually_visible_points() {
-        let cspace = space(vec![rectangle(4.0, 4.0, 6.0, 6.0)]);
+        let cspace = space(vec![Ring::rectangle(4.0, 4.0, 6.0, 6.0)]);
         let graph = VisibilityGraph::build(&cspace);
         let (path, _) = graph.shortest_path(&cspace, p(2.0, 2.0), p(2.0, 2.0), Search::Dijkstra);
         let path = path.unwrap();
@@ -651,7 +650,7 @@ mod tests {
 
     #[test]
     fn starts_and_goals_on_obstacle_corners_and_edges() {
-        let cspace = space(vec![rectangle(4.0, 4.0, 6.0, 6.0)]);
+        let cspace = space(vec![Ring::rectangle(4.0, 4.0, 6.0, 6.0)]);
         assert!(close(
             checked_length(&cspace, p(4.0, 4.0), p(6.0, 6.0)).unwrap(),
             4.0
@@ -672,7 +671,7 @@ mod tests {
 
     #[test]
     fn points_inside_obstacles_or_outside_the_bounds_are_unreachable() {
-        let cspace = space(vec![rectangle(4.0, 4.0, 6.0, 6.0)]);
+        let cspace = space(vec![Ring::rectangle(4.0, 4.0, 6.0, 6.0)]);
         let graph = VisibilityGraph::build(&cspace);
         for (start, goal) in [
             (p(5.0, 5.0), p(1.0, 1.0)),
@@ -690,11 +689,11 @@ mod tests {
     #[test]
     fn collinear_corners_drop_only_edges_through_a_corner() {
         let cspace = space(vec![
-            rectangle(1.0, 1.0, 2.0, 2.0),
-            rectangle(4.0, 1.0, 5.0, 2.0),
-            rectangle(7.0, 1.0, 8.0, 2.0),
-            rectangle(4.0, 4.0, 5.0, 5.0),
-            rectangle(7.0, 7.0, 8.0, 8.0),
+            Ring::rectangle(1.0, 1.0, 2.0, 2.0),
+            Ring::rectangle(4.0, 1.0, 5.0, 2.0),
+            Ring::rectangle(7.0, 1.0, 8.0, 2.0),
+            Ring::rectangle(4.0, 4.0, 5.0, 5.0),
+            Ring::rectangle(7.0, 7.0, 8.0, 8.0),
         ]);
         assert_edges_match_naive(&cspace);
         assert!(
@@ -731,7 +730,10 @@ mod tests {
             26f64.sqrt() + 10f64.sqrt()
         ));
 
-        let touching = space(vec![rectangle(2.0, 2.0, 4.0, 4.0), rectangle(4.0, 4.0, 6.0, 6.0)]);
+        let touching = space(vec![
+            Ring::rectangle(2.0, 2.0, 4.0, 4.0),
+            Ring::rectangle(4.0, 4.0, 6.0, 6.0),
+        ]);
         assert_edges_match_naive(&touching);
         assert!(close(
             checked_length(&touching, p(3.0, 5.0), p(5.0, 3.0)).unwrap(),
@@ -811,7 +813,7 @@ mod tests {
         }
         let rings = boxes
             .iter()
-            .map(|&[x0, y0, x1, y1]| rectangle(x0 as f64, y0 as f64, x1 as f64, y1 as f64))
+            .map(|&[x0, y0, x1, y1]| Ring::rectangle(x0 as f64, y0 as f64, x1 as f64, y1 as f64))
             .collect();
         space_in(12.0, rings)
     }
@@ -834,7 +836,7 @@ mod tests {
         let cspace = space(vec![
             disc(5.0, 5.0, 2.0, 24),
             disc(2.0, 8.0, 1.0, 12),
-            rectangle(7.5, 1.0, 8.0, 4.0),
+            Ring::rectangle(7.5, 1.0, 8.0, 4.0),
         ]);
         assert_edges_match_naive(&cspace);
         let graph = VisibilityGraph::build(&cspace);

@@ -217,10 +217,6 @@ mod tests {
         Point::new(x, y)
     }
 
-    fn rectangle(x0: f64, y0: f64, x1: f64, y1: f64) -> Ring {
-        Ring::outer(vec![p(x0, y0), p(x1, y0), p(x1, y1), p(x0, y1)])
-    }
-
     fn space(rings: Vec<Ring>) -> ConfigurationSpace {
         let bounds = Bounds {
             min: p(0.0, 0.0),
@@ -238,7 +234,7 @@ mod tests {
 
     #[test]
     fn a_square_across_a_horizontal_baseline_gives_four_waypoints() {
-        let cspace = space(vec![rectangle(4.0, 4.0, 6.0, 6.0)]);
+        let cspace = space(vec![Ring::rectangle(4.0, 4.0, 6.0, 6.0)]);
         let found = BaselineStep::new(&cspace).crossings(p(1.0, 5.0), p(9.0, 5.0));
         assert_eq!(found.len(), 1);
         assert_close(found[0].entry, p(4.0, 5.0));
@@ -254,7 +250,7 @@ mod tests {
 
     #[test]
     fn a_diagonal_baseline_offsets_along_its_left_normal() {
-        let cspace = space(vec![rectangle(4.0, 4.0, 6.0, 6.0)]);
+        let cspace = space(vec![Ring::rectangle(4.0, 4.0, 6.0, 6.0)]);
         let found = BaselineStep::new(&cspace).crossings(p(1.0, 1.0), p(9.0, 9.0));
         assert_eq!(found.len(), 1);
         assert_close(found[0].entry, p(4.0, 4.0));
@@ -277,9 +273,9 @@ mod tests {
     #[test]
     fn grazing_touching_and_distant_rings_are_not_crossed() {
         let cspace = space(vec![
-            rectangle(4.0, 5.0, 6.0, 7.0),
-            rectangle(7.0, 2.0, 8.0, 4.0),
-            rectangle(10.0, 10.0, 11.0, 11.0),
+            Ring::rectangle(4.0, 5.0, 6.0, 7.0),
+            Ring::rectangle(7.0, 2.0, 8.0, 4.0),
+            Ring::rectangle(10.0, 10.0, 11.0, 11.0),
         ]);
         assert!(BaselineStep::new(&cspace)
             .crossings(p(1.0, 5.0), p(9.0, 5.0))
@@ -317,7 +313,7 @@ mod tests {
     #[test]
     fn a_baseline_along_an_edge_and_then_into_the_interior() {
         // From a point on the left edge into the square: entry is the start itself.
-        let cspace = space(vec![rectangle(4.0, 4.0, 6.0, 6.0)]);
+        let cspace = space(vec![Ring::rectangle(4.0, 4.0, 6.0, 6.0)]);
         let found = BaselineStep::new(&cspace).crossings(p(4.0, 5.0), p(9.0, 5.0));
         assert_eq!(found.len(), 1);
         assert_close(found[0].entry, p(4.0, 5.0));
@@ -332,7 +328,7 @@ mod tests {
 
     #[test]
     fn a_baseline_starting_inside_a_ring_enters_it_at_its_start() {
-        let cspace = space(vec![rectangle(4.0, 4.0, 6.0, 6.0)]);
+        let cspace = space(vec![Ring::rectangle(4.0, 4.0, 6.0, 6.0)]);
         let found = BaselineStep::new(&cspace).crossings(p(5.0, 5.0), p(9.0, 5.0));
         assert_eq!(found.len(), 1);
         assert_close(found[0].entry, p(5.0, 5.0));
@@ -344,7 +340,7 @@ mod tests {
 
     #[test]
     fn a_baseline_into_a_pocket_crosses_the_outer_ring_and_the_hole() {
-        let outer = rectangle(5.0, 5.0, 15.0, 15.0);
+        let outer = Ring::rectangle(5.0, 5.0, 15.0, 15.0);
         let hole = Ring::hole(vec![p(8.0, 8.0), p(12.0, 8.0), p(12.0, 12.0), p(8.0, 12.0)]);
         let cspace = space(vec![outer, hole]);
         let found = BaselineStep::new(&cspace).crossings(p(2.0, 10.0), p(10.0, 10.0));
@@ -358,9 +354,9 @@ mod tests {
     #[test]
     fn crossings_come_in_the_order_the_baseline_enters_them() {
         let cspace = space(vec![
-            rectangle(12.0, 4.0, 13.0, 6.0),
-            rectangle(4.0, 4.0, 5.0, 6.0),
-            rectangle(8.0, 4.0, 9.0, 6.0),
+            Ring::rectangle(12.0, 4.0, 13.0, 6.0),
+            Ring::rectangle(4.0, 4.0, 5.0, 6.0),
+            Ring::rectangle(8.0, 4.0, 9.0, 6.0),
         ]);
         let rings: Vec<usize> = BaselineStep::new(&cspace)
             .crossings(p(1.0, 5.0), p(15.0, 5.0))
@@ -378,7 +374,7 @@ mod tests {
 
     #[test]
     fn degenerate_baselines_give_nothing() {
-        let cspace = space(vec![rectangle(4.0, 4.0, 6.0, 6.0)]);
+        let cspace = space(vec![Ring::rectangle(4.0, 4.0, 6.0, 6.0)]);
         assert!(BaselineStep::new(&cspace)
             .detour_waypoints(p(5.0, 5.0), p(5.0, 5.0), 0.1)
             .is_empty());

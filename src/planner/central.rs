@@ -212,10 +212,6 @@ mod tests {
         Point::new(x, y)
     }
 
-    fn rectangle(x0: f64, y0: f64, x1: f64, y1: f64) -> Ring {
-        Ring::outer(vec![p(x0, y0), p(x1, y0), p(x1, y1), p(x0, y1)])
-    }
-
     fn prepared(rings: Vec<Ring>) -> PreparedSpace {
         let bounds = Bounds {
             min: p(0.0, 0.0),
@@ -238,7 +234,7 @@ mod tests {
 
     #[test]
     fn a_single_square_gives_its_four_waypoints_and_a_detour_over_two_of_them() {
-        let space = prepared(vec![rectangle(4.0, 4.0, 6.0, 6.0)]);
+        let space = prepared(vec![Ring::rectangle(4.0, 4.0, 6.0, 6.0)]);
         let route = plan_ca(
             p(1.0, 5.0),
             p(9.0, 5.0),
@@ -286,9 +282,9 @@ mod tests {
         // and every edge from the start to the upper ones is blocked by the small box above the
         // baseline, which the baseline itself does not cross.
         let space = prepared(vec![
-            rectangle(8.0, 8.0, 12.0, 12.0),
-            rectangle(4.5, 10.75, 5.5, 11.75),
-            rectangle(6.0, 6.0, 14.0, 7.8),
+            Ring::rectangle(8.0, 8.0, 12.0, 12.0),
+            Ring::rectangle(4.5, 10.75, 5.5, 11.75),
+            Ring::rectangle(6.0, 6.0, 14.0, 7.8),
         ]);
         let route = plan_ca(
             p(2.0, 10.0),
@@ -319,9 +315,9 @@ mod tests {
         // Both detours' waypoints lie inside the walls above and below; only the 0.2 m corridors
         // between the square and the walls lead through.
         let space = prepared(vec![
-            rectangle(8.0, 8.0, 12.0, 12.0),
-            rectangle(6.0, 12.2, 14.0, 14.0),
-            rectangle(6.0, 6.0, 14.0, 7.8),
+            Ring::rectangle(8.0, 8.0, 12.0, 12.0),
+            Ring::rectangle(6.0, 12.2, 14.0, 14.0),
+            Ring::rectangle(6.0, 6.0, 14.0, 7.8),
         ]);
         let route = plan_ca(
             p(2.0, 10.0),
@@ -338,7 +334,7 @@ mod tests {
 
     #[test]
     fn a_goal_in_an_enclosed_pocket_is_unreachable() {
-        let outer = rectangle(5.0, 5.0, 15.0, 15.0);
+        let outer = Ring::rectangle(5.0, 5.0, 15.0, 15.0);
         let hole = Ring::hole(vec![p(8.0, 8.0), p(12.0, 8.0), p(12.0, 12.0), p(8.0, 12.0)]);
         let space = prepared(vec![outer, hole]);
         let route = plan_ca(
@@ -365,7 +361,7 @@ mod tests {
             for j in 0..12 {
                 let (x, y) = (1.0 + 1.5 * i as f64, 1.0 + 1.5 * j as f64);
                 if (x - 10.0).abs() > 2.0 || (y - 10.0).abs() > 2.0 {
-                    rings.push(rectangle(x, y, x + 0.8, y + 0.8));
+                    rings.push(Ring::rectangle(x, y, x + 0.8, y + 0.8));
                 }
             }
         }
@@ -401,9 +397,9 @@ mod tests {
     #[test]
     fn astar_and_dijkstra_agree_on_the_reduced_graph() {
         let space = prepared(vec![
-            rectangle(8.0, 8.0, 12.0, 12.0),
-            rectangle(4.5, 10.75, 5.5, 11.75),
-            rectangle(13.0, 7.0, 14.0, 10.5),
+            Ring::rectangle(8.0, 8.0, 12.0, 12.0),
+            Ring::rectangle(4.5, 10.75, 5.5, 11.75),
+            Ring::rectangle(13.0, 7.0, 14.0, 10.5),
         ]);
         let dijkstra = plan_ca(
             p(2.0, 10.0),

@@ -97,10 +97,6 @@ mod tests {
         Point::new(x, y)
     }
 
-    fn rectangle(x0: f64, y0: f64, x1: f64, y1: f64) -> Ring {
-        Ring::outer(vec![p(x0, y0), p(x1, y0), p(x1, y1), p(x0, y1)])
-    }
-
     fn prepared(rings: Vec<Ring>, inflation: f64) -> PreparedSpace {
         let bounds = Bounds {
             min: p(0.0, 0.0),
@@ -113,7 +109,7 @@ mod tests {
     /// 17 m below), under a wall that leaves that detour only 0.2 m of clearance (0.46 m below).
     fn slanted_block_under_a_wall() -> PreparedSpace {
         let block = Ring::outer(vec![p(8.0, 8.0), p(12.0, 8.0), p(12.0, 12.0), p(8.0, 10.5)]);
-        prepared(vec![block, rectangle(6.0, 12.7, 14.0, 14.0)], 0.0)
+        prepared(vec![block, Ring::rectangle(6.0, 12.7, 14.0, 14.0)], 0.0)
     }
 
     fn parameters(beta: f64) -> Parameters {
@@ -160,8 +156,8 @@ mod tests {
 
     #[test]
     fn a_start_within_the_safety_distance_still_plans_without_fallback() {
-        let robot = prepared(vec![rectangle(8.0, 8.0, 12.0, 12.0)], 0.0);
-        let safety = prepared(vec![rectangle(7.5, 7.5, 12.5, 12.5)], 0.5);
+        let robot = prepared(vec![Ring::rectangle(8.0, 8.0, 12.0, 12.0)], 0.0);
+        let safety = prepared(vec![Ring::rectangle(7.5, 7.5, 12.5, 12.5)], 0.5);
         let start = p(7.8, 10.0);
         assert!(robot.cspace().point_is_free(start) && !safety.cspace().point_is_free(start));
         let route = plan_oca(
@@ -180,10 +176,13 @@ mod tests {
     fn a_corridor_closed_by_the_safety_distance_falls_back_to_the_radius_space() {
         // Two walls 1 m apart: open at the robot's radius, closed once grown by 0.6 m.
         let robot = prepared(
-            vec![rectangle(5.0, -1.0, 15.0, 9.5), rectangle(5.0, 10.5, 15.0, 21.0)],
+            vec![
+                Ring::rectangle(5.0, -1.0, 15.0, 9.5),
+                Ring::rectangle(5.0, 10.5, 15.0, 21.0),
+            ],
             0.0,
         );
-        let safety = prepared(vec![rectangle(4.4, -1.0, 15.6, 21.0)], 0.6);
+        let safety = prepared(vec![Ring::rectangle(4.4, -1.0, 15.6, 21.0)], 0.6);
         let route = plan_oca(
             p(2.0, 10.0),
             p(18.0, 10.0),
@@ -200,7 +199,7 @@ mod tests {
 
     #[test]
     fn touching_edges_cost_a_large_finite_weight() {
-        let space = prepared(vec![rectangle(4.0, 4.0, 6.0, 6.0)], 0.0);
+        let space = prepared(vec![Ring::rectangle(4.0, 4.0, 6.0, 6.0)], 0.0);
         let cost = ClearanceCost {
             robot_space: space.cspace(),
             alpha: 1.0,

@@ -420,20 +420,16 @@ mod tests {
         Point::new(x, y)
     }
 
-    fn rectangle(x0: f64, y0: f64, x1: f64, y1: f64) -> Ring {
-        Ring::outer(vec![p(x0, y0), p(x1, y0), p(x1, y1), p(x0, y1)])
-    }
-
     fn boxes() -> ConfigurationSpace {
         let bounds = Bounds {
             min: p(0.0, 0.0),
             max: p(20.0, 20.0),
         };
         let rings = vec![
-            rectangle(4.0, 8.0, 6.0, 12.5),
-            rectangle(9.0, 6.0, 11.0, 11.0),
-            rectangle(14.0, 9.0, 15.0, 14.0),
-            rectangle(7.0, 12.0, 8.0, 13.0),
+            Ring::rectangle(4.0, 8.0, 6.0, 12.5),
+            Ring::rectangle(9.0, 6.0, 11.0, 11.0),
+            Ring::rectangle(14.0, 9.0, 15.0, 14.0),
+            Ring::rectangle(7.0, 12.0, 8.0, 13.0),
         ];
         ConfigurationSpace::from_rings(bounds, 0.0, rings)
     }

@@ -120,10 +120,6 @@ mod tests {
         Point::new(x, y)
     }
 
-    fn square(x0: f64, y0: f64, x1: f64, y1: f64) -> Ring {
-        Ring::outer(vec![p(x0, y0), p(x1, y0), p(x1, y1), p(x0, y1)])
-    }
-
     impl CornerSet {
         fn new_for_test(cspace: &ConfigurationSpace) -> Self {
             Self::new(cspace, &[])
@@ -141,8 +137,8 @@ mod tests {
     #[test]
     fn corners_are_sorted_and_touching_corners_merged() {
         let corners = CornerSet::new_for_test(&space(vec![
-            square(1.0, 1.0, 2.0, 2.0),
-            square(2.0, 2.0, 3.0, 3.0),
+            Ring::rectangle(1.0, 1.0, 2.0, 2.0),
+            Ring::rectangle(2.0, 2.0, 3.0, 3.0),
         ]));
         assert_eq!(corners.len(), 7);
         let shared = corners.find(p(2.0, 2.0)).unwrap();
@@ -156,7 +152,7 @@ mod tests {
 
     #[test]
     fn tangency_at_a_square_corner() {
-        let corners = CornerSet::new_for_test(&space(vec![square(4.0, 4.0, 6.0, 6.0)]));
+        let corners = CornerSet::new_for_test(&space(vec![Ring::rectangle(4.0, 4.0, 6.0, 6.0)]));
         let corner = corners.find(p(4.0, 4.0)).unwrap();
         assert!(
             corners.is_tangent(corner, p(1.0, 5.0)),

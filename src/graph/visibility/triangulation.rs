@@ -417,10 +417,6 @@ mod tests {
         Point::new(x, y)
     }
 
-    fn square(x0: f64, y0: f64, x1: f64, y1: f64) -> Ring {
-        Ring::outer(vec![p(x0, y0), p(x1, y0), p(x1, y1), p(x0, y1)])
-    }
-
     fn space(rings: Vec<Ring>) -> ConfigurationSpace {
         let bounds = Bounds {
             min: p(0.0, 0.0),
@@ -443,7 +439,10 @@ mod tests {
 
     #[test]
     fn faces_inside_obstacles_are_not_free() {
-        let cspace = space(vec![square(2.0, 2.0, 4.0, 4.0), square(6.0, 1.0, 7.0, 9.0)]);
+        let cspace = space(vec![
+            Ring::rectangle(2.0, 2.0, 4.0, 4.0),
+            Ring::rectangle(6.0, 1.0, 7.0, 9.0),
+        ]);
         let triangulation = FreeSpaceTriangulation::build(&cspace).unwrap();
         assert!((free_area(&triangulation) - (100.0 - 4.0 - 8.0)).abs() < 1e-9);
         assert!(triangulation.locate(p(3.0, 3.0)).faces.is_empty());
@@ -465,7 +464,7 @@ mod tests {
     fn a_vertex_on_another_rings_edge_splits_that_constraint() {
         // The triangle's corner (4, 3) lies on the rectangle's top edge.
         let triangle = Ring::outer(vec![p(4.0, 3.0), p(5.0, 4.0), p(3.0, 4.0)]);
-        let cspace = space(vec![square(2.0, 1.0, 6.0, 3.0), triangle]);
+        let cspace = space(vec![Ring::rectangle(2.0, 1.0, 6.0, 3.0), triangle]);
         let triangulation = FreeSpaceTriangulation::build(&cspace).unwrap();
         assert!((free_area(&triangulation) - (100.0 - 8.0 - 1.0)).abs() < 1e-9);
         let on_vertex = triangulation.locate(p(4.0, 3.0));
@@ -476,9 +475,12 @@ mod tests {
 
     #[test]
     fn crossing_rings_are_rejected() {
-        let cspace = space(vec![square(2.0, 2.0, 5.0, 5.0), square(4.0, 4.0, 7.0, 7.0)]);
+        let cspace = space(vec![
+            Ring::rectangle(2.0, 2.0, 5.0, 5.0),
+            Ring::rectangle(4.0, 4.0, 7.0, 7.0),
+        ]);
         assert!(FreeSpaceTriangulation::build(&cspace).is_none());
-        let huge = space(vec![square(2.0, 2.0, 1e300, 5.0)]);
+        let huge = space(vec![Ring::rectangle(2.0, 2.0, 1e300, 5.0)]);
         assert!(FreeSpaceTriangulation::build(&huge).is_none());
     }
 }
