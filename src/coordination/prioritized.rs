@@ -111,34 +111,56 @@ fn team_min_lambda2(
 }
 
 /// Plans every member in sequence against the reservations of those before it.
+///
+/// A robot that still fails once the restarts are used up is given up: it stays parked at its
+/// start for the whole plan, so planning starts over with it reserved there from the beginning
+/// (robots planned before it in an attempt might otherwise drive through it). Every attempt
+/// either uses a restart or gives up one more robot, so this ends.
 pub fn plan_fleet(members: &[FleetMember<'_>], settings: &FleetSettings) -> FleetOutcome {
     let mut front: Vec<usize> = Vec::new();
+    let mut given_up: Vec<(usize, SippFailure)> = Vec::new();
     let mut restarts = 0;
     loop {
-        let attempt = plan_in_order(members, settings, &front);
-        let first_failure = attempt.failures.first().map(|&(member, _)| member);
-        match first_failure {
-            Some(member)
-                if restarts < settings.max_restarts && front.first().is_none_or(|&m| m != member) =>
-            {
-                front.retain(|&m| m != member);
-                front.insert(0, member);
-                restarts += 1;
-            }
-            _ => return FleetOutcome { restarts, ..attempt },
+        let mut attempt = plan_in_order(members, settings, &front, &given_up);
+        let Some(&(member, failure)) = attempt.failures.first() else {
+            attempt.failures = given_up;
+            return FleetOutcome { restarts, ..attempt };
+        };
+        if restarts < settings.max_restarts && front.first().is_none_or(|&m| m != member) {
+            front.retain(|&m| m != member);
+            front.insert(0, member);
+            restarts += 1;
+        } else {
+            front.retain(|&m| m != member);
+            given_up.push((member, failure));
         }
     }
 }
 
-/// One attempt: members in `front` first (in that order), then the rest by the policy.
-fn plan_in_order(members: &[FleetMember<'_>], settings: &FleetSettings, front: &[usize]) -> FleetOutcome {
+/// One attempt: the `given_up` robots parked at their starts throughout, members in `front`
+/// first (in that order), then the rest by the policy. Reports only new failures.
+fn plan_in_order(
+    members: &[FleetMember<'_>],
+    settings: &FleetSettings,
+    front: &[usize],
+    given_up: &[(usize, SippFailure)],
+) -> FleetOutcome {
     let n = members.len();
+    let is_given_up = |member: usize| given_up.iter().any(|&(m, _)| m == member);
     let mut plans: Vec<Option<TimedPlan>> = vec![None; n];
     let mut motions: Vec<Option<Motion>> = vec![None; n];
-    let mut reserved: Vec<MovingDisc> = Vec::new();
+    let mut reserved: Vec<MovingDisc> = given_up
+        .iter()
+        .map(|&(member, _)| MovingDisc {
+            motion: parked_at_start(&members[member]),
+            radius: members[member].radius,
+        })
+        .collect();
     let mut failures = Vec::new();
     let mut sequence = Vec::new();
-    let mut remaining: Vec<usize> = (0..n).filter(|m| !front.contains(m)).collect();
+    let mut remaining: Vec<usize> = (0..n)
+        .filter(|&m| !front.contains(&m) && !is_given_up(m))
+        .collect();
     match settings.sequence {
         SequencePolicy::Given | SequencePolicy::Lambda2 => {}
         SequencePolicy::LongestFirst => remaining.sort_by(|&a, &b| {
