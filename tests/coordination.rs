@@ -4,10 +4,15 @@
 //! robot is faster than its speed. Separation is checked twice, by dense sampling and by an exact
 //! per-interval closest approach written here, not taken from the crate.
 
+mod common;
+
+use common::Region;
 use fleetplan::coordination::prioritized::{plan_fleet, FleetMember, FleetSettings, SequencePolicy};
 use fleetplan::coordination::TimedPoint;
-use fleetplan::geometry::Point;
-use fleetplan::graph::Roadmap;
+use fleetplan::geometry::{ConfigurationSpace, Point};
+use fleetplan::graph::{shortest_path, QueryRoadmap, Roadmap, VisibilityGraph};
+use fleetplan::sample_maps::paper_scenario;
+use fleetplan::scenario::Search;
 use proptest::prelude::*;
 
 /// A `size` × `size` grid of vertices `spacing` metres apart with 4-neighbour edges, plus
@@ -195,6 +200,93 @@ proptest! {
                 prop_assert!(sampled >= required - 1e-9, "{} and {}: sampled {} < {}", ids[i], ids[j], sampled, required);
                 prop_assert!(exact <= sampled + 1e-9);
             }
+        }
+    }
+}
+
+/// The five robots of the paper map planned in space-time on their visibility graphs (start and
+/// goal attached): the roadmaps give the visibility graph's shortest lengths, every motion stays
+/// in the configuration space (independent checker), and every pair keeps its separation.
+#[test]
+fn paper_fleet_on_visibility_roadmaps_keeps_clear_of_walls_and_of_each_other() {
+    let scenario = paper_scenario();
+    let radius = scenario.robots[0].radius;
+    assert!(scenario.robots.iter().all(|robot| robot.radius == radius));
+    let cspace = ConfigurationSpace::build(&scenario.workspace, radius, 32).unwrap();
+    let graph = VisibilityGraph::build(&cspace);
+    let region = Region::from_rings(cspace.rings());
+    let roadmaps: Vec<QueryRoadmap> = scenario
+        .robots
+        .iter()
+        .map(|robot| {
+            graph
+                .query_roadmap(&cspace, robot.start, robot.goal)
+                .expect("start and goal are free")
+        })
+        .collect();
+    for (robot, query) in scenario.robots.iter().zip(&roadmaps) {
+        let (path, _) = graph.shortest_path(&cspace, robot.start, robot.goal, Search::Dijkstra);
+        let on_roadmap =
+            shortest_path(&query.roadmap, query.start, query.goal, Search::Dijkstra, 1.0).unwrap();
+        let expected = path.unwrap().length;
+        assert!(
+            (on_roadmap.cost - expected).abs() <= 1e-9 * expected,
+            "{}: {} vs {}",
+            robot.id,
+            on_roadmap.cost,
+            expected
+        );
+    }
+    let members: Vec<FleetMember<'_>> = scenario
+        .robots
+        .iter()
+        .zip(&roadmaps)
+        .map(|(robot, query)| FleetMember {
+            id: &robot.id,
+            roadmap: &query.roadmap,
+            start: query.start,
+            goal: query.goal,
+            radius: robot.radius,
+            speed: robot.speed,
+            departure: 0.0,
+        })
+        .collect();
+    let margin = 0.1;
+    let settings = FleetSettings {
+        separation_margin: margin,
+        max_restarts: 5,
+        sequence: SequencePolicy::Lambda2,
+        communication_range: 4.0,
+        lambda2_step: 0.5,
+        max_expansions: 200_000,
+    };
+    let outcome = plan_fleet(&members, &settings);
+    assert!(outcome.failures.is_empty(), "{:?}", outcome.failures);
+    let tracks: Vec<Vec<TimedPoint>> = outcome
+        .plans
+        .iter()
+        .map(|plan| plan.as_ref().unwrap().motion.points().to_vec())
+        .collect();
+    for (robot, track) in scenario.robots.iter().zip(&tracks) {
+        assert_eq!(track.last().unwrap().point, robot.goal);
+        for pair in track.windows(2) {
+            assert!(
+                region.segment_is_free(pair[0].point, pair[1].point),
+                "{}: {:?}",
+                robot.id,
+                pair
+            );
+        }
+    }
+    for i in 0..tracks.len() {
+        for j in (i + 1)..tracks.len() {
+            let required = 2.0 * radius + margin;
+            let exact = exact_min_distance(&tracks[i], &tracks[j]);
+            assert!(
+                exact >= required - 1e-9,
+                "robots {i} and {j}: {exact} < {required}"
+            );
+            assert!(sampled_min_distance(&tracks[i], &tracks[j], 0.005) >= required - 1e-9);
         }
     }
 }

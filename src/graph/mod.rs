@@ -6,4 +6,4 @@ pub mod visibility;
 
 pub use roadmap::Roadmap;
 pub use search::{shortest_path, PathSearch};
-pub use visibility::{RoadmapPath, VisibilityGraph};
+pub use visibility::{QueryRoadmap, RoadmapPath, VisibilityGraph};

@@ -43,6 +43,16 @@ pub struct RoadmapPath {
     pub length: f64,
 }
 
+/// A visibility graph with one query's start and goal attached.
+#[derive(Debug, Clone)]
+pub struct QueryRoadmap {
+    pub roadmap: Roadmap,
+    /// Vertex index of the start.
+    pub start: usize,
+    /// Vertex index of the goal.
+    pub goal: usize,
+}
+
 /// Visibility graph over the convex corners of a configuration space, built once per
 /// (map, inflation) and reused by every query.
 #[derive(Debug, Clone)]
@@ -195,6 +205,43 @@ impl VisibilityGraph {
             }
         }
         roadmap
+    }
+
+    /// The corner graph with `start` and `goal` attached as a [`Roadmap`] (corner i = vertex i,
+    /// start = vertex n, goal = vertex n + 1), for planners that search it themselves, such as
+    /// the space-time planner of `coordination`. `None` when start or goal is not free. Copies
+    /// the whole graph: O(vertices + edges) per call.
+    pub fn query_roadmap(
+        &self,
+        cspace: &ConfigurationSpace,
+        start: Point,
+        goal: Point,
+    ) -> Option<QueryRoadmap> {
+        let usable = |q: Point| q.x.is_finite() && q.y.is_finite() && cspace.in_bounds(q);
+        if !usable(start) || !usable(goal) {
+            return None;
+        }
+        let connections = match &self.sight {
+            Some(sight) => sight.connect(&self.corners, cspace, start, goal),
+            None => connect_pairwise(&self.corners, cspace, start, goal),
+        }?;
+        let mut roadmap = self.to_roadmap();
+        let start_vertex = roadmap.add_vertex(start);
+        let goal_vertex = roadmap.add_vertex(goal);
+        for &(corner, length) in &connections.from_start {
+            roadmap.add_edge(start_vertex, corner as usize, length);
+        }
+        for &(corner, length) in &connections.to_goal {
+            roadmap.add_edge(corner as usize, goal_vertex, length);
+        }
+        if connections.direct {
+            roadmap.add_edge(start_vertex, goal_vertex, distance(start, goal));
+        }
+        Some(QueryRoadmap {
+            roadmap,
+            start: start_vertex,
+            goal: goal_vertex,
+        })
     }
 
     /// Was the graph built (and are queries answered) by triangular expansion rather than by the
