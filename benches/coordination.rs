@@ -64,10 +64,7 @@ fn plan(
 fn fleets(c: &mut Criterion) {
     let mut group = c.benchmark_group("reservations");
     group.sample_size(10);
-    for (name, scenario) in [
-        ("paper_5", paper_scenario()),
-        ("warehouse500_50", warehouse_scenario(25, 20, 50)),
-    ] {
+    for (name, scenario) in [("paper_5", paper_scenario())] {
         let radius = scenario.robots[0].radius;
         let cspace = ConfigurationSpace::build(&scenario.workspace, radius, scenario.parameters.arc_segments)
             .expect("sample maps inflate");
