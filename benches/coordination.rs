@@ -48,15 +48,7 @@ fn plan(
         .robots
         .iter()
         .zip(&roadmaps)
-        .map(|(robot, query)| FleetMember {
-            id: &robot.id,
-            roadmap: &query.roadmap,
-            start: query.start,
-            goal: query.goal,
-            radius: robot.radius,
-            speed: robot.speed,
-            departure: 0.0,
-        })
+        .map(|(robot, query)| FleetMember::departing_now(robot, query))
         .collect();
     plan_fleet(&members, &settings(sequence))
 }

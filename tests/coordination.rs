@@ -241,15 +241,7 @@ fn paper_fleet_on_visibility_roadmaps_keeps_clear_of_walls_and_of_each_other() {
         .robots
         .iter()
         .zip(&roadmaps)
-        .map(|(robot, query)| FleetMember {
-            id: &robot.id,
-            roadmap: &query.roadmap,
-            start: query.start,
-            goal: query.goal,
-            radius: robot.radius,
-            speed: robot.speed,
-            departure: 0.0,
-        })
+        .map(|(robot, query)| FleetMember::departing_now(robot, query))
         .collect();
     let margin = 0.1;
     let settings = FleetSettings {

@@ -8,7 +8,8 @@ use super::motion::Motion;
 use super::safe_intervals::MovingDisc;
 use super::sipp::{plan_earliest_arrival, SippFailure, SippQuery, TimedPlan};
 use crate::geometry::distance;
-use crate::graph::Roadmap;
+use crate::graph::{QueryRoadmap, Roadmap};
+use crate::scenario::Robot;
 
 /// One robot of the fleet with the roadmap it moves on (vertices free for its radius).
 #[derive(Debug, Clone, Copy)]
@@ -23,6 +24,21 @@ pub struct FleetMember<'a> {
     pub speed: f64,
     /// Seconds.
     pub departure: f64,
+}
+
+impl<'a> FleetMember<'a> {
+    /// A scenario robot departing at t = 0 on its visibility graph with start and goal attached.
+    pub fn departing_now(robot: &'a Robot, query: &'a QueryRoadmap) -> Self {
+        Self {
+            id: &robot.id,
+            roadmap: &query.roadmap,
+            start: query.start,
+            goal: query.goal,
+            radius: robot.radius,
+            speed: robot.speed,
+            departure: 0.0,
+        }
+    }
 }
 
 /// Order in which robots are planned.
