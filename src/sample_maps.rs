@@ -26,6 +26,7 @@ fn robot(id: &str, start: (f64, f64), goal: (f64, f64)) -> Robot {
         goal: pt(goal.0, goal.1),
         radius: 0.2,
         speed: 1.0,
+        departure: 0.0,
     }
 }
 
@@ -144,6 +145,7 @@ pub fn warehouse_scenario(columns: usize, rows: usize, robots: usize) -> Scenari
                 goal: pt(goal_x.min(width - 1.0), goal_y),
                 radius: 0.3,
                 speed: 1.5,
+                departure: 0.0,
             }
         })
         .collect();

@@ -43,6 +43,10 @@ pub struct Robot {
     /// Cruise speed, metres per second, > 0.
     #[serde(default = "default_speed")]
     pub speed: f64,
+    /// Time the robot leaves its start, seconds after the plan's t = 0, ≥ 0; it sits at its start
+    /// until then. Default 0.
+    #[serde(default)]
+    pub departure: f64,
 }
 
 fn default_speed() -> f64 {
@@ -85,6 +89,34 @@ pub enum Search {
     Astar,
 }
 
+/// How the robots of a fleet keep clear of each other.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Coordination {
+    /// Sequential space-time reservations: each robot is planned with waits against the
+    /// trajectories of those before it; separation is guaranteed.
+    #[default]
+    Reservations,
+    /// The paper's edge-weight adjustment: roadmap edges near earlier robots' paths cost more.
+    /// Conflicts are measured and reported, not prevented.
+    Penalty,
+    /// Independent shortest paths; conflicts are measured and reported.
+    None,
+}
+
+/// Order in which the robots of a fleet are planned.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Sequence {
+    /// Greedy by algebraic connectivity: next the robot whose plan keeps the team's minimum λ2
+    /// highest (MRPP's default).
+    Lambda2,
+    /// Input order (CA's and OCA's default).
+    Given,
+    /// Longest straight-line start–goal distance first.
+    LongestFirst,
+}
+
 /// Tuning parameters. Every field has a default, so `{}` is a valid value.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -106,6 +138,29 @@ pub struct Parameters {
     /// CA/OCA completion: maximum rounds of adding waypoints for obstacles that block candidate
     /// edges before falling back to the visibility graph, 0–64. Default 8.
     pub max_refinement_rounds: u32,
+    /// How robots keep clear of each other. Default `reservations`.
+    pub coordination: Coordination,
+    /// Extra gap required between two robots' discs beyond the sum of their radii, metres, ≥ 0.
+    /// Default 0.1.
+    pub separation_margin: f64,
+    /// Reservations: how many times planning restarts with a robot that could not be planned
+    /// moved to the front, 0–1000. Default 8.
+    pub max_restarts: u32,
+    /// Planning order; `null` (default) means `lambda2` for MRPP and `given` for CA and OCA.
+    pub sequence: Option<Sequence>,
+    /// Two robots communicate when their centres are at most this far apart, metres, > 0.
+    /// Default 5.0.
+    pub communication_range: f64,
+    /// λ2 threshold below which the team counts as poorly connected, ≥ 0. Default 0.5.
+    pub lambda_min: f64,
+    /// λ2 history sampling step (besides every trajectory event), seconds, > 0. Default 0.5.
+    pub lambda2_step: f64,
+    /// Penalty mode: relative extra cost of a roadmap edge per earlier robot whose path passes
+    /// within separation distance of it, ≥ 0. Default 1.0.
+    pub penalty_weight: f64,
+    /// Reservations: bound on space-time search expansions per robot, 1–10,000,000.
+    /// Default 1,000,000.
+    pub max_expansions: u32,
 }
 
 impl Default for Parameters {
@@ -118,7 +173,27 @@ impl Default for Parameters {
             arc_segments: 32,
             search: Search::Dijkstra,
             max_refinement_rounds: 8,
+            coordination: Coordination::Reservations,
+            separation_margin: 0.1,
+            max_restarts: 8,
+            sequence: None,
+            communication_range: 5.0,
+            lambda_min: 0.5,
+            lambda2_step: 0.5,
+            penalty_weight: 1.0,
+            max_expansions: 1_000_000,
         }
+    }
+}
+
+impl Parameters {
+    /// The planning order used for `algorithm`: the explicit `sequence`, else λ2 for MRPP and the
+    /// input order for CA and OCA.
+    pub fn sequence_for(&self, algorithm: Algorithm) -> Sequence {
+        self.sequence.unwrap_or(match algorithm {
+            Algorithm::Mrpp => Sequence::Lambda2,
+            Algorithm::Ca | Algorithm::Oca => Sequence::Given,
+        })
     }
 }
 

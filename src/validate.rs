@@ -17,6 +17,15 @@ use crate::scenario::{Bounds, Obstacle, Parameters, Robot, Scenario};
 pub const MAX_COORDINATE: f64 = 1e6;
 /// Largest accepted radius, safety distance or clearance, metres.
 pub const MAX_LENGTH: f64 = 1e6;
+/// Largest accepted departure time, seconds (about 11.6 days).
+pub const MAX_TIME: f64 = 1e6;
+/// Smallest accepted `lambda2_step`, seconds; the history also has at most
+/// [`crate::coordination::history::MAX_STEP_SAMPLES`] fixed-step samples.
+pub const MIN_LAMBDA2_STEP: f64 = 1e-3;
+/// Largest accepted `max_restarts`.
+pub const MAX_RESTARTS: u32 = 1000;
+/// Largest accepted `max_expansions`.
+pub const MAX_EXPANSIONS: u32 = 10_000_000;
 /// Largest accepted `max_refinement_rounds`.
 pub const MAX_REFINEMENT_ROUNDS: u32 = 64;
 
@@ -196,6 +205,15 @@ fn validate_robot(robot: &Robot, bounds: &Bounds, field: &FieldPath) -> Result<(
             format!("must be a finite speed greater than 0 m/s, got {}", robot.speed),
         ));
     }
+    if !(robot.departure.is_finite() && (0.0..=MAX_TIME).contains(&robot.departure)) {
+        return Err(InvalidInput::new(
+            field.key("departure"),
+            format!(
+                "must be a finite time between 0 and {MAX_TIME} s, got {}",
+                robot.departure
+            ),
+        ));
+    }
     Ok(())
 }
 
@@ -245,6 +263,57 @@ fn validate_parameters(parameters: &Parameters, field: &FieldPath) -> Result<(),
             format!(
                 "must be at most {MAX_REFINEMENT_ROUNDS}, got {}",
                 parameters.max_refinement_rounds
+            ),
+        ));
+    }
+    validate_coordination(parameters, field)
+}
+
+fn validate_coordination(parameters: &Parameters, field: &FieldPath) -> Result<(), InvalidInput> {
+    let margin = parameters.separation_margin;
+    if !(margin.is_finite() && (0.0..=MAX_LENGTH).contains(&margin)) {
+        return Err(InvalidInput::new(
+            field.key("separation_margin"),
+            format!("must be a finite distance between 0 and {MAX_LENGTH} m, got {margin}"),
+        ));
+    }
+    if parameters.max_restarts > MAX_RESTARTS {
+        return Err(InvalidInput::new(
+            field.key("max_restarts"),
+            format!("must be at most {MAX_RESTARTS}, got {}", parameters.max_restarts),
+        ));
+    }
+    let range = parameters.communication_range;
+    if !(range.is_finite() && range > 0.0 && range <= 2.0 * MAX_COORDINATE * std::f64::consts::SQRT_2) {
+        return Err(InvalidInput::new(
+            field.key("communication_range"),
+            format!("must be a finite distance greater than 0 m, got {range}"),
+        ));
+    }
+    for (key, value) in [
+        ("lambda_min", parameters.lambda_min),
+        ("penalty_weight", parameters.penalty_weight),
+    ] {
+        if !(value.is_finite() && (0.0..=1e6).contains(&value)) {
+            return Err(InvalidInput::new(
+                field.key(key),
+                format!("must be a finite number between 0 and 1000000, got {value}"),
+            ));
+        }
+    }
+    let step = parameters.lambda2_step;
+    if !(step.is_finite() && step >= MIN_LAMBDA2_STEP && step <= MAX_TIME) {
+        return Err(InvalidInput::new(
+            field.key("lambda2_step"),
+            format!("must be a finite time between {MIN_LAMBDA2_STEP} and {MAX_TIME} s, got {step}"),
+        ));
+    }
+    if !(1..=MAX_EXPANSIONS).contains(&parameters.max_expansions) {
+        return Err(InvalidInput::new(
+            field.key("max_expansions"),
+            format!(
+                "must be between 1 and {MAX_EXPANSIONS}, got {}",
+                parameters.max_expansions
             ),
         ));
     }
@@ -394,6 +463,11 @@ mod tests {
         );
         let error = error_after(|s| s.robots[0].radius = f64::NAN);
         assert!(error.starts_with("robots[0].radius: "), "{error}");
+        let error = error_after(|s| s.robots[2].departure = -1.0);
+        assert_eq!(
+            error,
+            "robots[2].departure: must be a finite time between 0 and 1000000 s, got -1"
+        );
         let error = error_after(|s| s.robots[4].speed = 0.0);
         assert_eq!(
             error,
@@ -416,7 +490,7 @@ mod tests {
 
     #[test]
     fn parameters_out_of_range_are_rejected() {
-        let cases: [ParameterCase; 8] = [
+        let cases: [ParameterCase; 16] = [
             (|p| p.safety_distance = -1.0, "parameters.safety_distance: "),
             (|p| p.clearance = 0.0, "parameters.clearance: "),
             (|p| p.alpha = -1.0, "parameters.alpha: "),
@@ -437,6 +511,23 @@ mod tests {
                 |p| p.max_refinement_rounds = 65,
                 "parameters.max_refinement_rounds: must be at most 64, got 65",
             ),
+            (|p| p.separation_margin = -0.1, "parameters.separation_margin: "),
+            (
+                |p| p.max_restarts = 1001,
+                "parameters.max_restarts: must be at most 1000, got 1001",
+            ),
+            (
+                |p| p.communication_range = 0.0,
+                "parameters.communication_range: ",
+            ),
+            (|p| p.lambda_min = f64::INFINITY, "parameters.lambda_min: "),
+            (|p| p.penalty_weight = -1.0, "parameters.penalty_weight: "),
+            (|p| p.lambda2_step = 0.0, "parameters.lambda2_step: "),
+            (
+                |p| p.max_expansions = 0,
+                "parameters.max_expansions: must be between 1",
+            ),
+            (|p| p.lambda2_step = f64::NAN, "parameters.lambda2_step: "),
         ];
         for (change, expected) in cases {
             let error = error_after(|s| change(&mut s.parameters));

@@ -355,13 +355,21 @@ fn robot() -> impl Strategy<Value = Robot> {
         4 => prop_oneof![Just(1.0), Just(0.5), Just(2.0)],
         1 => prop_oneof![Just(0.0), Just(-1.0), Just(f64::NAN), Just(f64::INFINITY), Just(1e-300), Just(1e300)],
     ];
-    (0..4u8, point.clone(), point, radius, speed).prop_map(|(id, start, goal, radius, speed)| Robot {
-        id: format!("R{id}"),
-        start,
-        goal,
-        radius,
-        speed,
-    })
+    let departure = prop_oneof![
+        4 => Just(0.0),
+        2 => 0.0..20.0f64,
+        1 => prop_oneof![Just(-1.0), Just(f64::NAN), Just(f64::INFINITY), Just(1e300)],
+    ];
+    (0..4u8, point.clone(), point, radius, speed, departure).prop_map(
+        |(id, start, goal, radius, speed, departure)| Robot {
+            id: format!("R{id}"),
+            start,
+            goal,
+            radius,
+            speed,
+            departure,
+        },
+    )
 }
 
 fn parameters() -> impl Strategy<Value = Parameters> {
@@ -389,6 +397,7 @@ fn parameters() -> impl Strategy<Value = Parameters> {
                 arc_segments,
                 search,
                 max_refinement_rounds: rounds,
+                ..d
             }
         })
 }
@@ -463,6 +472,7 @@ fn degenerate_geometry_scenario() -> impl Strategy<Value = Scenario> {
                     goal,
                     radius,
                     speed: 1.0,
+                    departure: 0.0,
                 })
                 .collect(),
             algorithm,
@@ -585,6 +595,7 @@ fn base_scenario() -> Scenario {
                 goal: pt(9.5, 8.5),
                 radius: 0.2,
                 speed: 1.0,
+                departure: 0.0,
             },
             Robot {
                 id: "R2".into(),
@@ -592,6 +603,7 @@ fn base_scenario() -> Scenario {
                 goal: pt(0.5, 8.0),
                 radius: 0.1,
                 speed: 1.5,
+                departure: 0.0,
             },
         ],
         algorithm: Algorithm::Mrpp,
@@ -995,6 +1007,7 @@ fn gap_narrower_than_the_robot_is_unreachable_but_wide_enough_for_a_point() {
             goal: pt(8.0, 8.0),
             radius: 0.0,
             speed: 1.0,
+            departure: 0.0,
         },
         Robot {
             id: "disc".into(),
@@ -1002,6 +1015,7 @@ fn gap_narrower_than_the_robot_is_unreachable_but_wide_enough_for_a_point() {
             goal: pt(8.0, 8.0),
             radius: 0.2,
             speed: 1.0,
+            departure: 0.0,
         },
     ];
     for algorithm in Algorithm::ALL {

@@ -272,6 +272,7 @@ fn scenario_of(obstacles: Vec<Obstacle>, queries: &[(Point, Point)], radius: f64
                 goal,
                 radius,
                 speed: 1.0,
+                departure: 0.0,
             })
             .collect(),
         algorithm: Algorithm::Mrpp,

@@ -24,6 +24,10 @@ pub struct Lambda2History {
     pub below_minimum: Vec<Interval>,
 }
 
+/// Most fixed-step samples in one history; a longer plan is sampled at its events and the first
+/// this many multiples of the step.
+pub const MAX_STEP_SAMPLES: usize = 100_000;
+
 /// Sample times: every trajectory event plus multiples of `step` seconds up to the last event.
 pub fn sample_times(motions: &[&Motion], step: f64) -> Vec<f64> {
     let end = motions.iter().map(|m| m.end_time()).fold(0.0, f64::max);
@@ -33,7 +37,7 @@ pub fn sample_times(motions: &[&Motion], step: f64) -> Vec<f64> {
         .collect();
     times.push(0.0);
     if step > 0.0 && step.is_finite() {
-        let count = (end / step).floor().min(100_000.0) as usize;
+        let count = (end / step).floor().min(MAX_STEP_SAMPLES as f64) as usize;
         times.extend((0..=count).map(|k| k as f64 * step));
     }
     times.retain(|t| t.is_finite() && *t >= 0.0);

@@ -190,6 +190,7 @@ mod tests {
             goal,
             radius: 0.2,
             speed: 0.5,
+            departure: 0.0,
         }
     }
 

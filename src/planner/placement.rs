@@ -126,6 +126,7 @@ mod tests {
                 goal,
                 radius: 0.5,
                 speed: 1.0,
+                departure: 0.0,
             }],
             algorithm: Default::default(),
             parameters: Parameters::default(),

@@ -168,6 +168,7 @@ mod tests {
             goal: p(3.0, 4.0),
             radius: 0.2,
             speed,
+            departure: 0.0,
         }
     }
 
