@@ -869,6 +869,7 @@ fn check_planners(
                 goal,
                 radius: radii[which],
                 speed,
+                departure: 0.0,
             });
             robot_map.push(which);
         }
