@@ -4,7 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::geometry::Point;
-use crate::scenario::Algorithm;
+use crate::scenario::{Algorithm, Coordination};
 
 /// Outcome of one robot's planning.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -12,11 +12,14 @@ use crate::scenario::Algorithm;
 pub enum RobotStatus {
     /// A collision-free path was found.
     Planned,
-    /// No path connects start and goal in the configuration space.
+    /// No path connects start and goal in the configuration space; the robot stays at its start.
     Unreachable,
+    /// Reservations: no plan keeps clear of the other robots (after the restarts); the robot stays
+    /// parked at its start, where the others avoid it.
+    Failed,
 }
 
-/// A timed point of a trajectory: position (metres) at time `t` (seconds from departure).
+/// A timed point of a trajectory: position (metres) at time `t` (seconds from the plan's t = 0).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct TrajectoryPoint {
     pub t: f64,
@@ -36,16 +39,23 @@ pub struct GraphSize {
 pub struct RobotPlan {
     pub id: String,
     pub status: RobotStatus,
-    /// Path corners from start to goal (metres); empty when unreachable.
+    /// Path corners from start to goal (metres); empty when unreachable or failed.
     pub waypoints: Vec<Point>,
-    /// Euclidean path length, metres (0 when unreachable).
+    /// Euclidean path length, metres (0 when unreachable or failed).
     pub length: f64,
     /// Smallest distance from the path to an original (uninflated) obstacle, metres; `null` when the
     /// map has no obstacles or the robot is unreachable.
     pub min_clearance: Option<f64>,
-    /// Time of arrival at the goal, seconds after departure; `null` when unreachable.
+    /// Seconds after t = 0 at which the robot may leave its start (the scenario's `departure`).
+    pub departure: f64,
+    /// Time of arrival at the goal, seconds after the plan's t = 0 (departure, travel and waits);
+    /// `null` when unreachable or failed.
     pub arrival_time: Option<f64>,
-    /// Timed trajectory: one point per waypoint.
+    /// Time spent waiting between departure and arrival, seconds; `null` when not planned.
+    pub wait_time: Option<f64>,
+    /// Timed trajectory: a point at every waypoint and at each wait's start and end, from the
+    /// departure (t = `departure`) to the arrival; a robot not planned has its start at t = 0.
+    /// Before its first point a robot is at its start, after its last at its last point.
     pub trajectory: Vec<TrajectoryPoint>,
     /// Roadmap the path was searched on.
     pub graph: GraphSize,
@@ -61,8 +71,22 @@ pub struct RobotPlan {
     pub reason: Option<String>,
 }
 
-/// Fleet totals over the planned robots.
+/// Two robots closer than their radii plus the separation margin.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Conflict {
+    /// Ids of the two robots.
+    pub robots: [String; 2],
+    /// A time of their closest approach, seconds.
+    pub t: f64,
+    /// Gap between their discs then (centre distance − both radii), metres; negative when they
+    /// overlap.
+    pub separation: f64,
+    /// The gap that was required (`separation_margin`), metres.
+    pub required: f64,
+}
+
+/// Fleet totals.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Summary {
     /// Sum of planned path lengths, metres.
     pub total_length: f64,
@@ -70,6 +94,53 @@ pub struct Summary {
     pub average_length: f64,
     pub planned: usize,
     pub unreachable: usize,
+    pub failed: usize,
+    /// Latest arrival of a planned robot, seconds (0 when nothing was planned).
+    pub makespan: f64,
+    /// Sum of the planned robots' arrival times, seconds.
+    pub sum_of_arrival_times: f64,
+    /// Robot ids in the order they were planned (input order for `coordination: none`).
+    pub sequence: Vec<String>,
+    /// Reservations: times planning started over with a failing robot moved to the front.
+    pub restarts: u32,
+    /// Smallest gap between any two robots' discs at any instant (centre distance − both radii),
+    /// metres, measured in continuous time over the returned trajectories (robots not planned
+    /// count at their starts); `null` with fewer than two robots.
+    pub min_separation: Option<f64>,
+    /// Robot pairs whose gap falls below `separation_margin`, each at its closest approach. Empty
+    /// for `reservations` (up to rounding); measured, not prevented, for `penalty` and `none`.
+    pub conflicts: Vec<Conflict>,
+}
+
+/// λ2 of the communication graph at one instant.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Lambda2Point {
+    /// Seconds.
+    pub t: f64,
+    pub lambda2: f64,
+    /// Connected components of the communication graph.
+    pub components: usize,
+}
+
+/// A closed time span, seconds.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct TimeSpan {
+    pub start: f64,
+    pub end: f64,
+}
+
+/// Where a relay link would help most while the team's communication graph is split (Appendix
+/// A.3 iv): the robot pair across components whose link maximises λ2.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RelaySuggestion {
+    /// First instant of the split, seconds.
+    pub t: f64,
+    /// Ids of the two robots to link.
+    pub robots: [String; 2],
+    /// Distance between them then, metres.
+    pub gap: f64,
+    /// λ2 with that link added.
+    pub lambda2_with_link: f64,
 }
 
 /// Wall-clock time spent, milliseconds.
@@ -79,13 +150,26 @@ pub struct Timings {
     pub graph_build: f64,
     /// Path searches, all robots.
     pub search: f64,
+    /// Coordination: space-time reservations or penalty re-planning, sequencing, and the
+    /// separation and λ2 measurements.
+    pub coordination: f64,
 }
 
 /// The result of planning a scenario.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct PlanResult {
     pub algorithm: Algorithm,
+    pub coordination: Coordination,
     pub robots: Vec<RobotPlan>,
     pub summary: Summary,
+    /// λ2 at every trajectory event and every `lambda2_step` seconds until the last arrival;
+    /// empty with fewer than two robots.
+    pub lambda2_history: Vec<Lambda2Point>,
+    /// Smallest λ2 in the history; `null` with fewer than two robots.
+    pub min_lambda2: Option<f64>,
+    /// Time spans (between samples) in which λ2 < `lambda_min`.
+    pub lambda2_below_minimum: Vec<TimeSpan>,
+    /// One suggestion per span in which the communication graph is split.
+    pub relay_suggestions: Vec<RelaySuggestion>,
     pub timings_ms: Timings,
 }

@@ -44,9 +44,13 @@ pub struct Robot {
     #[serde(default = "default_speed")]
     pub speed: f64,
     /// Time the robot leaves its start, seconds after the plan's t = 0, ≥ 0; it sits at its start
-    /// until then. Default 0.
-    #[serde(default)]
+    /// until then. Default 0 (not written when 0).
+    #[serde(default, skip_serializing_if = "is_zero")]
     pub departure: f64,
+}
+
+fn is_zero(value: &f64) -> bool {
+    *value == 0.0
 }
 
 fn default_speed() -> f64 {

@@ -11,7 +11,7 @@ use crate::geometry::cspace::ARC_SEGMENTS;
 use crate::geometry::polygon::{all_collinear, without_consecutive_duplicates};
 use crate::geometry::simplicity::{find_simplicity_defect, SimplicityDefect};
 use crate::geometry::Point;
-use crate::scenario::{Bounds, Obstacle, Parameters, Robot, Scenario};
+use crate::scenario::{Bounds, Coordination, Obstacle, Parameters, Robot, Scenario};
 
 /// Largest accepted coordinate magnitude, metres.
 pub const MAX_COORDINATE: f64 = 1e6;
@@ -58,7 +58,44 @@ pub fn validate_scenario(scenario: &Scenario) -> Result<(), InvalidInput> {
         validate_id(&robot.id, index, &mut robot_ids, &field.key("id"), &robots)?;
         validate_robot(robot, bounds, &field)?;
     }
-    validate_parameters(&scenario.parameters, &FieldPath::root().key("parameters"))
+    validate_parameters(&scenario.parameters, &FieldPath::root().key("parameters"))?;
+    if scenario.parameters.coordination == Coordination::Reservations {
+        validate_spacing(scenario, &robots)?;
+    }
+    Ok(())
+}
+
+/// With reservations every pair of robots must keep r_i + r_j + margin apart at all times, so two
+/// starts (where both stand at t = 0) or two goals (where both stay parked) closer than that
+/// make the request impossible.
+fn validate_spacing(scenario: &Scenario, robots: &FieldPath) -> Result<(), InvalidInput> {
+    let margin = scenario.parameters.separation_margin;
+    let fleet = &scenario.robots;
+    for (key, place) in [
+        ("start", (|r: &Robot| r.start) as fn(&Robot) -> Point),
+        ("goal", |r| r.goal),
+    ] {
+        for j in 1..fleet.len() {
+            for i in 0..j {
+                let required = fleet[i].radius + fleet[j].radius + margin;
+                let gap = crate::geometry::distance(place(&fleet[i]), place(&fleet[j]));
+                if gap < required {
+                    return Err(InvalidInput::new(
+                        robots.index(j).key(key),
+                        format!(
+                            "{} is {gap} m from the {key} {} of robots[{i}] ({}), closer than their \
+                             radii plus separation_margin ({required} m): with reservations both \
+                             robots cannot stand there",
+                            format_point(place(&fleet[j])),
+                            format_point(place(&fleet[i])),
+                            fleet[i].id
+                        ),
+                    ));
+                }
+            }
+        }
+    }
+    Ok(())
 }
 
 fn format_point(point: Point) -> String {
@@ -539,6 +576,26 @@ mod tests {
         assert_eq!(error_after(|s| s.parameters.alpha = 0.0), "ok");
         assert_eq!(error_after(|s| s.parameters.arc_segments = 4), "ok");
         assert_eq!(error_after(|s| s.parameters.max_refinement_rounds = 64), "ok");
+    }
+
+    #[test]
+    fn starts_or_goals_too_close_for_reservations_are_rejected_naming_both_robots() {
+        let error = error_after(|s| s.robots[3].start = s.robots[1].start + nalgebra::Vector2::new(0.3, 0.0));
+        assert!(error.starts_with("robots[3].start: "), "{error}");
+        assert!(
+            error.contains("robots[1] (R2)") && error.contains("(0.5 m)"),
+            "{error}"
+        );
+        let error = error_after(|s| s.robots[2].goal = s.robots[0].goal);
+        assert!(error.starts_with("robots[2].goal: "), "{error}");
+        let independent = error_after(|s| {
+            s.parameters.coordination = Coordination::None;
+            s.robots[2].goal = s.robots[0].goal;
+        });
+        assert_eq!(
+            independent, "ok",
+            "without reservations a conflict is reported, not refused"
+        );
     }
 
     #[test]

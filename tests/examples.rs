@@ -8,7 +8,7 @@ use fleetplan::cli::json::to_pretty_json;
 use fleetplan::cli::{example_scenario, ExampleName, WarehouseSize};
 use fleetplan::planner::plan;
 use fleetplan::result::RobotStatus;
-use fleetplan::scenario::{Algorithm, Scenario};
+use fleetplan::scenario::{Algorithm, Coordination, Scenario};
 
 fn examples_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("examples")
@@ -80,6 +80,8 @@ fn every_example_plans_every_robot_with_every_algorithm_and_mrpp_is_shortest() {
     for path in example_files() {
         let file = path.display();
         let mut scenario = read_example(&path);
+        // Independent paths: MRPP's are the shortest possible; coordinated ones may detour.
+        scenario.parameters.coordination = Coordination::None;
         let mut lengths = Vec::new();
         for algorithm in Algorithm::ALL {
             scenario.algorithm = algorithm;
@@ -110,5 +112,22 @@ fn every_example_plans_every_robot_with_every_algorithm_and_mrpp_is_shortest() {
                 );
             }
         }
+    }
+}
+
+#[test]
+fn the_paper_example_is_reserved_without_conflicts_by_every_algorithm() {
+    let mut scenario = read_example(&examples_dir().join("paper.json"));
+    assert_eq!(scenario.parameters.coordination, Coordination::Reservations);
+    for algorithm in Algorithm::ALL {
+        scenario.algorithm = algorithm;
+        let result = plan(&scenario).unwrap();
+        assert_eq!(result.summary.planned, 5, "{algorithm:?}");
+        assert!(result.summary.conflicts.is_empty(), "{algorithm:?}");
+        let separation = result.summary.min_separation.unwrap();
+        assert!(
+            separation >= scenario.parameters.separation_margin - 1e-6,
+            "{algorithm:?}"
+        );
     }
 }

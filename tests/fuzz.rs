@@ -19,7 +19,9 @@ use common::{path_clearance, pt, Region};
 use fleetplan::error::{InvalidInput, PlanError};
 use fleetplan::geometry::Point;
 use fleetplan::result::{PlanResult, RobotStatus};
-use fleetplan::scenario::{Algorithm, Bounds, Obstacle, Parameters, Robot, Scenario, Search, Workspace};
+use fleetplan::scenario::{
+    Algorithm, Bounds, Coordination, Obstacle, Parameters, Robot, Scenario, Search, Workspace,
+};
 use fleetplan::validate::validate_scenario;
 use proptest::prelude::*;
 use proptest::test_runner::TestCaseError;
@@ -192,9 +194,10 @@ fn check_outcome(scenario: &Scenario) -> Result<(), TestCaseError> {
                             prop_assert!(plan.length.is_finite() && plan.length >= 0.0);
                             prop_assert!(plan.arrival_time.is_some_and(|t| t.is_finite() && t >= 0.0));
                         }
-                        RobotStatus::Unreachable => {
+                        RobotStatus::Unreachable | RobotStatus::Failed => {
                             prop_assert!(plan.waypoints.is_empty());
                             prop_assert_eq!(plan.arrival_time, None);
+                            prop_assert!(plan.reason.is_some());
                         }
                     }
                 }
@@ -386,20 +389,28 @@ fn parameters() -> impl Strategy<Value = Parameters> {
         prop_oneof![6 => Just(32u32), 1 => Just(0u32), 1 => Just(3u32), 1 => Just(4u32), 1 => Just(5000u32)],
         prop_oneof![Just(Search::Dijkstra), Just(Search::Astar)],
         prop_oneof![4 => Just(8u32), 1 => Just(0u32), 1 => Just(64u32), 1 => Just(1000u32)],
+        prop_oneof![
+            Just(Coordination::Reservations),
+            Just(Coordination::Penalty),
+            Just(Coordination::None)
+        ],
     )
-        .prop_map(|(safety, clearance, alpha, beta, arc_segments, search, rounds)| {
-            let d = Parameters::default();
-            Parameters {
-                safety_distance: safety.unwrap_or(d.safety_distance),
-                clearance: clearance.unwrap_or(d.clearance),
-                alpha: alpha.unwrap_or(d.alpha),
-                beta: beta.unwrap_or(d.beta),
-                arc_segments,
-                search,
-                max_refinement_rounds: rounds,
-                ..d
-            }
-        })
+        .prop_map(
+            |(safety, clearance, alpha, beta, arc_segments, search, rounds, coordination)| {
+                let d = Parameters::default();
+                Parameters {
+                    safety_distance: safety.unwrap_or(d.safety_distance),
+                    clearance: clearance.unwrap_or(d.clearance),
+                    alpha: alpha.unwrap_or(d.alpha),
+                    beta: beta.unwrap_or(d.beta),
+                    arc_segments,
+                    search,
+                    max_refinement_rounds: rounds,
+                    coordination,
+                    ..d
+                }
+            },
+        )
 }
 
 fn algorithm() -> impl Strategy<Value = Algorithm> {

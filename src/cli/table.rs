@@ -1,23 +1,25 @@
 //! The plain-text report of `fleetplan plan`: one row per robot, then the fleet summary and timings.
 
 use crate::result::{PlanResult, RobotPlan, RobotStatus};
+use crate::scenario::Coordination;
 
-const HEADERS: [&str; 7] = [
+const HEADERS: [&str; 8] = [
     "robot",
     "status",
     "length m",
     "min clearance m",
     "arrival s",
+    "wait s",
     "refinement rounds",
     "fallback",
 ];
 /// Columns whose cells are right-aligned (numbers).
-const NUMERIC: [bool; 7] = [false, false, true, true, true, true, false];
+const NUMERIC: [bool; 8] = [false, false, true, true, true, true, true, false];
 
 /// The report for `result`; `wall_ms` is the whole command's elapsed time in milliseconds
 /// (reading, planning, drawing and writing).
 pub fn plan_report(result: &PlanResult, wall_ms: f64) -> String {
-    let rows: Vec<[String; 7]> = result.robots.iter().map(robot_row).collect();
+    let rows: Vec<[String; 8]> = result.robots.iter().map(robot_row).collect();
     let mut widths = HEADERS.map(|header| header.chars().count());
     for row in &rows {
         for (width, cell) in widths.iter_mut().zip(row) {
@@ -25,7 +27,11 @@ pub fn plan_report(result: &PlanResult, wall_ms: f64) -> String {
         }
     }
 
-    let mut out = format!("algorithm: {}\n", result.algorithm.name());
+    let mut out = format!(
+        "algorithm: {}, coordination: {}\n",
+        result.algorithm.name(),
+        coordination_name(result.coordination)
+    );
     push_row(&mut out, &HEADERS.map(str::to_owned), &widths);
     for row in &rows {
         push_row(&mut out, row, &widths);
@@ -41,19 +47,50 @@ pub fn plan_report(result: &PlanResult, wall_ms: f64) -> String {
         summary.planned, summary.unreachable, summary.total_length, summary.average_length
     ));
     out.push_str(&format!(
-        "timings: graph build {:.3} ms, search {:.3} ms; whole command {:.1} ms\n",
-        result.timings_ms.graph_build, result.timings_ms.search, wall_ms
+        "fleet: makespan {:.3} s, sum of arrival times {:.3} s, {} failed, {} restarts; sequence {}\n",
+        summary.makespan,
+        summary.sum_of_arrival_times,
+        summary.failed,
+        summary.restarts,
+        summary.sequence.join(" ")
+    ));
+    out.push_str(&format!(
+        "separation: min {} m, {} conflicts; min lambda2 {}, {} spans below lambda_min\n",
+        optional(summary.min_separation),
+        summary.conflicts.len(),
+        optional(result.min_lambda2),
+        result.lambda2_below_minimum.len()
+    ));
+    for conflict in &summary.conflicts {
+        out.push_str(&format!(
+            "conflict: {} and {} at t = {:.3} s, gap {:.3} m < {:.3} m\n",
+            conflict.robots[0], conflict.robots[1], conflict.t, conflict.separation, conflict.required
+        ));
+    }
+    out.push_str(&format!(
+        "timings: graph build {:.3} ms, search {:.3} ms, coordination {:.3} ms; whole command {:.1} ms\n",
+        result.timings_ms.graph_build, result.timings_ms.search, result.timings_ms.coordination, wall_ms
     ));
     out
 }
 
-fn robot_row(robot: &RobotPlan) -> [String; 7] {
+/// The scenario spelling of a coordination mode.
+pub fn coordination_name(coordination: Coordination) -> &'static str {
+    match coordination {
+        Coordination::Reservations => "reservations",
+        Coordination::Penalty => "penalty",
+        Coordination::None => "none",
+    }
+}
+
+fn robot_row(robot: &RobotPlan) -> [String; 8] {
     let planned = robot.status == RobotStatus::Planned;
     [
         robot.id.clone(),
         match robot.status {
             RobotStatus::Planned => "planned".to_owned(),
             RobotStatus::Unreachable => "unreachable".to_owned(),
+            RobotStatus::Failed => "failed".to_owned(),
         },
         if planned {
             format!("{:.3}", robot.length)
@@ -62,6 +99,7 @@ fn robot_row(robot: &RobotPlan) -> [String; 7] {
         },
         optional(robot.min_clearance),
         optional(robot.arrival_time),
+        optional(robot.wait_time),
         robot.refinement_rounds.to_string(),
         if robot.fallback { "yes" } else { "no" }.to_owned(),
     ]
@@ -71,7 +109,7 @@ fn optional(value: Option<f64>) -> String {
     value.map_or_else(|| "-".to_owned(), |value| format!("{value:.3}"))
 }
 
-fn push_row(out: &mut String, cells: &[String; 7], widths: &[usize; 7]) {
+fn push_row(out: &mut String, cells: &[String; 8], widths: &[usize; 8]) {
     let mut line = String::new();
     for (column, cell) in cells.iter().enumerate() {
         if column > 0 {
@@ -109,7 +147,9 @@ mod tests {
             },
             length: if planned { 5.0 } else { 0.0 },
             min_clearance: planned.then_some(0.25),
+            departure: 0.0,
             arrival_time: planned.then_some(2.5),
+            wait_time: planned.then_some(0.0),
             trajectory: vec![],
             graph: GraphSize::default(),
             refinement_rounds: 1,
@@ -132,24 +172,38 @@ mod tests {
                 average_length: 5.0,
                 planned: 1,
                 unreachable: 1,
+                makespan: 2.5,
+                sum_of_arrival_times: 2.5,
+                sequence: vec!["R1".to_owned()],
+                min_separation: Some(1.5),
+                ..Summary::default()
             },
             timings_ms: Timings {
                 graph_build: 1.25,
                 search: 0.5,
+                coordination: 0.25,
             },
+            ..PlanResult::default()
         };
         let report = plan_report(&result, 12.0);
         let lines: Vec<&str> = report.lines().collect();
-        assert_eq!(lines[0], "algorithm: ca");
+        assert_eq!(lines[0], "algorithm: ca, coordination: reservations");
         assert!(lines[1].starts_with("robot      status       length m  min clearance m"));
         assert_eq!(
             lines[2],
-            "R1         planned         5.000            0.250      2.500                  1  no"
+            "R1         planned         5.000            0.250      2.500   0.000                  1  no"
         );
         assert!(lines[3].starts_with("robot-two  unreachable         -                -          -"));
         assert!(lines[3].ends_with("1  yes"));
         assert_eq!(lines[4], "robot-two: goal enclosed by obstacles");
         assert!(lines[5].contains("1 planned, 1 unreachable; total length 5.000 m, average 5.000 m"));
-        assert!(lines[6].contains("graph build 1.250 ms, search 0.500 ms"));
+        assert!(lines[6].contains("makespan 2.500 s, sum of arrival times 2.500 s, 0 failed, 0 restarts"));
+        assert!(lines[6].ends_with("sequence R1"));
+        assert!(
+            lines[7].contains("min 1.500 m, 0 conflicts; min lambda2 -"),
+            "{}",
+            lines[7]
+        );
+        assert!(lines[8].contains("graph build 1.250 ms, search 0.500 ms, coordination 0.250 ms"));
     }
 }

@@ -6,6 +6,7 @@ pub mod history;
 pub mod motion;
 pub mod prioritized;
 pub mod safe_intervals;
+pub mod separation;
 pub mod sipp;
 
 pub use connectivity::{best_relay_link, connectivity, Connectivity, RelaySuggestion};

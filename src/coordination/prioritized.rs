@@ -133,11 +133,21 @@ fn team_min_lambda2(
 /// (robots planned before it in an attempt might otherwise drive through it). Every attempt
 /// either uses a restart or gives up one more robot, so this ends.
 pub fn plan_fleet(members: &[FleetMember<'_>], settings: &FleetSettings) -> FleetOutcome {
+    plan_fleet_among(members, &[], settings)
+}
+
+/// [`plan_fleet`] around `parked` bodies that are not planned but occupy the floor all along
+/// (robots that cannot reach their goals, standing at their starts).
+pub fn plan_fleet_among(
+    members: &[FleetMember<'_>],
+    parked: &[MovingDisc],
+    settings: &FleetSettings,
+) -> FleetOutcome {
     let mut front: Vec<usize> = Vec::new();
     let mut given_up: Vec<(usize, SippFailure)> = Vec::new();
     let mut restarts = 0;
     loop {
-        let mut attempt = plan_in_order(members, settings, &front, &given_up);
+        let mut attempt = plan_in_order(members, parked, settings, &front, &given_up);
         let Some(&(member, failure)) = attempt.failures.first() else {
             attempt.failures = given_up;
             return FleetOutcome { restarts, ..attempt };
@@ -153,10 +163,11 @@ pub fn plan_fleet(members: &[FleetMember<'_>], settings: &FleetSettings) -> Flee
     }
 }
 
-/// One attempt: the `given_up` robots parked at their starts throughout, members in `front`
+/// One attempt: the `parked` bodies and the `given_up` robots parked at their starts throughout, members in `front`
 /// first (in that order), then the rest by the policy. Reports only new failures.
 fn plan_in_order(
     members: &[FleetMember<'_>],
+    parked: &[MovingDisc],
     settings: &FleetSettings,
     front: &[usize],
     given_up: &[(usize, SippFailure)],
@@ -165,13 +176,11 @@ fn plan_in_order(
     let is_given_up = |member: usize| given_up.iter().any(|&(m, _)| m == member);
     let mut plans: Vec<Option<TimedPlan>> = vec![None; n];
     let mut motions: Vec<Option<Motion>> = vec![None; n];
-    let mut reserved: Vec<MovingDisc> = given_up
-        .iter()
-        .map(|&(member, _)| MovingDisc {
-            motion: parked_at_start(&members[member]),
-            radius: members[member].radius,
-        })
-        .collect();
+    let mut reserved: Vec<MovingDisc> = parked.to_vec();
+    reserved.extend(given_up.iter().map(|&(member, _)| MovingDisc {
+        motion: parked_at_start(&members[member]),
+        radius: members[member].radius,
+    }));
     let mut failures = Vec::new();
     let mut sequence = Vec::new();
     let mut remaining: Vec<usize> = (0..n)

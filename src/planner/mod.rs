@@ -1,7 +1,9 @@
 //! The paper's planners: MRPP (visibility graph), CA and OCA (central-baseline reduced graphs).
 //!
 //! [`plan`] validates a scenario, checks every start and goal against the robot's configuration
-//! space, and plans each robot alone (time = distance / speed). Configuration spaces and visibility
+//! space, plans each robot's route alone, and then coordinates the fleet (`parameters.coordination`):
+//! sequential space-time reservations ([`fleet`]), the paper's edge penalties ([`penalty`]) or
+//! none; every result is measured for separation and λ2 ([`team`]). Configuration spaces and visibility
 //! graphs come from a [`SpaceSource`], once per distinct inflation: [`plan`] uses a per-call
 //! [`RequestSpaces`]; a service passes a cache keyed by (map hash, [`SpaceKey`]) to [`plan_with`].
 //! Lower layers ([`prepare`], [`plan_robot`], [`central::reduced_graph_search`]) are public for
@@ -9,12 +11,15 @@
 
 pub mod baseline;
 pub mod central;
+pub mod fleet;
 pub mod mrpp;
 pub mod oca;
+pub mod penalty;
 pub mod placement;
 pub mod prepared;
 pub mod reduced_graph;
 pub mod report;
+pub mod team;
 
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -24,8 +29,8 @@ pub use prepared::{PreparedSpace, RequestSpaces, SpaceKey, SpaceSource};
 pub use report::Route;
 
 use crate::error::PlanError;
-use crate::result::{PlanResult, Timings};
-use crate::scenario::{Algorithm, Parameters, Robot, Scenario};
+use crate::result::{PlanResult, RobotPlan, Timings};
+use crate::scenario::{Algorithm, Coordination, Parameters, Robot, Scenario};
 use crate::validate::validate_scenario;
 
 /// The spaces one robot is planned in.
@@ -55,23 +60,68 @@ pub fn plan_with(scenario: &Scenario, spaces: &dyn SpaceSource) -> Result<PlanRe
 /// panic. Start and goal placement is still checked here: it needs the configuration space.
 pub fn plan_validated(scenario: &Scenario, spaces: &dyn SpaceSource) -> Result<PlanResult, PlanError> {
     let prepared = prepare(scenario, spaces)?;
+    let coordination = scenario.parameters.coordination;
+    let edges = match coordination {
+        Coordination::Reservations | Coordination::Penalty => EdgeEvaluation::All,
+        Coordination::None => EdgeEvaluation::Lazy,
+    };
     let mut graph_build = prepared.graph_build;
     let mut search = Duration::ZERO;
-    let mut robots = Vec::with_capacity(scenario.robots.len());
+    let mut routes = Vec::with_capacity(scenario.robots.len());
     for (robot, spaces) in scenario.robots.iter().zip(&prepared.robots) {
         let started = Instant::now();
-        let route = plan_robot(robot, scenario.algorithm, &scenario.parameters, spaces);
+        let route = plan_robot_with(robot, scenario.algorithm, &scenario.parameters, spaces, edges);
         search += started.elapsed().saturating_sub(route.graph_build);
         graph_build += route.graph_build;
-        robots.push(report::robot_plan(robot, route, prepared.original.cspace()));
+        routes.push(route);
     }
+    let started = Instant::now();
+    let run = match coordination {
+        Coordination::None => fleet::FleetRun::independent(routes.len()),
+        Coordination::Reservations | Coordination::Penalty => {
+            let roadmaps: Vec<Option<fleet::RobotRoadmap>> = routes
+                .iter()
+                .enumerate()
+                .map(|(index, route)| fleet::robot_roadmap(scenario, &prepared, index, route))
+                .collect();
+            if coordination == Coordination::Reservations {
+                fleet::reserve(scenario, &roadmaps)
+            } else {
+                penalty::penalise(scenario, &roadmaps)
+            }
+        }
+    };
+    let original = prepared.original.cspace();
+    let robots: Vec<RobotPlan> = scenario
+        .robots
+        .iter()
+        .zip(routes)
+        .zip(run.robots.iter().cloned())
+        .map(|((robot, route), coordinated)| {
+            report::coordinated_plan(
+                robot,
+                report::robot_plan(robot, route, original),
+                coordinated,
+                original,
+            )
+        })
+        .collect();
+    let team = team::team_report(&scenario.robots, &robots, &scenario.parameters);
+    let summary = report::summary(&robots, &run, &team);
+    let coordination_time = started.elapsed();
     Ok(PlanResult {
         algorithm: scenario.algorithm,
-        summary: report::summary(&robots),
+        coordination,
         robots,
+        summary,
+        lambda2_history: team.lambda2_history,
+        min_lambda2: team.min_lambda2,
+        lambda2_below_minimum: team.lambda2_below_minimum,
+        relay_suggestions: team.relay_suggestions,
         timings_ms: Timings {
             graph_build: milliseconds(graph_build),
             search: milliseconds(search),
+            coordination: milliseconds(coordination_time),
         },
     })
 }
@@ -183,6 +233,12 @@ mod tests {
         }
     }
 
+    fn independent(algorithm: Algorithm) -> Scenario {
+        let mut scenario = paper(algorithm);
+        scenario.parameters.coordination = Coordination::None;
+        scenario
+    }
+
     fn robot(id: &str, start: Point, goal: Point) -> Robot {
         Robot {
             id: id.to_owned(),
@@ -218,10 +274,16 @@ mod tests {
 
     #[test]
     fn every_algorithm_plans_the_paper_map_on_free_segments() {
-        for algorithm in Algorithm::ALL {
-            let scenario = paper(algorithm);
+        let modes = [
+            Coordination::Reservations,
+            Coordination::Penalty,
+            Coordination::None,
+        ];
+        for (algorithm, coordination) in Algorithm::ALL.into_iter().flat_map(|a| modes.map(|c| (a, c))) {
+            let mut scenario = paper(algorithm);
+            scenario.parameters.coordination = coordination;
             let result = run(&scenario).unwrap();
-            assert_eq!(result.algorithm, algorithm);
+            assert_eq!((result.algorithm, result.coordination), (algorithm, coordination));
             assert_eq!(result.summary.planned, 5, "{algorithm:?}");
             for (robot, plan) in scenario.robots.iter().zip(&result.robots) {
                 let space = PreparedSpace::build(&scenario.workspace, robot.radius, 32).unwrap();
@@ -233,10 +295,23 @@ mod tests {
                     "{algorithm:?} {}",
                     robot.id
                 );
-                assert_eq!(plan.trajectory.len(), plan.waypoints.len());
-                assert_eq!(plan.arrival_time, Some(plan.length / robot.speed));
+                let arrival = plan.arrival_time.unwrap();
+                let wait = plan.wait_time.unwrap();
+                assert!((arrival - (plan.length / robot.speed + wait)).abs() < 1e-9);
+                if coordination == Coordination::Reservations {
+                    assert!(plan.trajectory.len() >= plan.waypoints.len());
+                } else {
+                    assert_eq!(plan.trajectory.len(), plan.waypoints.len());
+                    assert_eq!(wait, 0.0);
+                }
                 assert!(plan.min_clearance.unwrap() >= robot.radius - 1e-9);
             }
+            if coordination == Coordination::Reservations {
+                assert!(result.summary.conflicts.is_empty(), "{algorithm:?}");
+                assert!(result.summary.min_separation.unwrap() >= 0.1 - 1e-6);
+            }
+            assert!(!result.lambda2_history.is_empty());
+            assert_eq!(result.summary.sequence.len(), 5);
             let total: f64 = result.robots.iter().map(|plan| plan.length).sum();
             assert!((result.summary.total_length - total).abs() < 1e-9);
             assert!(result.timings_ms.graph_build > 0.0);
@@ -245,9 +320,9 @@ mod tests {
 
     #[test]
     fn ca_and_oca_paths_are_never_shorter_than_mrpp() {
-        let shortest = run(&paper(Algorithm::Mrpp)).unwrap();
+        let shortest = run(&independent(Algorithm::Mrpp)).unwrap();
         for algorithm in [Algorithm::Ca, Algorithm::Oca] {
-            let result = run(&paper(algorithm)).unwrap();
+            let result = run(&independent(algorithm)).unwrap();
             for (central, exact) in result.robots.iter().zip(&shortest.robots) {
                 assert!(
                     central.length >= exact.length - 1e-9,
@@ -311,7 +386,7 @@ mod tests {
         for algorithm in Algorithm::ALL {
             let robots = vec![
                 robot("trapped", p(1.0, 1.0), p(8.5, 8.5)),
-                robot("free", p(1.0, 1.0), p(5.0, 1.5)),
+                robot("free", p(1.0, 2.0), p(5.0, 1.5)),
             ];
             let result = run(&map(vec![wall.clone()], robots, algorithm)).unwrap();
             let trapped = &result.robots[0];
@@ -354,12 +429,12 @@ mod tests {
     #[test]
     fn a_robot_at_its_goal_and_a_map_without_obstacles() {
         let robots = vec![
-            robot("still", p(3.0, 3.0), p(3.0, 3.0)),
+            robot("still", p(3.0, 2.0), p(3.0, 2.0)),
             robot("straight", p(1.0, 1.0), p(4.0, 5.0)),
         ];
         for algorithm in Algorithm::ALL {
             let result = run(&map(Vec::new(), robots.clone(), algorithm)).unwrap();
-            assert_eq!(result.robots[0].waypoints, vec![p(3.0, 3.0)]);
+            assert_eq!(result.robots[0].waypoints, vec![p(3.0, 2.0)]);
             assert_eq!(result.robots[0].arrival_time, Some(0.0));
             assert_eq!(result.robots[1].waypoints, vec![p(1.0, 1.0), p(4.0, 5.0)]);
             assert_eq!(result.robots[1].arrival_time, Some(10.0));

@@ -5,6 +5,8 @@
 use std::time::Duration;
 
 use super::central::ReducedGraph;
+use super::fleet::{Coordinated, FleetRun};
+use super::team::TeamReport;
 use crate::geometry::{distance, ConfigurationSpace, Point};
 use crate::result::{GraphSize, RobotPlan, RobotStatus, Summary, TrajectoryPoint};
 use crate::scenario::Robot;
@@ -62,8 +64,8 @@ pub fn min_clearance(waypoints: &[Point], original: &ConfigurationSpace) -> Opti
     }
 }
 
-/// One (t, x, y) per waypoint, t in seconds at constant `speed` (m/s) from departure at t = 0.
-pub fn trajectory(waypoints: &[Point], speed: f64) -> Vec<TrajectoryPoint> {
+/// One (t, x, y) per waypoint, t in seconds at constant `speed` (m/s) from `departure` seconds.
+pub fn trajectory(waypoints: &[Point], speed: f64, departure: f64) -> Vec<TrajectoryPoint> {
     let mut travelled = 0.0;
     let mut previous = waypoints.first().copied();
     waypoints
@@ -74,7 +76,7 @@ pub fn trajectory(waypoints: &[Point], speed: f64) -> Vec<TrajectoryPoint> {
             }
             previous = Some(point);
             TrajectoryPoint {
-                t: travelled / speed,
+                t: departure + travelled / speed,
                 x: point.x,
                 y: point.y,
             }
@@ -101,8 +103,10 @@ pub fn robot_plan(robot: &Robot, route: Route, original: &ConfigurationSpace) ->
                 status: RobotStatus::Planned,
                 length,
                 min_clearance: min_clearance(&waypoints, original),
-                arrival_time: Some(length / robot.speed),
-                trajectory: trajectory(&waypoints, robot.speed),
+                departure: robot.departure,
+                arrival_time: Some(robot.departure + length / robot.speed),
+                wait_time: Some(0.0),
+                trajectory: trajectory(&waypoints, robot.speed, robot.departure),
                 waypoints,
                 graph,
                 refinement_rounds,
@@ -117,8 +121,10 @@ pub fn robot_plan(robot: &Robot, route: Route, original: &ConfigurationSpace) ->
             waypoints: Vec::new(),
             length: 0.0,
             min_clearance: None,
+            departure: robot.departure,
             arrival_time: None,
-            trajectory: Vec::new(),
+            wait_time: None,
+            trajectory: standing(robot.start),
             graph,
             refinement_rounds,
             fallback,
@@ -132,13 +138,66 @@ pub fn robot_plan(robot: &Robot, route: Route, original: &ConfigurationSpace) ->
     }
 }
 
-/// Totals over the planned robots.
-pub fn summary(plans: &[RobotPlan]) -> Summary {
+/// The trajectory of a robot that stays at `start`.
+fn standing(start: Point) -> Vec<TrajectoryPoint> {
+    vec![TrajectoryPoint {
+        t: 0.0,
+        x: start.x,
+        y: start.y,
+    }]
+}
+
+/// `plan` (the robot's independent entry) changed by what coordination decided.
+pub fn coordinated_plan(
+    robot: &Robot,
+    mut plan: RobotPlan,
+    coordinated: Coordinated,
+    original: &ConfigurationSpace,
+) -> RobotPlan {
+    match coordinated {
+        Coordinated::Independent => {}
+        Coordinated::Timed(timed) => {
+            let mut waypoints: Vec<Point> = timed.motion.points().iter().map(|p| p.point).collect();
+            waypoints.dedup();
+            plan.min_clearance = min_clearance(&waypoints, original);
+            plan.length = timed.length;
+            plan.arrival_time = Some(timed.arrival_time);
+            plan.wait_time = Some(timed.wait_time);
+            plan.trajectory = timed
+                .motion
+                .points()
+                .iter()
+                .map(|p| TrajectoryPoint {
+                    t: p.t,
+                    x: p.point.x,
+                    y: p.point.y,
+                })
+                .collect();
+            plan.waypoints = waypoints;
+        }
+        Coordinated::Failed(reason) => {
+            plan.status = RobotStatus::Failed;
+            plan.waypoints = Vec::new();
+            plan.length = 0.0;
+            plan.min_clearance = None;
+            plan.arrival_time = None;
+            plan.wait_time = None;
+            plan.trajectory = standing(robot.start);
+            plan.reason = Some(reason);
+        }
+    }
+    plan
+}
+
+/// Totals over the planned robots, with the fleet's planning order and measured separation.
+pub fn summary(plans: &[RobotPlan], run: &FleetRun, team: &TeamReport) -> Summary {
     let planned: Vec<&RobotPlan> = plans
         .iter()
         .filter(|plan| plan.status == RobotStatus::Planned)
         .collect();
+    let count = |status: RobotStatus| plans.iter().filter(|plan| plan.status == status).count();
     let total_length: f64 = planned.iter().map(|plan| plan.length).sum();
+    let arrivals = planned.iter().filter_map(|plan| plan.arrival_time);
     Summary {
         total_length,
         average_length: if planned.is_empty() {
@@ -147,7 +206,18 @@ pub fn summary(plans: &[RobotPlan]) -> Summary {
             total_length / planned.len() as f64
         },
         planned: planned.len(),
-        unreachable: plans.len() - planned.len(),
+        unreachable: count(RobotStatus::Unreachable),
+        failed: count(RobotStatus::Failed),
+        makespan: arrivals.clone().fold(0.0, f64::max),
+        sum_of_arrival_times: arrivals.sum(),
+        sequence: run
+            .sequence
+            .iter()
+            .map(|&index| plans[index].id.clone())
+            .collect(),
+        restarts: u32::try_from(run.restarts).unwrap_or(u32::MAX),
+        min_separation: team.min_separation,
+        conflicts: team.conflicts.clone(),
     }
 }
 
@@ -202,7 +272,8 @@ mod tests {
     fn an_unreachable_route_has_a_reason_and_no_path() {
         let plan = robot_plan(&robot(1.0), Route::default(), &original());
         assert_eq!(plan.status, RobotStatus::Unreachable);
-        assert!(plan.waypoints.is_empty() && plan.trajectory.is_empty());
+        assert!(plan.waypoints.is_empty());
+        assert_eq!(plan.trajectory.len(), 1, "it stands at its start");
         assert_eq!((plan.arrival_time, plan.min_clearance), (None, None));
         assert!(plan.reason.unwrap().contains("radius 0.2 m"));
     }
@@ -227,10 +298,49 @@ mod tests {
             robot_plan(&robot(1.0), Route::default(), &original()),
             robot_plan(&robot(1.0), planned, &original()),
         ];
-        let summary = summary(&plans);
-        assert_eq!((summary.planned, summary.unreachable), (2, 1));
+        let run = FleetRun::independent(3);
+        let summary = summary(&plans, &run, &TeamReport::default());
+        assert_eq!((summary.planned, summary.unreachable, summary.failed), (2, 1, 0));
         assert_eq!(summary.total_length, 10.0);
         assert_eq!(summary.average_length, 5.0);
-        assert_eq!(self::summary(&[]).average_length, 0.0);
+        assert_eq!((summary.makespan, summary.sum_of_arrival_times), (5.0, 10.0));
+        assert_eq!(summary.sequence, vec!["R1"; 3]);
+        let nobody = FleetRun::independent(0);
+        assert_eq!(
+            self::summary(&[], &nobody, &TeamReport::default()).average_length,
+            0.0
+        );
+    }
+
+    #[test]
+    fn a_departure_shifts_the_whole_trajectory() {
+        let mut late = robot(1.0);
+        late.departure = 4.0;
+        let route = Route {
+            waypoints: Some(vec![p(0.0, 0.0), p(3.0, 4.0)]),
+            ..Route::default()
+        };
+        let plan = robot_plan(&late, route, &original());
+        assert_eq!(plan.arrival_time, Some(9.0));
+        assert_eq!(plan.trajectory[0].t, 4.0);
+        assert_eq!(plan.departure, 4.0);
+    }
+
+    #[test]
+    fn a_failed_robot_stands_at_its_start_with_its_reason() {
+        let route = Route {
+            waypoints: Some(vec![p(0.0, 0.0), p(3.0, 4.0)]),
+            ..Route::default()
+        };
+        let independent = robot_plan(&robot(1.0), route, &original());
+        let failed = Coordinated::Failed("blocked".to_owned());
+        let plan = coordinated_plan(&robot(1.0), independent, failed, &original());
+        assert_eq!(plan.status, RobotStatus::Failed);
+        assert_eq!(plan.reason.as_deref(), Some("blocked"));
+        assert_eq!(
+            (plan.arrival_time, plan.wait_time, plan.length),
+            (None, None, 0.0)
+        );
+        assert_eq!((plan.trajectory[0].x, plan.trajectory[0].y), (0.0, 0.0));
     }
 }

@@ -307,6 +307,7 @@ fn draw_robot(svg: &mut String, frame: &Frame, plan: &RobotPlan, robot: Option<&
     let start_label = match plan.status {
         RobotStatus::Planned => plan.id.clone(),
         RobotStatus::Unreachable => format!("{} (unreachable)", plan.id),
+        RobotStatus::Failed => format!("{} (failed)", plan.id),
     };
     let offset = marker + 3.0;
     let right_edge = frame.width() - MARGIN_PX / 2.0;
@@ -498,7 +499,7 @@ fn escape(text: &str) -> String {
 mod tests {
     use super::*;
     use crate::geometry::Ring;
-    use crate::result::{GraphSize, Summary, Timings, TrajectoryPoint};
+    use crate::result::{GraphSize, Summary, TrajectoryPoint};
     use crate::sample_maps::paper_scenario;
 
     fn p(x: f64, y: f64) -> Point {
@@ -528,7 +529,9 @@ mod tests {
                     },
                     length: 10.0,
                     min_clearance: Some(0.3),
+                    departure: 0.0,
                     arrival_time: Some(10.0),
+                    wait_time: Some(0.0),
                     trajectory: vec![TrajectoryPoint {
                         t: 0.0,
                         x: robot.start.x,
@@ -550,8 +553,9 @@ mod tests {
                 average_length: 10.0,
                 planned: 4,
                 unreachable: 1,
+                ..Summary::default()
             },
-            timings_ms: Timings::default(),
+            ..PlanResult::default()
         }
     }
 
