@@ -989,7 +989,9 @@ fn unreachable_goal_is_a_status_not_an_error() {
         let result = plan(&s).unwrap_or_else(|e| panic!("{algorithm:?}: {e}"));
         let boxed = &result.robots[0];
         assert_eq!(boxed.status, RobotStatus::Unreachable, "{algorithm:?}");
-        assert!(boxed.waypoints.is_empty() && boxed.trajectory.is_empty());
+        assert!(boxed.waypoints.is_empty());
+        let standing: Vec<Point> = boxed.trajectory.iter().map(|p| pt(p.x, p.y)).collect();
+        assert_eq!(standing, vec![s.robots[0].start], "it stands at its start");
         assert_eq!(boxed.length, 0.0);
         assert_eq!(boxed.arrival_time, None);
         assert_eq!(boxed.min_clearance, None);
@@ -1005,8 +1007,10 @@ fn unreachable_goal_is_a_status_not_an_error() {
 
 #[test]
 fn gap_narrower_than_the_robot_is_unreachable_but_wide_enough_for_a_point() {
-    // A wall across the map with a 0.3 m gap: a point robot passes, a 0.2 m robot does not.
+    // A wall across the map with a 0.3 m gap: a point robot passes, a 0.2 m robot does not. Both
+    // start at one place, so they are planned independently.
     let mut s = base_scenario();
+    s.parameters.coordination = Coordination::None;
     s.workspace.obstacles = vec![
         rectangle("left", -1.0, 4.0, 5.0, 4.5),
         rectangle("right", 5.3, 4.0, 11.0, 4.5),

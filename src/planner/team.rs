@@ -105,3 +105,106 @@ pub fn team_report(robots: &[Robot], plans: &[RobotPlan], parameters: &Parameter
         .collect();
     report
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::Point;
+    use crate::result::{GraphSize, RobotStatus, TrajectoryPoint};
+
+    fn robot(id: &str, start: (f64, f64)) -> Robot {
+        Robot {
+            id: id.to_owned(),
+            start: Point::new(start.0, start.1),
+            goal: Point::new(start.0, start.1),
+            radius: 0.25,
+            speed: 1.0,
+            departure: 0.0,
+        }
+    }
+
+    fn plan(id: &str, points: &[(f64, f64, f64)]) -> RobotPlan {
+        RobotPlan {
+            id: id.to_owned(),
+            status: RobotStatus::Planned,
+            waypoints: points.iter().map(|&(_, x, y)| Point::new(x, y)).collect(),
+            length: 0.0,
+            min_clearance: None,
+            departure: 0.0,
+            arrival_time: points.last().map(|point| point.0),
+            wait_time: Some(0.0),
+            trajectory: points
+                .iter()
+                .map(|&(t, x, y)| TrajectoryPoint { t, x, y })
+                .collect(),
+            graph: GraphSize::default(),
+            refinement_rounds: 0,
+            fallback: false,
+            candidate_waypoints: Vec::new(),
+            reason: None,
+        }
+    }
+
+    #[test]
+    fn a_team_driving_apart_splits_and_a_relay_is_suggested_once() {
+        let robots = [robot("A", (0.0, 0.0)), robot("B", (1.0, 0.0))];
+        let plans = [
+            plan("A", &[(0.0, 0.0, 0.0)]),
+            plan("B", &[(0.0, 1.0, 0.0), (10.0, 11.0, 0.0)]),
+        ];
+        let parameters = Parameters {
+            communication_range: 5.0,
+            lambda2_step: 1.0,
+            lambda_min: 1.0,
+            ..Parameters::default()
+        };
+        let report = team_report(&robots, &plans, &parameters);
+        let first = report.lambda2_history.first().unwrap();
+        assert_eq!((first.t, first.lambda2, first.components), (0.0, 2.0, 1));
+        let split = report.lambda2_history.iter().find(|s| s.components == 2).unwrap();
+        assert_eq!(
+            (split.t, split.lambda2),
+            (5.0, 0.0),
+            "5 m apart at t = 4, 6 m at t = 5"
+        );
+        assert_eq!(report.min_lambda2, Some(0.0));
+        assert_eq!(
+            report.lambda2_below_minimum,
+            vec![TimeSpan {
+                start: 5.0,
+                end: 10.0
+            }]
+        );
+        assert_eq!(report.relay_suggestions.len(), 1);
+        let relay = &report.relay_suggestions[0];
+        assert_eq!(relay.robots, ["A".to_owned(), "B".to_owned()]);
+        assert_eq!((relay.t, relay.gap, relay.lambda2_with_link), (5.0, 6.0, 2.0));
+        assert!(report.conflicts.is_empty());
+        assert!((report.min_separation.unwrap() - 0.5).abs() < 1e-12);
+    }
+
+    #[test]
+    fn robots_meeting_head_on_are_a_conflict_at_the_meeting_time() {
+        let robots = [robot("A", (0.0, 0.0)), robot("B", (10.0, 0.0))];
+        let plans = [
+            plan("A", &[(0.0, 0.0, 0.0), (10.0, 10.0, 0.0)]),
+            plan("B", &[(0.0, 10.0, 0.0), (10.0, 0.0, 0.0)]),
+        ];
+        let report = team_report(&robots, &plans, &Parameters::default());
+        assert_eq!(report.conflicts.len(), 1);
+        let conflict = &report.conflicts[0];
+        assert!((conflict.t - 5.0).abs() < 1e-12);
+        assert!((conflict.separation + 0.5).abs() < 1e-12);
+        assert_eq!(conflict.required, 0.1);
+    }
+
+    #[test]
+    fn one_robot_has_no_history() {
+        let report = team_report(
+            &[robot("A", (0.0, 0.0))],
+            &[plan("A", &[(0.0, 0.0, 0.0)])],
+            &Parameters::default(),
+        );
+        assert_eq!(report, TeamReport::default());
+    }
+}
