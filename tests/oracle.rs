@@ -20,7 +20,9 @@ use fleetplan::geometry::{ConfigurationSpace, Point};
 use fleetplan::graph::VisibilityGraph;
 use fleetplan::planner::plan;
 use fleetplan::result::RobotStatus;
-use fleetplan::scenario::{Algorithm, Bounds, Obstacle, Parameters, Robot, Scenario, Search, Workspace};
+use fleetplan::scenario::{
+    Algorithm, Bounds, Coordination, Obstacle, Parameters, Robot, Scenario, Search, Workspace,
+};
 use proptest::prelude::*;
 use proptest::test_runner::TestCaseError;
 
@@ -875,8 +877,11 @@ fn check_planners(
         }
     }
     prop_assume!(!robots.is_empty());
+    // Single-robot exactness: robots share starts and goals, so they are planned independently
+    // (tests/fleet.rs checks the coordinated fleets).
     let parameters = Parameters {
         arc_segments: spec.arc_segments,
+        coordination: Coordination::None,
         ..parameters.clone()
     };
     let oracles: Vec<OracleGraph<'_>> = maps.iter().map(oracle_graph).collect();
