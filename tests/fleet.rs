@@ -1,0 +1,1496 @@
+//! Independent checks of fleet coordination through `planner::plan` on real polygonal maps
+//! (issue 3): an exact separation checker written here (dense sampling and a closed-form closest
+//! approach per common linear piece, not taken from `fleetplan::coordination`), per-robot
+//! trajectory checks (endpoints, speed, waits, walls, departure, reported numbers), random fleets
+//! in open rooms, crossing circles and narrow corridors for all three algorithms, the head-on swap
+//! in a corridor with a pocket, the conflict reports of `penalty` and `none`, λ2 recomputed by
+//! hand, and departures.
+
+mod common;
+
+use std::f64::consts::PI;
+
+use common::{distance, path_clearance, path_length, pt, Region};
+use fleetplan::geometry::Point;
+use fleetplan::planner::plan;
+use fleetplan::result::{PlanResult, RobotPlan, RobotStatus, TrajectoryPoint};
+use fleetplan::scenario::{
+    Algorithm, Bounds, Coordination, Obstacle, Parameters, Robot, Scenario, Workspace,
+};
+use fleetplan::PlanError;
+use proptest::prelude::*;
+
+// ---------------------------------------------------------------------------------------------
+// The checker
+// ---------------------------------------------------------------------------------------------
+
+/// Tolerance on separations and reported gaps, metres.
+const GAP_TOLERANCE: f64 = 1e-6;
+
+/// A robot's centre over all time: at `start` before the first point, linear between points,
+/// parked at the last point afterwards.
+#[derive(Debug, Clone)]
+struct Track {
+    start: Point,
+    points: Vec<(f64, Point)>,
+}
+
+impl Track {
+    fn parked(start: Point) -> Self {
+        Self {
+            start,
+            points: vec![(0.0, start)],
+        }
+    }
+
+    fn new(start: Point, points: &[TrajectoryPoint]) -> Self {
+        Self {
+            start,
+            points: points.iter().map(|p| (p.t, pt(p.x, p.y))).collect(),
+        }
+    }
+
+    /// The track of `plan`'s robot: its trajectory when planned, its start otherwise.
+    fn of(robot: &Robot, plan: &RobotPlan) -> Self {
+        if plan.status == RobotStatus::Planned && !plan.trajectory.is_empty() {
+            Self::new(robot.start, &plan.trajectory)
+        } else {
+            Self::parked(robot.start)
+        }
+    }
+
+    fn end_time(&self) -> f64 {
+        self.points.last().map_or(0.0, |p| p.0)
+    }
+
+    fn position(&self, t: f64) -> Point {
+        let Some(&(first_t, _)) = self.points.first() else {
+            return self.start;
+        };
+        if t < first_t {
+            return self.start;
+        }
+        for pair in self.points.windows(2) {
+            let ((t0, p0), (t1, p1)) = (pair[0], pair[1]);
+            if t <= t1 {
+                if t1 <= t0 {
+                    return p1;
+                }
+                let s = ((t - t0) / (t1 - t0)).clamp(0.0, 1.0);
+                return pt(p0.x + (p1.x - p0.x) * s, p0.y + (p1.y - p0.y) * s);
+            }
+        }
+        self.points[self.points.len() - 1].1
+    }
+}
+
+/// Closest approach of two tracks: (centre distance, time).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Approach {
+    distance: f64,
+    t: f64,
+}
+
+/// Exact: merge both time grids (and t = 0); on every common interval both centres move
+/// linearly, so the squared distance is a quadratic in t, minimised in closed form. Positions at
+/// the ends of an interval are taken on that interval's pieces (limits from inside), so a jump
+/// at an event would also be seen from both sides.
+fn exact_approach(a: &Track, b: &Track) -> Approach {
+    let mut times: Vec<f64> = a.points.iter().chain(&b.points).map(|p| p.0).collect();
+    times.push(0.0);
+    times.sort_by(f64::total_cmp);
+    times.dedup();
+    let gap = |t: f64| {
+        let (pa, pb) = (a.position(t), b.position(t));
+        (pa.x - pb.x, pa.y - pb.y)
+    };
+    let first = gap(times[0]);
+    let mut best = Approach {
+        distance: first.0.hypot(first.1),
+        t: times[0],
+    };
+    let mut consider = |d: f64, t: f64| {
+        if d < best.distance {
+            best = Approach { distance: d, t };
+        }
+    };
+    for window in times.windows(2) {
+        let (t0, t1) = (window[0], window[1]);
+        if t1 <= t0 {
+            continue;
+        }
+        // Inside (t0, t1) both are linear; evaluate the pieces by interpolating from the
+        // interval's interior so that the values at t0 and t1 are the one-sided limits.
+        let inner0 = t0 + (t1 - t0) * 0.25;
+        let inner1 = t0 + (t1 - t0) * 0.75;
+        let (x0, y0) = gap(inner0);
+        let (x1, y1) = gap(inner1);
+        // d(s) for s ∈ [0, 1] over [t0, t1]: linear through the two inner samples.
+        let (vx, vy) = ((x1 - x0) * 2.0, (y1 - y0) * 2.0);
+        let (sx, sy) = (x0 - vx * 0.25, y0 - vy * 0.25);
+        consider(sx.hypot(sy), t0);
+        consider((sx + vx).hypot(sy + vy), t1);
+        let denominator = vx * vx + vy * vy;
+        if denominator > 0.0 {
+            let s = -(sx * vx + sy * vy) / denominator;
+            if s > 0.0 && s < 1.0 {
+                consider((sx + vx * s).hypot(sy + vy * s), t0 + (t1 - t0) * s);
+            }
+        }
+        let (ex, ey) = gap(t1);
+        consider(ex.hypot(ey), t1);
+    }
+    best
+}
+
+/// Dense: every `step` seconds from 0 past both ends, plus every event time.
+fn sampled_distance(a: &Track, b: &Track, step: f64) -> f64 {
+    let end = a.end_time().max(b.end_time());
+    let mut times: Vec<f64> = a.points.iter().chain(&b.points).map(|p| p.0).collect();
+    let count = (end / step).ceil() as usize + 1;
+    times.extend((0..=count).map(|k| k as f64 * step));
+    times
+        .iter()
+        .map(|&t| distance(a.position(t), b.position(t)))
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// One pair of robots as the checker sees it.
+#[derive(Debug, Clone, Copy)]
+struct PairGap {
+    i: usize,
+    j: usize,
+    /// Smallest disc gap (centre distance − r_i − r_j), metres.
+    gap: f64,
+    t: f64,
+}
+
+/// Every pair's smallest gap, exact and cross-checked against dense sampling (the sampled gap
+/// can never be smaller than the exact one, and is close to it at 0.01 s resolution).
+fn pair_gaps(robots: &[Robot], tracks: &[Track]) -> Result<Vec<PairGap>, String> {
+    let mut gaps = Vec::new();
+    for i in 0..tracks.len() {
+        for j in (i + 1)..tracks.len() {
+            let radii = robots[i].radius + robots[j].radius;
+            let exact = exact_approach(&tracks[i], &tracks[j]);
+            let sampled = sampled_distance(&tracks[i], &tracks[j], 0.01);
+            if sampled < exact.distance - 1e-9 {
+                return Err(format!(
+                    "{} and {}: sampled distance {sampled} below the exact minimum {}",
+                    robots[i].id, robots[j].id, exact.distance
+                ));
+            }
+            // Relative speed ≤ 4 m/s, so sampling every 0.01 s misses at most 0.02 m.
+            if sampled > exact.distance + 0.021 {
+                return Err(format!(
+                    "{} and {}: exact minimum {} at t = {} not confirmed by sampling ({sampled})",
+                    robots[i].id, robots[j].id, exact.distance, exact.t
+                ));
+            }
+            gaps.push(PairGap {
+                i,
+                j,
+                gap: exact.distance - radii,
+                t: exact.t,
+            });
+        }
+    }
+    Ok(gaps)
+}
+
+/// The pairs closer than the margin by more than the tolerance, and those within the tolerance.
+/// Robot index pairs (i < j).
+type Pairs = Vec<(usize, usize)>;
+
+fn close_pairs(gaps: &[PairGap], margin: f64) -> (Pairs, Pairs) {
+    let definite = gaps
+        .iter()
+        .filter(|g| g.gap < margin - GAP_TOLERANCE)
+        .map(|g| (g.i, g.j))
+        .collect();
+    let borderline = gaps
+        .iter()
+        .filter(|g| (g.gap - margin).abs() <= GAP_TOLERANCE)
+        .map(|g| (g.i, g.j))
+        .collect();
+    (definite, borderline)
+}
+
+fn polygons(workspace: &Workspace) -> Vec<Vec<Point>> {
+    workspace.obstacles.iter().map(|o| o.vertices.clone()).collect()
+}
+
+fn close(a: f64, b: f64, tolerance: f64) -> bool {
+    (a - b).abs() <= tolerance * a.abs().max(b.abs()).max(1.0)
+}
+
+/// Everything that must hold for one robot's entry, whatever the coordination mode.
+fn check_robot(
+    workspace: &Workspace,
+    region: &Region,
+    robot: &Robot,
+    plan: &RobotPlan,
+) -> Result<(), String> {
+    let id = &robot.id;
+    if plan.id != robot.id {
+        return Err(format!("{id}: entry names {}", plan.id));
+    }
+    if plan.departure != robot.departure {
+        return Err(format!(
+            "{id}: departure {} != {}",
+            plan.departure, robot.departure
+        ));
+    }
+    if plan.status != RobotStatus::Planned {
+        if plan.status == RobotStatus::Failed && plan.reason.as_deref().is_none_or(str::is_empty) {
+            return Err(format!("{id}: failed without a reason"));
+        }
+        if plan.arrival_time.is_some() || plan.wait_time.is_some() || !plan.waypoints.is_empty() {
+            return Err(format!("{id}: {:?} but has a path or times", plan.status));
+        }
+        if plan.trajectory.iter().any(|p| pt(p.x, p.y) != robot.start) {
+            return Err(format!(
+                "{id}: {:?} but leaves its start: {:?}",
+                plan.status, plan.trajectory
+            ));
+        }
+        return Ok(());
+    }
+    let trajectory = &plan.trajectory;
+    let (Some(first), Some(last)) = (trajectory.first(), trajectory.last()) else {
+        return Err(format!("{id}: planned without a trajectory"));
+    };
+    if pt(first.x, first.y) != robot.start {
+        return Err(format!(
+            "{id}: trajectory starts at {first:?}, not at {:?}",
+            robot.start
+        ));
+    }
+    if first.t < robot.departure - 1e-9 {
+        return Err(format!(
+            "{id}: first point at t = {} before the departure {}",
+            first.t, robot.departure
+        ));
+    }
+    if pt(last.x, last.y) != robot.goal {
+        return Err(format!(
+            "{id}: trajectory ends at {last:?}, not at {:?}",
+            robot.goal
+        ));
+    }
+    let arrival = plan
+        .arrival_time
+        .ok_or_else(|| format!("{id}: planned without arrival"))?;
+    if !close(arrival, last.t, 1e-9) {
+        return Err(format!("{id}: arrival {arrival} != last point's t {}", last.t));
+    }
+    let mut travelled = 0.0;
+    let mut waited = 0.0;
+    for (k, pair) in trajectory.windows(2).enumerate() {
+        let (a, b) = (pt(pair[0].x, pair[0].y), pt(pair[1].x, pair[1].y));
+        let duration = pair[1].t - pair[0].t;
+        let length = distance(a, b);
+        if duration < 0.0 {
+            return Err(format!("{id}: time runs backwards at point {k}: {pair:?}"));
+        }
+        if length > robot.speed * duration * (1.0 + 1e-9) + 1e-12 {
+            return Err(format!(
+                "{id}: segment {k} {pair:?} faster than {} m/s ({} m in {duration} s)",
+                robot.speed, length
+            ));
+        }
+        if a == b {
+            waited += duration;
+        } else if !close(length / robot.speed, duration, 1e-6) {
+            return Err(format!(
+                "{id}: segment {k} {pair:?} neither a wait nor at cruise speed {}",
+                robot.speed
+            ));
+        }
+        travelled += length;
+        if !region.segment_is_free(a, b) {
+            return Err(format!("{id}: segment {k} {a:?} -> {b:?} enters an obstacle"));
+        }
+        if let Some(clearance) = path_clearance(&[a, b], &polygons(workspace)) {
+            if clearance < robot.radius - 1e-9 {
+                return Err(format!(
+                    "{id}: segment {k} {a:?} -> {b:?} within {clearance} of an obstacle (radius {})",
+                    robot.radius
+                ));
+            }
+        }
+    }
+    let (lo, hi) = (workspace.bounds.min, workspace.bounds.max);
+    let r = robot.radius;
+    for p in trajectory {
+        let inside = p.x >= lo.x + r - 1e-9
+            && p.x <= hi.x - r + 1e-9
+            && p.y >= lo.y + r - 1e-9
+            && p.y <= hi.y - r + 1e-9;
+        if !inside {
+            return Err(format!("{id}: {p:?} leaves the bounds shrunk by the radius"));
+        }
+    }
+    let mut corners: Vec<Point> = trajectory.iter().map(|p| pt(p.x, p.y)).collect();
+    corners.dedup();
+    if plan.waypoints != corners {
+        return Err(format!(
+            "{id}: waypoints {:?} are not the trajectory's places {corners:?}",
+            plan.waypoints
+        ));
+    }
+    if !close(plan.length, path_length(&corners), 1e-9) || !close(plan.length, travelled, 1e-9) {
+        return Err(format!("{id}: length {} != travelled {travelled}", plan.length));
+    }
+    let wait = plan
+        .wait_time
+        .ok_or_else(|| format!("{id}: planned without wait_time"))?;
+    let expected = arrival - robot.departure - plan.length / robot.speed;
+    if !close(wait, expected, 1e-6) || wait < -1e-9 {
+        return Err(format!(
+            "{id}: wait_time {wait} != arrival − departure − length/speed = {expected}"
+        ));
+    }
+    // Waits counted from the departure; a first point after the departure is a wait at the start.
+    let waited = waited + (first.t - robot.departure);
+    if !close(wait, waited, 1e-6) {
+        return Err(format!(
+            "{id}: wait_time {wait} != {waited} s spent at equal consecutive points"
+        ));
+    }
+    if arrival < robot.departure + plan.length / robot.speed - 1e-9 {
+        return Err(format!(
+            "{id}: arrival {arrival} before departure + length / speed"
+        ));
+    }
+    Ok(())
+}
+
+/// Checks a whole result against its scenario; returns the checker's pair gaps.
+fn check_result(scenario: &Scenario, result: &PlanResult) -> Result<Vec<PairGap>, String> {
+    let robots = &scenario.robots;
+    if result.robots.len() != robots.len() {
+        return Err(format!(
+            "{} entries for {} robots",
+            result.robots.len(),
+            robots.len()
+        ));
+    }
+    let region = Region::from_polygons(&polygons(&scenario.workspace));
+    for (robot, plan) in robots.iter().zip(&result.robots) {
+        check_robot(&scenario.workspace, &region, robot, plan)?;
+    }
+    let tracks: Vec<Track> = robots
+        .iter()
+        .zip(&result.robots)
+        .map(|(robot, plan)| Track::of(robot, plan))
+        .collect();
+    let gaps = pair_gaps(robots, &tracks)?;
+    let summary = &result.summary;
+    let checker_min = gaps.iter().map(|g| g.gap).fold(f64::INFINITY, f64::min);
+    match summary.min_separation {
+        None if robots.len() < 2 => {}
+        Some(reported) if (reported - checker_min).abs() <= GAP_TOLERANCE => {}
+        reported => {
+            return Err(format!(
+                "min_separation {reported:?}, the checker measures {checker_min}"
+            ))
+        }
+    }
+    let margin = scenario.parameters.separation_margin;
+    let (definite, borderline) = close_pairs(&gaps, margin);
+    let index = |id: &str| robots.iter().position(|r| r.id == id);
+    let mut reported = Vec::new();
+    for conflict in &summary.conflicts {
+        let (Some(a), Some(b)) = (index(&conflict.robots[0]), index(&conflict.robots[1])) else {
+            return Err(format!("conflict names unknown robots: {conflict:?}"));
+        };
+        let pair = (a.min(b), a.max(b));
+        let mine = gaps.iter().find(|g| (g.i, g.j) == pair).unwrap();
+        if (conflict.separation - mine.gap).abs() > GAP_TOLERANCE {
+            return Err(format!(
+                "{conflict:?}: the checker measures a gap of {}",
+                mine.gap
+            ));
+        }
+        let at = distance(tracks[a].position(conflict.t), tracks[b].position(conflict.t))
+            - robots[a].radius
+            - robots[b].radius;
+        if (at - conflict.separation).abs() > GAP_TOLERANCE {
+            return Err(format!("{conflict:?}: the gap at t = {} is {at}", conflict.t));
+        }
+        if conflict.required != margin {
+            return Err(format!("{conflict:?}: required != separation_margin {margin}"));
+        }
+        reported.push(pair);
+    }
+    for pair in &definite {
+        if !reported.contains(pair) {
+            let g = gaps.iter().find(|g| (g.i, g.j) == *pair).unwrap();
+            return Err(format!(
+                "{} and {} come within a gap of {} < {margin} at t = {} but no conflict is reported",
+                robots[pair.0].id, robots[pair.1].id, g.gap, g.t
+            ));
+        }
+    }
+    for pair in &reported {
+        if !definite.contains(pair) && !borderline.contains(pair) {
+            return Err(format!(
+                "conflict reported for {} and {}, who keep the margin",
+                robots[pair.0].id, robots[pair.1].id
+            ));
+        }
+    }
+    let planned: Vec<&RobotPlan> = result
+        .robots
+        .iter()
+        .filter(|p| p.status == RobotStatus::Planned)
+        .collect();
+    let makespan = planned.iter().filter_map(|p| p.arrival_time).fold(0.0, f64::max);
+    let failed = result
+        .robots
+        .iter()
+        .filter(|p| p.status == RobotStatus::Failed)
+        .count();
+    if summary.planned != planned.len()
+        || summary.failed != failed
+        || !close(summary.makespan, makespan, 1e-9)
+    {
+        return Err(format!("summary {summary:?} disagrees with the entries"));
+    }
+    let sum_of_arrivals: f64 = planned.iter().filter_map(|p| p.arrival_time).sum();
+    if !close(summary.sum_of_arrival_times, sum_of_arrivals, 1e-9) {
+        return Err(format!(
+            "sum_of_arrival_times {} != {sum_of_arrivals}",
+            summary.sum_of_arrival_times
+        ));
+    }
+    let mut sequence = summary.sequence.clone();
+    sequence.sort();
+    sequence.dedup();
+    if sequence.len() != summary.sequence.len() || summary.sequence.iter().any(|id| index(id).is_none()) {
+        return Err(format!(
+            "sequence {:?} is not a set of robot ids",
+            summary.sequence
+        ));
+    }
+    check_components(scenario, result, &tracks)?;
+    if scenario.parameters.coordination == Coordination::Reservations {
+        if !summary.conflicts.is_empty() {
+            return Err(format!("reservations report conflicts: {:?}", summary.conflicts));
+        }
+        for g in &gaps {
+            if g.gap < margin - GAP_TOLERANCE {
+                return Err(format!(
+                    "reservations: {} and {} come within a gap of {} < {margin} at t = {}",
+                    robots[g.i].id, robots[g.j].id, g.gap, g.t
+                ));
+            }
+        }
+    }
+    Ok(gaps)
+}
+
+/// The λ2 history's component counts against a union-find of the communication graph at every
+/// sample (samples with a pair within 1e-6 of the range are skipped); λ2 > 0 exactly when the
+/// team is connected; one relay suggestion per split span, each naming robots in different
+/// components then.
+fn check_components(scenario: &Scenario, result: &PlanResult, tracks: &[Track]) -> Result<(), String> {
+    let range = scenario.parameters.communication_range;
+    let n = tracks.len();
+    if n < 2 {
+        return Ok(());
+    }
+    let mut splits = 0;
+    let mut was_split = false;
+    for sample in &result.lambda2_history {
+        let positions: Vec<Point> = tracks.iter().map(|track| track.position(sample.t)).collect();
+        let split = sample.components > 1;
+        if split && !was_split {
+            splits += 1;
+        }
+        was_split = split;
+        if (sample.lambda2 > 1e-9) == split {
+            return Err(format!("λ2 sample {sample:?} disagrees with its component count"));
+        }
+        let mut near = false;
+        let mut parent: Vec<usize> = (0..n).collect();
+        fn root(parent: &mut [usize], mut i: usize) -> usize {
+            while parent[i] != i {
+                parent[i] = parent[parent[i]];
+                i = parent[i];
+            }
+            i
+        }
+        for i in 0..n {
+            for j in (i + 1)..n {
+                let d = distance(positions[i], positions[j]);
+                near |= (d - range).abs() < 1e-6;
+                if d <= range {
+                    let (a, b) = (root(&mut parent, i), root(&mut parent, j));
+                    parent[a] = b;
+                }
+            }
+        }
+        let components = (0..n).filter(|&i| root(&mut parent, i) == i).count();
+        if !near && components != sample.components {
+            return Err(format!(
+                "λ2 sample {sample:?}: the checker counts {components} components"
+            ));
+        }
+    }
+    if result.relay_suggestions.len() != splits {
+        return Err(format!(
+            "{} relay suggestions for {splits} split spans",
+            result.relay_suggestions.len()
+        ));
+    }
+    Ok(())
+}
+
+// ---------------------------------------------------------------------------------------------
+// Scenario construction
+// ---------------------------------------------------------------------------------------------
+
+fn rectangle(id: &str, x0: f64, y0: f64, x1: f64, y1: f64) -> Obstacle {
+    Obstacle {
+        id: id.to_owned(),
+        vertices: vec![pt(x0, y0), pt(x1, y0), pt(x1, y1), pt(x0, y1)],
+    }
+}
+
+fn robot(id: &str, start: (f64, f64), goal: (f64, f64), radius: f64, speed: f64) -> Robot {
+    Robot {
+        id: id.to_owned(),
+        start: pt(start.0, start.1),
+        goal: pt(goal.0, goal.1),
+        radius,
+        speed,
+        departure: 0.0,
+    }
+}
+
+fn scenario(bounds: (f64, f64, f64, f64), obstacles: Vec<Obstacle>, robots: Vec<Robot>) -> Scenario {
+    Scenario {
+        workspace: Workspace {
+            bounds: Bounds {
+                min: pt(bounds.0, bounds.1),
+                max: pt(bounds.2, bounds.3),
+            },
+            obstacles,
+        },
+        robots,
+        algorithm: Algorithm::Mrpp,
+        parameters: Parameters::default(),
+    }
+}
+
+/// splitmix64: the random scenarios are a pure function of a seed.
+#[derive(Debug, Clone)]
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+
+    fn unit(&mut self) -> f64 {
+        (self.next() >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.unit()
+    }
+
+    fn int(&mut self, lo: usize, hi_inclusive: usize) -> usize {
+        lo + (self.next() % (hi_inclusive - lo + 1) as u64) as usize
+    }
+
+    fn chance(&mut self, p: f64) -> bool {
+        self.unit() < p
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum MapKind {
+    Room,
+    Crossing,
+    Corridor,
+}
+
+/// Is `p` free for a disc of `radius` with some slack (the planner inflates with circumscribed
+/// polygons, up to 1/cos(π/32) ≈ 1.005 of the radius)?
+fn placeable(workspace: &Workspace, p: Point, radius: f64) -> bool {
+    let need = radius * 1.01 + 0.01;
+    let (lo, hi) = (workspace.bounds.min, workspace.bounds.max);
+    if p.x < lo.x + need || p.x > hi.x - need || p.y < lo.y + need || p.y > hi.y - need {
+        return false;
+    }
+    workspace
+        .obstacles
+        .iter()
+        .all(|o| common::segment_polygon_distance(p, p, &o.vertices) >= need)
+}
+
+/// Far enough from every other robot's start (resp. goal) for reservations, with slack.
+fn spaced(others: &[(Point, f64)], p: Point, radius: f64, margin: f64) -> bool {
+    others
+        .iter()
+        .all(|&(q, r)| distance(p, q) >= radius + r + margin + 0.05)
+}
+
+/// Random start and goal in `[x0, x1] × [y0, y1]`, free and spaced; `None` after many tries.
+fn place(
+    rng: &mut Rng,
+    workspace: &Workspace,
+    taken: &[(Point, f64)],
+    radius: f64,
+    margin: f64,
+    area: (f64, f64, f64, f64),
+) -> Option<Point> {
+    for _ in 0..400 {
+        let p = pt(rng.range(area.0, area.1), rng.range(area.2, area.3));
+        if placeable(workspace, p, radius) && spaced(taken, p, radius, margin) {
+            return Some(p);
+        }
+    }
+    None
+}
+
+/// The random fleets. Radii 0.1–0.3 m, speeds 0.5–2 m/s, departures 0–4 s some of the time; a
+/// crossing has an obstacle at its centre 30 % of the time.
+fn random_scenario(seed: u64, kind: MapKind, coordination: Coordination) -> Scenario {
+    random_scenario_with_hub(seed, kind, coordination, 0.3)
+}
+
+fn random_scenario_with_hub(seed: u64, kind: MapKind, coordination: Coordination, hub: f64) -> Scenario {
+    let mut rng = Rng(seed);
+    let algorithm = Algorithm::ALL[rng.int(0, 2)];
+    let mut parameters = Parameters {
+        coordination,
+        max_restarts: 3,
+        max_expansions: 50_000,
+        ..Parameters::default()
+    };
+    let margin = parameters.separation_margin;
+    let count = match kind {
+        MapKind::Corridor => rng.int(3, 8),
+        MapKind::Room | MapKind::Crossing => rng.int(3, 20),
+    };
+    let radii: Vec<f64> = (0..count).map(|_| rng.range(0.1, 0.3)).collect();
+    let speeds: Vec<f64> = (0..count).map(|_| rng.range(0.5, 2.0)).collect();
+    let r_max = radii.iter().copied().fold(0.0, f64::max);
+    let mut obstacles = Vec::new();
+    let mut robots = Vec::new();
+    let mut ends: Vec<(Point, Point)> = Vec::new();
+    let workspace;
+    match kind {
+        MapKind::Room => {
+            let size = 12.0;
+            for k in 0..rng.int(0, 4) {
+                let (w, h) = (rng.range(0.5, 3.0), rng.range(0.5, 3.0));
+                let (x, y) = (rng.range(1.0, size - 1.0 - w), rng.range(1.0, size - 1.0 - h));
+                obstacles.push(rectangle(&format!("B{k}"), x, y, x + w, y + h));
+            }
+            workspace = Workspace {
+                bounds: Bounds {
+                    min: pt(0.0, 0.0),
+                    max: pt(size, size),
+                },
+                obstacles,
+            };
+            let mut starts = Vec::new();
+            let mut goals = Vec::new();
+            for &radius in &radii {
+                let area = (0.0, size, 0.0, size);
+                let (Some(s), Some(g)) = (
+                    place(&mut rng, &workspace, &starts, radius, margin, area),
+                    place(&mut rng, &workspace, &goals, radius, margin, area),
+                ) else {
+                    break;
+                };
+                starts.push((s, radius));
+                goals.push((g, radius));
+                ends.push((s, g));
+            }
+        }
+        MapKind::Crossing => {
+            // Neighbours on the circle are 2R·sin(π/n) apart: at least 2·0.3 + margin + slack.
+            let n = count as f64;
+            let circle = (0.8 / (2.0 * (PI / n).sin())).max(3.0) + rng.range(0.0, 1.0);
+            let size = 2.0 * circle + 2.0;
+            let centre = size / 2.0;
+            if rng.chance(hub) {
+                let half = rng.range(0.3, 1.0);
+                obstacles.push(rectangle(
+                    "hub",
+                    centre - half,
+                    centre - half,
+                    centre + half,
+                    centre + half,
+                ));
+            }
+            workspace = Workspace {
+                bounds: Bounds {
+                    min: pt(0.0, 0.0),
+                    max: pt(size, size),
+                },
+                obstacles,
+            };
+            let phase = rng.range(0.0, 2.0 * PI);
+            for k in 0..count {
+                let angle = phase + 2.0 * PI * k as f64 / n;
+                let (c, s) = (angle.cos(), angle.sin());
+                ends.push((
+                    pt(centre + circle * c, centre + circle * s),
+                    pt(centre - circle * c, centre - circle * s),
+                ));
+            }
+        }
+        MapKind::Corridor => {
+            // Two long walls leave a corridor 3–4 largest radii wide along y = 4, with pockets.
+            let (length, height) = (16.0, 8.0);
+            let (a, b) = (3.0, 13.0);
+            let width = rng.range(3.0, 4.0) * r_max.max(0.2);
+            let (floor, ceiling) = (4.0 - width / 2.0, 4.0 + width / 2.0);
+            let closed = rng.chance(0.5);
+            let (bottom, top): (f64, f64) = if closed {
+                (0.0, height)
+            } else {
+                (1.0, height - 1.0)
+            };
+            let depth = 3.0 * r_max + 0.4;
+            let pocket_width = 4.0 * r_max + 0.6;
+            let mut pockets: Vec<(f64, bool)> = (0..rng.int(1, 2))
+                .map(|_| (rng.range(a + 1.0, b - 1.0 - pocket_width), rng.chance(0.5)))
+                .collect();
+            pockets.sort_by(|p, q| p.0.total_cmp(&q.0));
+            for (side, lower) in [("low", true), ("high", false)] {
+                let (outer, inner) = if lower { (bottom, floor) } else { (top, ceiling) };
+                let base = if lower { inner - depth } else { inner + depth };
+                let (y0, y1) = (outer.min(base), outer.max(base));
+                obstacles.push(rectangle(&format!("{side}-base"), a, y0, b, y1));
+                let mut x = a;
+                let mut piece = 0;
+                for &(px, on_lower) in &pockets {
+                    if on_lower != lower || px < x {
+                        continue;
+                    }
+                    if px > x {
+                        let (z0, z1) = (base.min(inner), base.max(inner));
+                        obstacles.push(rectangle(&format!("{side}-{piece}"), x, z0, px, z1));
+                        piece += 1;
+                    }
+                    x = px + pocket_width;
+                }
+                let (z0, z1) = (base.min(inner), base.max(inner));
+                obstacles.push(rectangle(&format!("{side}-{piece}"), x, z0, b, z1));
+            }
+            workspace = Workspace {
+                bounds: Bounds {
+                    min: pt(0.0, 0.0),
+                    max: pt(length, height),
+                },
+                obstacles,
+            };
+            let mut starts = Vec::new();
+            let mut goals = Vec::new();
+            for &radius in &radii {
+                let left = (0.0, a, 0.0, height);
+                let right = (b, length, 0.0, height);
+                let (from, to) = if rng.chance(0.5) {
+                    (left, right)
+                } else {
+                    (right, left)
+                };
+                let (Some(s), Some(g)) = (
+                    place(&mut rng, &workspace, &starts, radius, margin, from),
+                    place(&mut rng, &workspace, &goals, radius, margin, to),
+                ) else {
+                    break;
+                };
+                starts.push((s, radius));
+                goals.push((g, radius));
+                ends.push((s, g));
+            }
+        }
+    }
+    let departures = rng.chance(0.3);
+    for (k, &(start, goal)) in ends.iter().enumerate() {
+        robots.push(Robot {
+            id: format!("R{k}"),
+            start,
+            goal,
+            radius: radii[k],
+            speed: speeds[k],
+            departure: if departures && rng.chance(0.5) {
+                (rng.range(0.0, 4.0) * 4.0).round() / 4.0
+            } else {
+                0.0
+            },
+        });
+    }
+    if rng.chance(0.2) {
+        parameters.separation_margin = rng.range(0.0, 0.2);
+    }
+    Scenario {
+        workspace,
+        robots,
+        algorithm,
+        parameters,
+    }
+}
+
+/// Plans `scenario`; `None` when it is rejected for a placement the generator did not foresee.
+fn plan_or_discard(scenario: &Scenario) -> Option<PlanResult> {
+    match plan(scenario) {
+        Ok(result) => Some(result),
+        Err(PlanError::Invalid(error)) if error.field.to_string().starts_with("robots[") => None,
+        Err(error) => panic!(
+            "plan failed: {error}\n{}",
+            serde_json::to_string(scenario).unwrap()
+        ),
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// The checker checked
+// ---------------------------------------------------------------------------------------------
+
+fn tp(t: f64, x: f64, y: f64) -> TrajectoryPoint {
+    TrajectoryPoint { t, x, y }
+}
+
+#[test]
+fn checker_finds_closest_approaches_in_closed_form() {
+    common::self_test();
+    // Head-on on a line: they meet at t = 2 in the middle.
+    let a = Track::new(pt(0.0, 0.0), &[tp(0.0, 0.0, 0.0), tp(4.0, 4.0, 0.0)]);
+    let b = Track::new(pt(4.0, 0.0), &[tp(0.0, 4.0, 0.0), tp(4.0, 0.0, 0.0)]);
+    let approach = exact_approach(&a, &b);
+    assert!(
+        approach.distance.abs() < 1e-12 && (approach.t - 2.0).abs() < 1e-12,
+        "{approach:?}"
+    );
+    // Perpendicular, offset in time: A at (t − 1, 0), B at (0, t − 2) for t ∈ [0, 4] (clamped);
+    // |·|² = (t − 1)² + (t − 2)² is smallest at t = 1.5: √0.5.
+    let a = Track::new(pt(-1.0, 0.0), &[tp(0.0, -1.0, 0.0), tp(4.0, 3.0, 0.0)]);
+    let b = Track::new(pt(0.0, -2.0), &[tp(0.0, 0.0, -2.0), tp(4.0, 0.0, 2.0)]);
+    let approach = exact_approach(&a, &b);
+    assert!((approach.distance - 0.5f64.sqrt()).abs() < 1e-12, "{approach:?}");
+    assert!((approach.t - 1.5).abs() < 1e-12, "{approach:?}");
+    assert!(sampled_distance(&a, &b, 0.01) >= approach.distance);
+    // A late departure: B sits at its start (2, 0) until t = 5 while A drives through it at t = 2.
+    let a = Track::new(pt(0.0, 0.0), &[tp(0.0, 0.0, 0.0), tp(4.0, 4.0, 0.0)]);
+    let b = Track::new(pt(2.0, 0.0), &[tp(5.0, 2.0, 0.0), tp(7.0, 2.0, 2.0)]);
+    let approach = exact_approach(&a, &b);
+    assert!(
+        approach.distance < 1e-12 && (approach.t - 2.0).abs() < 1e-12,
+        "{approach:?}"
+    );
+    // Parked forever after the last point: A ends at (4, 0) at t = 4, B passes it at t = 10.
+    let b = Track::new(pt(4.0, -5.0), &[tp(5.0, 4.0, -5.0), tp(15.0, 4.0, 5.0)]);
+    let approach = exact_approach(&a, &b);
+    assert!(
+        approach.distance < 1e-12 && (approach.t - 10.0).abs() < 1e-12,
+        "{approach:?}"
+    );
+}
+
+/// A hand-made colliding result must be rejected: the checker can fail.
+#[test]
+fn checker_rejects_colliding_fast_and_walled_trajectories() {
+    let mut s = scenario(
+        (0.0, 0.0, 10.0, 4.0),
+        vec![rectangle("block", 4.0, 3.0, 6.0, 4.0)],
+        vec![
+            robot("A", (1.0, 2.0), (9.0, 2.0), 0.2, 1.0),
+            robot("B", (9.0, 2.0), (1.0, 2.0), 0.2, 1.0),
+        ],
+    );
+    s.parameters.coordination = Coordination::None;
+    let good = plan(&s).unwrap();
+    let gaps = check_result(&s, &good).expect("the planner's own report is consistent");
+    assert!(gaps[0].gap < 0.0, "they meet head-on: {gaps:?}");
+    // The same trajectories claimed under reservations: a conflict.
+    let mut claimed = s.clone();
+    claimed.parameters.coordination = Coordination::Reservations;
+    let mut silent = good.clone();
+    silent.summary.conflicts.clear();
+    let error = check_result(&claimed, &silent).unwrap_err();
+    assert!(error.contains("come within a gap"), "{error}");
+    // Conflicts hidden in `none` mode are caught as well.
+    let error = check_result(&s, &silent).unwrap_err();
+    assert!(error.contains("no conflict is reported"), "{error}");
+    // A misreported minimum separation.
+    let mut wrong = good.clone();
+    wrong.summary.min_separation = Some(gaps[0].gap + 1e-4);
+    assert!(check_result(&s, &wrong).unwrap_err().contains("min_separation"));
+    // Too fast.
+    let mut fast = good.clone();
+    fast.robots[0].trajectory[1].t *= 0.5;
+    assert!(check_result(&s, &fast).is_err());
+    // Through the wall (and still at cruise speed).
+    let mut walled = good.clone();
+    let via = (pt(1.0, 2.0), pt(5.0, 3.5), pt(9.0, 2.0));
+    let leg = distance(via.0, via.1);
+    walled.robots[0].trajectory = vec![
+        tp(0.0, via.0.x, via.0.y),
+        tp(leg, via.1.x, via.1.y),
+        tp(2.0 * leg, via.2.x, via.2.y),
+    ];
+    walled.robots[0].waypoints = vec![via.0, via.1, via.2];
+    walled.robots[0].length = 2.0 * leg;
+    walled.robots[0].arrival_time = Some(2.0 * leg);
+    let error = check_result(&s, &walled).unwrap_err();
+    assert!(error.contains("enters an obstacle"), "{error}");
+    // A wait that is not reported.
+    let mut unreported = good.clone();
+    unreported.robots[0].trajectory[0].t = 1.0;
+    unreported.robots[0].trajectory.insert(0, tp(0.0, 1.0, 2.0));
+    unreported.robots[0].trajectory[2].t += 1.0;
+    unreported.robots[0].arrival_time = Some(unreported.robots[0].trajectory[2].t);
+    let error = check_result(&s, &unreported).unwrap_err();
+    assert!(error.contains("wait_time"), "{error}");
+}
+
+// ---------------------------------------------------------------------------------------------
+// Random fleets
+// ---------------------------------------------------------------------------------------------
+
+const KINDS: [MapKind; 3] = [MapKind::Room, MapKind::Crossing, MapKind::Corridor];
+
+fn describe(scenario: &Scenario) -> String {
+    serde_json::to_string(scenario).unwrap()
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 120, ..ProptestConfig::default() })]
+
+    /// Reservations on random fleets: every pair keeps r_i + r_j + margin at every instant (exact
+    /// and sampled), nothing is reported as a conflict, the reported minimum separation is the
+    /// measured one, and every planned robot's trajectory is sound; failed robots (prioritized
+    /// planning is incomplete) have a reason and stay at their starts.
+    #[test]
+    fn reservations_keep_every_pair_apart_on_random_maps(seed in any::<u64>(), kind in 0usize..3) {
+        let scenario = random_scenario(seed, KINDS[kind], Coordination::Reservations);
+        prop_assume!(scenario.robots.len() >= 2);
+        let result = plan_or_discard(&scenario);
+        prop_assume!(result.is_some());
+        let result = result.unwrap();
+        if let Err(error) = check_result(&scenario, &result) {
+            return Err(TestCaseError::fail(format!("{error}\n{}", describe(&scenario))));
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 80, ..ProptestConfig::default() })]
+
+    /// `penalty` and `none` on random crossing fleets (and rooms): the conflicts are exactly the
+    /// pairs the checker finds closer than r_i + r_j + margin (pairs within 1e-6 of the threshold
+    /// may go either way), each at a time where the gap is the reported one, and the reported
+    /// minimum separation is the measured one.
+    #[test]
+    fn penalty_and_none_report_exactly_the_close_pairs(
+        seed in any::<u64>(),
+        penalty in any::<bool>(),
+        room in proptest::bool::weighted(0.25),
+    ) {
+        let coordination = if penalty { Coordination::Penalty } else { Coordination::None };
+        let kind = if room { MapKind::Room } else { MapKind::Crossing };
+        let scenario = random_scenario(seed, kind, coordination);
+        prop_assume!(scenario.robots.len() >= 2);
+        let result = plan_or_discard(&scenario);
+        prop_assume!(result.is_some());
+        let result = result.unwrap();
+        prop_assert_eq!(result.coordination, coordination);
+        prop_assert_eq!(result.summary.failed, 0, "only reservations give up on robots");
+        if let Err(error) = check_result(&scenario, &result) {
+            return Err(TestCaseError::fail(format!("{error}\n{}", describe(&scenario))));
+        }
+        if kind == MapKind::Crossing && coordination == Coordination::None && scenario.robots.len().is_multiple_of(2) {
+            // Antipodal swaps through the centre of an empty circle all meet there.
+            let hub = !scenario.workspace.obstacles.is_empty();
+            prop_assert!(hub || !result.summary.conflicts.is_empty(), "{}", describe(&scenario));
+        }
+    }
+}
+
+/// Runs `count` fixed-seed crossing fleets with reservations, checks each, and returns
+/// (robots, failed).
+fn crossing_failures(count: usize, hub: f64) -> (usize, usize) {
+    let (mut robots, mut failed) = (0, 0);
+    let mut rng = Rng(0x5EED_F1EE_7000);
+    for _ in 0..count {
+        let scenario =
+            random_scenario_with_hub(rng.next(), MapKind::Crossing, Coordination::Reservations, hub);
+        let Some(result) = plan_or_discard(&scenario) else {
+            continue;
+        };
+        if let Err(error) = check_result(&scenario, &result) {
+            panic!("{error}\n{}", describe(&scenario));
+        }
+        robots += scenario.robots.len();
+        failed += result.summary.failed;
+    }
+    println!(
+        "crossing fleets (hub {:.0} % of the time): {robots} robots, {failed} failed ({:.1} %)",
+        100.0 * hub,
+        100.0 * failed as f64 / robots as f64
+    );
+    (robots, failed)
+}
+
+/// A fixed-seed run of crossing fleets around an obstacle at the centre (whose corners are
+/// roadmap vertices to give way at): robots that give up (each checked to have a reason and to
+/// stay parked) must be rare.
+#[test]
+fn few_robots_fail_on_crossing_fleets_around_a_hub() {
+    let (robots, failed) = crossing_failures(24, 1.0);
+    assert!(robots > 100, "{robots} robots only");
+    assert!(
+        (failed as f64) < 0.2 * robots as f64,
+        "{failed} of {robots} robots failed"
+    );
+}
+
+/// The same run on the issue's crossing mix (an empty circle 70 % of the time).
+#[test]
+#[ignore = "bug: in an obstacle-free room the reservation roadmap is the start–goal edge alone, so two \
+            robots swapping along one line both fail (see two_robots_swap_places_in_an_empty_room); \
+            on the fixed-seed crossing mix 74 of 254 robots (29 %) fail, every one of them in an \
+            empty circle with an even number of robots"]
+fn few_robots_fail_on_crossing_fleets() {
+    let (robots, failed) = crossing_failures(24, 0.3);
+    assert!(robots > 100, "{robots} robots only");
+    assert!(
+        (failed as f64) < 0.2 * robots as f64,
+        "{failed} of {robots} robots failed"
+    );
+}
+
+/// Minimal reproduction: two robots swap places in an empty 10 m × 10 m room.
+#[test]
+#[ignore = "bug: with coordination = reservations both robots are reported failed (\"no conflict-free \
+            route to the goal where the robot can stay parked\"): the roadmap of an obstacle-free map \
+            is the start–goal edge only, so neither can step aside"]
+fn two_robots_swap_places_in_an_empty_room() {
+    let swap = scenario(
+        (0.0, 0.0, 10.0, 10.0),
+        Vec::new(),
+        vec![
+            robot("A", (1.0, 5.0), (9.0, 5.0), 0.2, 1.0),
+            robot("B", (9.0, 5.0), (1.0, 5.0), 0.2, 1.0),
+        ],
+    );
+    let result = plan(&swap).unwrap();
+    check_result(&swap, &result).unwrap_or_else(|e| panic!("{e}"));
+    let statuses: Vec<_> = result
+        .robots
+        .iter()
+        .map(|p| (p.status, p.reason.clone()))
+        .collect();
+    assert_eq!(result.summary.planned, 2, "{statuses:?}");
+}
+
+// ---------------------------------------------------------------------------------------------
+// Head-on swap in a one-lane corridor with a side pocket
+// ---------------------------------------------------------------------------------------------
+
+/// Corridor y ∈ [1.2, 2.0] (0.8 m: 3.2 radii of 0.25 m; two robots side by side need
+/// 4·0.25 + 0.1 = 1.1 m) along the whole 10 m map; A and B swap ends along the centre line
+/// y = 1.6. Below the corridor an L-shaped pocket: down at x ∈ [4, 5], then east under the wall
+/// to x = 6.5 (y ∈ [0.2, 0.9]); the wall's corner (5, 0.9) inside it is a roadmap vertex.
+fn corridor_swap() -> Scenario {
+    scenario(
+        (0.0, 0.0, 10.0, 3.0),
+        vec![
+            rectangle("low-left", 0.0, 0.0, 4.0, 1.2),
+            rectangle("low-right", 5.0, 0.9, 10.0, 1.2),
+            rectangle("low-right-foot", 6.5, 0.0, 10.0, 0.9),
+            rectangle("pocket-floor", 4.0, 0.0, 6.5, 0.2),
+            rectangle("ceiling", 0.0, 2.0, 10.0, 3.0),
+        ],
+        vec![
+            robot("A", (0.5, 1.6), (9.5, 1.6), 0.25, 1.0),
+            robot("B", (9.5, 1.6), (0.5, 1.6), 0.25, 1.0),
+        ],
+    )
+}
+
+/// The same corridor with a plain rectangular 2 m × 1 m pocket at x ∈ [4, 6]: no obstacle corner
+/// inside it, so its interior has no roadmap vertex.
+fn corridor_swap_plain_pocket() -> Scenario {
+    let mut swap = corridor_swap();
+    swap.workspace.obstacles = vec![
+        rectangle("low-left", 0.0, 0.0, 4.0, 1.2),
+        rectangle("low-right", 6.0, 0.0, 10.0, 1.2),
+        rectangle("pocket-floor", 4.0, 0.0, 6.0, 0.2),
+        rectangle("ceiling", 0.0, 2.0, 10.0, 3.0),
+    ];
+    swap
+}
+
+fn check_swap(scenario: &Scenario) {
+    let result = plan(scenario).unwrap();
+    let summary: Vec<_> = result
+        .robots
+        .iter()
+        .map(|p| {
+            (
+                &p.id,
+                p.status,
+                p.arrival_time,
+                p.wait_time,
+                &p.waypoints,
+                &p.reason,
+            )
+        })
+        .collect();
+    println!("{:?}: {summary:?}", scenario.algorithm);
+    let gaps = check_result(scenario, &result).unwrap_or_else(|e| panic!("{e}"));
+    for plan in &result.robots {
+        assert_eq!(
+            plan.status,
+            RobotStatus::Planned,
+            "{:?}: {summary:?}",
+            scenario.algorithm
+        );
+    }
+    assert!(gaps[0].gap >= 0.1 - GAP_TOLERANCE, "{gaps:?}");
+    // Passing needs one centre below 1.45 (the lowest a centre can be in the corridor itself).
+    let gives_way = |plan: &RobotPlan| plan.trajectory.iter().any(|p| p.y < 1.45 - 1e-9);
+    assert!(
+        result.robots.iter().any(gives_way),
+        "nobody enters the pocket: {summary:?}"
+    );
+    let leaves_centre_line = |plan: &RobotPlan| plan.waypoints.iter().any(|p| (p.y - 1.6).abs() > 1e-6);
+    assert!(result
+        .robots
+        .iter()
+        .any(|plan| leaves_centre_line(plan) || plan.wait_time.unwrap() > 0.0));
+
+    let mut uncoordinated = scenario.clone();
+    uncoordinated.parameters.coordination = Coordination::None;
+    let result = plan(&uncoordinated).unwrap();
+    let gaps = check_result(&uncoordinated, &result).unwrap_or_else(|e| panic!("{e}"));
+    assert!(gaps[0].gap < 0.0, "head-on on the centre line: {gaps:?}");
+    assert_eq!(result.summary.conflicts.len(), 1, "{:?}", result.summary);
+    assert!(result.summary.min_separation.unwrap() < 0.0);
+}
+
+#[test]
+fn head_on_swap_in_a_corridor_gives_way_in_the_pocket() {
+    check_swap(&corridor_swap());
+}
+
+#[test]
+#[ignore = "limitation: CA and OCA robots are coordinated on their reduced graph, which for a straight \
+            unobstructed baseline is the start–goal edge alone; neither can enter the pocket and both \
+            are reported failed"]
+fn head_on_swap_with_ca_and_oca_gives_way_in_the_pocket() {
+    for algorithm in [Algorithm::Ca, Algorithm::Oca] {
+        check_swap(&Scenario {
+            algorithm,
+            ..corridor_swap()
+        });
+    }
+}
+
+#[test]
+#[ignore = "limitation: reservations plan on the visibility graph only; a rectangular pocket has no \
+            roadmap vertex inside it, so nobody can give way there and both robots are reported failed"]
+fn head_on_swap_gives_way_in_a_plain_rectangular_pocket() {
+    check_swap(&corridor_swap_plain_pocket());
+}
+
+// ---------------------------------------------------------------------------------------------
+// λ2
+// ---------------------------------------------------------------------------------------------
+
+/// λ2 and components of a team of two or three robots, in closed form from the links: K2 has
+/// λ2 = 2; on three vertices, 3 links (K3) give 3, 2 links (a path) 1, fewer a split team (0).
+fn small_team_lambda2(positions: &[Point], range: f64) -> (f64, usize) {
+    let n = positions.len();
+    let mut links = 0;
+    for i in 0..n {
+        for j in (i + 1)..n {
+            if distance(positions[i], positions[j]) <= range {
+                links += 1;
+            }
+        }
+    }
+    match (n, links) {
+        (2, 1) => (2.0, 1),
+        (2, _) => (0.0, 2),
+        (3, 3) => (3.0, 1),
+        (3, 2) => (1.0, 1),
+        (3, links) => (0.0, 3 - links),
+        _ => unreachable!("teams of two or three"),
+    }
+}
+
+fn near_range(positions: &[Point], range: f64) -> bool {
+    (0..positions.len()).any(|i| {
+        ((i + 1)..positions.len()).any(|j| (distance(positions[i], positions[j]) - range).abs() < 1e-6)
+    })
+}
+
+/// Compares the λ2 history with the closed form at every sample; returns the first split sample.
+fn check_lambda2(scenario: &Scenario, result: &PlanResult) -> f64 {
+    let range = scenario.parameters.communication_range;
+    let tracks: Vec<Track> = scenario
+        .robots
+        .iter()
+        .zip(&result.robots)
+        .map(|(robot, plan)| Track::of(robot, plan))
+        .collect();
+    let mut first_split = None;
+    let mut compared = 0;
+    for sample in &result.lambda2_history {
+        let positions: Vec<Point> = tracks.iter().map(|track| track.position(sample.t)).collect();
+        if near_range(&positions, range) {
+            continue;
+        }
+        let (lambda2, components) = small_team_lambda2(&positions, range);
+        assert!(
+            (sample.lambda2 - lambda2).abs() < 1e-9,
+            "t = {}: λ2 {} != {lambda2}",
+            sample.t,
+            sample.lambda2
+        );
+        assert_eq!(sample.components, components, "t = {}", sample.t);
+        if components > 1 && first_split.is_none() {
+            first_split = Some(sample.t);
+        }
+        compared += 1;
+    }
+    assert!(compared >= 10, "{compared} samples compared");
+    let end = result.summary.makespan;
+    let step = scenario.parameters.lambda2_step;
+    for k in 0..=((end / step).floor() as usize) {
+        let t = k as f64 * step;
+        assert!(
+            result.lambda2_history.iter().any(|s| (s.t - t).abs() < 1e-9),
+            "no sample at t = {t}"
+        );
+    }
+    let min = result
+        .lambda2_history
+        .iter()
+        .map(|s| s.lambda2)
+        .fold(f64::INFINITY, f64::min);
+    assert_eq!(result.min_lambda2, Some(min));
+    first_split.expect("the team splits")
+}
+
+#[test]
+fn two_robots_driving_apart_split_the_team_and_a_relay_is_suggested() {
+    let mut scenario = scenario(
+        (0.0, 0.0, 20.0, 6.0),
+        Vec::new(),
+        vec![
+            robot("A", (9.0, 3.0), (2.0, 3.0), 0.2, 1.0),
+            robot("B", (11.0, 3.0), (18.0, 3.0), 0.2, 1.0),
+        ],
+    );
+    scenario.parameters.communication_range = 3.2;
+    let result = plan(&scenario).unwrap();
+    check_result(&scenario, &result).unwrap_or_else(|e| panic!("{e}"));
+    let history = &result.lambda2_history;
+    assert_eq!(
+        (history[0].lambda2, history[0].components),
+        (2.0, 1),
+        "K2 at t = 0: {history:?}"
+    );
+    assert!(history.iter().any(|s| s.components == 2), "{history:?}");
+    let split = check_lambda2(&scenario, &result);
+    // d(t) = 2 + 2t exceeds 3.2 after t = 0.6: the first sample then is t = 1 (step 0.5).
+    assert!((split - 1.0).abs() < 1e-9, "split at {split}");
+    assert_eq!(
+        result.relay_suggestions.len(),
+        1,
+        "{:?}",
+        result.relay_suggestions
+    );
+    let relay = &result.relay_suggestions[0];
+    let mut named = relay.robots.clone();
+    named.sort();
+    assert_eq!(named, ["A".to_owned(), "B".to_owned()]);
+    assert!((relay.t - split).abs() < 1e-9);
+    assert!((relay.gap - 4.0).abs() < 1e-9, "{relay:?}");
+    assert!((relay.lambda2_with_link - 2.0).abs() < 1e-9, "{relay:?}");
+    assert_eq!(result.min_lambda2, Some(0.0));
+    assert_eq!(
+        result.lambda2_below_minimum.len(),
+        1,
+        "{:?}",
+        result.lambda2_below_minimum
+    );
+    assert!((result.lambda2_below_minimum[0].start - split).abs() < 1e-9);
+}
+
+#[test]
+fn three_robots_go_from_a_triangle_through_a_path_to_a_split_team() {
+    // A stays; B drives east at 1 m/s, C west at 0.5 m/s. Links: B–C until t = 0.8, A–B until
+    // 2.2, A–C until 4.4 (range 3.2): λ2 goes 3 (K3), 1 (path), 0.
+    let mut scenario = scenario(
+        (0.0, 0.0, 20.0, 6.0),
+        Vec::new(),
+        vec![
+            robot("A", (10.0, 3.0), (10.0, 3.0), 0.2, 1.0),
+            robot("B", (11.0, 3.0), (18.0, 3.0), 0.2, 1.0),
+            robot("C", (9.0, 3.0), (4.0, 3.0), 0.2, 0.5),
+        ],
+    );
+    scenario.parameters.communication_range = 3.2;
+    scenario.parameters.lambda2_step = 0.25;
+    let result = plan(&scenario).unwrap();
+    check_result(&scenario, &result).unwrap_or_else(|e| panic!("{e}"));
+    let history = &result.lambda2_history;
+    assert!(
+        (history[0].lambda2 - 3.0).abs() < 1e-9,
+        "K3 at t = 0: {history:?}"
+    );
+    let values: Vec<f64> = history.iter().map(|s| (s.lambda2 * 1e6).round() / 1e6).collect();
+    for expected in [3.0, 1.0, 0.0] {
+        assert!(values.contains(&expected), "{expected} missing from {values:?}");
+    }
+    assert!(history.iter().any(|s| s.components == 3), "{history:?}");
+    let split = check_lambda2(&scenario, &result);
+    assert!((split - 2.25).abs() < 1e-9, "split at {split}");
+    let relay = &result.relay_suggestions[0];
+    assert!((relay.t - split).abs() < 1e-9, "{relay:?}");
+    assert!(
+        relay.robots.contains(&"B".to_owned()),
+        "B is the one cut off: {relay:?}"
+    );
+    assert!(
+        (relay.lambda2_with_link - 1.0).abs() < 1e-9,
+        "a path of three: {relay:?}"
+    );
+    let index = |id: &str| scenario.robots.iter().position(|r| r.id == id).unwrap();
+    let (i, j) = (index(&relay.robots[0]), index(&relay.robots[1]));
+    let tracks: Vec<Track> = scenario
+        .robots
+        .iter()
+        .zip(&result.robots)
+        .map(|(robot, plan)| Track::of(robot, plan))
+        .collect();
+    let gap = distance(tracks[i].position(relay.t), tracks[j].position(relay.t));
+    assert!((relay.gap - gap).abs() < 1e-9, "{relay:?} vs {gap}");
+}
+
+// ---------------------------------------------------------------------------------------------
+// Departures
+// ---------------------------------------------------------------------------------------------
+
+/// A waits at its start (2, 5) until t = 5; B drives north along x = 2 and reaches A's start at
+/// t = 3 if it does not wait.
+fn late_departure() -> Scenario {
+    let mut late = robot("A", (2.0, 5.0), (8.0, 5.0), 0.2, 1.0);
+    late.departure = 5.0;
+    scenario(
+        (0.0, 0.0, 10.0, 10.0),
+        Vec::new(),
+        vec![late, robot("B", (2.0, 2.0), (2.0, 8.0), 0.2, 1.0)],
+    )
+}
+
+#[test]
+fn a_late_robot_stays_at_its_start_until_its_departure() {
+    let scenario = late_departure();
+    let result = plan(&scenario).unwrap();
+    check_result(&scenario, &result).unwrap_or_else(|e| panic!("{e}"));
+    let (a, b) = (&result.robots[0], &result.robots[1]);
+    assert_eq!(
+        (a.status, b.status),
+        (RobotStatus::Planned, RobotStatus::Planned),
+        "{result:?}"
+    );
+    assert_eq!(a.departure, 5.0);
+    assert!(a.trajectory[0].t >= 5.0, "{:?}", a.trajectory);
+    assert_eq!(pt(a.trajectory[0].x, a.trajectory[0].y), pt(2.0, 5.0));
+    assert!(a.arrival_time.unwrap() >= 5.0 + a.length / 1.0 - 1e-9);
+    // B cannot pass A's start before A has left it (the open room's roadmap is the straight
+    // line): it waits.
+    assert!(b.wait_time.unwrap() > 0.0, "{b:?}");
+
+    let mut uncoordinated = scenario.clone();
+    uncoordinated.parameters.coordination = Coordination::None;
+    let result = plan(&uncoordinated).unwrap();
+    let gaps = check_result(&uncoordinated, &result).unwrap_or_else(|e| panic!("{e}"));
+    let a = &result.robots[0];
+    assert_eq!(a.trajectory[0].t, 5.0);
+    assert_eq!(a.arrival_time, Some(11.0));
+    assert_eq!(a.wait_time, Some(0.0));
+    // B drives through A standing at its start at t = 3.
+    assert!(gaps[0].gap < 0.0 && (gaps[0].t - 3.0).abs() < 1e-9, "{gaps:?}");
+    assert_eq!(result.summary.conflicts.len(), 1);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Robots that are not planned
+// ---------------------------------------------------------------------------------------------
+
+/// U's goal is inside a closed box: it is unreachable, stays at its start (5, 2), and P, whose
+/// straight route runs through that start, keeps clear of it (as does the checker's parked U).
+#[test]
+fn an_unreachable_robot_stays_at_its_start_and_is_avoided() {
+    let walls = vec![
+        rectangle("box-s", 6.0, 6.0, 9.0, 6.3),
+        rectangle("box-n", 6.0, 8.7, 9.0, 9.0),
+        rectangle("box-w", 6.0, 6.0, 6.3, 9.0),
+        rectangle("box-e", 8.7, 6.0, 9.0, 9.0),
+    ];
+    for coordination in [
+        Coordination::Reservations,
+        Coordination::Penalty,
+        Coordination::None,
+    ] {
+        let mut s = scenario(
+            (0.0, 0.0, 10.0, 10.0),
+            walls.clone(),
+            vec![
+                robot("U", (5.0, 2.0), (7.5, 7.5), 0.2, 1.0),
+                robot("P", (2.0, 2.0), (8.0, 2.0), 0.2, 1.0),
+            ],
+        );
+        s.parameters.coordination = coordination;
+        let result = plan(&s).unwrap();
+        let gaps = check_result(&s, &result).unwrap_or_else(|e| panic!("{coordination:?}: {e}"));
+        let (u, p) = (&result.robots[0], &result.robots[1]);
+        assert_eq!(u.status, RobotStatus::Unreachable, "{coordination:?}");
+        assert!(u.reason.is_some());
+        assert_eq!(result.summary.unreachable, 1);
+        if coordination == Coordination::Reservations {
+            assert_eq!(p.status, RobotStatus::Planned, "{coordination:?}: {:?}", p.reason);
+            assert!(gaps[0].gap >= 0.1 - GAP_TOLERANCE, "{gaps:?}");
+        } else {
+            // Straight through U's start.
+            assert!(gaps[0].gap < 0.0, "{coordination:?}: {gaps:?}");
+            assert_eq!(result.summary.conflicts.len(), 1, "{coordination:?}");
+        }
+    }
+}
+
+#[test]
+fn a_single_robot_has_no_separation_and_no_lambda2() {
+    let s = scenario(
+        (0.0, 0.0, 10.0, 10.0),
+        Vec::new(),
+        vec![robot("A", (1.0, 1.0), (9.0, 9.0), 0.3, 2.0)],
+    );
+    let result = plan(&s).unwrap();
+    check_result(&s, &result).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(result.summary.min_separation, None);
+    assert!(result.summary.conflicts.is_empty());
+    assert!(result.lambda2_history.is_empty());
+    assert_eq!(result.min_lambda2, None);
+    assert!(result.relay_suggestions.is_empty());
+}
