@@ -19,6 +19,10 @@ pub struct Cli {
 pub enum Command {
     /// Plan every robot of a scenario, print a table and optionally write the JSON result and an SVG.
     Plan(PlanArgs),
+    /// Plan a scenario with MRPP, CA and OCA and print the paper-style comparison tables (lengths
+    /// and their percentage differences, arrival times, clearances, separation, graph sizes, λ2,
+    /// computation time).
+    Compare(CompareArgs),
     /// Print or write one of the built-in sample scenarios as scenario JSON.
     Example(ExampleArgs),
 }
@@ -46,6 +50,24 @@ pub struct PlanArgs {
     #[arg(long, value_name = "FILE")]
     pub out: Option<PathBuf>,
     /// Draw the map, the inflated obstacles and the planned paths into this SVG file.
+    #[arg(long, value_name = "FILE")]
+    pub svg: Option<PathBuf>,
+}
+
+/// Options of `fleetplan compare`.
+#[derive(Debug, Clone, PartialEq, Args)]
+pub struct CompareArgs {
+    /// Scenario JSON file to plan; its `algorithm` is ignored, everything else (coordination,
+    /// parameters) applies to all three planners.
+    #[arg(value_name = "SCENARIO.json")]
+    pub scenario: PathBuf,
+    /// What to print on standard output: the comparison tables or the JSON comparison document.
+    #[arg(long, value_enum, default_value_t = OutputFormat::Table)]
+    pub format: OutputFormat,
+    /// Write the JSON comparison document (pretty-printed, with the three full results) to this file.
+    #[arg(long, value_name = "FILE")]
+    pub out: Option<PathBuf>,
+    /// Draw the three plans side by side (MRPP, CA, OCA) into this SVG file.
     #[arg(long, value_name = "FILE")]
     pub svg: Option<PathBuf>,
 }
@@ -95,12 +117,13 @@ pub enum ExampleName {
     Warehouse,
 }
 
-/// What `fleetplan plan` prints on standard output.
+/// What `fleetplan plan` and `fleetplan compare` print on standard output.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum OutputFormat {
-    /// One row per robot, then the summary and timings.
+    /// Human-readable tables: for `plan` one row per robot, then the summary and timings; for
+    /// `compare` one table per measure with a column per planner.
     Table,
-    /// The pretty-printed JSON result document.
+    /// The pretty-printed JSON document (the result, or the comparison).
     Json,
 }
 
@@ -178,6 +201,28 @@ mod tests {
     #[test]
     fn unknown_algorithm_is_rejected() {
         assert!(Cli::try_parse_from(["fleetplan", "plan", "map.json", "--algorithm", "rrt"]).is_err());
+    }
+
+    #[test]
+    fn compare_takes_a_file_and_the_outputs() {
+        let cli = Cli::try_parse_from([
+            "fleetplan",
+            "compare",
+            "map.json",
+            "--svg",
+            "compare.svg",
+            "--format",
+            "json",
+        ])
+        .unwrap();
+        let Command::Compare(args) = cli.command else {
+            panic!("expected compare");
+        };
+        assert_eq!(args.scenario, PathBuf::from("map.json"));
+        assert_eq!(args.svg, Some(PathBuf::from("compare.svg")));
+        assert_eq!(args.out, None);
+        assert_eq!(args.format, OutputFormat::Json);
+        assert!(Cli::try_parse_from(["fleetplan", "compare"]).is_err());
     }
 
     #[test]

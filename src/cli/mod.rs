@@ -1,11 +1,14 @@
-//! The `fleetplan` command line: `plan` a scenario file or built-in example, or print an `example`.
+//! The `fleetplan` command line: `plan` a scenario file or built-in example, `compare` the three
+//! planners on a scenario file, or print an `example`.
 //!
-//! `plan` always writes one report to standard output (the table, or with `--format json` the
-//! result document); `--out` additionally writes the pretty JSON result and `--svg` a drawing.
+//! `plan` and `compare` always write one report to standard output (the tables, or with
+//! `--format json` the result or comparison document); `--out` additionally writes that document
+//! as pretty JSON and `--svg` a drawing.
 //! Exit status: 0 on success, 2 for invalid input or usage (the message names the field), 1 for
 //! any other failure (unreadable file, geometry failure).
 
 pub mod args;
+mod compare;
 pub mod input;
 pub mod json;
 pub mod table;
@@ -17,8 +20,9 @@ use std::time::Instant;
 use anyhow::Context;
 use clap::ValueEnum;
 
-pub use args::{Cli, Command, ExampleArgs, ExampleName, OutputFormat, PlanArgs, WarehouseSize};
+pub use args::{Cli, Command, CompareArgs, ExampleArgs, ExampleName, OutputFormat, PlanArgs, WarehouseSize};
 
+use crate::comparison::compare;
 use crate::error::{InvalidInput, PlanError};
 use crate::planner::plan;
 use crate::render;
@@ -34,6 +38,7 @@ const EXIT_FAILURE: u8 = 1;
 pub fn run(cli: &Cli, stdout: &mut dyn Write) -> anyhow::Result<()> {
     match &cli.command {
         Command::Plan(args) => run_plan(args, stdout),
+        Command::Compare(args) => run_compare(args, stdout),
         Command::Example(args) => run_example(args, stdout),
     }
 }
@@ -75,12 +80,7 @@ fn run_plan(args: &PlanArgs, stdout: &mut dyn Write) -> anyhow::Result<()> {
     }
 
     let result = plan(&scenario)
-        .map_err(|error| match error {
-            // Shown as the bare `field: message`; PlanError's own Display and its source would
-            // repeat it.
-            PlanError::Invalid(invalid) => anyhow::Error::new(invalid),
-            other => anyhow::Error::new(other),
-        })
+        .map_err(planning_error)
         .with_context(|| source.clone())?;
 
     if let Some(path) = &args.svg {
@@ -104,6 +104,49 @@ fn run_plan(args: &PlanArgs, stdout: &mut dyn Write) -> anyhow::Result<()> {
         OutputFormat::Json => stdout.write_all(document.as_bytes())?,
     }
     Ok(())
+}
+
+fn run_compare(args: &CompareArgs, stdout: &mut dyn Write) -> anyhow::Result<()> {
+    let started = Instant::now();
+    let source = args.scenario.display().to_string();
+    let scenario = read_scenario(&args.scenario)?;
+    let comparison = compare(&scenario)
+        .map_err(planning_error)
+        .with_context(|| source.clone())?;
+
+    if let Some(path) = &args.svg {
+        let inflated = render::compare::inflated_obstacles_per_algorithm(&scenario)
+            .context("computing the inflated obstacles for the drawing")?;
+        write_file(
+            path,
+            &render::compare::comparison_svg(&scenario, &comparison, &inflated),
+        )?;
+    }
+    let document = json::to_pretty_json(&comparison).context("serialising the comparison")?;
+    if let Some(path) = &args.out {
+        write_file(path, &document)?;
+    }
+    match args.format {
+        OutputFormat::Table => {
+            let wall_ms = started.elapsed().as_secs_f64() * 1e3;
+            write!(
+                stdout,
+                "scenario: {source}\n{}",
+                compare::compare_report(&comparison, wall_ms)
+            )?;
+        }
+        OutputFormat::Json => stdout.write_all(document.as_bytes())?,
+    }
+    Ok(())
+}
+
+/// A planning error for the command line: invalid input is shown as the bare `field: message`
+/// (PlanError's own Display and its source would repeat it).
+fn planning_error(error: PlanError) -> anyhow::Error {
+    match error {
+        PlanError::Invalid(invalid) => anyhow::Error::new(invalid),
+        other => anyhow::Error::new(other),
+    }
 }
 
 fn example_label(name: ExampleName) -> String {

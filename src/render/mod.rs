@@ -1,5 +1,6 @@
 //! Drawings of scenarios and plans. Pure: functions build strings, the caller writes them.
 
+pub mod compare;
 pub mod svg;
 
 pub use svg::plan_svg;

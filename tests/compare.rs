@@ -1,0 +1,160 @@
+//! `fleetplan compare` run as a user would, on the committed paper example.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::time::{SystemTime, UNIX_EPOCH};
+
+use fleetplan::cli::input::parse_scenario;
+use fleetplan::comparison::Comparison;
+use fleetplan::planner::plan;
+use fleetplan::scenario::{Algorithm, Scenario};
+
+/// A fresh directory under the system temporary directory, removed on drop.
+struct TemporaryDirectory(PathBuf);
+
+impl TemporaryDirectory {
+    fn new(label: &str) -> Self {
+        let nanos = SystemTime::now().duration_since(UNIX_EPOCH).unwrap().as_nanos();
+        let name = format!("fleetplan-compare-{label}-{}-{nanos}", std::process::id());
+        let path = std::env::temp_dir().join(name);
+        std::fs::create_dir_all(&path).unwrap();
+        Self(path)
+    }
+
+    fn join(&self, name: &str) -> PathBuf {
+        self.0.join(name)
+    }
+}
+
+impl Drop for TemporaryDirectory {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+fn fleetplan(arguments: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_fleetplan"))
+        .args(arguments)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap()
+}
+
+fn text(bytes: &[u8]) -> String {
+    String::from_utf8_lossy(bytes).into_owned()
+}
+
+fn paper_path() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("examples")
+        .join("paper.json")
+}
+
+fn paper_scenario() -> Scenario {
+    parse_scenario(&std::fs::read_to_string(paper_path()).unwrap()).unwrap()
+}
+
+#[test]
+fn compares_the_paper_example_into_tables_json_and_svg() {
+    let directory = TemporaryDirectory::new("paper");
+    let out = directory.join("compare.json");
+    let svg = directory.join("compare.svg");
+    let output = fleetplan(&[
+        "compare",
+        paper_path().to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--svg",
+        svg.to_str().unwrap(),
+    ]);
+    let stdout = text(&output.stdout);
+    assert!(
+        output.status.success(),
+        "stdout: {stdout}\nstderr: {}",
+        text(&output.stderr)
+    );
+    let header = stdout
+        .lines()
+        .find(|line| line.starts_with("robot") && line.contains("MRPP vs CA %"))
+        .unwrap_or_else(|| panic!("no length table header in\n{stdout}"));
+    for column in ["MRPP", "CA", "OCA", "MRPP vs OCA %", "CA vs OCA %"] {
+        assert!(header.contains(column), "{header}");
+    }
+    let average = stdout
+        .lines()
+        .find(|line| line.starts_with("average"))
+        .unwrap_or_else(|| panic!("no average row in\n{stdout}"));
+    assert_eq!(average.split_whitespace().count(), 7, "{average}");
+    for section in [
+        "arrival time, s",
+        "min clearance, m",
+        "graph size",
+        "computation time, ms",
+    ] {
+        assert!(stdout.contains(section), "{section} missing from\n{stdout}");
+    }
+
+    let comparison: Comparison = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    let scenario = paper_scenario();
+    assert_eq!(comparison.robots.len(), scenario.robots.len());
+    for algorithm in Algorithm::ALL {
+        let direct = plan(&Scenario {
+            algorithm,
+            ..scenario.clone()
+        })
+        .unwrap();
+        assert_eq!(comparison.results.get(algorithm).algorithm, algorithm);
+        for (robot, plan) in comparison.robots.iter().zip(&direct.robots) {
+            assert_eq!(robot.id, plan.id);
+            let length = robot.length.get(algorithm).expect("every paper robot is planned");
+            assert!(
+                (length - plan.length).abs() <= 1e-9,
+                "{algorithm:?} {}: {length} vs {}",
+                robot.id,
+                plan.length
+            );
+            assert!(stdout.contains(&format!("{length:.3}")), "{length:.3} missing");
+        }
+    }
+    let negative = comparison.differences_percent.mrpp_vs_ca.unwrap() < 0.0
+        || comparison.differences_percent.mrpp_vs_oca.unwrap() < 0.0;
+    assert_eq!(
+        stdout.contains("note: negative differences mean MRPP is shorter"),
+        negative
+    );
+
+    let drawing = std::fs::read_to_string(&svg).unwrap();
+    assert!(drawing.starts_with("<svg"));
+    assert_eq!(drawing.matches("<svg class=\"panel\"").count(), 3);
+    for algorithm in ["mrpp", "ca", "oca"] {
+        assert!(drawing.contains(&format!("data-algorithm=\"{algorithm}\"")));
+    }
+    assert_eq!(drawing.matches("<polyline class=\"path\"").count(), 15);
+}
+
+#[test]
+fn json_on_standard_output() {
+    let output = fleetplan(&["compare", paper_path().to_str().unwrap(), "--format", "json"]);
+    assert!(output.status.success(), "{}", text(&output.stderr));
+    let comparison: Comparison = serde_json::from_slice(&output.stdout).unwrap();
+    assert_eq!(comparison.planned.oca, 5);
+}
+
+#[test]
+fn invalid_scenario_exits_with_two_and_names_the_field() {
+    let directory = TemporaryDirectory::new("invalid");
+    let original = std::fs::read_to_string(paper_path()).unwrap();
+    let first_robot = r#"{"id": "R1", "start": [0.4, 0.4], "goal": [9.5, 8.5], "radius": 0.2, "speed": 1.0}"#;
+    assert!(original.contains(first_robot));
+    let negative_radius = directory.join("negative-radius.json");
+    std::fs::write(
+        &negative_radius,
+        original.replace(first_robot, &first_robot.replace("0.2,", "-0.2,")),
+    )
+    .unwrap();
+    let output = fleetplan(&["compare", negative_radius.to_str().unwrap()]);
+    let stderr = text(&output.stderr);
+    assert_eq!(output.status.code(), Some(2), "{stderr}");
+    assert_eq!(stderr.matches("robots[0].radius").count(), 1, "{stderr}");
+    assert_eq!(stderr.trim_end().lines().count(), 1, "{stderr}");
+}
