@@ -474,6 +474,28 @@ fn check_result(scenario: &Scenario, result: &PlanResult) -> Result<Vec<PairGap>
             summary.sequence
         ));
     }
+    let planned_ids: Vec<&String> = planned.iter().map(|p| &p.id).collect();
+    match scenario.parameters.coordination {
+        // The final attempt plans exactly the robots that end up planned (given-up ones are
+        // parked from the start, unreachable ones have no roadmap).
+        Coordination::Reservations => {
+            let mut expected: Vec<&String> = planned_ids.clone();
+            expected.sort();
+            if sequence.iter().collect::<Vec<_>>() != expected {
+                return Err(format!(
+                    "sequence {:?} != the planned robots {expected:?}",
+                    summary.sequence
+                ));
+            }
+        }
+        Coordination::None => {
+            let ids: Vec<&String> = robots.iter().map(|r| &r.id).collect();
+            if summary.sequence.iter().collect::<Vec<_>>() != ids {
+                return Err(format!("sequence {:?} is not the input order", summary.sequence));
+            }
+        }
+        Coordination::Penalty => {}
+    }
     check_components(scenario, result, &tracks)?;
     if scenario.parameters.coordination == Coordination::Reservations {
         if !summary.conflicts.is_empty() {
