@@ -339,6 +339,13 @@ fn check_robot(
             plan.waypoints
         ));
     }
+    match (plan.min_clearance, path_clearance(&corners, &polygons(workspace))) {
+        (None, None) => {}
+        (Some(reported), Some(mine)) if (reported - mine).abs() <= 1e-9 => {}
+        (reported, mine) => {
+            return Err(format!("{id}: min_clearance {reported:?}, recomputed {mine:?}"));
+        }
+    }
     if !close(plan.length, path_length(&corners), 1e-9) || !close(plan.length, travelled, 1e-9) {
         return Err(format!("{id}: length {} != travelled {travelled}", plan.length));
     }
