@@ -339,7 +339,7 @@ fn validate_coordination(parameters: &Parameters, field: &FieldPath) -> Result<(
         }
     }
     let step = parameters.lambda2_step;
-    if !(step.is_finite() && step >= MIN_LAMBDA2_STEP && step <= MAX_TIME) {
+    if !(step.is_finite() && (MIN_LAMBDA2_STEP..=MAX_TIME).contains(&step)) {
         return Err(InvalidInput::new(
             field.key("lambda2_step"),
             format!("must be a finite time between {MIN_LAMBDA2_STEP} and {MAX_TIME} s, got {step}"),
