@@ -125,22 +125,85 @@ pub fn warehouse_workspace(columns: usize, rows: usize) -> Workspace {
     }
 }
 
+/// Distance of the outer ring of start slots from the walls, metres (0.2 m inside the free band
+/// of a 0.3 m robot, which leaves a 1.2 m-wide lane between it and the rack corners).
+const START_INSET: f64 = 0.5;
+/// Distance of the inner ring of start slots from the walls, metres (used only when the outer
+/// ring is full; still 0.2 m clear of the inflated rack corners of a 0.3 m robot).
+const INNER_START_INSET: f64 = 1.5;
+/// Smallest spacing of start slots along a ring, metres (2 · 0.3 m radius + 0.1 m margin plus
+/// room to pass diagonally around a ring corner: two slots 1.5 m apart along a ring are at least
+/// 1.5 / √2 ≈ 1.06 m apart in the plane).
+const START_SPACING: f64 = 1.5;
+
+/// The point at arc length `s` metres along the rectangle inset `inset` metres from the walls of
+/// a `width` × `height` floor, walked counter-clockwise from its bottom-left corner.
+fn along_ring(width: f64, height: f64, inset: f64, s: f64) -> Point {
+    let (ring_width, ring_height) = (width - 2.0 * inset, height - 2.0 * inset);
+    let s = s.rem_euclid(2.0 * (ring_width + ring_height));
+    if s < ring_width {
+        pt(inset + s, inset)
+    } else if s < ring_width + ring_height {
+        pt(width - inset, inset + s - ring_width)
+    } else if s < 2.0 * ring_width + ring_height {
+        pt(width - inset - (s - ring_width - ring_height), height - inset)
+    } else {
+        pt(inset, height - inset - (s - 2.0 * ring_width - ring_height))
+    }
+}
+
+/// `count` start slots along the wall margins of a `width` × `height` floor: evenly spread over
+/// the outer ring while they are at least [`START_SPACING`] apart along it, then the rest evenly
+/// over the inner ring. Slots are pairwise at least 1 m apart as long as both rings have room
+/// (about 1.3 · (width + height) robots); beyond that the inner ring wraps around.
+fn start_slots(width: f64, height: f64, count: usize) -> Vec<Point> {
+    let ring_length = |inset: f64| 2.0 * (width + height - 4.0 * inset);
+    let outer_capacity = (ring_length(START_INSET) / START_SPACING).floor().max(1.0) as usize;
+    let outer = count.min(outer_capacity);
+    let inner = count - outer;
+    let mut slots: Vec<Point> = (0..outer)
+        .map(|k| {
+            along_ring(
+                width,
+                height,
+                START_INSET,
+                k as f64 * ring_length(START_INSET) / outer as f64,
+            )
+        })
+        .collect();
+    let inner_spacing = ring_length(INNER_START_INSET) / inner.max(1) as f64;
+    slots.extend((0..inner).map(|k| {
+        along_ring(
+            width,
+            height,
+            INNER_START_INSET,
+            START_SPACING / 2.0 + k as f64 * inner_spacing,
+        )
+    }));
+    slots
+}
+
 /// A warehouse scenario with `columns` × `rows` racks and `robots` robots (radius 0.3 m, 1.5 m/s)
-/// that travel from the loading margin at the bottom into aisles spread over the floor.
+/// that travel from start slots spread along the wall margins into aisles spread over the floor.
+/// Starts are pairwise at least 1 m apart (see [`start_slots`]); goals are the middles of
+/// distinct aisle segments (one per (aisle, rack level) pair) while there are fewer robots than
+/// the repeat period of the aisle and level sequences (100 for 25 × 20, 200 for 50 × 40).
 pub fn warehouse_scenario(columns: usize, rows: usize, robots: usize) -> Scenario {
     let workspace = warehouse_workspace(columns, rows);
     let width = workspace.bounds.max.x;
     let height = workspace.bounds.max.y;
-    let robots = (0..robots)
-        .map(|i| {
-            let start_x = 1.0 + (i as f64 * 1.3) % (width - 2.0);
+    let starts = start_slots(width, height, robots);
+    let robots = starts
+        .into_iter()
+        .enumerate()
+        .map(|(i, start)| {
             let aisle = (i * 7 + 3) % columns.max(1);
             let level = (i * 5 + 1) % rows.max(1);
             let goal_x = MARGIN + aisle as f64 * PITCH.0 + RACK.0 + (PITCH.0 - RACK.0) / 2.0;
             let goal_y = (MARGIN + level as f64 * PITCH.1 + RACK.1 / 2.0).min(height - 1.0);
             Robot {
                 id: format!("AMR-{:02}", i + 1),
-                start: pt(start_x, 1.0),
+                start,
                 goal: pt(goal_x.min(width - 1.0), goal_y),
                 radius: 0.3,
                 speed: 1.5,
@@ -177,5 +240,49 @@ mod tests {
                 );
             }
         }
+    }
+
+    fn min_pairwise_distance(points: &[Point]) -> f64 {
+        let mut best = f64::INFINITY;
+        for (i, a) in points.iter().enumerate() {
+            for b in &points[i + 1..] {
+                best = best.min(crate::geometry::distance(*a, *b));
+            }
+        }
+        best
+    }
+
+    #[test]
+    fn warehouse_starts_and_goals_are_pairwise_a_metre_apart_and_free() {
+        for (columns, rows, count) in [(25, 20, 50), (50, 40, 200)] {
+            let scenario = warehouse_scenario(columns, rows, count);
+            assert_eq!(scenario.robots.len(), count);
+            let starts: Vec<Point> = scenario.robots.iter().map(|r| r.start).collect();
+            let goals: Vec<Point> = scenario.robots.iter().map(|r| r.goal).collect();
+            assert!(min_pairwise_distance(&starts) >= 1.0, "{columns}x{rows}: starts");
+            assert!(min_pairwise_distance(&goals) >= 1.0, "{columns}x{rows}: goals");
+            let cspace = crate::geometry::ConfigurationSpace::build(&scenario.workspace, 0.3, 32).unwrap();
+            for robot in &scenario.robots {
+                assert!(
+                    cspace.point_is_free(robot.start),
+                    "{}: start {:?}",
+                    robot.id,
+                    robot.start
+                );
+                assert!(
+                    cspace.point_is_free(robot.goal),
+                    "{}: goal {:?}",
+                    robot.id,
+                    robot.goal
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn crowded_warehouse_starts_use_the_inner_ring_and_stay_apart() {
+        let scenario = warehouse_scenario(3, 2, 30);
+        let starts: Vec<Point> = scenario.robots.iter().map(|r| r.start).collect();
+        assert!(min_pairwise_distance(&starts) >= 1.0);
     }
 }

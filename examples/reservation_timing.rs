@@ -1,0 +1,76 @@
+//! Wall-clock timing of sequential space-time reservations on the sample warehouses, for runs too
+//! slow for a criterion loop. The configuration space and visibility graph are built first and
+//! not timed; attaching starts and goals and planning the fleet are.
+//!
+//! Run: `cargo run --release --example reservation_timing -- [columns rows robots...]`
+//! (default: `25 20 50`, then `50 40` with 25, 50, 100 and 200 robots).
+
+use std::time::Instant;
+
+use fleetplan::coordination::prioritized::{plan_fleet, FleetMember, FleetSettings, SequencePolicy};
+use fleetplan::geometry::ConfigurationSpace;
+use fleetplan::graph::{QueryRoadmap, VisibilityGraph};
+use fleetplan::sample_maps::warehouse_scenario;
+
+/// The settings of the coordination bench.
+fn settings(sequence: SequencePolicy) -> FleetSettings {
+    FleetSettings {
+        separation_margin: 0.1,
+        max_restarts: 5,
+        sequence,
+        communication_range: 5.0,
+        lambda2_step: 1.0,
+        max_expansions: 500_000,
+    }
+}
+
+/// Times one warehouse with each robot count in `counts` under both sequence policies.
+fn time_warehouse(columns: usize, rows: usize, counts: &[usize]) {
+    let largest = warehouse_scenario(columns, rows, counts.iter().copied().max().unwrap_or(0));
+    let radius = 0.3;
+    let cspace = ConfigurationSpace::build(&largest.workspace, radius, largest.parameters.arc_segments)
+        .expect("sample warehouses inflate");
+    let graph = VisibilityGraph::build(&cspace);
+    for &count in counts {
+        let scenario = warehouse_scenario(columns, rows, count);
+        for (policy_name, policy) in [("given", SequencePolicy::Given), ("lambda2", SequencePolicy::Lambda2)] {
+            let clock = Instant::now();
+            let roadmaps: Vec<QueryRoadmap> = scenario
+                .robots
+                .iter()
+                .map(|robot| {
+                    graph
+                        .query_roadmap(&cspace, robot.start, robot.goal)
+                        .expect("free start and goal")
+                })
+                .collect();
+            let members: Vec<FleetMember<'_>> = scenario
+                .robots
+                .iter()
+                .zip(&roadmaps)
+                .map(|(robot, query)| FleetMember::departing_now(robot, query))
+                .collect();
+            let outcome = plan_fleet(&members, &settings(policy));
+            let seconds = clock.elapsed().as_secs_f64();
+            println!(
+                "{columns}x{rows} racks, {count} robots, {policy_name}: {seconds:.3} s, {} planned, {} failed, {} restarts",
+                outcome.plans.iter().filter(|p| p.is_some()).count(),
+                outcome.failures.len(),
+                outcome.restarts
+            );
+        }
+    }
+}
+
+fn main() {
+    let numbers: Vec<usize> = std::env::args()
+        .skip(1)
+        .map(|a| a.parse().expect("numbers"))
+        .collect();
+    if numbers.len() >= 3 {
+        time_warehouse(numbers[0], numbers[1], &numbers[2..]);
+    } else {
+        time_warehouse(25, 20, &[50]);
+        time_warehouse(50, 40, &[25, 50, 100, 200]);
+    }
+}
