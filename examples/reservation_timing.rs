@@ -9,7 +9,7 @@ use std::time::Instant;
 
 use fleetplan::coordination::prioritized::{plan_fleet, FleetMember, FleetSettings, SequencePolicy};
 use fleetplan::geometry::ConfigurationSpace;
-use fleetplan::graph::{QueryRoadmap, VisibilityGraph};
+use fleetplan::graph::{AttachedQuery, VisibilityGraph};
 use fleetplan::sample_maps::warehouse_scenario;
 
 /// The settings of the coordination bench.
@@ -33,14 +33,17 @@ fn time_warehouse(columns: usize, rows: usize, counts: &[usize]) {
     let graph = VisibilityGraph::build(&cspace);
     for &count in counts {
         let scenario = warehouse_scenario(columns, rows, count);
-        for (policy_name, policy) in [("given", SequencePolicy::Given), ("lambda2", SequencePolicy::Lambda2)] {
+        for (policy_name, policy) in [
+            ("given", SequencePolicy::Given),
+            ("lambda2", SequencePolicy::Lambda2),
+        ] {
             let clock = Instant::now();
-            let roadmaps: Vec<QueryRoadmap> = scenario
+            let roadmaps: Vec<AttachedQuery<'_>> = scenario
                 .robots
                 .iter()
                 .map(|robot| {
                     graph
-                        .query_roadmap(&cspace, robot.start, robot.goal)
+                        .attach(&cspace, robot.start, robot.goal)
                         .expect("free start and goal")
                 })
                 .collect();
@@ -48,7 +51,7 @@ fn time_warehouse(columns: usize, rows: usize, counts: &[usize]) {
                 .robots
                 .iter()
                 .zip(&roadmaps)
-                .map(|(robot, query)| FleetMember::departing_now(robot, query))
+                .map(|(robot, query)| FleetMember::departing_now_attached(robot, query))
                 .collect();
             let outcome = plan_fleet(&members, &settings(policy));
             let seconds = clock.elapsed().as_secs_f64();

@@ -2,20 +2,32 @@
 //! motions of those planned before it. A robot that cannot be planned is moved to the front and
 //! planning restarts (bounded); robots that still fail are reported and stay parked at their
 //! starts, where the others avoid them.
+//!
+//! Work shared between SIPP calls: each member's roadmap distances to its goal (the exact
+//! heuristic) are computed once per [`plan_fleet`] call; under [`SequencePolicy::Lambda2`] a
+//! candidate's plan is kept from one step to the next while it keeps clear of every newly
+//! reserved motion (adding reservations cannot make an earliest arrival earlier, so the kept plan
+//! still arrives as early as a new one would), and a candidate's λ2 score stops being evaluated
+//! once it can no longer beat the best so far.
 
-use super::history::lambda2_history;
-use super::motion::Motion;
-use super::safe_intervals::MovingDisc;
-use super::sipp::{plan_earliest_arrival, SippFailure, SippQuery, TimedPlan};
-use crate::geometry::distance;
-use crate::graph::{QueryRoadmap, Roadmap};
+use std::cell::OnceCell;
+
+use super::connectivity::connectivity;
+use super::history::sample_times;
+use super::motion::{closest_approach, Motion};
+use super::safe_intervals::{MovingDisc, PLANNING_SLACK};
+use super::sipp::{distances_to, plan_earliest_arrival_with_distances, SippFailure, SippQuery, TimedPlan};
+use crate::geometry::{distance, Point};
+use crate::graph::{AttachedQuery, QueryRoadmap, SpatialGraph};
 use crate::scenario::Robot;
 
-/// One robot of the fleet with the roadmap it moves on (vertices free for its radius).
+/// One robot of the fleet with the roadmap it moves on (vertices free for its radius): a
+/// [`crate::graph::Roadmap`] (`&Roadmap` coerces) or a visibility graph with start and goal
+/// attached ([`AttachedQuery`]).
 #[derive(Debug, Clone, Copy)]
 pub struct FleetMember<'a> {
     pub id: &'a str,
-    pub roadmap: &'a Roadmap,
+    pub roadmap: &'a dyn SpatialGraph,
     pub start: usize,
     pub goal: usize,
     /// Metres.
@@ -29,11 +41,21 @@ pub struct FleetMember<'a> {
 impl<'a> FleetMember<'a> {
     /// A scenario robot departing at t = 0 on its visibility graph with start and goal attached.
     pub fn departing_now(robot: &'a Robot, query: &'a QueryRoadmap) -> Self {
+        Self::departing_now_on(robot, &query.roadmap, query.start, query.goal)
+    }
+
+    /// [`Self::departing_now`] on a visibility graph with start and goal attached without copying
+    /// ([`crate::graph::VisibilityGraph::attach`]).
+    pub fn departing_now_attached(robot: &'a Robot, query: &'a AttachedQuery<'_>) -> Self {
+        Self::departing_now_on(robot, query, query.start, query.goal)
+    }
+
+    fn departing_now_on(robot: &'a Robot, roadmap: &'a dyn SpatialGraph, start: usize, goal: usize) -> Self {
         Self {
             id: &robot.id,
-            roadmap: &query.roadmap,
-            start: query.start,
-            goal: query.goal,
+            roadmap,
+            start,
+            goal,
             radius: robot.radius,
             speed: robot.speed,
             departure: 0.0,
@@ -50,7 +72,9 @@ pub enum SequencePolicy {
     /// Longest straight-line start–goal distance first.
     LongestFirst,
     /// Greedy: next the robot whose plan keeps the team's minimum λ2 highest (robots not yet
-    /// planned held at their starts); ties by longer straight-line distance, then id.
+    /// planned held at their starts); ties by longer straight-line distance, then id. The minimum
+    /// is taken over the samples of [`crate::coordination::history::lambda2_history`] (every
+    /// trajectory event and multiples of `lambda2_step`); robots that cannot be planned score −∞.
     Lambda2,
 }
 
@@ -92,30 +116,59 @@ fn parked_at_start(member: &FleetMember<'_>) -> Motion {
     Motion::parked(member.roadmap.point(member.start))
 }
 
-fn plan_member(
-    member: &FleetMember<'_>,
-    reserved: &[MovingDisc],
-    settings: &FleetSettings,
-) -> Result<TimedPlan, SippFailure> {
-    plan_earliest_arrival(&SippQuery {
-        roadmap: member.roadmap,
-        start: member.start,
-        goal: member.goal,
-        radius: member.radius,
-        speed: member.speed,
-        departure: member.departure,
-        margin: settings.separation_margin,
-        reserved,
-        max_expansions: settings.max_expansions,
-    })
+/// The members and settings of one [`plan_fleet`] call with the per-member work shared by all
+/// of its attempts.
+struct FleetPlanner<'m, 'a> {
+    members: &'m [FleetMember<'a>],
+    settings: &'m FleetSettings,
+    /// Roadmap distances to each member's goal, metres, computed on first use.
+    to_goal: Vec<OnceCell<Vec<f64>>>,
+    /// Keep λ2 candidates' plans between steps while they stay conflict-free (off only to
+    /// compare against replanning in tests).
+    keep_candidate_plans: bool,
+}
+
+impl<'m, 'a> FleetPlanner<'m, 'a> {
+    fn new(members: &'m [FleetMember<'a>], settings: &'m FleetSettings) -> Self {
+        Self {
+            members,
+            settings,
+            to_goal: members.iter().map(|_| OnceCell::new()).collect(),
+            keep_candidate_plans: true,
+        }
+    }
+
+    /// Earliest-arrival plan of `member` against `reserved`.
+    fn plan(&self, member: usize, reserved: &[MovingDisc]) -> Result<TimedPlan, SippFailure> {
+        let fleet_member = &self.members[member];
+        let to_goal =
+            self.to_goal[member].get_or_init(|| distances_to(fleet_member.roadmap, fleet_member.goal));
+        plan_earliest_arrival_with_distances(
+            &SippQuery {
+                roadmap: fleet_member.roadmap,
+                start: fleet_member.start,
+                goal: fleet_member.goal,
+                radius: fleet_member.radius,
+                speed: fleet_member.speed,
+                departure: fleet_member.departure,
+                margin: self.settings.separation_margin,
+                reserved,
+                max_expansions: self.settings.max_expansions,
+            },
+            to_goal,
+        )
+    }
 }
 
 /// Minimum λ2 of the team when `planned` robots follow their plans and all others wait at their
-/// starts.
+/// starts, or any value below `bar − 1e-12` once the minimum is known to be below it. A sample
+/// whose communication graph is split has λ2 = 0, the smallest possible, so evaluation stops there
+/// without an eigen-decomposition.
 fn team_min_lambda2(
     members: &[FleetMember<'_>],
     motions: &[Option<Motion>],
     settings: &FleetSettings,
+    bar: f64,
 ) -> f64 {
     let parked: Vec<Motion> = members.iter().map(parked_at_start).collect();
     let all: Vec<&Motion> = motions
@@ -123,7 +176,49 @@ fn team_min_lambda2(
         .zip(&parked)
         .map(|(motion, parked)| motion.as_ref().unwrap_or(parked))
         .collect();
-    lambda2_history(&all, settings.communication_range, settings.lambda2_step, 0.0).min_lambda2
+    let mut minimum = f64::INFINITY;
+    let mut positions = Vec::with_capacity(all.len());
+    for t in sample_times(&all, settings.lambda2_step) {
+        positions.clear();
+        positions.extend(all.iter().map(|motion| motion.position(t)));
+        let lambda2 = if is_split(&positions, settings.communication_range) {
+            0.0
+        } else {
+            connectivity(&positions, settings.communication_range).lambda2
+        };
+        minimum = minimum.min(lambda2);
+        if minimum == 0.0 || minimum < bar - 1e-12 {
+            break;
+        }
+    }
+    if minimum.is_finite() {
+        minimum
+    } else {
+        0.0
+    }
+}
+
+/// Is the communication graph of robots at `positions` (links up to `range` metres, as in
+/// [`crate::coordination::connectivity::adjacency`]) split into two or more components?
+fn is_split(positions: &[Point], range: f64) -> bool {
+    let mut reached = vec![false; positions.len()];
+    let mut stack = Vec::with_capacity(positions.len());
+    if positions.is_empty() {
+        return false;
+    }
+    reached[0] = true;
+    stack.push(0);
+    let mut count = 1;
+    while let Some(robot) = stack.pop() {
+        for other in 0..positions.len() {
+            if !reached[other] && distance(positions[robot], positions[other]) <= range {
+                reached[other] = true;
+                count += 1;
+                stack.push(other);
+            }
+        }
+    }
+    count < positions.len()
 }
 
 /// Plans every member in sequence against the reservations of those before it.
@@ -133,16 +228,20 @@ fn team_min_lambda2(
 /// (robots planned before it in an attempt might otherwise drive through it). Every attempt
 /// either uses a restart or gives up one more robot, so this ends.
 pub fn plan_fleet(members: &[FleetMember<'_>], settings: &FleetSettings) -> FleetOutcome {
+    plan_fleet_with(&FleetPlanner::new(members, settings))
+}
+
+fn plan_fleet_with(planner: &FleetPlanner<'_, '_>) -> FleetOutcome {
     let mut front: Vec<usize> = Vec::new();
     let mut given_up: Vec<(usize, SippFailure)> = Vec::new();
     let mut restarts = 0;
     loop {
-        let mut attempt = plan_in_order(members, settings, &front, &given_up);
+        let mut attempt = plan_in_order(planner, &front, &given_up);
         let Some(&(member, failure)) = attempt.failures.first() else {
             attempt.failures = given_up;
             return FleetOutcome { restarts, ..attempt };
         };
-        if restarts < settings.max_restarts && front.first().is_none_or(|&m| m != member) {
+        if restarts < planner.settings.max_restarts && front.first().is_none_or(|&m| m != member) {
             front.retain(|&m| m != member);
             front.insert(0, member);
             restarts += 1;
@@ -156,11 +255,11 @@ pub fn plan_fleet(members: &[FleetMember<'_>], settings: &FleetSettings) -> Flee
 /// One attempt: the `given_up` robots parked at their starts throughout, members in `front`
 /// first (in that order), then the rest by the policy. Reports only new failures.
 fn plan_in_order(
-    members: &[FleetMember<'_>],
-    settings: &FleetSettings,
+    planner: &FleetPlanner<'_, '_>,
     front: &[usize],
     given_up: &[(usize, SippFailure)],
 ) -> FleetOutcome {
+    let (members, settings) = (planner.members, planner.settings);
     let n = members.len();
     let is_given_up = |member: usize| given_up.iter().any(|&(m, _)| m == member);
     let mut plans: Vec<Option<TimedPlan>> = vec![None; n];
@@ -185,36 +284,37 @@ fn plan_in_order(
                 .then(members[a].id.cmp(members[b].id))
         }),
     }
+    let mut candidates = CandidatePlans::new(n, planner.keep_candidate_plans);
     let mut queue: Vec<usize> = front.to_vec();
     loop {
         let (member, planned) = if let Some(member) = queue.first().copied() {
             queue.remove(0);
-            (member, plan_member(&members[member], &reserved, settings))
+            (member, planner.plan(member, &reserved))
         } else if remaining.is_empty() {
             break;
         } else if settings.sequence == SequencePolicy::Lambda2 {
-            pick_by_lambda2(members, settings, &reserved, &motions, &mut remaining)
+            pick_by_lambda2(planner, &mut candidates, &reserved, &motions, &mut remaining)
         } else {
             let member = remaining.remove(0);
-            (member, plan_member(&members[member], &reserved, settings))
+            (member, planner.plan(member, &reserved))
         };
         sequence.push(member);
+        let motion = match &planned {
+            Ok(plan) => plan.motion.clone(),
+            Err(_) => parked_at_start(&members[member]),
+        };
+        let disc = MovingDisc {
+            motion,
+            radius: members[member].radius,
+        };
+        candidates.forget_conflicting(members, &disc, settings.separation_margin);
+        reserved.push(disc);
         match planned {
             Ok(plan) => {
-                reserved.push(MovingDisc {
-                    motion: plan.motion.clone(),
-                    radius: members[member].radius,
-                });
                 motions[member] = Some(plan.motion.clone());
                 plans[member] = Some(plan);
             }
-            Err(failure) => {
-                reserved.push(MovingDisc {
-                    motion: parked_at_start(&members[member]),
-                    radius: members[member].radius,
-                });
-                failures.push((member, failure));
-            }
+            Err(failure) => failures.push((member, failure)),
         }
     }
     FleetOutcome {
@@ -225,34 +325,140 @@ fn plan_in_order(
     }
 }
 
-/// Plans every remaining candidate and keeps the one whose plan leaves the highest team λ2.
+/// λ2 candidates' plans (or failures) against the current reservations, per member index.
+struct CandidatePlans {
+    kept: Vec<Option<Result<TimedPlan, SippFailure>>>,
+    enabled: bool,
+}
+
+impl CandidatePlans {
+    fn new(members: usize, enabled: bool) -> Self {
+        Self {
+            kept: vec![None; members],
+            enabled,
+        }
+    }
+
+    /// The plan of `member` against `reserved`: the kept one, or a new one (then kept).
+    fn plan(
+        &mut self,
+        planner: &FleetPlanner<'_, '_>,
+        member: usize,
+        reserved: &[MovingDisc],
+    ) -> Result<TimedPlan, SippFailure> {
+        if let Some(kept) = &self.kept[member] {
+            return kept.clone();
+        }
+        let planned = planner.plan(member, reserved);
+        if self.enabled {
+            self.kept[member] = Some(planned.clone());
+        }
+        planned
+    }
+
+    /// Drops what a new reservation `disc` may change: plans that come closer to it than the
+    /// radii, `margin` metres and [`PLANNING_SLACK`] (exact closest approach), and expansion-limit
+    /// failures. A plan that keeps clear stays conflict-free and earliest (more reservations
+    /// cannot make arrival earlier); other failures stay failures (more reservations only remove
+    /// ways to the goal).
+    fn forget_conflicting(&mut self, members: &[FleetMember<'_>], disc: &MovingDisc, margin: f64) {
+        for (member, kept) in self.kept.iter_mut().enumerate() {
+            let keep = match kept {
+                None => continue,
+                Some(Ok(plan)) => {
+                    let reach = members[member].radius + disc.radius + margin + PLANNING_SLACK;
+                    closest_approach(&plan.motion, &disc.motion).distance >= reach
+                }
+                Some(Err(failure)) => *failure != SippFailure::ExpansionLimit,
+            };
+            if !keep {
+                *kept = None;
+            }
+        }
+    }
+
+    /// Forgets the plan of a member that has been picked.
+    fn take(&mut self, member: usize) {
+        self.kept[member] = None;
+    }
+}
+
+/// Is `candidate` preferred over `current` at equal λ2 (longer straight line, then smaller id)?
+fn wins_tie(members: &[FleetMember<'_>], candidate: usize, current: usize) -> bool {
+    let (mine, theirs) = (
+        straight_line(&members[candidate]),
+        straight_line(&members[current]),
+    );
+    mine > theirs || (mine == theirs && members[candidate].id < members[current].id)
+}
+
+/// Picks the remaining candidate whose plan leaves the highest team λ2 (see
+/// [`SequencePolicy::Lambda2`]); when all fail, the first remaining one with its failure.
+///
+/// When every robot departs at t ≥ 0 and the team at its starts is already split, every plan
+/// scores λ2 = 0 at t = 0, so the pick is the first candidate by the tie rule that can be planned:
+/// candidates are then planned in that order until one succeeds.
 fn pick_by_lambda2(
-    members: &[FleetMember<'_>],
-    settings: &FleetSettings,
+    planner: &FleetPlanner<'_, '_>,
+    candidates: &mut CandidatePlans,
     reserved: &[MovingDisc],
     motions: &[Option<Motion>],
     remaining: &mut Vec<usize>,
 ) -> (usize, Result<TimedPlan, SippFailure>) {
+    let (members, settings) = (planner.members, planner.settings);
+    let starts: Vec<Point> = members
+        .iter()
+        .zip(motions)
+        .map(|(member, motion)| {
+            motion
+                .as_ref()
+                .map_or(member.roadmap.point(member.start), |m| m.position(0.0))
+        })
+        .collect();
+    let all_depart_later = remaining.iter().all(|&m| members[m].departure >= 0.0);
+    if all_depart_later && is_split(&starts, settings.communication_range) {
+        let mut by_tie_rule = remaining.clone();
+        by_tie_rule.sort_by(|&a, &b| {
+            if wins_tie(members, a, b) {
+                std::cmp::Ordering::Less
+            } else if wins_tie(members, b, a) {
+                std::cmp::Ordering::Greater
+            } else {
+                std::cmp::Ordering::Equal
+            }
+        });
+        for member in by_tie_rule {
+            if let Ok(plan) = candidates.plan(planner, member, reserved) {
+                candidates.take(member);
+                remaining.retain(|&m| m != member);
+                return (member, Ok(plan));
+            }
+        }
+        let member = remaining.remove(0);
+        let planned = candidates.plan(planner, member, reserved);
+        candidates.take(member);
+        return (member, planned);
+    }
     let mut best: Option<(usize, f64, Result<TimedPlan, SippFailure>)> = None;
+    let mut trial = motions.to_vec();
     for (position, &member) in remaining.iter().enumerate() {
-        let planned = plan_member(&members[member], reserved, settings);
+        let planned = candidates.plan(planner, member, reserved);
+        let bar = best.as_ref().map_or(f64::NEG_INFINITY, |(_, score, _)| *score);
         let score = match &planned {
             Ok(plan) => {
-                let mut trial = motions.to_vec();
                 trial[member] = Some(plan.motion.clone());
-                team_min_lambda2(members, &trial, settings)
+                let score = team_min_lambda2(members, &trial, settings, bar);
+                trial[member] = None;
+                score
             }
             Err(_) => f64::NEG_INFINITY,
         };
         let better = match &best {
             None => true,
             Some((current_position, current_score, _)) => {
-                let current = remaining[*current_position];
                 score > *current_score + 1e-12
                     || ((score - *current_score).abs() <= 1e-12
-                        && (straight_line(&members[member]) > straight_line(&members[current])
-                            || (straight_line(&members[member]) == straight_line(&members[current])
-                                && members[member].id < members[current].id)))
+                        && wins_tie(members, member, remaining[*current_position]))
             }
         };
         if better {
@@ -260,14 +466,15 @@ fn pick_by_lambda2(
         }
     }
     let (position, _, planned) = best.expect("remaining is not empty");
-    (remaining.remove(position), planned)
+    let member = remaining.remove(position);
+    candidates.take(member);
+    (member, planned)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::coordination::motion::closest_approach;
-    use crate::geometry::Point;
+    use crate::graph::Roadmap;
 
     fn grid_roadmap(size: usize, spacing: f64) -> Roadmap {
         let mut roadmap = Roadmap::new(Vec::new());
@@ -371,5 +578,79 @@ mod tests {
         assert_eq!(outcome.failures.len(), 1);
         assert_eq!(outcome.plans.iter().filter(|p| p.is_some()).count(), 1);
         assert!(outcome.restarts >= 1);
+    }
+
+    /// Plans `members` with and without keeping λ2 candidates' plans between steps.
+    fn with_and_without_kept_plans(
+        members: &[FleetMember<'_>],
+        settings: &FleetSettings,
+    ) -> (FleetOutcome, FleetOutcome) {
+        let kept = plan_fleet_with(&FleetPlanner::new(members, settings));
+        let mut replanning = FleetPlanner::new(members, settings);
+        replanning.keep_candidate_plans = false;
+        (kept, plan_fleet_with(&replanning))
+    }
+
+    #[test]
+    fn kept_candidate_plans_give_the_outcome_of_replanning_every_candidate() {
+        let roadmap = grid_roadmap(5, 1.0);
+        let ids = ["A", "B", "C", "D", "E", "F"];
+        let pairs = [(0, 24), (24, 0), (4, 20), (20, 4), (2, 22), (10, 14)];
+        let members: Vec<FleetMember<'_>> = ids
+            .iter()
+            .zip(pairs)
+            .map(|(id, (start, goal))| FleetMember {
+                id,
+                roadmap: &roadmap,
+                start,
+                goal,
+                radius: 0.3,
+                speed: 1.0,
+                departure: 0.0,
+            })
+            .collect();
+        for range in [2.0, 5.0, 100.0] {
+            let mut settings = settings(SequencePolicy::Lambda2);
+            settings.communication_range = range;
+            let (kept, replanned) = with_and_without_kept_plans(&members, &settings);
+            assert_eq!(kept.sequence, replanned.sequence, "range {range}");
+            assert_eq!(kept.failures, replanned.failures, "range {range}");
+            for (a, b) in kept.plans.iter().zip(&replanned.plans) {
+                let (a, b) = (a.as_ref().unwrap(), b.as_ref().unwrap());
+                assert!((a.arrival_time - b.arrival_time).abs() < 1e-6, "range {range}");
+            }
+        }
+    }
+
+    #[test]
+    fn kept_candidate_plans_give_the_same_paper_fleet_plans() {
+        let scenario = crate::sample_maps::paper_scenario();
+        let cspace = crate::geometry::ConfigurationSpace::build(&scenario.workspace, 0.2, 32).unwrap();
+        let graph = crate::graph::VisibilityGraph::build(&cspace);
+        let queries: Vec<AttachedQuery<'_>> = scenario
+            .robots
+            .iter()
+            .map(|robot| graph.attach(&cspace, robot.start, robot.goal).unwrap())
+            .collect();
+        let members: Vec<FleetMember<'_>> = scenario
+            .robots
+            .iter()
+            .zip(&queries)
+            .map(|(robot, query)| FleetMember::departing_now_attached(robot, query))
+            .collect();
+        for range in [3.0, 5.0, 20.0] {
+            let mut settings = settings(SequencePolicy::Lambda2);
+            settings.communication_range = range;
+            let (kept, replanned) = with_and_without_kept_plans(&members, &settings);
+            assert_eq!(kept, replanned, "range {range}");
+        }
+    }
+
+    #[test]
+    fn split_team_is_detected_without_eigenvalues() {
+        let positions = [Point::new(0.0, 0.0), Point::new(1.0, 0.0), Point::new(3.0, 0.0)];
+        assert!(is_split(&positions, 1.5));
+        assert!(!is_split(&positions, 2.0));
+        assert!(!is_split(&[], 1.0));
     }
 }

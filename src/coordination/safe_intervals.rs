@@ -3,9 +3,14 @@
 //!
 //! Two discs conflict when their centres are closer than the sum of their radii plus a margin.
 //! Standing still next to a piecewise-linear motion gives a quadratic per piece, solved in closed
-//! form. Moving along an edge gives, per reserved piece, a convex function of the departure time
-//! (minimum squared distance over the common time window, minus the squared reach), so the
-//! departures that conflict form one interval, found by golden-section search and bisection.
+//! form. Moving along an edge gives, per reserved piece, a convex set of (time, departure time)
+//! pairs within reach, so the departures that conflict form one interval, whose ends are found in
+//! closed form from the roots of quadratics on the boundary of the common time window.
+//!
+//! [`ReservationIndex`] buckets the reserved pieces in a grid so that a query only looks at the
+//! pieces that can come within reach of it.
+
+use nalgebra::Vector2;
 
 use super::motion::{linear_closest_approach, Motion};
 use crate::geometry::{distance, Point};
@@ -129,26 +134,32 @@ pub fn complement(unsafe_times: &[Interval]) -> Vec<Interval> {
 }
 
 /// Times (≥ 0) at which a disc of radius `radius` standing at `point` would conflict with a
-/// reserved disc, merged.
+/// reserved disc, merged. Scans every reserved piece; [`ReservationIndex::unsafe_times_at`]
+/// gives the same intervals faster.
 pub fn unsafe_times_at(point: Point, radius: f64, reserved: &[MovingDisc], margin: f64) -> Vec<Interval> {
     let mut intervals = Vec::new();
     for disc in reserved {
         let reach = radius + disc.radius + margin + PLANNING_SLACK;
         for piece in pieces(&disc.motion) {
-            if piece.far_from(point, point, reach) {
-                continue;
-            }
-            if let Some((start, end)) = standing_conflict(&piece, point, reach) {
-                if end >= 0.0 {
-                    intervals.push(Interval {
-                        start: start.max(0.0),
-                        end,
-                    });
-                }
-            }
+            push_standing_conflict(&piece, point, reach, &mut intervals);
         }
     }
     merge(intervals)
+}
+
+/// Appends to `intervals` the times (≥ 0) at which `piece` comes closer than `reach` to `point`.
+fn push_standing_conflict(piece: &Piece, point: Point, reach: f64, intervals: &mut Vec<Interval>) {
+    if piece.far_from(point, point, reach) {
+        return;
+    }
+    if let Some((start, end)) = standing_conflict(piece, point, reach) {
+        if end >= 0.0 {
+            intervals.push(Interval {
+                start: start.max(0.0),
+                end,
+            });
+        }
+    }
 }
 
 /// Safe intervals of a point: the complement of [`unsafe_times_at`].
@@ -180,7 +191,8 @@ fn standing_conflict(piece: &Piece, point: Point, reach: f64) -> Option<(f64, f6
 }
 
 /// Departure times (≥ 0) at which moving from `from` to `to` in `duration` seconds would conflict
-/// with a reserved disc, merged and slightly widened.
+/// with a reserved disc, merged and slightly widened. Scans every reserved piece;
+/// [`ReservationIndex::unsafe_departures`] gives the same intervals faster.
 pub fn unsafe_departures(
     from: Point,
     to: Point,
@@ -193,15 +205,215 @@ pub fn unsafe_departures(
     for disc in reserved {
         let reach = radius + disc.radius + margin + PLANNING_SLACK;
         for piece in pieces(&disc.motion) {
-            if piece.far_from(from, to, reach) {
-                continue;
-            }
-            if let Some(interval) = departure_conflict(&piece, from, to, duration, reach) {
-                intervals.push(interval);
+            if !piece.far_from(from, to, reach) {
+                intervals.extend(departure_conflict(&piece, from, to, duration, reach));
             }
         }
     }
     merge(intervals)
+}
+
+/// One piece of a reserved motion with the radius of its disc (metres) and its path's bounding
+/// box `min`–`max` (metres).
+#[derive(Debug, Clone, Copy)]
+struct ReservedPiece {
+    piece: Piece,
+    radius: f64,
+    min: Point,
+    max: Point,
+}
+
+/// Reserved motions cut into linear pieces and bucketed by their paths' bounding boxes in a
+/// uniform grid, so that a point or edge query looks only at pieces whose box comes within the
+/// largest possible reach of it. The exact per-piece tests are those of [`unsafe_times_at`] and
+/// [`unsafe_departures`], which also skip every piece whose box is farther than the reach along
+/// x or y; the grid only avoids visiting those pieces, so the answers are identical.
+#[derive(Debug, Clone)]
+pub struct ReservationIndex {
+    pieces: Vec<ReservedPiece>,
+    /// Lower-left corner of the grid, metres.
+    origin: Point,
+    /// Side of a square cell, metres.
+    cell_size: f64,
+    columns: usize,
+    rows: usize,
+    /// Pieces of cell `c` (row-major) are `cell_pieces[cell_start[c]..cell_start[c + 1]]`.
+    cell_start: Vec<usize>,
+    cell_pieces: Vec<u32>,
+    /// Largest reserved radius, metres.
+    largest_radius: f64,
+}
+
+/// Upper bound on grid cells per reserved piece on average (keeps the grid small for few pieces).
+const CELLS_PER_PIECE: f64 = 4.0;
+
+impl ReservationIndex {
+    /// Indexes every piece of every reserved motion.
+    pub fn new(reserved: &[MovingDisc]) -> Self {
+        let pieces: Vec<ReservedPiece> = reserved
+            .iter()
+            .flat_map(|disc| {
+                pieces(&disc.motion).into_iter().map(move |piece| ReservedPiece {
+                    piece,
+                    radius: disc.radius,
+                    min: Point::new(piece.from.x.min(piece.to.x), piece.from.y.min(piece.to.y)),
+                    max: Point::new(piece.from.x.max(piece.to.x), piece.from.y.max(piece.to.y)),
+                })
+            })
+            .collect();
+        let largest_radius = reserved.iter().map(|disc| disc.radius).fold(0.0, f64::max);
+        let (origin, far) = pieces.iter().fold(
+            (
+                Point::new(f64::INFINITY, f64::INFINITY),
+                Point::new(f64::NEG_INFINITY, f64::NEG_INFINITY),
+            ),
+            |(low, high), p| {
+                (
+                    Point::new(low.x.min(p.min.x), low.y.min(p.min.y)),
+                    Point::new(high.x.max(p.max.x), high.y.max(p.max.y)),
+                )
+            },
+        );
+        let (origin, far) = if pieces.is_empty() {
+            (Point::origin(), Point::origin())
+        } else {
+            (origin, far)
+        };
+        let area = ((far.x - origin.x) * (far.y - origin.y)).max(1e-12);
+        let cell_size = (area / (CELLS_PER_PIECE * pieces.len().max(1) as f64))
+            .sqrt()
+            .max((far.x - origin.x).max(far.y - origin.y) / 4096.0)
+            .max(1e-6);
+        let columns = ((far.x - origin.x) / cell_size).floor() as usize + 1;
+        let rows = ((far.y - origin.y) / cell_size).floor() as usize + 1;
+        let mut index = Self {
+            pieces,
+            origin,
+            cell_size,
+            columns,
+            rows,
+            cell_start: vec![0; columns * rows + 1],
+            cell_pieces: Vec::new(),
+            largest_radius,
+        };
+        index.fill_cells();
+        index
+    }
+
+    /// Buckets every piece into each cell its bounding box overlaps (counting pass, then filling).
+    fn fill_cells(&mut self) {
+        let mut counts = vec![0usize; self.columns * self.rows + 1];
+        for piece in &self.pieces {
+            let (columns, rows) = self.cell_range(piece.min, piece.max);
+            for row in rows {
+                for column in columns.clone() {
+                    counts[row * self.columns + column + 1] += 1;
+                }
+            }
+        }
+        for cell in 0..self.columns * self.rows {
+            counts[cell + 1] += counts[cell];
+        }
+        self.cell_start = counts.clone();
+        self.cell_pieces = vec![0; counts[self.columns * self.rows]];
+        for (number, piece) in self.pieces.iter().enumerate() {
+            let (columns, rows) = self.cell_range(piece.min, piece.max);
+            for row in rows {
+                for column in columns.clone() {
+                    let slot = &mut counts[row * self.columns + column];
+                    self.cell_pieces[*slot] = number as u32;
+                    *slot += 1;
+                }
+            }
+        }
+    }
+
+    /// Cell column or row of coordinate `value` along an axis starting at `origin`, clamped to
+    /// `0..count`.
+    fn cell_of(&self, value: f64, origin: f64, count: usize) -> usize {
+        let cell = ((value - origin) / self.cell_size).floor();
+        if cell.is_nan() || cell < 0.0 {
+            0
+        } else {
+            (cell as usize).min(count - 1)
+        }
+    }
+
+    /// Column and row ranges of the cells overlapping the box `min`–`max`.
+    fn cell_range(
+        &self,
+        min: Point,
+        max: Point,
+    ) -> (std::ops::RangeInclusive<usize>, std::ops::RangeInclusive<usize>) {
+        (
+            self.cell_of(min.x, self.origin.x, self.columns)
+                ..=self.cell_of(max.x, self.origin.x, self.columns),
+            self.cell_of(min.y, self.origin.y, self.rows)..=self.cell_of(max.y, self.origin.y, self.rows),
+        )
+    }
+
+    /// Calls `visit` once for every piece whose bounding box overlaps the box of `a` and `b`
+    /// grown by `grow` metres. A piece stored in several cells is reported only from the cell
+    /// holding the lower-left corner of its overlap with the query box.
+    fn for_each_near(&self, a: Point, b: Point, grow: f64, mut visit: impl FnMut(&ReservedPiece)) {
+        if self.pieces.is_empty() {
+            return;
+        }
+        let low = Point::new(a.x.min(b.x) - grow, a.y.min(b.y) - grow);
+        let high = Point::new(a.x.max(b.x) + grow, a.y.max(b.y) + grow);
+        let (columns, rows) = self.cell_range(low, high);
+        for row in rows {
+            for column in columns.clone() {
+                let cell = row * self.columns + column;
+                for &number in &self.cell_pieces[self.cell_start[cell]..self.cell_start[cell + 1]] {
+                    let piece = &self.pieces[number as usize];
+                    let corner = Point::new(piece.min.x.max(low.x), piece.min.y.max(low.y));
+                    let overlaps = corner.x <= piece.max.x.min(high.x) && corner.y <= piece.max.y.min(high.y);
+                    let home = self.cell_of(corner.x, self.origin.x, self.columns) == column
+                        && self.cell_of(corner.y, self.origin.y, self.rows) == row;
+                    if overlaps && home {
+                        visit(piece);
+                    }
+                }
+            }
+        }
+    }
+
+    /// Same as [`unsafe_times_at`] against the indexed motions.
+    pub fn unsafe_times_at(&self, point: Point, radius: f64, margin: f64) -> Vec<Interval> {
+        let mut intervals = Vec::new();
+        let grow = radius + self.largest_radius + margin + PLANNING_SLACK;
+        self.for_each_near(point, point, grow, |reserved| {
+            let reach = radius + reserved.radius + margin + PLANNING_SLACK;
+            push_standing_conflict(&reserved.piece, point, reach, &mut intervals);
+        });
+        merge(intervals)
+    }
+
+    /// Same as [`safe_intervals_at`] against the indexed motions.
+    pub fn safe_intervals_at(&self, point: Point, radius: f64, margin: f64) -> Vec<Interval> {
+        complement(&self.unsafe_times_at(point, radius, margin))
+    }
+
+    /// Same as [`unsafe_departures`] against the indexed motions.
+    pub fn unsafe_departures(
+        &self,
+        from: Point,
+        to: Point,
+        duration: f64,
+        radius: f64,
+        margin: f64,
+    ) -> Vec<Interval> {
+        let mut intervals = Vec::new();
+        let grow = radius + self.largest_radius + margin + PLANNING_SLACK;
+        self.for_each_near(from, to, grow, |reserved| {
+            let reach = radius + reserved.radius + margin + PLANNING_SLACK;
+            if !reserved.piece.far_from(from, to, reach) {
+                intervals.extend(departure_conflict(&reserved.piece, from, to, duration, reach));
+            }
+        });
+        merge(intervals)
+    }
 }
 
 /// Minimum over the common time window of (squared distance − reach²) when departing at `depart`,
@@ -230,7 +442,124 @@ fn window_gap(piece: &Piece, from: Point, to: Point, duration: f64, reach: f64, 
     Some(approach.distance * approach.distance - reach * reach)
 }
 
+/// Departure times (≥ 0, widened by [`DEPARTURE_SLACK`]) at which traversing `from` → `to` in
+/// `duration` seconds comes within `reach` metres of `piece` (closure of the conflict set, so a
+/// grazing contact counts), in closed form ([`conflicting_departures`]); edges of zero duration
+/// fall back to [`departure_conflict_by_search`].
 fn departure_conflict(piece: &Piece, from: Point, to: Point, duration: f64, reach: f64) -> Option<Interval> {
+    if duration <= 0.0 || !duration.is_finite() {
+        return departure_conflict_by_search(piece, from, to, duration, reach);
+    }
+    let (first, last) = conflicting_departures(piece, from, to, duration, reach)?;
+    (last >= 0.0).then(|| Interval {
+        start: (first - DEPARTURE_SLACK).max(0.0),
+        end: last + DEPARTURE_SLACK,
+    })
+}
+
+/// Range [u_low, u_high] ⊆ [0, length] of the parameter u where |offset + rate · u| ≤ reach.
+fn reach_range(offset: Vector2<f64>, rate: Vector2<f64>, reach: f64, length: f64) -> Option<(f64, f64)> {
+    let a = rate.norm_squared();
+    let b = offset.dot(&rate);
+    let c = offset.norm_squared() - reach * reach;
+    if a == 0.0 {
+        return (c <= 0.0).then_some((0.0, length));
+    }
+    let discriminant = b * b - a * c;
+    if discriminant < 0.0 {
+        return None;
+    }
+    let root = discriminant.sqrt();
+    let low = ((-b - root) / a).max(0.0);
+    let high = ((-b + root) / a).min(length);
+    (low <= high).then_some((low, high))
+}
+
+/// Smallest and largest departure time d (seconds, unbounded) for which the traveller, at
+/// `from + v (t − d)` for t in [d, d + duration], comes within `reach` metres of the piece at a
+/// common time t.
+///
+/// With τ = t − t0 and δ = d − t0 the centre offset is A + B τ + C δ (A = from − piece start,
+/// B = v − w, C = −v, w the piece velocity), and the common-time condition is the parallelogram
+/// 0 ≤ τ ≤ T, δ ≤ τ ≤ δ + duration. Within reach is a convex quadratic region (an ellipse, or a
+/// strip when B and C are parallel), so the conflicting (τ, δ) form a convex set whose extreme δ
+/// lie on the parallelogram's edges or at the ellipse's own δ-extremes. A parked piece (from = to,
+/// possibly unbounded in time) depends on τ − δ only: the traveller's along-edge time s = t − d
+/// must be within reach, and d ranges over [t0 − s_high, t1 − s_low].
+fn conflicting_departures(
+    piece: &Piece,
+    from: Point,
+    to: Point,
+    duration: f64,
+    reach: f64,
+) -> Option<(f64, f64)> {
+    let velocity = (to - from) / duration;
+    let parked = piece.from == piece.to || !piece.t0.is_finite() || !piece.t1.is_finite();
+    if parked {
+        let (low, high) = reach_range(from - piece.from, velocity, reach, duration)?;
+        return Some((piece.t0 - high, piece.t1 - low));
+    }
+    let span = piece.t1 - piece.t0;
+    let piece_velocity = (piece.to - piece.from) / span;
+    let a = from - piece.from;
+    let b = velocity - piece_velocity;
+    let c = -velocity;
+    // Edges of the parallelogram as (offset at u = 0, rate, length, δ at u = 0, dδ/du).
+    let edges = [
+        (a - c * duration, c, duration, -duration, 1.0),
+        (
+            a + b * span + c * (span - duration),
+            c,
+            duration,
+            span - duration,
+            1.0,
+        ),
+        (a, b + c, span, 0.0, 1.0),
+        (a - c * duration, b + c, span, -duration, 1.0),
+    ];
+    let mut first = f64::INFINITY;
+    let mut last = f64::NEG_INFINITY;
+    for (offset, rate, length, delta_at_zero, delta_rate) in edges {
+        if let Some((low, high)) = reach_range(offset, rate, reach, length) {
+            for u in [low, high] {
+                let delta = delta_at_zero + delta_rate * u;
+                first = first.min(delta);
+                last = last.max(delta);
+            }
+        }
+    }
+    let b_squared = b.norm_squared();
+    if b_squared > 0.0 {
+        let normal = Vector2::new(-b.y, b.x) / b_squared.sqrt();
+        let c_across = c.dot(&normal);
+        if c_across != 0.0 {
+            for side in [-reach, reach] {
+                let delta = (side - a.dot(&normal)) / c_across;
+                let tau = -(b.dot(&c) * delta + a.dot(&b)) / b_squared;
+                let tolerance = 1e-12 * (1.0 + span + duration + delta.abs());
+                let inside = tau >= -tolerance
+                    && tau <= span + tolerance
+                    && delta <= tau + tolerance
+                    && tau <= delta + duration + tolerance;
+                if inside {
+                    first = first.min(delta);
+                    last = last.max(delta);
+                }
+            }
+        }
+    }
+    (first <= last).then_some((piece.t0 + first, piece.t0 + last))
+}
+
+/// Departure conflict by golden-section search for the minimum gap and bisection for its ends
+/// (the gap is convex in the departure time); the reference for [`conflicting_departures`].
+fn departure_conflict_by_search(
+    piece: &Piece,
+    from: Point,
+    to: Point,
+    duration: f64,
+    reach: f64,
+) -> Option<Interval> {
     // Departures whose traversal overlaps the piece in time; beyond the finite ends of the
     // parked pieces the gap no longer changes, so the search range is bounded.
     let low = (piece.t0 - duration).max(0.0);
@@ -405,5 +734,139 @@ mod tests {
                 }
             ]
         );
+    }
+
+    /// A motion through `steps` of (dt ≥ 0, x, y) starting at `t0` seconds.
+    fn random_motion(t0: f64, steps: &[(f64, f64, f64)]) -> Motion {
+        let mut t = t0;
+        let points = steps
+            .iter()
+            .map(|&(dt, x, y)| {
+                t += dt;
+                TimedPoint { t, point: p(x, y) }
+            })
+            .collect();
+        Motion::new(points).unwrap()
+    }
+
+    fn reserved_discs() -> impl proptest::strategy::Strategy<Value = Vec<MovingDisc>> {
+        use proptest::prelude::*;
+        let step = (prop_oneof![Just(0.0), 0.0..4.0f64], -8.0..8.0f64, -8.0..8.0f64);
+        let disc = (0.0..10.0f64, proptest::collection::vec(step, 1..6), 0.1..0.6f64).prop_map(
+            |(t0, steps, radius)| MovingDisc {
+                motion: random_motion(t0, &steps),
+                radius,
+            },
+        );
+        proptest::collection::vec(disc, 0..12)
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig { cases: 256, ..Default::default() })]
+
+        #[test]
+        fn the_index_finds_exactly_the_conflicts_of_the_full_scan(
+            reserved in reserved_discs(),
+            from in (-9.0..9.0f64, -9.0..9.0f64),
+            to in (-9.0..9.0f64, -9.0..9.0f64),
+            speed in 0.5..2.0f64,
+            radius in 0.1..0.6f64,
+            margin in 0.0..0.3f64,
+        ) {
+            let index = ReservationIndex::new(&reserved);
+            let (from, to) = (p(from.0, from.1), p(to.0, to.1));
+            let duration = distance(from, to) / speed;
+            for point in [from, to] {
+                proptest::prop_assert_eq!(
+                    index.unsafe_times_at(point, radius, margin),
+                    unsafe_times_at(point, radius, &reserved, margin)
+                );
+            }
+            proptest::prop_assert_eq!(
+                index.unsafe_departures(from, to, duration, radius, margin),
+                unsafe_departures(from, to, duration, radius, &reserved, margin)
+            );
+        }
+    }
+
+    #[test]
+    fn the_index_of_nothing_reports_nothing() {
+        let index = ReservationIndex::new(&[]);
+        assert!(index.unsafe_times_at(p(0.0, 0.0), 0.5, 0.1).is_empty());
+        assert!(index
+            .unsafe_departures(p(0.0, 0.0), p(1.0, 0.0), 1.0, 0.5, 0.1)
+            .is_empty());
+    }
+
+    #[test]
+    fn a_long_piece_in_many_cells_is_reported_once() {
+        let mut reserved = vec![crossing_robot()];
+        reserved.extend((0..40).map(|k| MovingDisc {
+            motion: Motion::parked(p(-20.0 + k as f64, 30.0)),
+            radius: 0.3,
+        }));
+        let index = ReservationIndex::new(&reserved);
+        let mut visits = 0;
+        index.for_each_near(p(-6.0, -1.0), p(6.0, 1.0), 1.0, |piece| {
+            if piece.piece.from != piece.piece.to {
+                visits += 1;
+            }
+        });
+        assert_eq!(visits, 1);
+    }
+
+    fn random_piece(moving: bool, t0: f64, span: f64, from: (f64, f64), to: (f64, f64)) -> Piece {
+        if moving {
+            Piece {
+                t0,
+                t1: t0 + span,
+                from: p(from.0, from.1),
+                to: p(to.0, to.1),
+            }
+        } else {
+            Piece {
+                t0: if span > 2.0 { f64::NEG_INFINITY } else { t0 },
+                t1: if span < 1.0 { f64::INFINITY } else { t0 + span },
+                from: p(from.0, from.1),
+                to: p(from.0, from.1),
+            }
+        }
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig { cases: 2000, ..Default::default() })]
+
+        #[test]
+        fn closed_form_departure_conflicts_match_the_search(
+            moving in proptest::bool::ANY,
+            t0 in 0.0..20.0f64,
+            span in 0.1..8.0f64,
+            piece_from in (-4.0..4.0f64, -4.0..4.0f64),
+            piece_to in (-4.0..4.0f64, -4.0..4.0f64),
+            from in (-4.0..4.0f64, -4.0..4.0f64),
+            to in (-4.0..4.0f64, -4.0..4.0f64),
+            duration in 0.2..6.0f64,
+            reach in 0.2..1.5f64,
+        ) {
+            let piece = random_piece(moving, t0, span, piece_from, piece_to);
+            let (from, to) = (p(from.0, from.1), p(to.0, to.1));
+            let closed = departure_conflict(&piece, from, to, duration, reach);
+            let searched = departure_conflict_by_search(&piece, from, to, duration, reach);
+            let width = |interval: &Option<Interval>| interval.map_or(0.0, |i| i.end - i.start);
+            match (closed, searched) {
+                (Some(c), Some(s)) => {
+                    proptest::prop_assert!((c.start - s.start).abs() < 1e-4, "{c:?} {s:?}");
+                    proptest::prop_assert!(
+                        c.end == s.end || (c.end - s.end).abs() < 1e-4,
+                        "{c:?} {s:?}"
+                    );
+                }
+                (None, None) => {}
+                _ => proptest::prop_assert!(
+                    width(&closed).max(width(&searched)) < 1e-3,
+                    "{closed:?} {searched:?}"
+                ),
+            }
+        }
     }
 }

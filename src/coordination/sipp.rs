@@ -12,14 +12,15 @@ use std::cmp::Ordering;
 use std::collections::{BinaryHeap, HashMap};
 
 use super::motion::{Motion, TimedPoint};
-use super::safe_intervals::{earliest_free_time, safe_intervals_at, unsafe_departures, Interval, MovingDisc};
+use super::safe_intervals::{earliest_free_time, Interval, MovingDisc, ReservationIndex};
 use crate::geometry::distance;
-use crate::graph::Roadmap;
+use crate::graph::SpatialGraph;
 
 /// One robot's space-time planning problem on a roadmap whose vertices are free for its radius.
 #[derive(Debug, Clone, Copy)]
 pub struct SippQuery<'a> {
-    pub roadmap: &'a Roadmap,
+    /// A [`crate::graph::Roadmap`], or a visibility graph with start and goal attached.
+    pub roadmap: &'a dyn SpatialGraph,
     pub start: usize,
     pub goal: usize,
     /// Disc radius, metres.
@@ -96,8 +97,10 @@ struct State {
     parent: Option<(usize, f64)>,
 }
 
-/// Roadmap distance from every vertex to `goal`, metres (∞ when unreachable).
-fn distances_to(roadmap: &Roadmap, goal: usize) -> Vec<f64> {
+/// Roadmap distance from every vertex to `goal`, metres (∞ when unreachable): the exact
+/// heuristic of [`plan_earliest_arrival`], which planners that query the same robot repeatedly
+/// compute once and pass to [`plan_earliest_arrival_with_distances`].
+pub fn distances_to(roadmap: &dyn SpatialGraph, goal: usize) -> Vec<f64> {
     let mut best = vec![f64::INFINITY; roadmap.vertex_count()];
     let mut heap = BinaryHeap::new();
     best[goal] = 0.0;
@@ -106,11 +109,13 @@ fn distances_to(roadmap: &Roadmap, goal: usize) -> Vec<f64> {
         arrival: 0.0,
         state: goal,
     });
+    let mut neighbours = Vec::new();
     while let Some(Entry { estimate, state, .. }) = heap.pop() {
         if estimate > best[state] {
             continue;
         }
-        for &(next, _) in roadmap.neighbours(state) {
+        roadmap.neighbours_into(state, &mut neighbours);
+        for &(next, _) in &neighbours {
             let candidate = estimate + distance(roadmap.point(state), roadmap.point(next));
             if candidate < best[next] {
                 best[next] = candidate;
@@ -127,8 +132,17 @@ fn distances_to(roadmap: &Roadmap, goal: usize) -> Vec<f64> {
 
 /// Earliest-arrival conflict-free plan for one robot.
 pub fn plan_earliest_arrival(query: &SippQuery<'_>) -> Result<TimedPlan, SippFailure> {
+    plan_earliest_arrival_with_distances(query, &distances_to(query.roadmap, query.goal))
+}
+
+/// [`plan_earliest_arrival`] with the roadmap distances to the goal already computed
+/// (`to_goal` = [`distances_to`]`(query.roadmap, query.goal)`).
+pub fn plan_earliest_arrival_with_distances(
+    query: &SippQuery<'_>,
+    to_goal: &[f64],
+) -> Result<TimedPlan, SippFailure> {
     let roadmap = query.roadmap;
-    let to_goal = distances_to(roadmap, query.goal);
+    let reserved = ReservationIndex::new(query.reserved);
     if !to_goal[query.start].is_finite() {
         return Err(SippFailure::NoConflictFreePath);
     }
@@ -136,9 +150,7 @@ pub fn plan_earliest_arrival(query: &SippQuery<'_>) -> Result<TimedPlan, SippFai
     let mut intervals_of = |vertex: usize| -> Vec<Interval> {
         intervals
             .entry(vertex)
-            .or_insert_with(|| {
-                safe_intervals_at(roadmap.point(vertex), query.radius, query.reserved, query.margin)
-            })
+            .or_insert_with(|| reserved.safe_intervals_at(roadmap.point(vertex), query.radius, query.margin))
             .clone()
     };
     let start_interval = intervals_of(query.start)
@@ -164,6 +176,7 @@ pub fn plan_earliest_arrival(query: &SippQuery<'_>) -> Result<TimedPlan, SippFai
     });
     let mut blocked_edges: HashMap<(usize, usize), Vec<Interval>> = HashMap::new();
     let mut expansions = 0usize;
+    let mut neighbours = Vec::new();
 
     while let Some(Entry { arrival, state, .. }) = heap.pop() {
         if closed[state] || arrival > states[state].arrival {
@@ -178,7 +191,8 @@ pub fn plan_earliest_arrival(query: &SippQuery<'_>) -> Result<TimedPlan, SippFai
         if expansions > query.max_expansions {
             return Err(SippFailure::ExpansionLimit);
         }
-        for &(next, _) in roadmap.neighbours(current.vertex) {
+        roadmap.neighbours_into(current.vertex, &mut neighbours);
+        for &(next, _) in &neighbours {
             if !to_goal[next].is_finite() {
                 continue;
             }
@@ -187,7 +201,7 @@ pub fn plan_earliest_arrival(query: &SippQuery<'_>) -> Result<TimedPlan, SippFai
             let length = distance(from, to);
             let duration = length / query.speed;
             let blocked = blocked_edges.entry((current.vertex, next)).or_insert_with(|| {
-                unsafe_departures(from, to, duration, query.radius, query.reserved, query.margin)
+                reserved.unsafe_departures(from, to, duration, query.radius, query.margin)
             });
             for interval in intervals_of(next) {
                 let earliest = current.arrival.max(interval.start - duration);
@@ -277,6 +291,7 @@ mod tests {
     use super::*;
     use crate::coordination::motion::closest_approach;
     use crate::geometry::Point;
+    use crate::graph::Roadmap;
 
     fn p(x: f64, y: f64) -> Point {
         Point::new(x, y)

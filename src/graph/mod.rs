@@ -2,8 +2,10 @@
 
 pub mod roadmap;
 pub mod search;
+pub mod spatial;
 pub mod visibility;
 
 pub use roadmap::Roadmap;
 pub use search::{shortest_path, PathSearch};
-pub use visibility::{QueryRoadmap, RoadmapPath, VisibilityGraph};
+pub use spatial::SpatialGraph;
+pub use visibility::{AttachedQuery, QueryRoadmap, RoadmapPath, VisibilityGraph};

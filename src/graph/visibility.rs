@@ -29,7 +29,7 @@ use expansion::{Expansion, Target};
 use query::QueryGraph;
 use triangulation::{FreeSpaceTriangulation, Location, NONE};
 
-use super::Roadmap;
+use super::{Roadmap, SpatialGraph};
 use crate::geometry::{distance, ConfigurationSpace, Point};
 use crate::result::GraphSize;
 use crate::scenario::Search;
@@ -51,6 +51,76 @@ pub struct QueryRoadmap {
     pub start: usize,
     /// Vertex index of the goal.
     pub goal: usize,
+}
+
+/// A visibility graph with one query's start and goal attached, borrowed rather than copied:
+/// corner i is vertex i, the start is vertex n and the goal vertex n + 1 (n corners), exactly as
+/// in [`VisibilityGraph::query_roadmap`], with the same edges.
+#[derive(Debug, Clone)]
+pub struct AttachedQuery<'g> {
+    graph: &'g VisibilityGraph,
+    start_point: Point,
+    goal_point: Point,
+    /// Corners joined to the start with edge lengths (metres), sorted by corner.
+    from_start: Vec<(usize, f64)>,
+    /// Corners joined to the goal with edge lengths (metres), sorted by corner.
+    to_goal: Vec<(usize, f64)>,
+    /// Start and goal see each other.
+    direct: bool,
+    /// Vertex index of the start.
+    pub start: usize,
+    /// Vertex index of the goal.
+    pub goal: usize,
+}
+
+impl AttachedQuery<'_> {
+    /// The attached edge from `corner` in `joined` (sorted by corner), if any.
+    fn joined_length(joined: &[(usize, f64)], corner: usize) -> Option<f64> {
+        joined
+            .binary_search_by_key(&corner, |&(c, _)| c)
+            .ok()
+            .map(|position| joined[position].1)
+    }
+}
+
+impl SpatialGraph for AttachedQuery<'_> {
+    fn vertex_count(&self) -> usize {
+        self.goal + 1
+    }
+
+    fn point(&self, vertex: usize) -> Point {
+        if vertex == self.start {
+            self.start_point
+        } else if vertex == self.goal {
+            self.goal_point
+        } else {
+            self.graph.corners.point(vertex)
+        }
+    }
+
+    fn neighbours_into(&self, vertex: usize, out: &mut Vec<(usize, f64)>) {
+        out.clear();
+        let direct = distance(self.start_point, self.goal_point);
+        if vertex == self.start {
+            out.extend_from_slice(&self.from_start);
+            if self.direct {
+                out.push((self.goal, direct));
+            }
+        } else if vertex == self.goal {
+            out.extend_from_slice(&self.to_goal);
+            if self.direct {
+                out.push((self.start, direct));
+            }
+        } else {
+            out.extend(self.graph.neighbours_of(vertex));
+            if let Some(length) = Self::joined_length(&self.from_start, vertex) {
+                out.push((self.start, length));
+            }
+            if let Some(length) = Self::joined_length(&self.to_goal, vertex) {
+                out.push((self.goal, length));
+            }
+        }
+    }
 }
 
 /// Visibility graph over the convex corners of a configuration space, built once per
@@ -241,6 +311,42 @@ impl VisibilityGraph {
             roadmap,
             start: start_vertex,
             goal: goal_vertex,
+        })
+    }
+
+    /// The corner graph with `start` and `goal` attached, borrowing the graph instead of copying
+    /// it (vertex numbering and edges as in [`Self::query_roadmap`]): O(edges at start and goal)
+    /// per call. `None` when start or goal is not free.
+    pub fn attach(
+        &self,
+        cspace: &ConfigurationSpace,
+        start: Point,
+        goal: Point,
+    ) -> Option<AttachedQuery<'_>> {
+        let usable = |q: Point| q.x.is_finite() && q.y.is_finite() && cspace.in_bounds(q);
+        if !usable(start) || !usable(goal) {
+            return None;
+        }
+        let connections = match &self.sight {
+            Some(sight) => sight.connect(&self.corners, cspace, start, goal),
+            None => connect_pairwise(&self.corners, cspace, start, goal),
+        }?;
+        let sorted = |joined: &[(u32, f64)]| {
+            let mut joined: Vec<(usize, f64)> =
+                joined.iter().map(|&(c, length)| (c as usize, length)).collect();
+            joined.sort_by_key(|&(c, _)| c);
+            joined
+        };
+        let n = self.corners.len();
+        Some(AttachedQuery {
+            graph: self,
+            start_point: start,
+            goal_point: goal,
+            from_start: sorted(&connections.from_start),
+            to_goal: sorted(&connections.to_goal),
+            direct: connections.direct,
+            start: n,
+            goal: n + 1,
         })
     }
 
@@ -986,5 +1092,50 @@ mod tests {
                 }
             }
         }
+    }
+
+    fn sorted_neighbours(graph: &dyn SpatialGraph, vertex: usize) -> Vec<(usize, f64)> {
+        let mut neighbours = Vec::new();
+        graph.neighbours_into(vertex, &mut neighbours);
+        neighbours.sort_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)));
+        neighbours
+    }
+
+    #[test]
+    fn attached_queries_have_the_vertices_and_edges_of_the_copied_roadmap() {
+        let scenario = crate::sample_maps::paper_scenario();
+        let cspace = ConfigurationSpace::build(&scenario.workspace, 0.2, 32).unwrap();
+        for graph in [
+            VisibilityGraph::build(&cspace),
+            VisibilityGraph::build_naive(&cspace),
+        ] {
+            let mut queries: Vec<(Point, Point)> =
+                scenario.robots.iter().map(|r| (r.start, r.goal)).collect();
+            queries.push((p(0.4, 0.4), p(0.4, 0.4)));
+            queries.push((p(0.4, 0.4), p(0.9, 0.4)));
+            for (start, goal) in queries {
+                let copied = graph.query_roadmap(&cspace, start, goal).unwrap();
+                let attached = graph.attach(&cspace, start, goal).unwrap();
+                assert_eq!((attached.start, attached.goal), (copied.start, copied.goal));
+                assert_eq!(
+                    SpatialGraph::vertex_count(&attached),
+                    copied.roadmap.vertex_count()
+                );
+                for vertex in 0..copied.roadmap.vertex_count() {
+                    assert_eq!(
+                        SpatialGraph::point(&attached, vertex),
+                        copied.roadmap.point(vertex)
+                    );
+                    assert_eq!(
+                        sorted_neighbours(&attached, vertex),
+                        sorted_neighbours(&copied.roadmap, vertex),
+                        "{start:?} -> {goal:?}, vertex {vertex}"
+                    );
+                }
+            }
+        }
+        assert!(VisibilityGraph::build(&cspace)
+            .attach(&cspace, p(1.5, 1.5), p(0.4, 0.4))
+            .is_none());
     }
 }
