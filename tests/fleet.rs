@@ -1083,31 +1083,24 @@ fn few_robots_fail_on_crossing_fleets_around_a_hub() {
     let (robots, failed) = crossing_failures(24, 1.0);
     assert!(robots > 100, "{robots} robots only");
     assert!(
-        (failed as f64) < 0.2 * robots as f64,
+        (failed as f64) < 0.05 * robots as f64,
         "{failed} of {robots} robots failed"
     );
 }
 
 /// The same run on the issue's crossing mix (an empty circle 70 % of the time).
 #[test]
-#[ignore = "bug: in an obstacle-free room the reservation roadmap is the start–goal edge alone, so two \
-            robots swapping along one line both fail (see two_robots_swap_places_in_an_empty_room); \
-            on the fixed-seed crossing mix 74 of 254 robots (29 %) fail, every one of them in an \
-            empty circle with an even number of robots"]
 fn few_robots_fail_on_crossing_fleets() {
     let (robots, failed) = crossing_failures(24, 0.3);
     assert!(robots > 100, "{robots} robots only");
     assert!(
-        (failed as f64) < 0.2 * robots as f64,
+        (failed as f64) < 0.05 * robots as f64,
         "{failed} of {robots} robots failed"
     );
 }
 
-/// Minimal reproduction: two robots swap places in an empty 10 m × 10 m room.
+/// Two robots swap places in an empty 10 m × 10 m room: one pulls over at a side step.
 #[test]
-#[ignore = "bug: with coordination = reservations both robots are reported failed (\"no conflict-free \
-            route to the goal where the robot can stay parked\"): the roadmap of an obstacle-free map \
-            is the start–goal edge only, so neither can step aside"]
 fn two_robots_swap_places_in_an_empty_room() {
     let swap = scenario(
         (0.0, 0.0, 10.0, 10.0),
@@ -1219,9 +1212,6 @@ fn head_on_swap_in_a_corridor_gives_way_in_the_pocket() {
 }
 
 #[test]
-#[ignore = "limitation: CA and OCA robots are coordinated on their reduced graph, which for a straight \
-            unobstructed baseline is the start–goal edge alone; neither can enter the pocket and both \
-            are reported failed"]
 fn head_on_swap_with_ca_and_oca_gives_way_in_the_pocket() {
     for algorithm in [Algorithm::Ca, Algorithm::Oca] {
         check_swap(&Scenario {
@@ -1232,8 +1222,6 @@ fn head_on_swap_with_ca_and_oca_gives_way_in_the_pocket() {
 }
 
 #[test]
-#[ignore = "limitation: reservations plan on the visibility graph only; a rectangular pocket has no \
-            roadmap vertex inside it, so nobody can give way there and both robots are reported failed"]
 fn head_on_swap_gives_way_in_a_plain_rectangular_pocket() {
     check_swap(&corridor_swap_plain_pocket());
 }
@@ -1446,9 +1434,8 @@ fn a_late_robot_stays_at_its_start_until_its_departure() {
     assert!(a.trajectory[0].t >= 5.0, "{:?}", a.trajectory);
     assert_eq!(pt(a.trajectory[0].x, a.trajectory[0].y), pt(2.0, 5.0));
     assert!(a.arrival_time.unwrap() >= 5.0 + a.length / 1.0 - 1e-9);
-    // B cannot pass A's start before A has left it (the open room's roadmap is the straight
-    // line): it waits.
-    assert!(b.wait_time.unwrap() > 0.0, "{b:?}");
+    // B cannot pass A's start before A has left it: it waits or steps aside.
+    assert!(b.wait_time.unwrap() > 0.0 || b.length > 6.0 + 1e-9, "{b:?}");
 
     let mut uncoordinated = scenario.clone();
     uncoordinated.parameters.coordination = Coordination::None;

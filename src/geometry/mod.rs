@@ -26,6 +26,9 @@ pub use ring::Ring;
 /// A point in the plane, metres. Serialises as `[x, y]`.
 pub type Point = nalgebra::Point2<f64>;
 
+/// A displacement in the plane, metres.
+pub type Vector = nalgebra::Vector2<f64>;
+
 /// Euclidean distance between two points, metres.
 pub fn distance(a: Point, b: Point) -> f64 {
     (b - a).norm()

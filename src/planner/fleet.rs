@@ -1,8 +1,11 @@
 //! The roadmap each robot of a fleet moves on, and sequential space-time reservations on them.
 //!
 //! MRPP robots move on the visibility graph of their configuration space with start and goal
-//! attached; CA and OCA robots on their reduced graph (every visible edge evaluated), or on the
-//! visibility graph they fell back to. The reservation planner ([`plan_fleet_among`]) minimises
+//! attached (borrowed, not copied); CA and OCA robots on their reduced graph (every visible edge
+//! evaluated), or on the visibility graph they fell back to. For reservations each roadmap gets
+//! side-step vertices beside the robot's own path ([`with_side_steps`]): a roadmap of shortest
+//! paths has no room to give way (in an open room it is the single start–goal edge), and a robot
+//! that can pull over lets others pass instead of failing. The reservation planner ([`plan_fleet_among`]) minimises
 //! each robot's arrival time on that roadmap, so a CA/OCA robot may leave its single-robot path
 //! for another route of the same reduced graph when that one arrives earlier.
 
@@ -12,18 +15,37 @@ use crate::coordination::motion::Motion;
 use crate::coordination::prioritized::{plan_fleet_among, FleetMember, FleetSettings, SequencePolicy};
 use crate::coordination::safe_intervals::MovingDisc;
 use crate::coordination::sipp::{SippFailure, TimedPlan};
-use crate::graph::Roadmap;
+use crate::geometry::{ConfigurationSpace, Point, Vector};
+use crate::graph::{AttachedQuery, ExtendedGraph, Roadmap, SpatialGraph};
 use crate::scenario::{Algorithm, Robot, Scenario, Sequence};
 
+/// Where a robot's roadmap lives.
+#[derive(Debug)]
+pub enum RoadmapBase<'g> {
+    /// A small graph of its own (a CA/OCA reduced graph).
+    Owned(Roadmap),
+    /// A shared visibility graph with the robot's start and goal attached.
+    Attached(AttachedQuery<'g>),
+}
+
 /// A roadmap with the robot's start and goal vertices.
-#[derive(Debug, Clone)]
-pub struct RobotRoadmap {
-    pub roadmap: Roadmap,
+#[derive(Debug)]
+pub struct RobotRoadmap<'g> {
+    pub base: RoadmapBase<'g>,
     pub start: usize,
     pub goal: usize,
     /// A lower bound on edge cost per metre of edge length (1 for length weights, OCA's α on its
     /// reduced graph), for the A* heuristic.
     pub cost_per_metre: f64,
+}
+
+impl RobotRoadmap<'_> {
+    pub fn graph(&self) -> &dyn SpatialGraph {
+        match &self.base {
+            RoadmapBase::Owned(roadmap) => roadmap,
+            RoadmapBase::Attached(query) => query,
+        }
+    }
 }
 
 /// What coordination decided for one robot.
@@ -82,12 +104,12 @@ pub fn fleet_settings(scenario: &Scenario) -> FleetSettings {
 
 /// The roadmap robot `index` of a prepared scenario moves on; `None` when its route found no path
 /// (the robot is unreachable).
-pub fn robot_roadmap(
+pub fn robot_roadmap<'g>(
     scenario: &Scenario,
-    prepared: &PreparedScenario,
+    prepared: &'g PreparedScenario,
     index: usize,
     route: &Route,
-) -> Option<RobotRoadmap> {
+) -> Option<RobotRoadmap<'g>> {
     let waypoints = route.waypoints.as_ref()?;
     let robot = &scenario.robots[index];
     let spaces = &prepared.robots[index];
@@ -102,7 +124,7 @@ pub fn robot_roadmap(
                 Algorithm::Mrpp | Algorithm::Ca => 1.0,
             };
             return Some(RobotRoadmap {
-                roadmap: reduced.roadmap.clone(),
+                base: RoadmapBase::Owned(reduced.roadmap.clone()),
                 start: START,
                 goal: GOAL,
                 cost_per_metre,
@@ -116,29 +138,158 @@ pub fn robot_roadmap(
         .unwrap_or(&spaces.robot);
     let query = space
         .visibility_graph()
-        .query_roadmap(space.cspace(), robot.start, robot.goal)?;
+        .attach(space.cspace(), robot.start, robot.goal)?;
     Some(RobotRoadmap {
-        roadmap: query.roadmap,
         start: query.start,
         goal: query.goal,
+        base: RoadmapBase::Attached(query),
         cost_per_metre: 1.0,
     })
 }
 
+/// Distance multiples (of the side-step spacing) at which side-step vertices are placed.
+const SIDE_STEP_LEVELS: [f64; 2] = [1.0, 2.0];
+/// Most stations (points with side steps) per path segment.
+const MAX_STATIONS: usize = 16;
+
+/// `roadmap` with side-step vertices beside `path` (the robot's own route on it): the path's
+/// segments are split into stations about two `spacing`s apart (at most [`MAX_STATIONS`] per
+/// segment), and at every station vertices sit `spacing` and twice `spacing` metres to either
+/// side (around the point for a robot that stays where it is), where free in `cspace`. Each is
+/// joined by free straight edges to its station, to the other level there and to the same level
+/// at the previous station. Edge weights are lengths, metres.
+pub fn with_side_steps<'g>(
+    roadmap: &'g RobotRoadmap<'_>,
+    path: &[Point],
+    cspace: &ConfigurationSpace,
+    spacing: f64,
+) -> ExtendedGraph<'g> {
+    let graph = roadmap.graph();
+    let mut extended = ExtendedGraph::new(graph);
+    let Some(vertices) = path_vertices(graph, roadmap.start, path) else {
+        return extended;
+    };
+    if vertices.len() == 1 {
+        let at = vertices[0];
+        let directions = [(1.0, 0.0), (0.0, 1.0), (-1.0, 0.0), (0.0, -1.0)];
+        for (dx, dy) in directions {
+            let point = graph.point(at) + Vector::new(dx, dy) * spacing;
+            if cspace.point_is_free(point) && cspace.segment_is_free(graph.point(at), point) {
+                let side = extended.add_vertex(point);
+                extended.add_edge(at, side, spacing);
+            }
+        }
+        return extended;
+    }
+    for pair in vertices.windows(2) {
+        let (from, to) = (graph.point(pair[0]), graph.point(pair[1]));
+        let along = to - from;
+        let length = along.norm();
+        if length == 0.0 {
+            continue;
+        }
+        let normal = Vector::new(-along.y, along.x) / length;
+        let stations = ((length / (2.0 * spacing)).ceil() as usize).clamp(1, MAX_STATIONS);
+        let mut previous: Option<(usize, [[Option<usize>; 2]; 2])> = None;
+        for station in 0..=stations {
+            let on_path = match station {
+                0 => pair[0],
+                last if last == stations => pair[1],
+                _ => extended.add_vertex(from + along * (station as f64 / stations as f64)),
+            };
+            let mut sides = [[None; 2]; 2];
+            for (side_index, side) in [1.0, -1.0].into_iter().enumerate() {
+                let mut inner = on_path;
+                for (level, &multiple) in SIDE_STEP_LEVELS.iter().enumerate() {
+                    let point = extended.point(on_path) + normal * (side * multiple * spacing);
+                    let inner_point = extended.point(inner);
+                    if !cspace.point_is_free(point) || !cspace.segment_is_free(inner_point, point) {
+                        break;
+                    }
+                    let vertex = extended.add_vertex(point);
+                    extended.add_edge(inner, vertex, crate::geometry::distance(inner_point, point));
+                    if let Some(before) = previous.and_then(|(_, sides)| sides[side_index][level]) {
+                        join_if_free(&mut extended, cspace, before, vertex);
+                    }
+                    sides[side_index][level] = Some(vertex);
+                    inner = vertex;
+                }
+            }
+            if let Some((before, _)) = previous {
+                if station < stations || stations > 1 {
+                    join_if_free(&mut extended, cspace, before, on_path);
+                }
+            }
+            previous = Some((on_path, sides));
+        }
+    }
+    extended
+}
+
+/// Adds the edge {a, b} when the segment between them is free; says whether it did.
+fn join_if_free(extended: &mut ExtendedGraph<'_>, cspace: &ConfigurationSpace, a: usize, b: usize) -> bool {
+    let (p, q) = (extended.point(a), extended.point(b));
+    let free = cspace.segment_is_free(p, q);
+    if free {
+        extended.add_edge(a, b, crate::geometry::distance(p, q));
+    }
+    free
+}
+
+/// The vertex indices of `path` on `graph`, walking its edges from `start`; `None` when a
+/// waypoint is not a neighbour of the one before (the path was not found on this graph).
+fn path_vertices(graph: &dyn SpatialGraph, start: usize, path: &[Point]) -> Option<Vec<usize>> {
+    let mut vertices = vec![start];
+    let mut neighbours = Vec::new();
+    for &waypoint in path.iter().skip(1) {
+        let current = *vertices.last()?;
+        graph.neighbours_into(current, &mut neighbours);
+        let next = neighbours
+            .iter()
+            .map(|&(vertex, _)| vertex)
+            .find(|&vertex| graph.point(vertex) == waypoint)?;
+        vertices.push(next);
+    }
+    Some(vertices)
+}
+
 /// Plans the fleet with sequential space-time reservations: robots with a roadmap are planned in
-/// the scenario's sequence, each against those before it; robots without one stand at their
-/// starts throughout and are avoided.
-pub fn reserve(scenario: &Scenario, roadmaps: &[Option<RobotRoadmap>]) -> FleetRun {
+/// the scenario's sequence, each against those before it, on their roadmap with side steps
+/// beside their own route (`routes[i].waypoints`); robots without one stand at their starts
+/// throughout and are avoided.
+pub fn reserve(
+    scenario: &Scenario,
+    prepared: &PreparedScenario,
+    routes: &[Route],
+    roadmaps: &[Option<RobotRoadmap<'_>>],
+) -> FleetRun {
+    let largest_radius = scenario
+        .robots
+        .iter()
+        .map(|robot| robot.radius)
+        .fold(0.0, f64::max);
+    let margin = scenario.parameters.separation_margin;
+    let graphs: Vec<Option<ExtendedGraph<'_>>> = roadmaps
+        .iter()
+        .zip(routes)
+        .zip(scenario.robots.iter().zip(&prepared.robots))
+        .map(|((roadmap, route), (robot, spaces))| {
+            let roadmap = roadmap.as_ref()?;
+            let path = route.waypoints.as_deref()?;
+            let spacing = SIDE_STEP_SLACK * (robot.radius + largest_radius + margin);
+            Some(with_side_steps(roadmap, path, spaces.robot.cspace(), spacing))
+        })
+        .collect();
     let mut member_of = Vec::new();
     let mut members = Vec::new();
     let mut parked = Vec::new();
-    for (index, (robot, roadmap)) in scenario.robots.iter().zip(roadmaps).enumerate() {
-        match roadmap {
-            Some(roadmap) => {
+    for (index, ((robot, graph), roadmap)) in scenario.robots.iter().zip(&graphs).zip(roadmaps).enumerate() {
+        match (graph, roadmap) {
+            (Some(graph), Some(roadmap)) => {
                 member_of.push(index);
-                members.push(member(robot, roadmap));
+                members.push(member(robot, graph, roadmap));
             }
-            None => parked.push(MovingDisc {
+            _ => parked.push(MovingDisc {
                 motion: Motion::parked(robot.start),
                 radius: robot.radius,
             }),
@@ -165,10 +316,14 @@ pub fn reserve(scenario: &Scenario, roadmaps: &[Option<RobotRoadmap>]) -> FleetR
     }
 }
 
-fn member<'a>(robot: &'a Robot, roadmap: &'a RobotRoadmap) -> FleetMember<'a> {
+/// Side steps sit this many times the separation distance (r_i + largest radius + margin) from
+/// the path, so that a robot waiting there keeps clear of one passing on the path with slack.
+const SIDE_STEP_SLACK: f64 = 1.1;
+
+fn member<'a>(robot: &'a Robot, graph: &'a ExtendedGraph<'_>, roadmap: &RobotRoadmap<'_>) -> FleetMember<'a> {
     FleetMember {
         id: &robot.id,
-        roadmap: &roadmap.roadmap,
+        roadmap: graph,
         start: roadmap.start,
         goal: roadmap.goal,
         radius: robot.radius,
@@ -188,20 +343,28 @@ mod tests {
     use crate::planner::{plan_robot_with, prepare, EdgeEvaluation, RequestSpaces};
     use crate::sample_maps::paper_scenario;
 
-    fn roadmaps(scenario: &Scenario) -> Vec<Option<RobotRoadmap>> {
+    /// Plans `scenario` with reservations; `drop` robots lose their roadmap first.
+    fn reserved(scenario: &Scenario, drop: &[usize]) -> FleetRun {
         let prepared = prepare(scenario, &RequestSpaces::new()).unwrap();
-        (0..scenario.robots.len())
+        let routes: Vec<Route> = (0..scenario.robots.len())
             .map(|index| {
-                let route = plan_robot_with(
+                plan_robot_with(
                     &scenario.robots[index],
                     scenario.algorithm,
                     &scenario.parameters,
                     &prepared.robots[index],
                     EdgeEvaluation::All,
-                );
-                robot_roadmap(scenario, &prepared, index, &route)
+                )
             })
-            .collect()
+            .collect();
+        let roadmaps: Vec<Option<RobotRoadmap<'_>>> = routes
+            .iter()
+            .enumerate()
+            .map(|(index, route)| {
+                robot_roadmap(scenario, &prepared, index, route).filter(|_| !drop.contains(&index))
+            })
+            .collect();
+        reserve(scenario, &prepared, &routes, &roadmaps)
     }
 
     #[test]
@@ -211,7 +374,7 @@ mod tests {
                 algorithm,
                 ..paper_scenario()
             };
-            let run = reserve(&scenario, &roadmaps(&scenario));
+            let run = reserved(&scenario, &[]);
             let mut sequence = run.sequence.clone();
             sequence.sort_unstable();
             assert_eq!(sequence, vec![0, 1, 2, 3, 4], "{algorithm:?}");
@@ -234,12 +397,55 @@ mod tests {
     }
 
     #[test]
+    fn two_robots_swap_places_in_an_empty_room_by_side_steps() {
+        use crate::scenario::{Bounds, Parameters, Workspace};
+        let robot = |id: &str, start: Point, goal: Point| Robot {
+            id: id.to_owned(),
+            start,
+            goal,
+            radius: 0.2,
+            speed: 1.0,
+            departure: 0.0,
+        };
+        for algorithm in Algorithm::ALL {
+            let scenario = Scenario {
+                workspace: Workspace {
+                    bounds: Bounds {
+                        min: Point::new(0.0, 0.0),
+                        max: Point::new(10.0, 10.0),
+                    },
+                    obstacles: Vec::new(),
+                },
+                robots: vec![
+                    robot("A", Point::new(1.0, 5.0), Point::new(9.0, 5.0)),
+                    robot("B", Point::new(9.0, 5.0), Point::new(1.0, 5.0)),
+                ],
+                algorithm,
+                parameters: Parameters::default(),
+            };
+            let run = reserved(&scenario, &[]);
+            let plans: Vec<&TimedPlan> = run
+                .robots
+                .iter()
+                .map(|robot| match robot {
+                    Coordinated::Timed(plan) => plan,
+                    other => panic!("{algorithm:?}: {other:?}"),
+                })
+                .collect();
+            let approach = closest_approach(&plans[0].motion, &plans[1].motion);
+            assert!(approach.distance >= 0.5 - 1e-6, "{algorithm:?}: {approach:?}");
+            assert!(
+                plans.iter().any(|plan| plan.length > 8.0 + 1e-6),
+                "someone stepped aside"
+            );
+        }
+    }
+
+    #[test]
     fn a_robot_without_a_roadmap_is_avoided_where_it_stands() {
         let mut scenario = paper_scenario();
         scenario.algorithm = Algorithm::Mrpp;
-        let mut maps = roadmaps(&scenario);
-        maps[0] = None;
-        let run = reserve(&scenario, &maps);
+        let run = reserved(&scenario, &[0]);
         assert_eq!(run.robots[0], Coordinated::Independent);
         let standing = Motion::parked(scenario.robots[0].start);
         for robot in &run.robots[1..] {

@@ -85,7 +85,7 @@ pub fn plan_validated(scenario: &Scenario, spaces: &dyn SpaceSource) -> Result<P
                 .map(|(index, route)| fleet::robot_roadmap(scenario, &prepared, index, route))
                 .collect();
             if coordination == Coordination::Reservations {
-                fleet::reserve(scenario, &roadmaps)
+                fleet::reserve(scenario, &prepared, &routes, &roadmaps)
             } else {
                 penalty::penalise(scenario, &roadmaps)
             }

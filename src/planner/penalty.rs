@@ -10,7 +10,7 @@ use crate::coordination::sipp::TimedPlan;
 use crate::geometry::cspace::segment_distance;
 use crate::geometry::{distance, Point};
 use crate::graph::search::{search_graph, WeightedGraph};
-use crate::graph::Roadmap;
+use crate::graph::SpatialGraph;
 use crate::scenario::{Robot, Scenario, Search, Sequence};
 
 /// A path planned earlier: its corners, the robot's radius and the path's bounding box.
@@ -59,7 +59,7 @@ impl EarlierPath {
 /// A robot's roadmap with edge costs raised near the paths of robots planned before it:
 /// cost × (1 + `weight` × number of earlier paths within r + r_j + margin of the edge).
 struct PenalisedRoadmap<'a> {
-    roadmap: &'a Roadmap,
+    roadmap: &'a dyn SpatialGraph,
     earlier: &'a [EarlierPath],
     radius: f64,
     margin: f64,
@@ -77,7 +77,9 @@ impl WeightedGraph for PenalisedRoadmap<'_> {
 
     fn for_each_neighbour<F: FnMut(usize, f64)>(&self, vertex: usize, mut visit: F) {
         let from = self.roadmap.point(vertex);
-        for &(neighbour, cost) in self.roadmap.neighbours(vertex) {
+        let mut neighbours = Vec::new();
+        self.roadmap.neighbours_into(vertex, &mut neighbours);
+        for (neighbour, cost) in neighbours {
             let to = self.roadmap.point(neighbour);
             let crowding = self
                 .earlier
@@ -91,7 +93,7 @@ impl WeightedGraph for PenalisedRoadmap<'_> {
 
 /// Plans the fleet in the scenario's sequence with penalised edge costs; robots without a
 /// roadmap (unreachable) keep their independent outcome.
-pub fn penalise(scenario: &Scenario, roadmaps: &[Option<RobotRoadmap>]) -> FleetRun {
+pub fn penalise(scenario: &Scenario, roadmaps: &[Option<RobotRoadmap<'_>>]) -> FleetRun {
     let robots = &scenario.robots;
     let mut run = FleetRun::independent(robots.len());
     run.sequence.clear();
@@ -143,7 +145,7 @@ fn penalised_plan(
     let robot = &scenario.robots[index];
     let parameters = &scenario.parameters;
     let graph = PenalisedRoadmap {
-        roadmap: &roadmap.roadmap,
+        roadmap: roadmap.graph(),
         earlier,
         radius: robot.radius,
         margin: parameters.separation_margin,
@@ -154,11 +156,11 @@ fn penalised_plan(
         Search::Astar => roadmap.cost_per_metre,
     };
     let found = search_graph(&graph, roadmap.start, roadmap.goal, parameters.search, heuristic)?;
-    Some(timed_without_waits(robot, &roadmap.roadmap, found.vertices))
+    Some(timed_without_waits(robot, roadmap.graph(), found.vertices))
 }
 
 /// The path through `vertices` driven at the robot's speed from its departure, never waiting.
-fn timed_without_waits(robot: &Robot, roadmap: &Roadmap, vertices: Vec<usize>) -> TimedPlan {
+fn timed_without_waits(robot: &Robot, roadmap: &dyn SpatialGraph, vertices: Vec<usize>) -> TimedPlan {
     let mut t = robot.departure;
     let mut length = 0.0;
     let mut points: Vec<TimedPoint> = Vec::with_capacity(vertices.len());
@@ -189,7 +191,7 @@ fn straight_line(robot: &Robot) -> f64 {
 /// (robots not yet planned at their starts); ties by longer straight line, then id.
 fn best_by_lambda2(
     scenario: &Scenario,
-    roadmaps: &[Option<RobotRoadmap>],
+    roadmaps: &[Option<RobotRoadmap<'_>>],
     earlier: &[EarlierPath],
     motions: &[Option<Motion>],
     remaining: &[usize],
@@ -237,13 +239,15 @@ fn best_by_lambda2(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::graph::Roadmap;
+    use crate::planner::fleet::RoadmapBase;
 
     fn p(x: f64, y: f64) -> Point {
         Point::new(x, y)
     }
 
     /// Two parallel lanes, y = 0 and y = 1, joined at both ends.
-    fn two_lanes() -> RobotRoadmap {
+    fn two_lanes() -> RobotRoadmap<'static> {
         let points = vec![
             p(0.0, 0.0),
             p(10.0, 0.0),
@@ -258,7 +262,7 @@ mod tests {
             roadmap.add_edge(a, b, length);
         }
         RobotRoadmap {
-            roadmap,
+            base: RoadmapBase::Owned(roadmap),
             start: 4,
             goal: 5,
             cost_per_metre: 1.0,
@@ -273,7 +277,7 @@ mod tests {
             0.3,
         )];
         let graph = PenalisedRoadmap {
-            roadmap: &roadmap.roadmap,
+            roadmap: roadmap.graph(),
             earlier: &earlier,
             radius: 0.3,
             margin: 0.1,
@@ -301,7 +305,7 @@ mod tests {
             speed: 2.0,
             departure: 3.0,
         };
-        let plan = timed_without_waits(&robot, &roadmap.roadmap, vec![4, 0, 1, 5]);
+        let plan = timed_without_waits(&robot, roadmap.graph(), vec![4, 0, 1, 5]);
         let expected = 10.0 + 2.0 * 1.25f64.sqrt();
         assert!((plan.length - expected).abs() < 1e-12);
         assert!((plan.arrival_time - (3.0 + expected / 2.0)).abs() < 1e-12);
