@@ -9,19 +9,25 @@
 //!   edges, starting on an edge or a corner, pinch points, collinear chains of obstacles);
 //! - the paper's CA construction on a single square (waypoints u ± (N + δ)·n̂) and its completion
 //!   (refinement rounds, fallback).
+//!
+//! These are single-robot properties, so the fleets are planned with `coordination: none`
+//! (robots here may share starts); tests/fleet.rs checks coordinated fleets.
 
 mod common;
 
 use common::{close, distance, in_box, path_clearance, path_length, pt, OracleGraph, Region};
 use fleetplan::geometry::{ConfigurationSpace, Point};
 use fleetplan::result::{PlanResult, RobotPlan, RobotStatus};
-use fleetplan::scenario::{Algorithm, Bounds, Obstacle, Parameters, Robot, Scenario, Workspace};
+use fleetplan::scenario::{
+    Algorithm, Bounds, Coordination, Obstacle, Parameters, Robot, Scenario, Workspace,
+};
 
 use fleetplan::planner::plan;
 
 fn plan_with(scenario: &Scenario, algorithm: Algorithm) -> PlanResult {
     let mut s = scenario.clone();
     s.algorithm = algorithm;
+    s.parameters.coordination = Coordination::None;
     plan(&s).unwrap_or_else(|e| panic!("{algorithm:?}: plan failed: {e}"))
 }
 
