@@ -89,4 +89,7 @@ pub enum PlanError {
     /// input); the message says what failed.
     #[error("geometry failure: {0}")]
     Geometry(String),
+    /// Planning did not finish before its [`crate::deadline::Deadline`].
+    #[error("planning did not finish before its deadline")]
+    DeadlineExceeded,
 }

@@ -12,6 +12,7 @@
 pub mod cli;
 pub mod comparison;
 pub mod coordination;
+pub mod deadline;
 pub mod error;
 pub mod geometry;
 pub mod graph;

@@ -149,6 +149,9 @@ fn check_outcome(scenario: &Scenario) -> Result<(), TestCaseError> {
                 );
             }
             (Ok(()), Err(PlanError::Geometry(_))) => {}
+            (Ok(()), Err(PlanError::DeadlineExceeded)) => {
+                prop_assert!(false, "{algorithm:?}: planning without a deadline reports one")
+            }
             (Ok(()), Ok(result)) => {
                 prop_assert_eq!(result.algorithm, *algorithm);
                 prop_assert_eq!(result.robots.len(), scenario.robots.len());
@@ -871,7 +874,7 @@ fn base_scenario_is_valid_and_plans() {
 fn field_of(error: &PlanError) -> Option<String> {
     match error {
         PlanError::Invalid(invalid) => Some(invalid.field.to_string()),
-        PlanError::Geometry(_) => None,
+        PlanError::Geometry(_) | PlanError::DeadlineExceeded => None,
     }
 }
 

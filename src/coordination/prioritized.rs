@@ -17,6 +17,7 @@ use super::history::sample_times;
 use super::motion::{closest_approach, Motion};
 use super::safe_intervals::{MovingDisc, PLANNING_SLACK};
 use super::sipp::{distances_to, plan_earliest_arrival_with_distances, SippFailure, SippQuery, TimedPlan};
+use crate::deadline::{Deadline, NO_DEADLINE};
 use crate::geometry::{distance, Point};
 use crate::graph::{AttachedQuery, QueryRoadmap, SpatialGraph};
 use crate::scenario::Robot;
@@ -123,6 +124,8 @@ struct FleetPlanner<'m, 'a> {
     settings: &'m FleetSettings,
     /// Bodies standing still all along that every member avoids.
     parked: &'m [MovingDisc],
+    /// When planning gives up.
+    deadline: &'m Deadline,
     /// Roadmap distances to each member's goal, metres, computed on first use.
     to_goal: Vec<OnceCell<Vec<f64>>>,
     /// Keep λ2 candidates' plans between steps while they stay conflict-free (off only to
@@ -136,6 +139,7 @@ impl<'m, 'a> FleetPlanner<'m, 'a> {
             members,
             settings,
             parked: &[],
+            deadline: &NO_DEADLINE,
             to_goal: members.iter().map(|_| OnceCell::new()).collect(),
             keep_candidate_plans: true,
         }
@@ -157,6 +161,7 @@ impl<'m, 'a> FleetPlanner<'m, 'a> {
                 margin: self.settings.separation_margin,
                 reserved,
                 max_expansions: self.settings.max_expansions,
+                deadline: self.deadline,
             },
             to_goal,
         )
@@ -235,14 +240,17 @@ pub fn plan_fleet(members: &[FleetMember<'_>], settings: &FleetSettings) -> Flee
 }
 
 /// [`plan_fleet`] around `parked` bodies that are not planned but occupy the floor all along
-/// (robots that cannot reach their goals, standing at their starts).
+/// (robots that cannot reach their goals, standing at their starts), giving up at `deadline`:
+/// then the outcome's failures include [`SippFailure::DeadlineExceeded`] and planning stopped.
 pub fn plan_fleet_among(
     members: &[FleetMember<'_>],
     parked: &[MovingDisc],
     settings: &FleetSettings,
+    deadline: &Deadline,
 ) -> FleetOutcome {
     let mut planner = FleetPlanner::new(members, settings);
     planner.parked = parked;
+    planner.deadline = deadline;
     plan_fleet_with(&planner)
 }
 
@@ -256,6 +264,14 @@ fn plan_fleet_with(planner: &FleetPlanner<'_, '_>) -> FleetOutcome {
             attempt.failures = given_up;
             return FleetOutcome { restarts, ..attempt };
         };
+        if attempt
+            .failures
+            .iter()
+            .any(|&(_, failure)| failure == SippFailure::DeadlineExceeded)
+        {
+            attempt.failures.extend(given_up);
+            return FleetOutcome { restarts, ..attempt };
+        }
         if restarts < planner.settings.max_restarts && front.first().is_none_or(|&m| m != member) {
             front.retain(|&m| m != member);
             front.insert(0, member);

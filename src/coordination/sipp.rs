@@ -13,8 +13,12 @@ use std::collections::{BinaryHeap, HashMap};
 
 use super::motion::{Motion, TimedPoint};
 use super::safe_intervals::{earliest_free_time, Interval, MovingDisc, ReservationIndex};
+use crate::deadline::Deadline;
 use crate::geometry::distance;
 use crate::graph::SpatialGraph;
+
+/// Expansions between two looks at the deadline.
+pub const DEADLINE_CHECK_INTERVAL: usize = 256;
 
 /// One robot's space-time planning problem on a roadmap whose vertices are free for its radius.
 #[derive(Debug, Clone, Copy)]
@@ -35,6 +39,8 @@ pub struct SippQuery<'a> {
     pub reserved: &'a [MovingDisc],
     /// Upper bound on state expansions (guards against pathological inputs).
     pub max_expansions: usize,
+    /// The search gives up when this expires (checked every [`DEADLINE_CHECK_INTERVAL`] expansions).
+    pub deadline: &'a Deadline,
 }
 
 /// A timed plan: positions at every waypoint and at each wait's start and end.
@@ -60,6 +66,8 @@ pub enum SippFailure {
     NoConflictFreePath,
     #[error("search stopped after the maximum number of expansions")]
     ExpansionLimit,
+    #[error("the planning deadline expired")]
+    DeadlineExceeded,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -188,6 +196,9 @@ pub fn plan_earliest_arrival_with_distances(
             return Ok(reconstruct(query, &states, state));
         }
         expansions += 1;
+        if expansions.is_multiple_of(DEADLINE_CHECK_INTERVAL) && query.deadline.is_expired() {
+            return Err(SippFailure::DeadlineExceeded);
+        }
         if expansions > query.max_expansions {
             return Err(SippFailure::ExpansionLimit);
         }
@@ -290,6 +301,7 @@ fn reconstruct(query: &SippQuery<'_>, states: &[State], goal_state: usize) -> Ti
 mod tests {
     use super::*;
     use crate::coordination::motion::closest_approach;
+    use crate::deadline::NO_DEADLINE;
     use crate::geometry::Point;
     use crate::graph::Roadmap;
 
@@ -323,6 +335,7 @@ mod tests {
             margin: 0.1,
             reserved,
             max_expansions: 10_000,
+            deadline: &NO_DEADLINE,
         }
     }
 

@@ -15,6 +15,8 @@ use crate::coordination::motion::Motion;
 use crate::coordination::prioritized::{plan_fleet_among, FleetMember, FleetSettings, SequencePolicy};
 use crate::coordination::safe_intervals::MovingDisc;
 use crate::coordination::sipp::{SippFailure, TimedPlan};
+use crate::deadline::Deadline;
+use crate::error::PlanError;
 use crate::geometry::{ConfigurationSpace, Point, Vector};
 use crate::graph::{AttachedQuery, ExtendedGraph, Roadmap, SpatialGraph};
 use crate::scenario::{Algorithm, Robot, Scenario, Sequence};
@@ -262,7 +264,8 @@ pub fn reserve(
     prepared: &PreparedScenario,
     routes: &[Route],
     roadmaps: &[Option<RobotRoadmap<'_>>],
-) -> FleetRun {
+    deadline: &Deadline,
+) -> Result<FleetRun, PlanError> {
     let largest_radius = scenario
         .robots
         .iter()
@@ -295,7 +298,14 @@ pub fn reserve(
             }),
         }
     }
-    let outcome = plan_fleet_among(&members, &parked, &fleet_settings(scenario));
+    let outcome = plan_fleet_among(&members, &parked, &fleet_settings(scenario), deadline);
+    if outcome
+        .failures
+        .iter()
+        .any(|&(_, failure)| failure == SippFailure::DeadlineExceeded)
+    {
+        return Err(PlanError::DeadlineExceeded);
+    }
     let mut robots = vec![Coordinated::Independent; scenario.robots.len()];
     for (member, plan) in outcome.plans.into_iter().enumerate() {
         if let Some(plan) = plan {
@@ -305,7 +315,7 @@ pub fn reserve(
     for (member, failure) in outcome.failures {
         robots[member_of[member]] = Coordinated::Failed(failure_reason(failure));
     }
-    FleetRun {
+    Ok(FleetRun {
         robots,
         sequence: outcome
             .sequence
@@ -313,7 +323,7 @@ pub fn reserve(
             .map(|member| member_of[member])
             .collect(),
         restarts: outcome.restarts,
-    }
+    })
 }
 
 /// Side steps sit this many times the separation distance (r_i + largest radius + margin) from
@@ -364,7 +374,7 @@ mod tests {
                 robot_roadmap(scenario, &prepared, index, route).filter(|_| !drop.contains(&index))
             })
             .collect();
-        reserve(scenario, &prepared, &routes, &roadmaps)
+        reserve(scenario, &prepared, &routes, &roadmaps, &Deadline::none()).unwrap()
     }
 
     #[test]

@@ -28,6 +28,7 @@ pub use central::EdgeEvaluation;
 pub use prepared::{PreparedSpace, RequestSpaces, SpaceKey, SpaceSource};
 pub use report::Route;
 
+use crate::deadline::Deadline;
 use crate::error::PlanError;
 use crate::result::{PlanResult, RobotPlan, Timings};
 use crate::scenario::{Algorithm, Coordination, Parameters, Robot, Scenario};
@@ -59,6 +60,16 @@ pub fn plan_with(scenario: &Scenario, spaces: &dyn SpaceSource) -> Result<PlanRe
 /// before it queues the work). Unvalidated input gives errors or meaningless numbers, never a
 /// panic. Start and goal placement is still checked here: it needs the configuration space.
 pub fn plan_validated(scenario: &Scenario, spaces: &dyn SpaceSource) -> Result<PlanResult, PlanError> {
+    plan_validated_until(scenario, spaces, &Deadline::none())
+}
+
+/// [`plan_validated`] that gives up with [`PlanError::DeadlineExceeded`] once `deadline`
+/// expires (checked between robots and during the space-time searches).
+pub fn plan_validated_until(
+    scenario: &Scenario,
+    spaces: &dyn SpaceSource,
+    deadline: &Deadline,
+) -> Result<PlanResult, PlanError> {
     let prepared = prepare(scenario, spaces)?;
     let coordination = scenario.parameters.coordination;
     let edges = match coordination {
@@ -69,6 +80,9 @@ pub fn plan_validated(scenario: &Scenario, spaces: &dyn SpaceSource) -> Result<P
     let mut search = Duration::ZERO;
     let mut routes = Vec::with_capacity(scenario.robots.len());
     for (robot, spaces) in scenario.robots.iter().zip(&prepared.robots) {
+        if deadline.is_expired() {
+            return Err(PlanError::DeadlineExceeded);
+        }
         let started = Instant::now();
         let route = plan_robot_with(robot, scenario.algorithm, &scenario.parameters, spaces, edges);
         search += started.elapsed().saturating_sub(route.graph_build);
@@ -85,9 +99,9 @@ pub fn plan_validated(scenario: &Scenario, spaces: &dyn SpaceSource) -> Result<P
                 .map(|(index, route)| fleet::robot_roadmap(scenario, &prepared, index, route))
                 .collect();
             if coordination == Coordination::Reservations {
-                fleet::reserve(scenario, &prepared, &routes, &roadmaps)
+                fleet::reserve(scenario, &prepared, &routes, &roadmaps, deadline)?
             } else {
-                penalty::penalise(scenario, &roadmaps)
+                penalty::penalise(scenario, &roadmaps, deadline)?
             }
         }
     };
@@ -415,6 +429,21 @@ mod tests {
         assert_eq!(plan.status, RobotStatus::Planned);
         assert!(plan.fallback);
         assert!((plan.length - 8.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn an_expired_deadline_stops_planning_in_every_mode() {
+        for coordination in [
+            Coordination::Reservations,
+            Coordination::Penalty,
+            Coordination::None,
+        ] {
+            let mut scenario = paper(Algorithm::Mrpp);
+            scenario.parameters.coordination = coordination;
+            let expired = Deadline::within(Duration::ZERO);
+            let outcome = plan_validated_until(&scenario, &RequestSpaces::new(), &expired);
+            assert_eq!(outcome, Err(PlanError::DeadlineExceeded), "{coordination:?}");
+        }
     }
 
     #[test]

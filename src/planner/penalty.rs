@@ -7,6 +7,8 @@ use super::fleet::{Coordinated, FleetRun, RobotRoadmap};
 use crate::coordination::history::lambda2_history;
 use crate::coordination::motion::{Motion, TimedPoint};
 use crate::coordination::sipp::TimedPlan;
+use crate::deadline::Deadline;
+use crate::error::PlanError;
 use crate::geometry::cspace::segment_distance;
 use crate::geometry::{distance, Point};
 use crate::graph::search::{search_graph, WeightedGraph};
@@ -93,7 +95,11 @@ impl WeightedGraph for PenalisedRoadmap<'_> {
 
 /// Plans the fleet in the scenario's sequence with penalised edge costs; robots without a
 /// roadmap (unreachable) keep their independent outcome.
-pub fn penalise(scenario: &Scenario, roadmaps: &[Option<RobotRoadmap<'_>>]) -> FleetRun {
+pub fn penalise(
+    scenario: &Scenario,
+    roadmaps: &[Option<RobotRoadmap<'_>>],
+    deadline: &Deadline,
+) -> Result<FleetRun, PlanError> {
     let robots = &scenario.robots;
     let mut run = FleetRun::independent(robots.len());
     run.sequence.clear();
@@ -109,6 +115,9 @@ pub fn penalise(scenario: &Scenario, roadmaps: &[Option<RobotRoadmap<'_>>]) -> F
         });
     }
     while !remaining.is_empty() {
+        if deadline.is_expired() {
+            return Err(PlanError::DeadlineExceeded);
+        }
         let position = if sequence == Sequence::Lambda2 {
             best_by_lambda2(scenario, roadmaps, &earlier, &motions, &remaining)
         } else {
@@ -132,7 +141,7 @@ pub fn penalise(scenario: &Scenario, roadmaps: &[Option<RobotRoadmap<'_>>]) -> F
             }
         }
     }
-    run
+    Ok(run)
 }
 
 /// The cheapest path of robot `index` on its penalised roadmap, timed from its departure.
