@@ -1,8 +1,8 @@
 //! Sequential space-time reservations (SIPP per robot against those before it) on visibility
-//! roadmaps of the 5-robot paper map. (50 robots on the 500-rack warehouse take about two minutes
-//! per run today, see docs/benchmarks.md, too long for a criterion loop.) The configuration
-//! space and the visibility graph are built once outside the measurement, as a warm cache holds
-//! them; attaching each robot's start and goal (`query_roadmap`) is measured.
+//! roadmaps of the 5-robot paper map and of 50 robots on the 500-rack warehouse. The
+//! configuration space and the visibility graph are built once outside the measurement, as a warm
+//! cache holds them; attaching each robot's start and goal (`VisibilityGraph::attach`, which
+//! borrows the graph) is measured. Larger warehouses: `examples/reservation_timing.rs`.
 //!
 //! Run: `cargo bench --bench coordination -- --warm-up-time 1 --measurement-time 5`
 
@@ -13,8 +13,8 @@ use fleetplan::coordination::prioritized::{
     plan_fleet, FleetMember, FleetOutcome, FleetSettings, SequencePolicy,
 };
 use fleetplan::geometry::ConfigurationSpace;
-use fleetplan::graph::{QueryRoadmap, VisibilityGraph};
-use fleetplan::sample_maps::paper_scenario;
+use fleetplan::graph::{AttachedQuery, VisibilityGraph};
+use fleetplan::sample_maps::{paper_scenario, warehouse_scenario};
 use fleetplan::scenario::Scenario;
 
 fn settings(sequence: SequencePolicy) -> FleetSettings {
@@ -35,12 +35,12 @@ fn plan(
     graph: &VisibilityGraph,
     sequence: SequencePolicy,
 ) -> FleetOutcome {
-    let roadmaps: Vec<QueryRoadmap> = scenario
+    let roadmaps: Vec<AttachedQuery<'_>> = scenario
         .robots
         .iter()
         .map(|robot| {
             graph
-                .query_roadmap(cspace, robot.start, robot.goal)
+                .attach(cspace, robot.start, robot.goal)
                 .expect("free start and goal")
         })
         .collect();
@@ -48,7 +48,7 @@ fn plan(
         .robots
         .iter()
         .zip(&roadmaps)
-        .map(|(robot, query)| FleetMember::departing_now(robot, query))
+        .map(|(robot, query)| FleetMember::departing_now_attached(robot, query))
         .collect();
     plan_fleet(&members, &settings(sequence))
 }
@@ -56,7 +56,10 @@ fn plan(
 fn fleets(c: &mut Criterion) {
     let mut group = c.benchmark_group("reservations");
     group.sample_size(10);
-    for (name, scenario) in [("paper_5", paper_scenario())] {
+    for (name, scenario) in [
+        ("paper_5", paper_scenario()),
+        ("warehouse_500_racks_50", warehouse_scenario(25, 20, 50)),
+    ] {
         let radius = scenario.robots[0].radius;
         let cspace = ConfigurationSpace::build(&scenario.workspace, radius, scenario.parameters.arc_segments)
             .expect("sample maps inflate");

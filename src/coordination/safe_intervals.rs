@@ -205,12 +205,36 @@ pub fn unsafe_departures(
     for disc in reserved {
         let reach = radius + disc.radius + margin + PLANNING_SLACK;
         for piece in pieces(&disc.motion) {
-            if !piece.far_from(from, to, reach) {
+            if !piece.far_from(from, to, reach) && segment_distance(from, to, piece.from, piece.to) < reach {
                 intervals.extend(departure_conflict(&piece, from, to, duration, reach));
             }
         }
     }
     merge(intervals)
+}
+
+/// Distance between the segments [a, b] and [c, d], metres (0 when they cross). A traveller on
+/// [a, b] and a piece on [c, d] never come closer than this, at any times.
+fn segment_distance(a: Point, b: Point, c: Point, d: Point) -> f64 {
+    let cross = |o: Point, p: Point, q: Point| (p - o).perp(&(q - o));
+    let (abc, abd, cda, cdb) = (cross(a, b, c), cross(a, b, d), cross(c, d, a), cross(c, d, b));
+    if abc * abd < 0.0 && cda * cdb < 0.0 {
+        return 0.0;
+    }
+    let to_segment = |p: Point, s: Point, e: Point| {
+        let along = e - s;
+        let squared = along.norm_squared();
+        let fraction = if squared > 0.0 {
+            ((p - s).dot(&along) / squared).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        distance(p, s + along * fraction)
+    };
+    to_segment(a, c, d)
+        .min(to_segment(b, c, d))
+        .min(to_segment(c, a, b))
+        .min(to_segment(d, a, b))
 }
 
 /// One piece of a reserved motion with the radius of its disc (metres) and its path's bounding
@@ -331,11 +355,12 @@ impl ReservationIndex {
     /// Cell column or row of coordinate `value` along an axis starting at `origin`, clamped to
     /// `0..count`.
     fn cell_of(&self, value: f64, origin: f64, count: usize) -> usize {
-        let cell = ((value - origin) / self.cell_size).floor();
-        if cell.is_nan() || cell < 0.0 {
-            0
-        } else {
+        let cell = (value - origin) / self.cell_size;
+        // Truncation is the floor for cell ≥ 0; NaN and negative values clamp to cell 0.
+        if cell >= 0.0 {
             (cell as usize).min(count - 1)
+        } else {
+            0
         }
     }
 
@@ -408,8 +433,9 @@ impl ReservationIndex {
         let grow = radius + self.largest_radius + margin + PLANNING_SLACK;
         self.for_each_near(from, to, grow, |reserved| {
             let reach = radius + reserved.radius + margin + PLANNING_SLACK;
-            if !reserved.piece.far_from(from, to, reach) {
-                intervals.extend(departure_conflict(&reserved.piece, from, to, duration, reach));
+            let piece = &reserved.piece;
+            if !piece.far_from(from, to, reach) && segment_distance(from, to, piece.from, piece.to) < reach {
+                intervals.extend(departure_conflict(piece, from, to, duration, reach));
             }
         });
         merge(intervals)
@@ -787,6 +813,20 @@ mod tests {
                 unsafe_departures(from, to, duration, radius, &reserved, margin)
             );
         }
+    }
+
+    #[test]
+    fn segment_distances() {
+        let d = segment_distance(p(0.0, 0.0), p(2.0, 0.0), p(1.0, -1.0), p(1.0, 1.0));
+        assert_eq!(d, 0.0);
+        let d = segment_distance(p(0.0, 0.0), p(2.0, 0.0), p(3.0, 1.0), p(5.0, 1.0));
+        assert!((d - 2f64.sqrt()).abs() < 1e-12);
+        let d = segment_distance(p(0.0, 0.0), p(2.0, 0.0), p(1.0, 0.5), p(1.0, 0.5));
+        assert!((d - 0.5).abs() < 1e-12);
+        assert_eq!(
+            segment_distance(p(0.0, 0.0), p(2.0, 0.0), p(1.0, 0.0), p(3.0, 0.0)),
+            0.0
+        );
     }
 
     #[test]

@@ -200,10 +200,21 @@ pub fn plan_earliest_arrival_with_distances(
             let to = roadmap.point(next);
             let length = distance(from, to);
             let duration = length / query.speed;
+            let next_intervals = intervals_of(next);
+            let improvable = next_intervals.iter().any(|interval| {
+                let arrival = (current.arrival + duration).max(interval.start);
+                arrival <= interval.end
+                    && state_index
+                        .get(&(next, interval.start.to_bits()))
+                        .is_none_or(|&index| !closed[index] && arrival < states[index].arrival)
+            });
+            if !improvable {
+                continue;
+            }
             let blocked = blocked_edges.entry((current.vertex, next)).or_insert_with(|| {
                 reserved.unsafe_departures(from, to, duration, query.radius, query.margin)
             });
-            for interval in intervals_of(next) {
+            for interval in next_intervals {
                 let earliest = current.arrival.max(interval.start - duration);
                 let latest = current.interval.end.min(interval.end - duration);
                 if earliest > latest {
