@@ -2,8 +2,8 @@
 //! slow for a criterion loop. The configuration space and visibility graph are built first and
 //! not timed; attaching starts and goals and planning the fleet are.
 //!
-//! Run: `cargo run --release --example reservation_timing -- [columns rows robots...]`
-//! (default: `25 20 50`, then `50 40` with 25, 50, 100 and 200 robots).
+//! Run: `cargo run --release --example reservation_timing -- [given|lambda2] [columns rows robots...]`
+//! (default: both policies, `25 20 50`, then `50 40` with 25, 50, 100 and 200 robots).
 
 use std::time::Instant;
 
@@ -25,7 +25,7 @@ fn settings(sequence: SequencePolicy) -> FleetSettings {
 }
 
 /// Times one warehouse with each robot count in `counts` under both sequence policies.
-fn time_warehouse(columns: usize, rows: usize, counts: &[usize]) {
+fn time_warehouse(columns: usize, rows: usize, counts: &[usize], policies: &[(&str, SequencePolicy)]) {
     let largest = warehouse_scenario(columns, rows, counts.iter().copied().max().unwrap_or(0));
     let radius = 0.3;
     let cspace = ConfigurationSpace::build(&largest.workspace, radius, largest.parameters.arc_segments)
@@ -33,10 +33,7 @@ fn time_warehouse(columns: usize, rows: usize, counts: &[usize]) {
     let graph = VisibilityGraph::build(&cspace);
     for &count in counts {
         let scenario = warehouse_scenario(columns, rows, count);
-        for (policy_name, policy) in [
-            ("given", SequencePolicy::Given),
-            ("lambda2", SequencePolicy::Lambda2),
-        ] {
+        for &(policy_name, policy) in policies {
             let clock = Instant::now();
             let roadmaps: Vec<AttachedQuery<'_>> = scenario
                 .robots
@@ -66,14 +63,24 @@ fn time_warehouse(columns: usize, rows: usize, counts: &[usize]) {
 }
 
 fn main() {
-    let numbers: Vec<usize> = std::env::args()
-        .skip(1)
-        .map(|a| a.parse().expect("numbers"))
-        .collect();
+    let mut arguments: Vec<String> = std::env::args().skip(1).collect();
+    let both = [
+        ("given", SequencePolicy::Given),
+        ("lambda2", SequencePolicy::Lambda2),
+    ];
+    let policies: Vec<(&str, SequencePolicy)> = match arguments.first().map(String::as_str) {
+        Some("given") => vec![both[0]],
+        Some("lambda2") => vec![both[1]],
+        _ => both.to_vec(),
+    };
+    if policies.len() == 1 {
+        arguments.remove(0);
+    }
+    let numbers: Vec<usize> = arguments.iter().map(|a| a.parse().expect("numbers")).collect();
     if numbers.len() >= 3 {
-        time_warehouse(numbers[0], numbers[1], &numbers[2..]);
+        time_warehouse(numbers[0], numbers[1], &numbers[2..], &policies);
     } else {
-        time_warehouse(25, 20, &[50]);
-        time_warehouse(50, 40, &[25, 50, 100, 200]);
+        time_warehouse(25, 20, &[50], &policies);
+        time_warehouse(50, 40, &[25, 50, 100, 200], &policies);
     }
 }

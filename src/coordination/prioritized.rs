@@ -162,8 +162,9 @@ impl<'m, 'a> FleetPlanner<'m, 'a> {
 
 /// Minimum λ2 of the team when `planned` robots follow their plans and all others wait at their
 /// starts, or any value below `bar − 1e-12` once the minimum is known to be below it. A sample
-/// whose communication graph is split has λ2 = 0, the smallest possible, so evaluation stops there
-/// without an eigen-decomposition.
+/// whose communication graph is split has λ2 = 0, the smallest possible, so the samples are first
+/// checked for a split (a graph search, no eigen-decomposition) and only a team connected at every
+/// sample has its λ2 computed.
 fn team_min_lambda2(
     members: &[FleetMember<'_>],
     motions: &[Option<Motion>],
@@ -176,18 +177,23 @@ fn team_min_lambda2(
         .zip(&parked)
         .map(|(motion, parked)| motion.as_ref().unwrap_or(parked))
         .collect();
-    let mut minimum = f64::INFINITY;
+    let times = sample_times(&all, settings.lambda2_step);
     let mut positions = Vec::with_capacity(all.len());
-    for t in sample_times(&all, settings.lambda2_step) {
+    let place = |t: f64, positions: &mut Vec<Point>| {
         positions.clear();
         positions.extend(all.iter().map(|motion| motion.position(t)));
-        let lambda2 = if is_split(&positions, settings.communication_range) {
-            0.0
-        } else {
-            connectivity(&positions, settings.communication_range).lambda2
-        };
-        minimum = minimum.min(lambda2);
-        if minimum == 0.0 || minimum < bar - 1e-12 {
+    };
+    for &t in &times {
+        place(t, &mut positions);
+        if is_split(&positions, settings.communication_range) {
+            return 0.0;
+        }
+    }
+    let mut minimum = f64::INFINITY;
+    for &t in &times {
+        place(t, &mut positions);
+        minimum = minimum.min(connectivity(&positions, settings.communication_range).lambda2);
+        if minimum < bar - 1e-12 {
             break;
         }
     }
