@@ -8,7 +8,7 @@
 //! is conflict-free and that reaches a safe interval of the next vertex. The heuristic is the
 //! exact roadmap distance to the goal divided by the speed, so it is admissible and consistent.
 
-use std::cmp::Ordering;
+use std::cmp::{Ordering, Reverse};
 use std::collections::{BinaryHeap, HashMap};
 
 use super::motion::{Motion, TimedPoint};
@@ -102,28 +102,23 @@ struct State {
 /// compute once and pass to [`plan_earliest_arrival_with_distances`].
 pub fn distances_to(roadmap: &dyn SpatialGraph, goal: usize) -> Vec<f64> {
     let mut best = vec![f64::INFINITY; roadmap.vertex_count()];
-    let mut heap = BinaryHeap::new();
+    // Non-negative distances order like their bit patterns, which compare faster than floats.
+    let mut heap: BinaryHeap<Reverse<(u64, usize)>> = BinaryHeap::new();
     best[goal] = 0.0;
-    heap.push(Entry {
-        estimate: 0.0,
-        arrival: 0.0,
-        state: goal,
-    });
+    heap.push(Reverse((0.0f64.to_bits(), goal)));
     let mut neighbours = Vec::new();
-    while let Some(Entry { estimate, state, .. }) = heap.pop() {
-        if estimate > best[state] {
+    while let Some(Reverse((bits, vertex))) = heap.pop() {
+        let settled = f64::from_bits(bits);
+        if settled > best[vertex] {
             continue;
         }
-        roadmap.neighbours_into(state, &mut neighbours);
+        let here = roadmap.point(vertex);
+        roadmap.neighbours_into(vertex, &mut neighbours);
         for &(next, _) in &neighbours {
-            let candidate = estimate + distance(roadmap.point(state), roadmap.point(next));
+            let candidate = settled + distance(here, roadmap.point(next));
             if candidate < best[next] {
                 best[next] = candidate;
-                heap.push(Entry {
-                    estimate: candidate,
-                    arrival: candidate,
-                    state: next,
-                });
+                heap.push(Reverse((candidate.to_bits(), next)));
             }
         }
     }
