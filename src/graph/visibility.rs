@@ -278,9 +278,9 @@ impl VisibilityGraph {
     }
 
     /// The corner graph with `start` and `goal` attached as a [`Roadmap`] (corner i = vertex i,
-    /// start = vertex n, goal = vertex n + 1), for planners that search it themselves, such as
-    /// the space-time planner of `coordination`. `None` when start or goal is not free. Copies
-    /// the whole graph: O(vertices + edges) per call.
+    /// start = vertex n, goal = vertex n + 1), for planners that need an owned [`Roadmap`].
+    /// `None` when start or goal is not free. Copies the whole graph: O(vertices + edges) per
+    /// call; [`Self::attach`] gives the same graph by reference.
     pub fn query_roadmap(
         &self,
         cspace: &ConfigurationSpace,
