@@ -76,6 +76,22 @@ pub fn connectivity(positions: &[Point], range: f64) -> Connectivity {
     spectrum(&laplacian(&adjacency(positions, range)))
 }
 
+/// [`connectivity`] that counts components by graph search first and skips the
+/// eigen-decomposition when the team is split (λ2 is then exactly 0): the common case on large
+/// floors, where it saves the O(n³) work.
+pub fn fast_connectivity(positions: &[Point], range: f64) -> Connectivity {
+    let adjacency = adjacency(positions, range);
+    let labels = component_labels(&adjacency);
+    let components = labels.iter().copied().max().map_or(0, |largest| largest + 1);
+    if components > 1 {
+        return Connectivity {
+            lambda2: 0.0,
+            components,
+        };
+    }
+    spectrum(&laplacian(&adjacency))
+}
+
 /// A link between two robots in different components whose addition raises λ2 the most
 /// (Appendix A.3 iv, eq. A1): where a relay would help most.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -94,24 +110,33 @@ pub struct RelaySuggestion {
 pub fn best_relay_link(positions: &[Point], range: f64) -> Option<RelaySuggestion> {
     let adjacency = adjacency(positions, range);
     let base = laplacian(&adjacency);
-    if spectrum(&base).components <= 1 {
+    let component = component_labels(&adjacency);
+    let components = component.iter().copied().max().map_or(0, |largest| largest + 1);
+    if components <= 1 {
         return None;
     }
-    let component = component_labels(&adjacency);
+    // With three or more components one link leaves the team split: λ2 stays 0 for every
+    // candidate, so no eigen-decomposition is needed to rank them.
+    let reconnects = components == 2;
     let mut best: Option<RelaySuggestion> = None;
     for i in 0..positions.len() {
         for j in (i + 1)..positions.len() {
             if component[i] == component[j] {
                 continue;
             }
-            let mut candidate = base.clone();
-            candidate[(i, i)] += 1.0;
-            candidate[(j, j)] += 1.0;
-            candidate[(i, j)] -= 1.0;
-            candidate[(j, i)] -= 1.0;
+            let lambda2_with_link = if reconnects {
+                let mut candidate = base.clone();
+                candidate[(i, i)] += 1.0;
+                candidate[(j, j)] += 1.0;
+                candidate[(i, j)] -= 1.0;
+                candidate[(j, i)] -= 1.0;
+                spectrum(&candidate).lambda2
+            } else {
+                0.0
+            };
             let suggestion = RelaySuggestion {
                 robots: (i, j),
-                lambda2_with_link: spectrum(&candidate).lambda2,
+                lambda2_with_link,
                 gap: distance(positions[i], positions[j]),
             };
             let better = match &best {
@@ -157,6 +182,27 @@ fn component_labels(adjacency: &DMatrix<f64>) -> Vec<usize> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn fast_connectivity_agrees_with_the_spectrum() {
+        let layouts = [
+            vec![Point::new(0.0, 0.0), Point::new(1.0, 0.0), Point::new(2.0, 0.0)],
+            vec![Point::new(0.0, 0.0), Point::new(1.0, 0.0), Point::new(9.0, 0.0)],
+            vec![
+                Point::new(0.0, 0.0),
+                Point::new(5.0, 0.0),
+                Point::new(10.0, 0.0),
+                Point::new(20.0, 0.0),
+            ],
+            vec![Point::new(0.0, 0.0)],
+        ];
+        for positions in layouts {
+            let exact = connectivity(&positions, 1.5);
+            let fast = fast_connectivity(&positions, 1.5);
+            assert_eq!(fast.components, exact.components, "{positions:?}");
+            assert!((fast.lambda2 - exact.lambda2).abs() < 1e-9, "{positions:?}");
+        }
+    }
 
     fn graph_laplacian(n: usize, edges: &[(usize, usize)]) -> DMatrix<f64> {
         let mut adjacency = DMatrix::zeros(n, n);

@@ -1,7 +1,7 @@
 //! λ2 along a fleet plan: the communication graph's algebraic connectivity sampled at every
 //! trajectory event and at a fixed time step.
 
-use super::connectivity::connectivity;
+use super::connectivity::fast_connectivity;
 use super::motion::Motion;
 use super::safe_intervals::Interval;
 use crate::geometry::Point;
@@ -52,7 +52,7 @@ pub fn lambda2_history(motions: &[&Motion], range: f64, step: f64, lambda_min: f
         .into_iter()
         .map(|t| {
             let positions: Vec<Point> = motions.iter().map(|m| m.position(t)).collect();
-            let spectrum = connectivity(&positions, range);
+            let spectrum = fast_connectivity(&positions, range);
             Lambda2Sample {
                 t,
                 lambda2: spectrum.lambda2,
