@@ -1,59 +1,20 @@
 //! The real `fleetplan` binary, run as a user would.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-use std::time::{SystemTime, UNIX_EPOCH};
+mod binary;
 
+use binary::{fleetplan, text};
 use fleetplan::result::RobotStatus;
 use fleetplan::PlanResult;
 
-/// A fresh directory under the system temporary directory, removed on drop.
-struct TemporaryDirectory(PathBuf);
-
-impl TemporaryDirectory {
-    fn new(label: &str) -> Self {
-        let nanos = SystemTime::now().duration_since(UNIX_EPOCH).unwrap().as_nanos();
-        let path = std::env::temp_dir().join(format!("fleetplan-{label}-{}-{nanos}", std::process::id()));
-        std::fs::create_dir_all(&path).unwrap();
-        Self(path)
-    }
-
-    fn join(&self, name: &str) -> PathBuf {
-        self.0.join(name)
-    }
-}
-
-impl Drop for TemporaryDirectory {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
-
-fn fleetplan(arguments: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_fleetplan"))
-        .args(arguments)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .unwrap()
-}
-
-fn text(bytes: &[u8]) -> String {
-    String::from_utf8_lossy(bytes).into_owned()
-}
-
 fn example(name: &str) -> String {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("examples")
-        .join(name)
-        .display()
-        .to_string()
+    binary::example(name).display().to_string()
 }
 
 #[test]
 fn plans_the_paper_example_into_a_json_result_and_an_svg() {
-    let directory = TemporaryDirectory::new("paper");
-    let out = directory.join("result.json");
-    let svg = directory.join("plan.svg");
+    let directory = tempfile::tempdir().unwrap();
+    let out = directory.path().join("result.json");
+    let svg = directory.path().join("plan.svg");
     let output = fleetplan(&[
         "plan",
         &example("paper.json"),
@@ -106,12 +67,12 @@ fn algorithm_override_and_json_on_standard_output() {
 
 #[test]
 fn invalid_scenario_exits_non_zero_and_names_the_field() {
-    let directory = TemporaryDirectory::new("invalid");
+    let directory = tempfile::tempdir().unwrap();
     let original = std::fs::read_to_string(example("paper.json")).unwrap();
     let first_robot = r#"{"id": "R1", "start": [0.4, 0.4], "goal": [9.5, 8.5], "radius": 0.2, "speed": 1.0}"#;
     assert!(original.contains(first_robot));
 
-    let negative_speed = directory.join("negative-speed.json");
+    let negative_speed = directory.path().join("negative-speed.json");
     std::fs::write(
         &negative_speed,
         original.replace(first_robot, &first_robot.replace("1.0}", "-1.0}")),
@@ -123,7 +84,7 @@ fn invalid_scenario_exits_non_zero_and_names_the_field() {
     assert_eq!(stderr.matches("robots[0].speed").count(), 1, "{stderr}");
     assert_eq!(stderr.trim_end().lines().count(), 1, "{stderr}");
 
-    let wrong_type = directory.join("wrong-type.json");
+    let wrong_type = directory.path().join("wrong-type.json");
     std::fs::write(
         &wrong_type,
         original.replace(first_robot, &first_robot.replace("1.0}", "\"fast\"}")),

@@ -1,53 +1,17 @@
 //! `fleetplan compare` run as a user would, on the committed paper example.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-use std::time::{SystemTime, UNIX_EPOCH};
+use std::path::PathBuf;
 
+mod binary;
+
+use binary::{fleetplan, text};
 use fleetplan::cli::input::parse_scenario;
 use fleetplan::comparison::Comparison;
 use fleetplan::planner::plan;
 use fleetplan::scenario::{Algorithm, Scenario};
 
-/// A fresh directory under the system temporary directory, removed on drop.
-struct TemporaryDirectory(PathBuf);
-
-impl TemporaryDirectory {
-    fn new(label: &str) -> Self {
-        let nanos = SystemTime::now().duration_since(UNIX_EPOCH).unwrap().as_nanos();
-        let name = format!("fleetplan-compare-{label}-{}-{nanos}", std::process::id());
-        let path = std::env::temp_dir().join(name);
-        std::fs::create_dir_all(&path).unwrap();
-        Self(path)
-    }
-
-    fn join(&self, name: &str) -> PathBuf {
-        self.0.join(name)
-    }
-}
-
-impl Drop for TemporaryDirectory {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
-
-fn fleetplan(arguments: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_fleetplan"))
-        .args(arguments)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .unwrap()
-}
-
-fn text(bytes: &[u8]) -> String {
-    String::from_utf8_lossy(bytes).into_owned()
-}
-
 fn paper_path() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("examples")
-        .join("paper.json")
+    binary::example("paper.json")
 }
 
 fn paper_scenario() -> Scenario {
@@ -56,9 +20,9 @@ fn paper_scenario() -> Scenario {
 
 #[test]
 fn compares_the_paper_example_into_tables_json_and_svg() {
-    let directory = TemporaryDirectory::new("paper");
-    let out = directory.join("compare.json");
-    let svg = directory.join("compare.svg");
+    let directory = tempfile::tempdir().unwrap();
+    let out = directory.path().join("compare.json");
+    let svg = directory.path().join("compare.svg");
     let output = fleetplan(&[
         "compare",
         paper_path().to_str().unwrap(),
@@ -142,11 +106,11 @@ fn json_on_standard_output() {
 
 #[test]
 fn invalid_scenario_exits_with_two_and_names_the_field() {
-    let directory = TemporaryDirectory::new("invalid");
+    let directory = tempfile::tempdir().unwrap();
     let original = std::fs::read_to_string(paper_path()).unwrap();
     let first_robot = r#"{"id": "R1", "start": [0.4, 0.4], "goal": [9.5, 8.5], "radius": 0.2, "speed": 1.0}"#;
     assert!(original.contains(first_robot));
-    let negative_radius = directory.join("negative-radius.json");
+    let negative_radius = directory.path().join("negative-radius.json");
     std::fs::write(
         &negative_radius,
         original.replace(first_robot, &first_robot.replace("0.2,", "-0.2,")),
