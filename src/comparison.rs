@@ -16,14 +16,15 @@ use std::time::{Duration, Instant};
 
 use serde::{Deserialize, Serialize};
 
+use crate::deadline::Deadline;
 use crate::error::PlanError;
-use crate::planner::{plan_validated, RequestSpaces, SpaceSource};
+use crate::planner::{plan_validated_until, RequestSpaces, SpaceSource};
 use crate::result::{GraphSize, PlanResult, RobotPlan, RobotStatus, Timings};
 use crate::scenario::{Algorithm, Coordination, Scenario};
 use crate::validate::validate_scenario;
 
 /// One value for each of the three planners.
-#[derive(Serialize, Deserialize, Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Serialize, Deserialize, Debug, Clone, Copy, Default, PartialEq, utoipa::ToSchema)]
 pub struct PerAlgorithm<T> {
     pub mrpp: T,
     pub ca: T,
@@ -62,7 +63,7 @@ impl<T> PerAlgorithm<T> {
 /// Percentage differences (L_A − L_B) / L_A × 100 between two planners' path lengths: positive when
 /// B's paths are shorter than A's, negative when they are longer. `null` when A's length is zero
 /// or either length is missing.
-#[derive(Serialize, Deserialize, Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Serialize, Deserialize, Debug, Clone, Copy, Default, PartialEq, utoipa::ToSchema)]
 pub struct PercentDifferences {
     /// A = MRPP, B = CA, percent.
     pub mrpp_vs_ca: Option<f64>,
@@ -102,7 +103,7 @@ pub fn percent_difference(a: f64, b: f64) -> Option<f64> {
 }
 
 /// Wall-clock computation time of one planner's run, milliseconds.
-#[derive(Serialize, Deserialize, Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Serialize, Deserialize, Debug, Clone, Copy, Default, PartialEq, utoipa::ToSchema)]
 pub struct ComputationTime {
     /// Spaces and roadmaps not already shared (see [`Comparison::shared_build_ms`]), ms.
     pub graph_build: f64,
@@ -126,7 +127,7 @@ impl ComputationTime {
 }
 
 /// One robot under the three planners.
-#[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
+#[derive(Serialize, Deserialize, Debug, Clone, PartialEq, utoipa::ToSchema)]
 pub struct RobotComparison {
     pub id: String,
     /// Outcome of the robot's planning.
@@ -146,7 +147,7 @@ pub struct RobotComparison {
 }
 
 /// The three planners on one scenario.
-#[derive(Serialize, Deserialize, Debug, Clone, PartialEq)]
+#[derive(Serialize, Deserialize, Debug, Clone, PartialEq, utoipa::ToSchema)]
 pub struct Comparison {
     /// The coordination mode all three ran with (the scenario's).
     pub coordination: Coordination,
@@ -186,19 +187,28 @@ pub struct Comparison {
 /// and compares the results. Invalid input fails before anything is planned.
 pub fn compare(scenario: &Scenario) -> Result<Comparison, PlanError> {
     validate_scenario(scenario)?;
-    let spaces = RequestSpaces::new();
-    let shared_build = build_shared_spaces(scenario, &spaces)?;
+    compare_validated(scenario, &RequestSpaces::new(), &Deadline::none())
+}
+
+/// [`compare`] for a validated scenario with spaces from `spaces` (a service's cache), giving up
+/// at `deadline`.
+pub fn compare_validated(
+    scenario: &Scenario,
+    spaces: &dyn SpaceSource,
+    deadline: &Deadline,
+) -> Result<Comparison, PlanError> {
+    let shared_build = build_shared_spaces(scenario, spaces)?;
     let results = PerAlgorithm {
-        mrpp: plan_algorithm(scenario, Algorithm::Mrpp, &spaces)?,
-        ca: plan_algorithm(scenario, Algorithm::Ca, &spaces)?,
-        oca: plan_algorithm(scenario, Algorithm::Oca, &spaces)?,
+        mrpp: plan_algorithm(scenario, Algorithm::Mrpp, spaces, deadline)?,
+        ca: plan_algorithm(scenario, Algorithm::Ca, spaces, deadline)?,
+        oca: plan_algorithm(scenario, Algorithm::Oca, spaces, deadline)?,
     };
     Ok(comparison_of(scenario, results, shared_build.as_secs_f64() * 1e3))
 }
 
 /// Builds into `spaces` the configuration spaces every algorithm uses: one per robot radius and
 /// the uninflated one. Returns the time spent.
-fn build_shared_spaces(scenario: &Scenario, spaces: &RequestSpaces) -> Result<Duration, PlanError> {
+fn build_shared_spaces(scenario: &Scenario, spaces: &dyn SpaceSource) -> Result<Duration, PlanError> {
     let started = Instant::now();
     let arc_segments = scenario.parameters.arc_segments;
     let radii = scenario.robots.iter().map(|robot| robot.radius);
@@ -211,13 +221,14 @@ fn build_shared_spaces(scenario: &Scenario, spaces: &RequestSpaces) -> Result<Du
 fn plan_algorithm(
     scenario: &Scenario,
     algorithm: Algorithm,
-    spaces: &RequestSpaces,
+    spaces: &dyn SpaceSource,
+    deadline: &Deadline,
 ) -> Result<PlanResult, PlanError> {
     let scenario = Scenario {
         algorithm,
         ..scenario.clone()
     };
-    plan_validated(&scenario, spaces)
+    plan_validated_until(&scenario, spaces, deadline)
 }
 
 /// The comparison of three results planned for `scenario`; `shared_build_ms` is the time spent on

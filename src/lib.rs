@@ -9,6 +9,7 @@
 //! baseline"), OCA = optimisation central algorithm (CA with safety-inflated obstacles and a
 //! clearance-weighted edge cost), λ2 = algebraic connectivity of a graph Laplacian.
 
+pub mod api;
 pub mod cli;
 pub mod comparison;
 pub mod coordination;
@@ -16,6 +17,7 @@ pub mod deadline;
 pub mod error;
 pub mod geometry;
 pub mod graph;
+pub mod map_hash;
 pub mod planner;
 pub mod render;
 pub mod result;

@@ -7,7 +7,7 @@ use crate::geometry::Point;
 use crate::scenario::{Algorithm, Coordination};
 
 /// Outcome of one robot's planning.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(rename_all = "lowercase")]
 pub enum RobotStatus {
     /// A collision-free path was found.
@@ -20,7 +20,7 @@ pub enum RobotStatus {
 }
 
 /// A timed point of a trajectory: position (metres) at time `t` (seconds from the plan's t = 0).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct TrajectoryPoint {
     pub t: f64,
     pub x: f64,
@@ -28,18 +28,19 @@ pub struct TrajectoryPoint {
 }
 
 /// Size of the roadmap a robot was planned on (including its start and goal).
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct GraphSize {
     pub vertices: usize,
     pub edges: usize,
 }
 
 /// The plan of one robot.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct RobotPlan {
     pub id: String,
     pub status: RobotStatus,
     /// Path corners from start to goal (metres); empty when unreachable or failed.
+    #[schema(value_type = Vec<[f64; 2]>)]
     pub waypoints: Vec<Point>,
     /// Euclidean path length, metres (0 when unreachable or failed).
     pub length: f64,
@@ -65,6 +66,7 @@ pub struct RobotPlan {
     pub fallback: bool,
     /// CA/OCA: the candidate detour waypoints that were generated (for drawing); empty for MRPP.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    #[schema(value_type = Vec<[f64; 2]>)]
     pub candidate_waypoints: Vec<Point>,
     /// Why the robot is unreachable, when it is.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -72,7 +74,7 @@ pub struct RobotPlan {
 }
 
 /// Two robots closer than their radii plus the separation margin.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct Conflict {
     /// Ids of the two robots.
     pub robots: [String; 2],
@@ -86,7 +88,7 @@ pub struct Conflict {
 }
 
 /// Fleet totals.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct Summary {
     /// Sum of planned path lengths, metres.
     pub total_length: f64,
@@ -113,7 +115,7 @@ pub struct Summary {
 }
 
 /// λ2 of the communication graph at one instant.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct Lambda2Point {
     /// Seconds.
     pub t: f64,
@@ -123,7 +125,7 @@ pub struct Lambda2Point {
 }
 
 /// A closed time span, seconds.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct TimeSpan {
     pub start: f64,
     pub end: f64,
@@ -131,7 +133,7 @@ pub struct TimeSpan {
 
 /// Where a relay link would help most while the team's communication graph is split (Appendix
 /// A.3 iv): the robot pair across components whose link maximises λ2.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct RelaySuggestion {
     /// First instant of the split, seconds.
     pub t: f64,
@@ -144,7 +146,7 @@ pub struct RelaySuggestion {
 }
 
 /// Wall-clock time spent, milliseconds.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct Timings {
     /// Configuration space (inflation and union) and roadmap construction.
     pub graph_build: f64,
@@ -156,7 +158,7 @@ pub struct Timings {
 }
 
 /// The result of planning a scenario.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct PlanResult {
     pub algorithm: Algorithm,
     pub coordination: Coordination,

@@ -6,23 +6,26 @@ use serde::{Deserialize, Serialize};
 use crate::geometry::Point;
 
 /// Axis-aligned rectangle the robots must stay inside (metres).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Bounds {
+    #[schema(value_type = [f64; 2], example = json!([0.5, 0.5]))]
     pub min: Point,
+    #[schema(value_type = [f64; 2], example = json!([0.5, 0.5]))]
     pub max: Point,
 }
 
 /// A static obstacle: a simple polygon, in either orientation, convex or not (metres).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Obstacle {
     pub id: String,
+    #[schema(value_type = Vec<[f64; 2]>)]
     pub vertices: Vec<Point>,
 }
 
 /// The map: bounds and obstacles. Overlapping or touching obstacles block as their union.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Workspace {
     pub bounds: Bounds,
@@ -31,11 +34,13 @@ pub struct Workspace {
 }
 
 /// A disc-shaped robot moving at constant speed from `start` to `goal`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Robot {
     pub id: String,
+    #[schema(value_type = [f64; 2], example = json!([0.5, 0.5]))]
     pub start: Point,
+    #[schema(value_type = [f64; 2], example = json!([0.5, 0.5]))]
     pub goal: Point,
     /// Disc radius, metres, ≥ 0.
     #[serde(default)]
@@ -58,7 +63,7 @@ fn default_speed() -> f64 {
 }
 
 /// The planner to use (Appendix A of the paper).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(rename_all = "lowercase")]
 pub enum Algorithm {
     /// Visibility graph + shortest path search (A.3).
@@ -83,7 +88,7 @@ impl Algorithm {
 }
 
 /// Graph search used on the roadmaps.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(rename_all = "lowercase")]
 pub enum Search {
     /// Dijkstra's algorithm (the paper's choice).
@@ -94,7 +99,7 @@ pub enum Search {
 }
 
 /// How the robots of a fleet keep clear of each other.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Coordination {
     /// Sequential space-time reservations: each robot is planned with waits against the
@@ -109,7 +114,7 @@ pub enum Coordination {
 }
 
 /// Order in which the robots of a fleet are planned.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Sequence {
     /// Greedy by algebraic connectivity: next the robot whose plan keeps the team's minimum λ2
@@ -122,7 +127,7 @@ pub enum Sequence {
 }
 
 /// Tuning parameters. Every field has a default, so `{}` is a valid value.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(default, deny_unknown_fields)]
 pub struct Parameters {
     /// OCA safety distance D_s added to the robot radius when inflating obstacles, metres, ≥ 0.
@@ -202,7 +207,7 @@ impl Parameters {
 }
 
 /// A complete planning request.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Scenario {
     pub workspace: Workspace,

@@ -11,7 +11,7 @@ use crate::geometry::cspace::ARC_SEGMENTS;
 use crate::geometry::polygon::{all_collinear, without_consecutive_duplicates};
 use crate::geometry::simplicity::{find_simplicity_defect, SimplicityDefect};
 use crate::geometry::Point;
-use crate::scenario::{Bounds, Coordination, Obstacle, Parameters, Robot, Scenario};
+use crate::scenario::{Bounds, Coordination, Obstacle, Parameters, Robot, Scenario, Workspace};
 
 /// Largest accepted coordinate magnitude, metres.
 pub const MAX_COORDINATE: f64 = 1e6;
@@ -29,15 +29,14 @@ pub const MAX_EXPANSIONS: u32 = 10_000_000;
 /// Largest accepted `max_refinement_rounds`.
 pub const MAX_REFINEMENT_ROUNDS: u32 = 64;
 
-/// Checks everything about a scenario that does not need the configuration space: finite
-/// numbers, polygon simplicity and area, bounds, unique ids, radii, speeds and parameter ranges.
-pub fn validate_scenario(scenario: &Scenario) -> Result<(), InvalidInput> {
-    let workspace = FieldPath::root().key("workspace");
-    let bounds = &scenario.workspace.bounds;
-    validate_bounds(bounds, &workspace.key("bounds"))?;
-    let obstacles = workspace.key("obstacles");
+/// Checks a workspace on its own (as a map registry does): bounds, then every obstacle (unique
+/// ids, simple polygons of non-zero area, finite coordinates in range); `field` is where the
+/// workspace sits in the document (`workspace` in a scenario, the root for a bare map).
+pub fn validate_workspace(workspace: &Workspace, field: &FieldPath) -> Result<(), InvalidInput> {
+    validate_bounds(&workspace.bounds, &field.key("bounds"))?;
+    let obstacles = field.key("obstacles");
     let mut obstacle_ids: HashMap<&str, usize> = HashMap::new();
-    for (index, obstacle) in scenario.workspace.obstacles.iter().enumerate() {
+    for (index, obstacle) in workspace.obstacles.iter().enumerate() {
         let field = obstacles.index(index);
         validate_id(
             &obstacle.id,
@@ -48,6 +47,14 @@ pub fn validate_scenario(scenario: &Scenario) -> Result<(), InvalidInput> {
         )?;
         validate_obstacle(obstacle, &field.key("vertices"))?;
     }
+    Ok(())
+}
+
+/// Checks everything about a scenario that does not need the configuration space: finite
+/// numbers, polygon simplicity and area, bounds, unique ids, radii, speeds and parameter ranges.
+pub fn validate_scenario(scenario: &Scenario) -> Result<(), InvalidInput> {
+    validate_workspace(&scenario.workspace, &FieldPath::root().key("workspace"))?;
+    let bounds = &scenario.workspace.bounds;
     let robots = FieldPath::root().key("robots");
     if scenario.robots.is_empty() {
         return Err(InvalidInput::new(robots, "at least one robot is required"));

@@ -5,6 +5,7 @@ use std::path::PathBuf;
 use clap::builder::PossibleValue;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
+use crate::api::ServeConfig;
 use crate::scenario::{Algorithm, Search};
 
 /// Collision-free route planning for robot fleets in 2D polygonal workspaces (MRPP, CA, OCA).
@@ -25,6 +26,10 @@ pub enum Command {
     Compare(CompareArgs),
     /// Print or write one of the built-in sample scenarios as scenario JSON.
     Example(ExampleArgs),
+    /// Run the HTTP planning service (every flag also reads an environment variable).
+    Serve(ServeConfig),
+    /// Print the service's OpenAPI document (as committed at openapi/openapi.json).
+    Openapi,
 }
 
 /// Options of `fleetplan plan`.

@@ -1,5 +1,7 @@
-//! Reading scenario documents: JSON decoding errors name the field they occurred in.
+//! Reading JSON documents (scenarios on the command line, request bodies in the service):
+//! decoding errors name the field they occurred in.
 
+use serde::de::DeserializeOwned;
 use serde_path_to_error::Segment;
 
 use crate::error::{FieldPath, FieldSegment, InvalidInput};
@@ -10,15 +12,21 @@ use crate::scenario::Scenario;
 /// expected f64 at line 7 column 24`. Only the shape is checked here; the geometric and range
 /// rules are the planner's validation.
 pub fn parse_scenario(text: &str) -> Result<Scenario, InvalidInput> {
-    let mut deserializer = serde_json::Deserializer::from_str(text);
-    let scenario: Scenario = serde_path_to_error::deserialize(&mut deserializer).map_err(|error| {
+    parse_document(text.as_bytes())
+}
+
+/// Decodes any JSON document, reporting a syntax or type error with the path reached in it (as
+/// [`parse_scenario`] does); trailing data after the document is an error too.
+pub fn parse_document<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, InvalidInput> {
+    let mut deserializer = serde_json::Deserializer::from_slice(bytes);
+    let document: T = serde_path_to_error::deserialize(&mut deserializer).map_err(|error| {
         let field = field_path(error.path());
         InvalidInput::new(field, error.into_inner().to_string())
     })?;
     deserializer
         .end()
         .map_err(|error| InvalidInput::new(FieldPath::root(), error.to_string()))?;
-    Ok(scenario)
+    Ok(document)
 }
 
 fn field_path(path: &serde_path_to_error::Path) -> FieldPath {

@@ -40,7 +40,19 @@ pub fn run(cli: &Cli, stdout: &mut dyn Write) -> anyhow::Result<()> {
         Command::Plan(args) => run_plan(args, stdout),
         Command::Compare(args) => run_compare(args, stdout),
         Command::Example(args) => run_example(args, stdout),
+        Command::Serve(config) => run_serve(config),
+        Command::Openapi => Ok(stdout.write_all(crate::api::openapi::openapi_json().as_bytes())?),
     }
+}
+
+/// Runs the service on a multi-threaded tokio runtime whose blocking pool holds the planning
+/// workers, until SIGTERM or ctrl-c.
+fn run_serve(config: &crate::api::ServeConfig) -> anyhow::Result<()> {
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .enable_all()
+        .max_blocking_threads(config.planning_workers.max(1) + 4)
+        .build()?;
+    runtime.block_on(crate::api::serve(config.clone()))
 }
 
 /// The process exit status for a failed command: 2 when the input was invalid, 1 otherwise.

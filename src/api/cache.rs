@@ -1,0 +1,150 @@
+//! The graph cache: configuration spaces with their visibility graphs, keyed by (map hash,
+//! inflation, arc segments), weighted by estimated size within a memory budget. Concurrent misses
+//! for one key build it once (moka's `try_get_with`).
+
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::Arc;
+use std::time::Duration;
+
+use moka::sync::Cache;
+
+use crate::error::PlanError;
+use crate::planner::{PreparedSpace, SpaceKey, SpaceSource};
+use crate::scenario::Workspace;
+
+/// Estimated bytes per unit of [`PreparedSpace::weight`] (a ring point, a graph vertex or edge,
+/// with their index structures).
+pub const BYTES_PER_WEIGHT_UNIT: u64 = 64;
+
+/// Built spaces shared by every request.
+#[derive(Debug, Clone)]
+pub struct GraphCache {
+    spaces: Cache<(String, SpaceKey), Arc<PreparedSpace>>,
+    hits: Arc<AtomicU64>,
+    misses: Arc<AtomicU64>,
+}
+
+impl GraphCache {
+    /// A cache of at most `budget_bytes` estimated bytes; entries unused for `idle` are dropped.
+    pub fn new(budget_bytes: u64, idle: Option<Duration>) -> Self {
+        let mut builder =
+            Cache::builder()
+                .max_capacity(budget_bytes)
+                .weigher(|_key, space: &Arc<PreparedSpace>| {
+                    let bytes = space.weight() as u64 * BYTES_PER_WEIGHT_UNIT;
+                    u32::try_from(bytes).unwrap_or(u32::MAX)
+                });
+        if let Some(idle) = idle {
+            builder = builder.time_to_idle(idle);
+        }
+        Self {
+            spaces: builder.build(),
+            hits: Arc::default(),
+            misses: Arc::default(),
+        }
+    }
+
+    /// A [`SpaceSource`] for one request on the map with hash `map_hash`.
+    pub fn source<'a>(&'a self, map_hash: &'a str) -> CachedSpaces<'a> {
+        CachedSpaces {
+            cache: self,
+            map_hash,
+            missed: AtomicBool::new(false),
+        }
+    }
+
+    pub fn hits(&self) -> u64 {
+        self.hits.load(Ordering::Relaxed)
+    }
+
+    pub fn misses(&self) -> u64 {
+        self.misses.load(Ordering::Relaxed)
+    }
+
+    /// Entries and their total estimated bytes (after pending maintenance).
+    pub fn usage(&self) -> (u64, u64) {
+        self.spaces.run_pending_tasks();
+        (self.spaces.entry_count(), self.spaces.weighted_size())
+    }
+}
+
+/// The cache seen from one request: remembers whether anything had to be built.
+#[derive(Debug)]
+pub struct CachedSpaces<'a> {
+    cache: &'a GraphCache,
+    map_hash: &'a str,
+    missed: AtomicBool,
+}
+
+impl CachedSpaces<'_> {
+    /// Did this request build any space (a miss), or did every lookup hit?
+    pub fn missed(&self) -> bool {
+        self.missed.load(Ordering::Relaxed)
+    }
+}
+
+impl SpaceSource for CachedSpaces<'_> {
+    fn prepared_space(
+        &self,
+        workspace: &Workspace,
+        inflation: f64,
+        arc_segments: u32,
+    ) -> Result<Arc<PreparedSpace>, PlanError> {
+        let key = (self.map_hash.to_owned(), SpaceKey::new(inflation, arc_segments));
+        let mut built = false;
+        let space = self
+            .cache
+            .spaces
+            .try_get_with(key, || {
+                built = true;
+                let space = PreparedSpace::build(workspace, inflation, arc_segments)?;
+                space.visibility_graph();
+                Ok::<_, PlanError>(Arc::new(space))
+            })
+            .map_err(|error| (*error).clone())?;
+        let counter = if built {
+            self.missed.store(true, Ordering::Relaxed);
+            &self.cache.misses
+        } else {
+            &self.cache.hits
+        };
+        counter.fetch_add(1, Ordering::Relaxed);
+        Ok(space)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sample_maps::paper_scenario;
+
+    #[test]
+    fn a_second_lookup_hits_and_skips_the_build() {
+        let cache = GraphCache::new(1 << 30, None);
+        let workspace = paper_scenario().workspace;
+        let first = cache.source("paper");
+        let built = first.prepared_space(&workspace, 0.2, 32).unwrap();
+        assert!(first.missed());
+        assert!(
+            built.has_visibility_graph(),
+            "built eagerly, so its weight counts"
+        );
+        let second = cache.source("paper");
+        let again = second.prepared_space(&workspace, 0.2, 32).unwrap();
+        assert!(!second.missed());
+        assert!(Arc::ptr_eq(&built, &again));
+        assert_eq!((cache.hits(), cache.misses()), (1, 1));
+        let (entries, bytes) = cache.usage();
+        assert_eq!(entries, 1);
+        assert!(bytes > 0);
+    }
+
+    #[test]
+    fn the_budget_evicts() {
+        let cache = GraphCache::new(1, None);
+        let workspace = paper_scenario().workspace;
+        cache.source("paper").prepared_space(&workspace, 0.2, 32).unwrap();
+        let (entries, _) = cache.usage();
+        assert_eq!(entries, 0, "one entry is larger than the whole budget");
+    }
+}

@@ -1,0 +1,81 @@
+//! The service's configuration: one typed structure read at start-up from command-line flags,
+//! each with an environment-variable fallback.
+
+use std::net::SocketAddr;
+
+use clap::{Args, ValueEnum};
+
+/// How log lines are written.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum LogFormat {
+    /// Human-readable lines.
+    Text,
+    /// One JSON object per line.
+    Json,
+}
+
+/// Settings of `fleetplan serve`.
+#[derive(Debug, Clone, PartialEq, Args)]
+pub struct ServeConfig {
+    /// Address to listen on.
+    #[arg(long, env = "FLEETPLAN_ADDR", default_value = "127.0.0.1:8080")]
+    pub addr: SocketAddr,
+    /// Plans computed at the same time (threads of the blocking pool); default: the number of cores.
+    #[arg(long, env = "FLEETPLAN_PLANNING_WORKERS", default_value_t = default_workers())]
+    pub planning_workers: usize,
+    /// Planning requests allowed to wait for a worker; beyond that the answer is 503 with Retry-After.
+    #[arg(long, env = "FLEETPLAN_PLANNING_QUEUE", default_value_t = 32)]
+    pub planning_queue: usize,
+    /// Planning deadline of a request that names none, milliseconds.
+    #[arg(long, env = "FLEETPLAN_DEFAULT_DEADLINE_MS", default_value_t = 10_000)]
+    pub default_deadline_ms: u64,
+    /// Largest planning deadline a request may ask for, milliseconds.
+    #[arg(long, env = "FLEETPLAN_MAX_DEADLINE_MS", default_value_t = 60_000)]
+    pub max_deadline_ms: u64,
+    /// Largest accepted request body, bytes.
+    #[arg(long, env = "FLEETPLAN_BODY_LIMIT_BYTES", default_value_t = 10 * 1024 * 1024)]
+    pub body_limit_bytes: usize,
+    /// Most robots in one planning request.
+    #[arg(long, env = "FLEETPLAN_MAX_ROBOTS", default_value_t = 500)]
+    pub max_robots: usize,
+    /// Most obstacle vertices in one map.
+    #[arg(long, env = "FLEETPLAN_MAX_VERTICES", default_value_t = 200_000)]
+    pub max_vertices: usize,
+    /// Memory budget of the graph cache (configuration spaces and visibility graphs), MiB.
+    #[arg(long, env = "FLEETPLAN_CACHE_MIB", default_value_t = 512)]
+    pub cache_mib: u64,
+    /// Drop a cached graph after this many seconds without use; unset: only the budget evicts.
+    #[arg(long, env = "FLEETPLAN_CACHE_IDLE_SECONDS")]
+    pub cache_idle_seconds: Option<u64>,
+    /// Most registered maps kept (least recently used ones go first).
+    #[arg(long, env = "FLEETPLAN_MAX_MAPS", default_value_t = 1000)]
+    pub max_maps: u64,
+    /// Log format.
+    #[arg(long, env = "LOG_FORMAT", value_enum, default_value_t = LogFormat::Text)]
+    pub log_format: LogFormat,
+}
+
+fn default_workers() -> usize {
+    std::thread::available_parallelism().map_or(2, |cores| cores.get())
+}
+
+impl ServeConfig {
+    /// The defaults, as `fleetplan serve` with no flags and no environment would have them, but on
+    /// an ephemeral port of 127.0.0.1 (for tests and embedding).
+    pub fn for_tests() -> Self {
+        Self {
+            addr: SocketAddr::from(([127, 0, 0, 1], 0)),
+            planning_workers: 2,
+            planning_queue: 32,
+            default_deadline_ms: 10_000,
+            max_deadline_ms: 60_000,
+            body_limit_bytes: 10 * 1024 * 1024,
+            max_robots: 500,
+            max_vertices: 200_000,
+            cache_mib: 512,
+            cache_idle_seconds: None,
+            max_maps: 1000,
+            log_format: LogFormat::Text,
+        }
+    }
+}

@@ -1,0 +1,156 @@
+//! The HTTP service (`fleetplan serve`): axum on tokio. The planning core stays free of HTTP: this
+//! layer decodes requests, applies limits, runs planning on the blocking pool with bounded
+//! concurrency and a deadline, caches graphs per map hash, and maps every error once to
+//! problem+json ([`problem`]).
+
+pub mod cache;
+pub mod config;
+pub mod extract;
+pub mod metrics;
+pub mod openapi;
+pub mod problem;
+pub mod routes;
+pub mod state;
+
+use std::any::Any;
+use std::future::Future;
+use std::sync::atomic::Ordering;
+
+use axum::extract::DefaultBodyLimit;
+use axum::http::{Request, StatusCode};
+use axum::response::{IntoResponse, Response};
+use axum::routing::get;
+use axum::{middleware, Router};
+use tokio::net::TcpListener;
+use tower::ServiceBuilder;
+use tower_http::catch_panic::CatchPanicLayer;
+use tower_http::request_id::{MakeRequestUuid, PropagateRequestIdLayer, RequestId, SetRequestIdLayer};
+use tower_http::trace::TraceLayer;
+
+pub use config::ServeConfig;
+pub use state::AppState;
+
+use problem::{problem_response, ApiError, Problem};
+
+/// The whole application: API routes, documentation, and the layers (request ids, tracing,
+/// panic catching, body limit, metrics).
+pub fn app(state: AppState) -> Router {
+    let (api, _) = openapi::api_router().split_for_parts();
+    let body_limit = state.config.body_limit_bytes;
+    api.route("/openapi.json", get(routes::docs::openapi))
+        .route("/docs", get(routes::docs::index))
+        .route("/docs/swagger-ui-bundle.js", get(routes::docs::bundle))
+        .route("/docs/swagger-ui.css", get(routes::docs::stylesheet))
+        .fallback(not_found)
+        .method_not_allowed_fallback(method_not_allowed)
+        .layer(middleware::from_fn_with_state(state.clone(), metrics::track_requests))
+        .layer(DefaultBodyLimit::max(body_limit))
+        .layer(
+            ServiceBuilder::new()
+                .layer(SetRequestIdLayer::x_request_id(MakeRequestUuid))
+                .layer(PropagateRequestIdLayer::x_request_id())
+                .layer(TraceLayer::new_for_http().make_span_with(|request: &Request<_>| {
+                    let id = request
+                        .extensions()
+                        .get::<RequestId>()
+                        .and_then(|id| id.header_value().to_str().ok())
+                        .unwrap_or("-");
+                    tracing::info_span!("request", method = %request.method(), uri = %request.uri(), request_id = %id)
+                }))
+                .layer(CatchPanicLayer::custom(panic_response)),
+        )
+        .with_state(state)
+}
+
+async fn not_found() -> Response {
+    problem_response(&Problem {
+        kind: "/problems/not-found".to_owned(),
+        title: "No such resource".to_owned(),
+        status: StatusCode::NOT_FOUND.as_u16(),
+        detail: "no route matches this path; see /openapi.json".to_owned(),
+        pointer: None,
+        field: None,
+    })
+}
+
+async fn method_not_allowed() -> Response {
+    problem_response(&Problem {
+        kind: "/problems/method-not-allowed".to_owned(),
+        title: "Method not allowed".to_owned(),
+        status: StatusCode::METHOD_NOT_ALLOWED.as_u16(),
+        detail: "this path does not accept that method; see /openapi.json".to_owned(),
+        pointer: None,
+        field: None,
+    })
+}
+
+/// A handler panicked: logged, answered 500 without internals.
+fn panic_response(panic: Box<dyn Any + Send + 'static>) -> Response {
+    let message = panic
+        .downcast_ref::<String>()
+        .map(String::as_str)
+        .or_else(|| panic.downcast_ref::<&str>().copied())
+        .unwrap_or("(no message)");
+    ApiError::Internal(format!("handler panicked: {message}")).into_response()
+}
+
+/// Serves `state` on `listener` until `shutdown` completes, then stops accepting, lets in-flight
+/// requests finish and returns. `/readyz` answers 503 from the moment shutdown begins.
+pub async fn run(
+    listener: TcpListener,
+    state: AppState,
+    shutdown: impl Future<Output = ()> + Send + 'static,
+) -> std::io::Result<()> {
+    let flag = state.shutting_down.clone();
+    axum::serve(listener, app(state))
+        .with_graceful_shutdown(async move {
+            shutdown.await;
+            flag.store(true, Ordering::Relaxed);
+            tracing::info!("shutting down: finishing in-flight requests");
+        })
+        .await
+}
+
+/// `fleetplan serve`: logs, binds `config.addr` and serves until SIGTERM or ctrl-c.
+pub async fn serve(config: ServeConfig) -> anyhow::Result<()> {
+    init_tracing(config.log_format);
+    let listener = TcpListener::bind(config.addr).await?;
+    tracing::info!(addr = %listener.local_addr()?, "listening");
+    run(listener, AppState::new(config), shutdown_signal()).await?;
+    Ok(())
+}
+
+/// Structured logs on standard error: text, or JSON lines with `LOG_FORMAT=json`; the level from
+/// `RUST_LOG` (default `info`).
+pub fn init_tracing(format: config::LogFormat) {
+    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info"));
+    let builder = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr);
+    let _ = match format {
+        config::LogFormat::Json => builder.json().try_init(),
+        config::LogFormat::Text => builder.try_init(),
+    };
+}
+
+async fn shutdown_signal() {
+    let ctrl_c = async {
+        let _ = tokio::signal::ctrl_c().await;
+    };
+    #[cfg(unix)]
+    let terminate = async {
+        match tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()) {
+            Ok(mut signal) => {
+                signal.recv().await;
+            }
+            Err(_) => std::future::pending::<()>().await,
+        }
+    };
+    #[cfg(not(unix))]
+    let terminate = std::future::pending::<()>();
+    tokio::select! {
+        () = ctrl_c => {},
+        () = terminate => {},
+    }
+}

@@ -1,0 +1,205 @@
+//! Every error the service answers, mapped once to an RFC 9457 `application/problem+json` body.
+
+use axum::http::{header, HeaderValue, StatusCode};
+use axum::response::{IntoResponse, Response};
+use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
+
+use crate::error::{InvalidInput, PlanError};
+
+/// An RFC 9457 problem document.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[schema(example = json!({
+    "type": "/problems/validation",
+    "title": "The request is not a valid scenario",
+    "status": 422,
+    "detail": "robots[0].speed: must be a finite speed greater than 0 m/s, got -1",
+    "pointer": "/robots/0/speed",
+    "field": "robots[0].speed"
+}))]
+pub struct Problem {
+    /// A URI reference naming the kind of problem (relative to the service), e.g. `/problems/validation`.
+    #[serde(rename = "type")]
+    pub kind: String,
+    /// Short summary of the kind of problem.
+    pub title: String,
+    /// HTTP status code.
+    pub status: u16,
+    /// What went wrong in this request.
+    pub detail: String,
+    /// JSON pointer (RFC 6901) of the offending field in the request body, when one is to blame.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pointer: Option<String>,
+    /// The same field in dotted form (`robots[0].speed`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub field: Option<String>,
+}
+
+/// The service's errors.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ApiError {
+    /// The body is not JSON, or not of the expected shape.
+    #[error("{0}")]
+    Malformed(InvalidInput),
+    /// The body is not `application/json`.
+    #[error("expected a JSON body with content type application/json")]
+    UnsupportedMediaType,
+    /// The body is larger than the configured limit (bytes).
+    #[error("the request body exceeds the limit of {0} bytes")]
+    BodyTooLarge(usize),
+    /// The document is well formed but breaks a rule of the scenario format.
+    #[error("{0}")]
+    Invalid(InvalidInput),
+    /// The request exceeds a server limit (robots or vertices per request); the input names the
+    /// field and the limit.
+    #[error("{0}")]
+    OverLimit(InvalidInput),
+    /// No map is registered under this id.
+    #[error("no map is registered with id {0}")]
+    UnknownMap(String),
+    /// Every planning slot and queue place is taken.
+    #[error("all planning workers are busy and the queue is full; retry after {0} s")]
+    Saturated(u64),
+    /// Planning took longer than the request's deadline (milliseconds).
+    #[error("planning did not finish within the deadline of {0} ms")]
+    DeadlineExceeded(u64),
+    /// The server is shutting down.
+    #[error("the server is shutting down")]
+    ShuttingDown,
+    /// Something failed that is not the client's fault; the detail is logged, not returned.
+    #[error("internal error: {0}")]
+    Internal(String),
+}
+
+impl From<PlanError> for ApiError {
+    fn from(error: PlanError) -> Self {
+        match error {
+            PlanError::Invalid(invalid) => ApiError::Invalid(invalid),
+            PlanError::Geometry(message) => ApiError::Internal(message),
+            PlanError::DeadlineExceeded => ApiError::DeadlineExceeded(0),
+        }
+    }
+}
+
+impl ApiError {
+    pub fn status(&self) -> StatusCode {
+        match self {
+            ApiError::Malformed(_) => StatusCode::BAD_REQUEST,
+            ApiError::UnsupportedMediaType => StatusCode::UNSUPPORTED_MEDIA_TYPE,
+            ApiError::BodyTooLarge(_) => StatusCode::PAYLOAD_TOO_LARGE,
+            ApiError::Invalid(_) | ApiError::OverLimit(_) => StatusCode::UNPROCESSABLE_ENTITY,
+            ApiError::UnknownMap(_) => StatusCode::NOT_FOUND,
+            ApiError::Saturated(_) | ApiError::ShuttingDown => StatusCode::SERVICE_UNAVAILABLE,
+            ApiError::DeadlineExceeded(_) => StatusCode::GATEWAY_TIMEOUT,
+            ApiError::Internal(_) => StatusCode::INTERNAL_SERVER_ERROR,
+        }
+    }
+
+    fn kind_and_title(&self) -> (&'static str, &'static str) {
+        match self {
+            ApiError::Malformed(_) => (
+                "/problems/malformed-request",
+                "The request body is not valid JSON of the expected shape",
+            ),
+            ApiError::UnsupportedMediaType => (
+                "/problems/unsupported-media-type",
+                "The request body must be JSON",
+            ),
+            ApiError::BodyTooLarge(_) => ("/problems/body-too-large", "The request body is too large"),
+            ApiError::Invalid(_) => ("/problems/validation", "The request is not a valid scenario"),
+            ApiError::OverLimit(_) => ("/problems/limit-exceeded", "The request exceeds a server limit"),
+            ApiError::UnknownMap(_) => ("/problems/unknown-map", "No such map"),
+            ApiError::Saturated(_) => ("/problems/saturated", "The planner is saturated"),
+            ApiError::DeadlineExceeded(_) => {
+                ("/problems/deadline-exceeded", "Planning exceeded its deadline")
+            }
+            ApiError::ShuttingDown => ("/problems/shutting-down", "The server is shutting down"),
+            ApiError::Internal(_) => ("/problems/internal", "Internal server error"),
+        }
+    }
+
+    /// The problem document (internal details are not disclosed).
+    pub fn problem(&self) -> Problem {
+        let (kind, title) = self.kind_and_title();
+        let field = match self {
+            ApiError::Malformed(input) | ApiError::Invalid(input) | ApiError::OverLimit(input) => {
+                Some(&input.field)
+            }
+            _ => None,
+        };
+        let detail = match self {
+            ApiError::Internal(_) => "the request could not be completed; the error was logged".to_owned(),
+            other => other.to_string(),
+        };
+        Problem {
+            kind: kind.to_owned(),
+            title: title.to_owned(),
+            status: self.status().as_u16(),
+            detail,
+            pointer: field.map(|field| field.json_pointer()),
+            field: field
+                .map(|field| field.to_string())
+                .filter(|field| !field.is_empty()),
+        }
+    }
+}
+
+impl IntoResponse for ApiError {
+    fn into_response(self) -> Response {
+        if let ApiError::Internal(message) = &self {
+            tracing::error!(error = %message, "request failed");
+        }
+        let retry_after = match self {
+            ApiError::Saturated(seconds) => Some(seconds),
+            ApiError::ShuttingDown => Some(5),
+            _ => None,
+        };
+        let mut response = problem_response(&self.problem());
+        if let Some(seconds) = retry_after {
+            response
+                .headers_mut()
+                .insert(header::RETRY_AFTER, HeaderValue::from(seconds));
+        }
+        response
+    }
+}
+
+/// `problem` as an `application/problem+json` response with its status.
+pub fn problem_response(problem: &Problem) -> Response {
+    let status = StatusCode::from_u16(problem.status).unwrap_or(StatusCode::INTERNAL_SERVER_ERROR);
+    let body = serde_json::to_vec(problem).unwrap_or_default();
+    (
+        status,
+        [(
+            header::CONTENT_TYPE,
+            HeaderValue::from_static("application/problem+json"),
+        )],
+        body,
+    )
+        .into_response()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::error::FieldPath;
+
+    #[test]
+    fn validation_problems_carry_the_pointer_and_field() {
+        let field = FieldPath::root().key("robots").index(0).key("speed");
+        let problem = ApiError::Invalid(InvalidInput::new(field, "must be > 0")).problem();
+        assert_eq!(problem.status, 422);
+        assert_eq!(problem.kind, "/problems/validation");
+        assert_eq!(problem.pointer.as_deref(), Some("/robots/0/speed"));
+        assert_eq!(problem.field.as_deref(), Some("robots[0].speed"));
+        assert_eq!(problem.detail, "robots[0].speed: must be > 0");
+    }
+
+    #[test]
+    fn internal_errors_do_not_leak_their_message() {
+        let problem = ApiError::Internal("polygon library said X".to_owned()).problem();
+        assert_eq!(problem.status, 500);
+        assert!(!problem.detail.contains("polygon"));
+        assert_eq!(problem.pointer, None);
+    }
+}

@@ -1,0 +1,229 @@
+//! The map registry: `POST /v1/maps`, `GET /v1/maps/{map_id}` and its roadmap for drawing,
+//! `GET /v1/maps/{map_id}/graph`.
+
+use std::sync::Arc;
+
+use axum::extract::{Path, Query, State};
+use axum::http::{header, StatusCode};
+use axum::response::{IntoResponse, Response};
+use axum::Json;
+use serde::{Deserialize, Serialize};
+use utoipa::{IntoParams, ToSchema};
+
+use super::plan::{check_vertex_limit, CacheOutcome};
+use crate::api::extract::JsonBody;
+use crate::api::problem::{ApiError, Problem};
+use crate::api::state::AppState;
+use crate::deadline::Deadline;
+use crate::error::{FieldPath, InvalidInput};
+use crate::geometry::cspace::ARC_SEGMENTS;
+use crate::map_hash::map_hash;
+use crate::planner::SpaceSource;
+use crate::scenario::{Bounds, Workspace};
+use crate::validate::{validate_workspace, MAX_LENGTH};
+
+/// A registered map.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct MapSummary {
+    /// Content hash of the canonical workspace; the same map written differently (vertex start,
+    /// orientation, key or obstacle order) has the same id.
+    pub map_id: String,
+    pub bounds: Bounds,
+    /// Number of obstacles.
+    pub obstacles: usize,
+    /// Number of obstacle vertices.
+    pub vertices: usize,
+}
+
+/// A registered map with its workspace.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct MapDocument {
+    pub map_id: String,
+    pub workspace: Workspace,
+}
+
+/// Which configuration space's roadmap to return.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, IntoParams)]
+#[into_params(parameter_in = Query)]
+pub struct GraphQuery {
+    /// Robot radius, metres (default 0).
+    #[serde(default)]
+    pub radius: f64,
+    /// Extra inflation (OCA's safety distance), metres (default 0).
+    #[serde(default)]
+    pub safety_distance: f64,
+    /// Segments per full circle of the round joins (default 32).
+    #[serde(default = "default_arc_segments")]
+    pub arc_segments: u32,
+}
+
+fn default_arc_segments() -> u32 {
+    32
+}
+
+/// The visibility graph of one configuration space of a map.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct MapGraph {
+    pub map_id: String,
+    /// Obstacles inflated by this much, metres (radius + safety distance).
+    pub inflation: f64,
+    pub arc_segments: u32,
+    /// Corner positions, metres; edges index into this list.
+    #[schema(value_type = Vec<[f64; 2]>)]
+    pub vertices: Vec<crate::geometry::Point>,
+    /// Undirected edges as vertex index pairs.
+    pub edges: Vec<[usize; 2]>,
+    pub cache: CacheOutcome,
+}
+
+fn summary(map_id: String, workspace: &Workspace) -> MapSummary {
+    MapSummary {
+        map_id,
+        bounds: workspace.bounds,
+        obstacles: workspace.obstacles.len(),
+        vertices: workspace.obstacles.iter().map(|o| o.vertices.len()).sum(),
+    }
+}
+
+/// Register a map.
+///
+/// Validates the workspace and keeps it under its content hash. Registering the same map again
+/// returns the same id (200); a new one answers 201 with a `Location` header.
+#[utoipa::path(
+    post,
+    path = "/v1/maps",
+    tag = "maps",
+    request_body = Workspace,
+    responses(
+        (status = 201, description = "Registered", body = MapSummary),
+        (status = 200, description = "Already registered", body = MapSummary),
+        (status = 400, description = "Malformed JSON", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Invalid workspace or over a server limit", body = Problem, content_type = "application/problem+json"),
+    )
+)]
+pub async fn register_map(
+    State(state): State<AppState>,
+    JsonBody(workspace): JsonBody<Workspace>,
+) -> Result<Response, ApiError> {
+    check_vertex_limit(&state, &workspace, &FieldPath::root())?;
+    validate_workspace(&workspace, &FieldPath::root()).map_err(ApiError::Invalid)?;
+    let map_id = map_hash(&workspace);
+    let existed = state.maps.contains_key(&map_id);
+    let body = summary(map_id.clone(), &workspace);
+    state.maps.insert(map_id.clone(), Arc::new(workspace));
+    let status = if existed {
+        StatusCode::OK
+    } else {
+        StatusCode::CREATED
+    };
+    Ok((
+        status,
+        [(header::LOCATION, format!("/v1/maps/{map_id}"))],
+        Json(body),
+    )
+        .into_response())
+}
+
+/// Get a registered map.
+#[utoipa::path(
+    get,
+    path = "/v1/maps/{map_id}",
+    tag = "maps",
+    params(("map_id" = String, Path, description = "Id returned by POST /v1/maps")),
+    responses(
+        (status = 200, description = "The map", body = MapDocument),
+        (status = 404, description = "Unknown map", body = Problem, content_type = "application/problem+json"),
+    )
+)]
+pub async fn get_map(
+    State(state): State<AppState>,
+    Path(map_id): Path<String>,
+) -> Result<Json<MapDocument>, ApiError> {
+    let workspace = state
+        .maps
+        .get(&map_id)
+        .ok_or_else(|| ApiError::UnknownMap(map_id.clone()))?;
+    Ok(Json(MapDocument {
+        map_id,
+        workspace: Arc::unwrap_or_clone(workspace),
+    }))
+}
+
+/// Get a map's roadmap.
+///
+/// The visibility graph of the map's configuration space for a robot of `radius` (plus
+/// `safety_distance`), for inspection and drawing; built once and cached like the planners' graphs.
+#[utoipa::path(
+    get,
+    path = "/v1/maps/{map_id}/graph",
+    tag = "maps",
+    params(("map_id" = String, Path, description = "Id returned by POST /v1/maps"), GraphQuery),
+    responses(
+        (status = 200, description = "The roadmap", body = MapGraph),
+        (status = 400, description = "Malformed query", body = Problem, content_type = "application/problem+json"),
+        (status = 404, description = "Unknown map", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Radius out of range", body = Problem, content_type = "application/problem+json"),
+    )
+)]
+pub async fn get_graph(
+    State(state): State<AppState>,
+    Path(map_id): Path<String>,
+    query: Result<Query<GraphQuery>, axum::extract::rejection::QueryRejection>,
+) -> Result<Json<MapGraph>, ApiError> {
+    let Query(query) = query.map_err(|rejection| {
+        ApiError::Malformed(InvalidInput::new(FieldPath::root(), rejection.body_text()))
+    })?;
+    let workspace = state
+        .maps
+        .get(&map_id)
+        .ok_or_else(|| ApiError::UnknownMap(map_id.clone()))?;
+    let inflation = query.radius + query.safety_distance;
+    for (key, value) in [
+        ("radius", query.radius),
+        ("safety_distance", query.safety_distance),
+    ] {
+        if !(value.is_finite() && (0.0..=MAX_LENGTH).contains(&value)) {
+            return Err(ApiError::Invalid(InvalidInput::new(
+                FieldPath::root().key(key),
+                format!("must be a finite distance between 0 and {MAX_LENGTH} m, got {value}"),
+            )));
+        }
+    }
+    if !ARC_SEGMENTS.contains(&query.arc_segments) {
+        return Err(ApiError::Invalid(InvalidInput::new(
+            FieldPath::root().key("arc_segments"),
+            format!(
+                "must be between {} and {}, got {}",
+                ARC_SEGMENTS.start(),
+                ARC_SEGMENTS.end(),
+                query.arc_segments
+            ),
+        )));
+    }
+    let (deadline, granted) = state.deadline(None);
+    let job_state = state.clone();
+    let hash = map_id.clone();
+    let arc_segments = query.arc_segments;
+    let (vertices, edges, missed) = state
+        .planning
+        .run(deadline, granted, move |_: &Deadline| {
+            let spaces = job_state.graphs.source(&hash);
+            let space = spaces.prepared_space(&workspace, inflation, arc_segments)?;
+            let graph = space.visibility_graph();
+            let edges: Vec<[usize; 2]> = graph.edges().map(|(a, b)| [a, b]).collect();
+            Ok((graph.corners().to_vec(), edges, spaces.missed()))
+        })
+        .await?;
+    Ok(Json(MapGraph {
+        map_id,
+        inflation,
+        arc_segments,
+        vertices,
+        edges,
+        cache: if missed {
+            CacheOutcome::Miss
+        } else {
+            CacheOutcome::Hit
+        },
+    }))
+}

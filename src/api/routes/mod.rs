@@ -1,0 +1,7 @@
+//! The HTTP handlers, one file per resource. Handlers are thin: decode, check limits, hand the
+//! work to the planning pool, translate the result.
+
+pub mod docs;
+pub mod health;
+pub mod maps;
+pub mod plan;

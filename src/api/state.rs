@@ -1,0 +1,170 @@
+//! The state every handler receives (`State<AppState>`): configuration, registered maps, the
+//! graph cache, the planning pool and the metrics.
+
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::Arc;
+use std::time::Duration;
+
+use moka::sync::Cache;
+use tokio::sync::Semaphore;
+
+use super::cache::GraphCache;
+use super::config::ServeConfig;
+use super::metrics::Metrics;
+use super::problem::ApiError;
+use crate::deadline::Deadline;
+use crate::scenario::Workspace;
+
+/// Shared state of the service.
+#[derive(Debug, Clone)]
+pub struct AppState {
+    pub config: Arc<ServeConfig>,
+    /// Registered maps by map id (their content hash).
+    pub maps: Cache<String, Arc<Workspace>>,
+    pub graphs: GraphCache,
+    pub planning: Arc<PlanningPool>,
+    pub metrics: Arc<Metrics>,
+    /// Set when shutdown began: `/readyz` then answers 503.
+    pub shutting_down: Arc<AtomicBool>,
+}
+
+impl AppState {
+    pub fn new(config: ServeConfig) -> Self {
+        let idle = config.cache_idle_seconds.map(Duration::from_secs);
+        Self {
+            maps: Cache::new(config.max_maps),
+            graphs: GraphCache::new(config.cache_mib.saturating_mul(1 << 20), idle),
+            planning: Arc::new(PlanningPool::new(config.planning_workers, config.planning_queue)),
+            metrics: Arc::new(Metrics::new()),
+            shutting_down: Arc::default(),
+            config: Arc::new(config),
+        }
+    }
+
+    /// The deadline of a request asking for `requested_ms` (the default when `None`), capped by
+    /// the server maximum; with the milliseconds granted.
+    pub fn deadline(&self, requested_ms: Option<u64>) -> (Deadline, u64) {
+        let granted = requested_ms
+            .unwrap_or(self.config.default_deadline_ms)
+            .min(self.config.max_deadline_ms);
+        (Deadline::within(Duration::from_millis(granted)), granted)
+    }
+}
+
+/// CPU-bound planning off the async workers: at most `workers` jobs run at once on tokio's
+/// blocking pool, at most `queue` more wait; beyond that a request is refused at once.
+#[derive(Debug)]
+pub struct PlanningPool {
+    running: Arc<Semaphore>,
+    admitted: AtomicUsize,
+    capacity: usize,
+}
+
+/// Seconds a refused client is asked to wait (`Retry-After`).
+pub const RETRY_AFTER_SECONDS: u64 = 1;
+
+impl PlanningPool {
+    pub fn new(workers: usize, queue: usize) -> Self {
+        let workers = workers.max(1);
+        Self {
+            running: Arc::new(Semaphore::new(workers)),
+            admitted: AtomicUsize::new(0),
+            capacity: workers + queue,
+        }
+    }
+
+    /// Runs `job` on the blocking pool once a worker is free. The job gets a deadline of
+    /// `granted_ms` milliseconds (counted from admission) that it must check itself; if the client
+    /// goes away, the deadline's cancel flag is set so the job stops early.
+    pub async fn run<T: Send + 'static>(
+        &self,
+        deadline: Deadline,
+        granted_ms: u64,
+        job: impl FnOnce(&Deadline) -> Result<T, ApiError> + Send + 'static,
+    ) -> Result<T, ApiError> {
+        let admission = Admission::take(self)?;
+        let permit = self
+            .running
+            .clone()
+            .acquire_owned()
+            .await
+            .map_err(|_| ApiError::ShuttingDown)?;
+        let cancel = Arc::new(AtomicBool::new(false));
+        let _cancel_on_drop = CancelOnDrop(cancel.clone());
+        let deadline = deadline.cancelled_by(cancel);
+        if deadline.is_expired() {
+            return Err(ApiError::DeadlineExceeded(granted_ms));
+        }
+        let handle = tokio::task::spawn_blocking(move || {
+            let _permit = permit;
+            job(&deadline)
+        });
+        let outcome = handle.await.map_err(|error| {
+            if error.is_panic() {
+                ApiError::Internal("planning panicked".to_owned())
+            } else {
+                ApiError::ShuttingDown
+            }
+        })?;
+        drop(admission);
+        outcome
+    }
+}
+
+/// A place among the admitted requests, given back on drop.
+struct Admission<'a>(&'a PlanningPool);
+
+impl<'a> Admission<'a> {
+    fn take(pool: &'a PlanningPool) -> Result<Self, ApiError> {
+        let before = pool.admitted.fetch_add(1, Ordering::AcqRel);
+        if before >= pool.capacity {
+            pool.admitted.fetch_sub(1, Ordering::AcqRel);
+            return Err(ApiError::Saturated(RETRY_AFTER_SECONDS));
+        }
+        Ok(Self(pool))
+    }
+}
+
+impl Drop for Admission<'_> {
+    fn drop(&mut self) {
+        self.0.admitted.fetch_sub(1, Ordering::AcqRel);
+    }
+}
+
+/// Sets the flag when the request future is dropped (the client disconnected) or finishes.
+struct CancelOnDrop(Arc<AtomicBool>);
+
+impl Drop for CancelOnDrop {
+    fn drop(&mut self) {
+        self.0.store(true, Ordering::Relaxed);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[tokio::test]
+    async fn a_full_pool_refuses_with_retry_after() {
+        let pool = Arc::new(PlanningPool::new(1, 0));
+        let (release, wait) = std::sync::mpsc::channel::<()>();
+        let busy = {
+            let pool = pool.clone();
+            tokio::spawn(async move {
+                pool.run(Deadline::none(), 1000, move |_| {
+                    wait.recv().ok();
+                    Ok(())
+                })
+                .await
+            })
+        };
+        while pool.admitted.load(Ordering::Acquire) == 0 {
+            tokio::task::yield_now().await;
+        }
+        let refused = pool.run(Deadline::none(), 1000, |_| Ok(())).await;
+        assert_eq!(refused, Err(ApiError::Saturated(RETRY_AFTER_SECONDS)));
+        release.send(()).unwrap();
+        assert_eq!(busy.await.unwrap(), Ok(()));
+        assert_eq!(pool.run(Deadline::none(), 1000, |_| Ok(7)).await, Ok(7));
+    }
+}
