@@ -1,0 +1,618 @@
+//! The HTTP service end to end: the real server on an ephemeral port of 127.0.0.1, a real HTTP
+//! client. Every response is checked against the committed OpenAPI document
+//! (`api_support::Server::send`).
+
+mod api_support;
+
+use std::time::{Duration, Instant};
+
+use api_support::{committed_openapi, config, plan_body, Server};
+use fleetplan::sample_maps::{paper_scenario, warehouse_scenario};
+use serde_json::{json, Value};
+
+const PLAN: &str = "/v1/plan";
+const COMPARE: &str = "/v1/compare";
+const MAPS: &str = "/v1/maps";
+const MAP: &str = "/v1/maps/{map_id}";
+const GRAPH: &str = "/v1/maps/{map_id}/graph";
+
+fn paper_workspace() -> Value {
+    serde_json::to_value(paper_scenario().workspace).unwrap()
+}
+
+fn paper_robots() -> Value {
+    serde_json::to_value(paper_scenario().robots).unwrap()
+}
+
+/// A request heavy enough to keep a planning worker busy for a while: the 500-rack warehouse
+/// with `robots` robots.
+fn heavy_request(robots: usize, deadline_ms: u64) -> Value {
+    plan_body(
+        &warehouse_scenario(25, 20, robots),
+        json!({ "deadline_ms": deadline_ms }),
+    )
+}
+
+/// Waits (bounded) until the server has built a graph: the planning request sent before is then
+/// running on a worker.
+async fn wait_until_planning(server: &Server) {
+    let started = Instant::now();
+    while server.state.graphs.misses() == 0 {
+        assert!(
+            started.elapsed() < Duration::from_secs(20),
+            "the slow request never started planning"
+        );
+        tokio::time::sleep(Duration::from_millis(10)).await;
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn maps_plans_comparisons_and_graphs() {
+    let server = Server::start(config(|_| {})).await;
+
+    let registered = server.post_json(MAPS, MAPS, &paper_workspace()).await;
+    assert_eq!(registered.status, 201, "{}", registered.text);
+    let map_id = registered.json["map_id"].as_str().unwrap().to_owned();
+    assert_eq!(
+        registered.header("location"),
+        Some(format!("/v1/maps/{map_id}").as_str())
+    );
+    assert_eq!(registered.json["obstacles"], 13);
+    let again = server.post_json(MAPS, MAPS, &paper_workspace()).await;
+    assert_eq!(again.status, 200, "registering the same map again is not new");
+    assert_eq!(again.json["map_id"], map_id.as_str());
+
+    let map = server.get(MAP, &format!("/v1/maps/{map_id}")).await;
+    assert_eq!(map.status, 200);
+    assert_eq!(map.json["map_id"], map_id.as_str());
+    assert_eq!(map.json["workspace"], paper_workspace());
+
+    let inline = server
+        .post_json(PLAN, PLAN, &plan_body(&paper_scenario(), json!({})))
+        .await;
+    assert_eq!(inline.status, 200, "{}", inline.text);
+    assert_eq!(
+        inline.json["map_hash"],
+        map_id.as_str(),
+        "the map hash is the map id"
+    );
+    assert_eq!(inline.json["cache"], "miss");
+    assert_eq!(inline.json["robots"].as_array().unwrap().len(), 5);
+    assert_eq!(inline.json["algorithm"], "oca", "the paper scenario's algorithm");
+
+    let paper = paper_scenario();
+    let by_id = json!({
+        "map_id": map_id,
+        "robots": paper_robots(),
+        "algorithm": paper.algorithm,
+        "parameters": paper.parameters,
+    });
+    let planned = server.post_json(PLAN, PLAN, &by_id).await;
+    assert_eq!(planned.status, 200, "{}", planned.text);
+    assert_eq!(
+        planned.json["cache"], "hit",
+        "the graphs of the inline request are reused"
+    );
+    assert_eq!(planned.json["map_hash"], map_id.as_str());
+    assert_eq!(
+        planned.json["robots"], inline.json["robots"],
+        "same map, same robots, same plan"
+    );
+
+    let compared = server.post_json(COMPARE, COMPARE, &by_id).await;
+    assert_eq!(compared.status, 200, "{}", compared.text);
+    assert_eq!(compared.json["map_hash"], map_id.as_str());
+
+    let graph_path = format!("/v1/maps/{map_id}/graph?radius=0.2&safety_distance=0.2");
+    let graph = server.get(GRAPH, &graph_path).await;
+    assert_eq!(graph.status, 200, "{}", graph.text);
+    assert_eq!(
+        graph.json["cache"], "hit",
+        "OCA planned on this inflation (0.4 m) already"
+    );
+    assert_eq!(graph.json["arc_segments"], 32);
+    assert!(graph.json["vertices"].as_array().unwrap().len() > 13 * 3);
+    let edges = graph.json["edges"].as_array().unwrap();
+    assert!(!edges.is_empty());
+    let vertex_count = graph.json["vertices"].as_array().unwrap().len() as u64;
+    assert!(edges
+        .iter()
+        .flat_map(|edge| edge.as_array().unwrap())
+        .all(|index| index.as_u64().unwrap() < vertex_count));
+    let wider = server
+        .get(
+            GRAPH,
+            &format!("/v1/maps/{map_id}/graph?radius=0.3&safety_distance=0.1&arc_segments=16"),
+        )
+        .await;
+    assert_eq!(wider.status, 200, "{}", wider.text);
+    assert_eq!(wider.json["cache"], "miss");
+    assert!((wider.json["inflation"].as_f64().unwrap() - 0.4).abs() < 1e-12);
+
+    let bad_radius = server
+        .get(GRAPH, &format!("/v1/maps/{map_id}/graph?radius=-1"))
+        .await;
+    assert_eq!(
+        bad_radius.assert_problem(422, "/problems/validation")["pointer"],
+        "/radius"
+    );
+    let bad_query = server
+        .get(GRAPH, &format!("/v1/maps/{map_id}/graph?radius=wide"))
+        .await;
+    bad_query.assert_problem(400, "/problems/malformed-request");
+    let unknown_graph = server.get(GRAPH, "/v1/maps/0000/graph").await;
+    unknown_graph.assert_problem(404, "/problems/unknown-map");
+    let unknown = server.get(MAP, "/v1/maps/0000").await;
+    unknown.assert_problem(404, "/problems/unknown-map");
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn health_metrics_and_documentation() {
+    let server = Server::start(config(|_| {})).await;
+    let health = server.get("/healthz", "/healthz").await;
+    assert_eq!((health.status, &health.json), (200, &json!({ "status": "ok" })));
+    let ready = server.get("/readyz", "/readyz").await;
+    assert_eq!((ready.status, &ready.json), (200, &json!({ "status": "ok" })));
+
+    let planned = server
+        .post_json(PLAN, PLAN, &plan_body(&paper_scenario(), json!({})))
+        .await;
+    assert_eq!(planned.status, 200);
+    let metrics = server.get("/metrics", "/metrics").await;
+    assert_eq!(metrics.status, 200);
+    assert!(metrics.content_type().starts_with("text/plain"));
+    for name in [
+        "fleetplan_http_requests_total",
+        "fleetplan_http_request_duration_seconds",
+        "fleetplan_planning_duration_seconds",
+        "fleetplan_graph_cache_hits_total",
+        "fleetplan_graph_cache_misses_total",
+        "fleetplan_graph_cache_entries",
+        "fleetplan_graph_cache_weight_bytes",
+    ] {
+        assert!(
+            metrics.text.contains(name),
+            "/metrics lacks {name}:\n{}",
+            metrics.text
+        );
+    }
+    assert!(
+        metrics
+            .text
+            .contains(r#"fleetplan_http_requests_total{route="/v1/plan",method="POST",status="200"} 1"#),
+        "the plan request is counted:\n{}",
+        metrics.text
+    );
+    let sample = |name: &str| -> f64 {
+        let line = metrics
+            .text
+            .lines()
+            .find(|line| line.starts_with(&format!("{name} ")));
+        line.and_then(|line| line.split(' ').nth(1))
+            .and_then(|value| value.parse().ok())
+            .unwrap_or_else(|| panic!("no sample {name}"))
+    };
+    let misses = server.state.graphs.misses();
+    assert!(misses > 0);
+    assert_eq!(sample("fleetplan_graph_cache_misses_total"), misses as f64);
+    assert_eq!(
+        sample("fleetplan_graph_cache_hits_total"),
+        server.state.graphs.hits() as f64
+    );
+    assert!(sample("fleetplan_graph_cache_entries") >= 1.0);
+    assert!(sample("fleetplan_graph_cache_weight_bytes") > 0.0);
+
+    let openapi = server
+        .send(None, server.client.get(server.url("/openapi.json")))
+        .await;
+    assert_eq!(openapi.status, 200);
+    assert_eq!(openapi.content_type(), "application/json");
+    let committed: Value = serde_json::from_str(committed_openapi()).unwrap();
+    assert_eq!(
+        openapi.json, committed,
+        "/openapi.json serves the committed document"
+    );
+
+    let docs = server.send(None, server.client.get(server.url("/docs"))).await;
+    assert_eq!(docs.status, 200);
+    assert!(docs.content_type().starts_with("text/html"));
+    for asset in ["/docs/swagger-ui-bundle.js", "/docs/swagger-ui.css"] {
+        assert!(docs.text.contains(asset), "/docs refers to {asset}");
+        let served = server.send(None, server.client.get(server.url(asset))).await;
+        assert_eq!(served.status, 200, "{asset}");
+        assert!(served.text.len() > 10_000, "{asset} is the vendored asset");
+        let expected = if asset.ends_with(".js") {
+            "text/javascript"
+        } else {
+            "text/css"
+        };
+        assert_eq!(served.content_type(), expected);
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn bad_input_is_answered_with_problem_documents() {
+    let server = Server::start(config(|_| {})).await;
+    let post_text = |body: &'static str| {
+        server
+            .client
+            .post(server.url(PLAN))
+            .header("content-type", "application/json")
+            .body(body)
+    };
+
+    let truncated = server
+        .send(Some(PLAN), post_text(r#"{"robots": [{"id": "R1", "#))
+        .await;
+    let problem = truncated.assert_problem(400, "/problems/malformed-request");
+    assert!(
+        problem["pointer"].is_string(),
+        "malformed JSON has a pointer: {problem}"
+    );
+    assert!(
+        problem["pointer"].as_str().unwrap().starts_with("/robots/0"),
+        "{problem}"
+    );
+
+    let mut wrong_type = plan_body(&paper_scenario(), json!({}));
+    wrong_type["robots"][0]["speed"] = json!("fast");
+    let problem = server.post_json(PLAN, PLAN, &wrong_type).await;
+    let problem = problem.assert_problem(400, "/problems/malformed-request");
+    assert_eq!(problem["pointer"], "/robots/0/speed");
+    assert_eq!(problem["field"], "robots[0].speed");
+
+    let unknown_field = plan_body(&paper_scenario(), json!({ "colour": "red" }));
+    let problem = server.post_json(PLAN, PLAN, &unknown_field).await;
+    let problem = problem.assert_problem(400, "/problems/malformed-request");
+    assert!(
+        problem["detail"].as_str().unwrap().contains("colour"),
+        "{problem}"
+    );
+
+    let body = plan_body(&paper_scenario(), json!({})).to_string();
+    let untyped = server
+        .send(
+            Some(PLAN),
+            server.client.post(server.url(PLAN)).body(body.clone()),
+        )
+        .await;
+    untyped.assert_problem(415, "/problems/unsupported-media-type");
+    let text = server
+        .send(
+            Some(PLAN),
+            server
+                .client
+                .post(server.url(PLAN))
+                .header("content-type", "text/plain")
+                .body(body),
+        )
+        .await;
+    text.assert_problem(415, "/problems/unsupported-media-type");
+
+    let mut invalid = plan_body(&paper_scenario(), json!({}));
+    invalid["robots"][0]["speed"] = json!(-1.0);
+    let problem = server.post_json(PLAN, PLAN, &invalid).await;
+    let problem = problem.assert_problem(422, "/problems/validation");
+    assert_eq!(problem["pointer"], "/robots/0/speed");
+    assert_eq!(problem["field"], "robots[0].speed");
+    let problem = server.post_json(COMPARE, COMPARE, &invalid).await;
+    assert_eq!(
+        problem.assert_problem(422, "/problems/validation")["pointer"],
+        "/robots/0/speed"
+    );
+
+    let mut bad_map = paper_workspace();
+    bad_map["obstacles"][2]["vertices"] = json!([[0, 0], [1, 1], [1, 0], [0, 1]]);
+    let problem = server.post_json(MAPS, MAPS, &bad_map).await;
+    let problem = problem.assert_problem(422, "/problems/validation");
+    assert!(
+        problem["pointer"].as_str().unwrap().starts_with("/obstacles/2"),
+        "{problem}"
+    );
+
+    let unknown_map = json!({ "map_id": "no-such-map", "robots": paper_robots() });
+    let problem = server.post_json(PLAN, PLAN, &unknown_map).await;
+    let problem = problem.assert_problem(404, "/problems/unknown-map");
+    assert!(problem["detail"].as_str().unwrap().contains("no-such-map"));
+    server
+        .post_json(COMPARE, COMPARE, &unknown_map)
+        .await
+        .assert_problem(404, "/problems/unknown-map");
+
+    let both = plan_body(&paper_scenario(), json!({ "map_id": "whatever" }));
+    let problem = server.post_json(PLAN, PLAN, &both).await;
+    assert_eq!(
+        problem.assert_problem(422, "/problems/validation")["pointer"],
+        "/map_id"
+    );
+    let neither = json!({ "robots": paper_robots() });
+    let problem = server.post_json(PLAN, PLAN, &neither).await;
+    assert_eq!(
+        problem.assert_problem(422, "/problems/validation")["pointer"],
+        "/workspace"
+    );
+
+    let nowhere = server
+        .send(None, server.client.get(server.url("/v2/nowhere")))
+        .await;
+    nowhere.assert_problem(404, "/problems/not-found");
+    let wrong_method = server
+        .send(None, server.client.delete(server.url("/healthz")))
+        .await;
+    wrong_method.assert_problem(405, "/problems/method-not-allowed");
+    let get_plan = server.send(None, server.client.get(server.url(PLAN))).await;
+    get_plan.assert_problem(405, "/problems/method-not-allowed");
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn server_limits_are_enforced() {
+    let server = Server::start(config(|config| {
+        config.body_limit_bytes = 2_000;
+        config.max_robots = 2;
+        config.max_vertices = 12;
+    }))
+    .await;
+    let oversized = plan_body(&warehouse_scenario(5, 5, 3), json!({}));
+    assert!(oversized.to_string().len() > 2_000);
+    let problem = server.post_json(PLAN, PLAN, &oversized).await;
+    let problem = problem.assert_problem(413, "/problems/body-too-large");
+    assert!(
+        problem["detail"].as_str().unwrap().contains("2000 bytes"),
+        "{problem}"
+    );
+
+    let mut small_map = paper_scenario();
+    small_map.workspace.obstacles.truncate(2);
+    let too_many_robots = plan_body(&small_map, json!({}));
+    assert!(too_many_robots.to_string().len() < 2_000);
+    let problem = server.post_json(PLAN, PLAN, &too_many_robots).await;
+    let problem = problem.assert_problem(422, "/problems/limit-exceeded");
+    assert_eq!(problem["pointer"], "/robots");
+    assert!(
+        problem["detail"]
+            .as_str()
+            .unwrap()
+            .contains("FLEETPLAN_MAX_ROBOTS"),
+        "{problem}"
+    );
+
+    let mut many_vertices = small_map.clone();
+    many_vertices.robots.truncate(1);
+    let ring: Vec<[f64; 2]> = (0..16)
+        .map(|i| {
+            let angle = f64::from(i) / 16.0 * std::f64::consts::TAU;
+            [
+                (50.0 + 10.0 * angle.cos()).round() / 10.0,
+                (50.0 + 10.0 * angle.sin()).round() / 10.0,
+            ]
+        })
+        .collect();
+    many_vertices.workspace.obstacles[1].vertices = ring
+        .iter()
+        .map(|&[x, y]| fleetplan::geometry::Point::new(x, y))
+        .collect();
+    let body = plan_body(&many_vertices, json!({}));
+    assert!(body.to_string().len() < 2_000, "{}", body.to_string().len());
+    let problem = server.post_json(PLAN, PLAN, &body).await;
+    let problem = problem.assert_problem(422, "/problems/limit-exceeded");
+    assert_eq!(problem["pointer"], "/workspace/obstacles");
+    assert!(
+        problem["detail"]
+            .as_str()
+            .unwrap()
+            .contains("FLEETPLAN_MAX_VERTICES"),
+        "{problem}"
+    );
+    let registered = server
+        .post_json(
+            MAPS,
+            MAPS,
+            &serde_json::to_value(&many_vertices.workspace).unwrap(),
+        )
+        .await;
+    assert_eq!(
+        registered.assert_problem(422, "/problems/limit-exceeded")["pointer"],
+        "/obstacles"
+    );
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_passed_deadline_is_answered_504_promptly() {
+    let server = Server::start(config(|_| {})).await;
+    let started = Instant::now();
+    let reply = server.post_json(PLAN, PLAN, &heavy_request(40, 1)).await;
+    let elapsed = started.elapsed();
+    let problem = reply.assert_problem(504, "/problems/deadline-exceeded");
+    assert!(problem["detail"].as_str().unwrap().contains("1 ms"), "{problem}");
+    assert!(elapsed < Duration::from_secs(5), "the 504 took {elapsed:?}");
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_same_map_written_differently_hits_the_cache() {
+    let server = Server::start(config(|_| {})).await;
+    let first = server
+        .post_json(PLAN, PLAN, &plan_body(&paper_scenario(), json!({})))
+        .await;
+    assert_eq!(first.status, 200, "{}", first.text);
+    assert_eq!(first.json["cache"], "miss");
+
+    // Obstacles reversed, each polygon's vertices rotated by one and reversed, keys reordered.
+    let workspace = paper_scenario().workspace;
+    let obstacles: Vec<Value> = workspace
+        .obstacles
+        .iter()
+        .rev()
+        .map(|obstacle| {
+            let mut vertices: Vec<[f64; 2]> = obstacle.vertices.iter().map(|p| [p.x, p.y]).collect();
+            vertices.rotate_left(1);
+            vertices.reverse();
+            json!({ "vertices": vertices, "id": obstacle.id })
+        })
+        .collect();
+    let bounds = workspace.bounds;
+    let text = format!(
+        r#"{{"robots": {}, "workspace": {{"obstacles": {}, "bounds": {{"max": [{:?}, {:?}], "min": [{:?}, {:?}]}}}}}}"#,
+        paper_robots(),
+        Value::from(obstacles),
+        bounds.max.x,
+        bounds.max.y,
+        bounds.min.x,
+        bounds.min.y
+    );
+    assert_ne!(
+        serde_json::from_str::<Value>(&text).unwrap()["workspace"],
+        paper_workspace(),
+        "the map really is written differently"
+    );
+    let request = server
+        .client
+        .post(server.url(PLAN))
+        .header("content-type", "application/json")
+        .body(text);
+    let second = server.send(Some(PLAN), request).await;
+    assert_eq!(second.status, 200, "{}", second.text);
+    assert_eq!(second.json["map_hash"], first.json["map_hash"]);
+    assert_eq!(second.json["cache"], "hit");
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_saturated_planner_answers_503_with_retry_after() {
+    let server = Server::start(config(|config| {
+        config.planning_workers = 1;
+        config.planning_queue = 0;
+    }))
+    .await;
+    let slow = {
+        let request = server
+            .client
+            .post(server.url(PLAN))
+            .json(&heavy_request(40, 3_000));
+        tokio::spawn(request.send())
+    };
+    wait_until_planning(&server).await;
+    let refused = server
+        .post_json(PLAN, PLAN, &plan_body(&paper_scenario(), json!({})))
+        .await;
+    refused.assert_problem(503, "/problems/saturated");
+    let retry_after: u64 = refused
+        .header("retry-after")
+        .expect("Retry-After")
+        .parse()
+        .unwrap();
+    assert!(retry_after >= 1);
+    let compare = server
+        .post_json(COMPARE, COMPARE, &plan_body(&paper_scenario(), json!({})))
+        .await;
+    compare.assert_problem(503, "/problems/saturated");
+    assert!(compare.header("retry-after").is_some());
+
+    let slow = slow.await.unwrap().unwrap();
+    assert!(
+        [200, 504].contains(&slow.status().as_u16()),
+        "the slow request ends normally: {}",
+        slow.status()
+    );
+    let after = server
+        .post_json(PLAN, PLAN, &plan_body(&paper_scenario(), json!({})))
+        .await;
+    assert_eq!(after.status, 200, "a free worker plans again: {}", after.text);
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn graceful_shutdown_finishes_in_flight_requests() {
+    let mut server = Server::start(config(|_| {})).await;
+    let slow = {
+        let request = server
+            .client
+            .post(server.url(PLAN))
+            .json(&heavy_request(40, 60_000));
+        tokio::spawn(request.send())
+    };
+    wait_until_planning(&server).await;
+    assert!(!slow.is_finished());
+    server.begin_shutdown();
+
+    // Until the listener is closed a connection may still be accepted (or reset while it waits in
+    // the backlog); then every new connection is refused.
+    let started = Instant::now();
+    loop {
+        let attempt = tokio::net::TcpStream::connect(server.addr).await;
+        if attempt
+            .as_ref()
+            .is_err_and(|error| error.kind() == std::io::ErrorKind::ConnectionRefused)
+        {
+            break;
+        }
+        assert!(
+            started.elapsed() < Duration::from_secs(5),
+            "still accepting after shutdown: {attempt:?}"
+        );
+        drop(attempt);
+        tokio::time::sleep(Duration::from_millis(10)).await;
+    }
+    assert!(server
+        .state
+        .shutting_down
+        .load(std::sync::atomic::Ordering::Relaxed));
+
+    let slow = slow
+        .await
+        .unwrap()
+        .expect("the in-flight request gets its answer");
+    assert_eq!(slow.status().as_u16(), 200);
+    let body: Value = slow.json().await.unwrap();
+    assert_eq!(body["robots"].as_array().unwrap().len(), 40);
+    server.join(Duration::from_secs(20)).await.unwrap();
+    assert!(tokio::net::TcpStream::connect(server.addr).await.is_err());
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn request_ids_are_echoed_or_generated() {
+    let server = Server::start(config(|_| {})).await;
+    let supplied = server
+        .send(
+            Some("/healthz"),
+            server
+                .client
+                .get(server.url("/healthz"))
+                .header("x-request-id", "trace-42"),
+        )
+        .await;
+    assert_eq!(supplied.header("x-request-id"), Some("trace-42"));
+    let generated = server.get("/healthz", "/healthz").await;
+    let first = generated
+        .header("x-request-id")
+        .expect("a generated request id")
+        .to_owned();
+    assert!(!first.is_empty());
+    let other = server.get("/healthz", "/healthz").await;
+    assert_ne!(
+        other.header("x-request-id"),
+        Some(first.as_str()),
+        "ids are per request"
+    );
+    let problem = server
+        .send(
+            None,
+            server
+                .client
+                .get(server.url("/nowhere"))
+                .header("x-request-id", "p-1"),
+        )
+        .await;
+    assert_eq!(
+        problem.header("x-request-id"),
+        Some("p-1"),
+        "problem answers carry it too"
+    );
+}
+
+#[test]
+fn the_committed_openapi_document_is_current() {
+    let generated = fleetplan::api::openapi::openapi_json();
+    assert!(
+        generated == committed_openapi(),
+        "openapi/openapi.json differs from the document the code generates; regenerate it with \
+         `cargo run -- openapi > openapi/openapi.json`"
+    );
+}
