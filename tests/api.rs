@@ -506,6 +506,13 @@ async fn a_saturated_planner_answers_503_with_retry_after() {
     compare.assert_problem(503, "/problems/saturated");
     assert!(compare.header("retry-after").is_some());
 
+    let metrics = server.get("/metrics", "/metrics").await;
+    assert!(
+        metrics.text.contains("fleetplan_planning_rejected_total 2"),
+        "both refusals are counted:\n{}",
+        metrics.text
+    );
+
     let slow = slow.await.unwrap().unwrap();
     assert!(
         [200, 504].contains(&slow.status().as_u16()),

@@ -49,6 +49,21 @@ impl AppState {
             .min(self.config.max_deadline_ms);
         (Deadline::within(Duration::from_millis(granted)), granted)
     }
+
+    /// Runs a planning job on the pool ([`PlanningPool::run`]); a refusal (503) is counted in
+    /// the metrics (`fleetplan_planning_rejected_total`).
+    pub async fn run_planning<T: Send + 'static>(
+        &self,
+        deadline: Deadline,
+        granted_ms: u64,
+        job: impl FnOnce(&Deadline) -> Result<T, ApiError> + Send + 'static,
+    ) -> Result<T, ApiError> {
+        let outcome = self.planning.run(deadline, granted_ms, job).await;
+        if matches!(outcome, Err(ApiError::Saturated(_))) {
+            self.metrics.count_rejection();
+        }
+        outcome
+    }
 }
 
 /// CPU-bound planning off the async workers: at most `workers` jobs run at once on tokio's

@@ -205,8 +205,7 @@ pub async fn get_graph(
     let hash = map_id.clone();
     let arc_segments = query.arc_segments;
     let (vertices, edges, missed) = state
-        .planning
-        .run(deadline, granted, move |_: &Deadline| {
+        .run_planning(deadline, granted, move |_: &Deadline| {
             let spaces = job_state.graphs.source(&hash);
             let space = spaces.prepared_space(&workspace, inflation, arc_segments)?;
             let graph = space.visibility_graph();

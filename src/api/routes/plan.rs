@@ -212,17 +212,15 @@ pub async fn plan(
     let (deadline, granted) = state.deadline(deadline_ms);
     let job_state = state.clone();
     let hash = map_hash.clone();
-    let started = Instant::now();
-    let (result, missed) = state
-        .planning
-        .run(deadline, granted, move |deadline| {
+    let (result, missed, seconds) = state
+        .run_planning(deadline, granted, move |deadline| {
+            let started = Instant::now();
             let spaces = job_state.graphs.source(&hash);
             let result =
                 plan_validated_until(&scenario, &spaces, deadline).map_err(|e| planning_error(e, granted))?;
-            Ok((result, spaces.missed()))
+            Ok((result, spaces.missed(), started.elapsed().as_secs_f64()))
         })
         .await?;
-    let seconds = started.elapsed().as_secs_f64();
     state.metrics.observe_planning(result.algorithm.name(), seconds);
     span.record("planning_ms", seconds * 1e3);
     span.record("cache", if missed { "miss" } else { "hit" });
@@ -266,8 +264,7 @@ pub async fn compare(
     let job_state = state.clone();
     let hash = map_hash.clone();
     let (comparison, missed) = state
-        .planning
-        .run(deadline, granted, move |deadline| {
+        .run_planning(deadline, granted, move |deadline| {
             let spaces = job_state.graphs.source(&hash);
             let comparison =
                 compare_validated(&scenario, &spaces, deadline).map_err(|e| planning_error(e, granted))?;
