@@ -288,6 +288,12 @@ async fn bad_input_is_answered_with_problem_documents() {
         )
         .await;
     text.assert_problem(415, "/problems/unsupported-media-type");
+    for path in [COMPARE, MAPS] {
+        let untyped = server
+            .send(Some(path), server.client.post(server.url(path)).body("{}"))
+            .await;
+        untyped.assert_problem(415, "/problems/unsupported-media-type");
+    }
 
     let mut invalid = plan_body(&paper_scenario(), json!({}));
     invalid["robots"][0]["speed"] = json!(-1.0);
@@ -360,6 +366,10 @@ async fn server_limits_are_enforced() {
         problem["detail"].as_str().unwrap().contains("2000 bytes"),
         "{problem}"
     );
+    let problem = server.post_json(COMPARE, COMPARE, &oversized).await;
+    problem.assert_problem(413, "/problems/body-too-large");
+    let problem = server.post_json(MAPS, MAPS, &oversized["workspace"]).await;
+    problem.assert_problem(413, "/problems/body-too-large");
 
     let mut small_map = paper_scenario();
     small_map.workspace.obstacles.truncate(2);

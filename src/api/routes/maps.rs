@@ -98,6 +98,8 @@ fn summary(map_id: String, workspace: &Workspace) -> MapSummary {
         (status = 201, description = "Registered", body = MapSummary),
         (status = 200, description = "Already registered", body = MapSummary),
         (status = 400, description = "Malformed JSON", body = Problem, content_type = "application/problem+json"),
+        (status = 413, description = "Body too large", body = Problem, content_type = "application/problem+json"),
+        (status = 415, description = "Body is not JSON", body = Problem, content_type = "application/problem+json"),
         (status = 422, description = "Invalid workspace or over a server limit", body = Problem, content_type = "application/problem+json"),
     )
 )]
@@ -163,6 +165,7 @@ pub async fn get_map(
         (status = 400, description = "Malformed query", body = Problem, content_type = "application/problem+json"),
         (status = 404, description = "Unknown map", body = Problem, content_type = "application/problem+json"),
         (status = 422, description = "Radius out of range", body = Problem, content_type = "application/problem+json"),
+        (status = 503, description = "Saturated (see Retry-After)", body = Problem, content_type = "application/problem+json"),
     )
 )]
 pub async fn get_graph(

@@ -246,6 +246,8 @@ pub async fn plan(
         (status = 200, description = "The comparison", body = CompareResponse),
         (status = 400, description = "Malformed JSON or wrong types", body = Problem, content_type = "application/problem+json"),
         (status = 404, description = "Unknown map_id", body = Problem, content_type = "application/problem+json"),
+        (status = 413, description = "Body too large", body = Problem, content_type = "application/problem+json"),
+        (status = 415, description = "Body is not JSON", body = Problem, content_type = "application/problem+json"),
         (status = 422, description = "Invalid scenario or over a server limit", body = Problem, content_type = "application/problem+json"),
         (status = 503, description = "Saturated (see Retry-After)", body = Problem, content_type = "application/problem+json"),
         (status = 504, description = "Deadline exceeded", body = Problem, content_type = "application/problem+json"),
