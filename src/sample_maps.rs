@@ -4,8 +4,11 @@
 use crate::geometry::Point;
 use crate::scenario::{Algorithm, Bounds, Obstacle, Parameters, Robot, Scenario, Workspace};
 
+/// A point with both coordinates rounded to the micrometre, so that generated maps print as the
+/// short decimals they were designed with (2 + 2 × 3.6 + 2.7 is 11.899999999999999 in binary).
 fn pt(x: f64, y: f64) -> Point {
-    Point::new(x, y)
+    let micrometres = |value: f64| (value * 1e6).round() / 1e6;
+    Point::new(micrometres(x), micrometres(y))
 }
 
 fn polygon(id: &str, vertices: &[(f64, f64)]) -> Obstacle {

@@ -358,8 +358,8 @@ async fn server_limits_are_enforced() {
         config.max_vertices = 12;
     }))
     .await;
-    let oversized = plan_body(&warehouse_scenario(5, 5, 3), json!({}));
-    assert!(oversized.to_string().len() > 2_000);
+    let oversized = plan_body(&warehouse_scenario(8, 8, 3), json!({}));
+    assert!(oversized["workspace"].to_string().len() > 2_000);
     let problem = server.post_json(PLAN, PLAN, &oversized).await;
     let problem = problem.assert_problem(413, "/problems/body-too-large");
     assert!(
