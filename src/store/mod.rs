@@ -1,0 +1,168 @@
+//! Durable storage of the fleet manager's schedule: registered maps, space-time reservations and
+//! idempotency records. Handlers talk to the [`ReservationStore`] trait only, so a networked
+//! database (PostgreSQL, for several replicas sharing one schedule) can be added beside
+//! [`sqlite::SqliteStore`] without touching them. The store knows nothing of HTTP: an idempotency
+//! record keeps the first answer as an opaque status and body.
+//!
+//! Times are integers of microseconds since the Unix epoch ([`Micros`]): exact, ordered, and
+//! free of the precision loss of `f64` seconds at today's epoch values. Trajectory times are
+//! seconds from the reservation's departure.
+
+pub mod sqlite;
+
+use serde::{Deserialize, Serialize};
+
+use crate::coordination::motion::TimedPoint;
+use crate::geometry::Point;
+use crate::scenario::{Algorithm, Workspace};
+
+/// Microseconds since the Unix epoch (UTC).
+pub type Micros = i64;
+
+/// What became of a reservation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ReservationStatus {
+    /// Holds its space-time until `expires_at`.
+    Active,
+    /// The robot arrived; what remained was released at `released_at`.
+    Completed,
+    /// Cancelled at `released_at`.
+    Cancelled,
+    /// A newer reservation of the same robot took its place at `released_at`.
+    Replaced,
+}
+
+/// The robot a reservation is for.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ReservedRobot {
+    pub id: String,
+    pub start: Point,
+    pub goal: Point,
+    /// Metres.
+    pub radius: f64,
+    /// Metres per second.
+    pub speed: f64,
+}
+
+/// One reservation as stored.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Reservation {
+    /// Unique id (a UUID).
+    pub id: String,
+    pub map_id: String,
+    pub fleet: String,
+    pub robot: ReservedRobot,
+    pub algorithm: Algorithm,
+    pub created_at: Micros,
+    /// When the robot leaves its start; it stands there from `created_at` until then.
+    pub depart_at: Micros,
+    /// Positions with times in seconds from `depart_at`, start to goal (waits included).
+    pub trajectory: Vec<TimedPoint>,
+    /// Seconds from `depart_at` to arrival at the goal.
+    pub arrival_time: f64,
+    /// End of the hold at the goal: the reservation's space-time ends here unless released earlier.
+    pub expires_at: Micros,
+    pub status: ReservationStatus,
+    /// When a cancel, complete or replacement ended it early.
+    pub released_at: Option<Micros>,
+}
+
+impl Reservation {
+    /// When its space-time ends: `expires_at`, or `released_at` if that is earlier.
+    pub fn ends_at(&self) -> Micros {
+        self.released_at
+            .map_or(self.expires_at, |released| released.min(self.expires_at))
+    }
+
+    /// Active (status and time) at `now`.
+    pub fn is_active_at(&self, now: Micros) -> bool {
+        self.status == ReservationStatus::Active && self.ends_at() > now
+    }
+}
+
+/// Filters of [`ReservationStore::list`]; `None` does not filter. Only reservations active at
+/// `now` are listed.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ReservationFilter {
+    pub map_id: String,
+    pub fleet: Option<String>,
+    pub robot: Option<String>,
+    /// Only reservations whose span [created_at, ends_at) overlaps [from, until).
+    pub from: Option<Micros>,
+    pub until: Option<Micros>,
+}
+
+/// The first answer given to a request carrying an idempotency key.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct IdempotencyRecord {
+    /// Keys are scoped: the same key from two fleets are two records.
+    pub scope: String,
+    pub key: String,
+    /// Hash of the request (method, path, body) the key was first used with, hex.
+    pub request_hash: String,
+    pub status: u16,
+    pub body: String,
+    pub created_at: Micros,
+}
+
+/// What [`ReservationStore::release`] found.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Release {
+    /// The reservation, now ended with the requested status.
+    Released(Reservation),
+    /// It had already ended (status or time); unchanged.
+    AlreadyEnded(Reservation),
+    NotFound,
+}
+
+/// Errors of a store.
+#[derive(Debug, thiserror::Error)]
+pub enum StoreError {
+    #[error("database error: {0}")]
+    Database(#[from] rusqlite::Error),
+    #[error("stored data could not be read: {0}")]
+    Corrupt(String),
+    #[error("the reservation to replace, {0}, is no longer active")]
+    ReplacedNotActive(String),
+}
+
+/// Durable schedule storage. Every write is durable when it returns (committed and synced);
+/// a write either happens whole or not at all. Implementations are shared between threads;
+/// callers run them off the async workers (they block).
+pub trait ReservationStore: Send + Sync + std::fmt::Debug {
+    /// Registers (or re-registers, unchanged) a map under its content hash.
+    fn save_map(&self, map_id: &str, workspace: &Workspace) -> Result<(), StoreError>;
+    fn load_map(&self, map_id: &str) -> Result<Option<Workspace>, StoreError>;
+
+    /// Every reservation on `map_id` active at `now` (all fleets), oldest first.
+    fn active_on_map(&self, map_id: &str, now: Micros) -> Result<Vec<Reservation>, StoreError>;
+    /// Reservations active at `now` matching `filter`, ordered by `created_at` then id.
+    fn list(&self, filter: &ReservationFilter, now: Micros) -> Result<Vec<Reservation>, StoreError>;
+    fn get(&self, id: &str) -> Result<Option<Reservation>, StoreError>;
+
+    /// In one transaction: ends `replaces` (status [`ReservationStatus::Replaced`],
+    /// `released_at = reservation.created_at`; it must still be active, else
+    /// [`StoreError::ReplacedNotActive`] and nothing is written), inserts `reservation`, and
+    /// records `idempotency` if given.
+    fn insert(
+        &self,
+        reservation: &Reservation,
+        replaces: Option<&str>,
+        idempotency: Option<&IdempotencyRecord>,
+    ) -> Result<(), StoreError>;
+
+    /// Ends an active reservation at `at` with `status` (Completed or Cancelled).
+    fn release(&self, id: &str, status: ReservationStatus, at: Micros) -> Result<Release, StoreError>;
+
+    /// The record stored for (`scope`, `key`), if any and created at or after `not_before`.
+    fn idempotency(&self, scope: &str, key: &str, not_before: Micros) -> Result<Option<IdempotencyRecord>, StoreError>;
+
+    /// Deletes at most `batch` reservations that ended before `ended_before` and at most `batch`
+    /// idempotency records created before `idempotency_before`, in short transactions; returns
+    /// how many rows went.
+    fn prune(&self, ended_before: Micros, idempotency_before: Micros, batch: usize) -> Result<usize, StoreError>;
+
+    /// Number of reservations active at `now`, all maps.
+    fn count_active(&self, now: Micros) -> Result<u64, StoreError>;
+}
