@@ -302,10 +302,11 @@ fn plan_in_order(
     let mut plans: Vec<Option<TimedPlan>> = vec![None; n];
     let mut motions: Vec<Option<Motion>> = vec![None; n];
     let mut reserved: Vec<MovingDisc> = planner.parked.to_vec();
-    reserved.extend(given_up.iter().map(|&(member, _)| MovingDisc {
-        motion: parked_at_start(&members[member]),
-        radius: members[member].radius,
-    }));
+    reserved.extend(
+        given_up.iter().map(|&(member, _)| {
+            MovingDisc::for_ever(parked_at_start(&members[member]), members[member].radius)
+        }),
+    );
     let mut failures = Vec::new();
     let mut sequence = Vec::new();
     let mut remaining: Vec<usize> = (0..n)
@@ -338,10 +339,7 @@ fn plan_in_order(
             Ok(plan) => plan.motion.clone(),
             Err(_) => parked_at_start(&members[member]),
         };
-        let disc = MovingDisc {
-            motion,
-            radius: members[member].radius,
-        };
+        let disc = MovingDisc::for_ever(motion, members[member].radius);
         candidates.forget_conflicting(members, &disc, settings.separation_margin);
         reserved.push(disc);
         match planned {

@@ -21,11 +21,26 @@ pub const PLANNING_SLACK: f64 = 1e-7;
 /// Widening of computed unsafe departure intervals, seconds (covers bisection tolerance).
 const DEPARTURE_SLACK: f64 = 1e-6;
 
-/// A reserved motion of another robot of radius `radius` metres.
+/// A reserved motion of another robot of radius `radius` metres. Before its first point the
+/// robot stands at its start; after its last it stands at its last point until `until`.
 #[derive(Debug, Clone)]
 pub struct MovingDisc {
     pub motion: Motion,
     pub radius: f64,
+    /// The reservation ends here, seconds: from then on the disc is gone. `f64::INFINITY` for a
+    /// robot that stays for ever (a fleet plan's robots at their goals).
+    pub until: f64,
+}
+
+impl MovingDisc {
+    /// A disc that stays at the end of its motion for ever.
+    pub fn for_ever(motion: Motion, radius: f64) -> Self {
+        Self {
+            motion,
+            radius,
+            until: f64::INFINITY,
+        }
+    }
 }
 
 /// A closed time interval in seconds; `end` may be infinite.
@@ -68,7 +83,20 @@ impl Piece {
     }
 }
 
-fn pieces(motion: &Motion) -> Vec<Piece> {
+/// The disc's motion as linear pieces, cut at its end (`until`).
+fn pieces(disc: &MovingDisc) -> Vec<Piece> {
+    let mut pieces = uncut_pieces(&disc.motion);
+    if disc.until.is_finite() {
+        pieces.retain(|piece| piece.t0 < disc.until);
+        if let Some(last) = pieces.last_mut().filter(|last| last.t1 > disc.until) {
+            last.to = last.position(disc.until);
+            last.t1 = disc.until;
+        }
+    }
+    pieces
+}
+
+fn uncut_pieces(motion: &Motion) -> Vec<Piece> {
     let points = motion.points();
     let first = points[0];
     let last = points[points.len() - 1];
@@ -140,7 +168,7 @@ pub fn unsafe_times_at(point: Point, radius: f64, reserved: &[MovingDisc], margi
     let mut intervals = Vec::new();
     for disc in reserved {
         let reach = radius + disc.radius + margin + PLANNING_SLACK;
-        for piece in pieces(&disc.motion) {
+        for piece in pieces(disc) {
             push_standing_conflict(&piece, point, reach, &mut intervals);
         }
     }
@@ -204,7 +232,7 @@ pub fn unsafe_departures(
     let mut intervals = Vec::new();
     for disc in reserved {
         let reach = radius + disc.radius + margin + PLANNING_SLACK;
-        for piece in pieces(&disc.motion) {
+        for piece in pieces(disc) {
             if !piece.far_from(from, to, reach) && segment_distance(from, to, piece.from, piece.to) < reach {
                 intervals.extend(departure_conflict(&piece, from, to, duration, reach));
             }
@@ -277,7 +305,7 @@ impl ReservationIndex {
         let pieces: Vec<ReservedPiece> = reserved
             .iter()
             .flat_map(|disc| {
-                pieces(&disc.motion).into_iter().map(move |piece| ReservedPiece {
+                pieces(disc).into_iter().map(move |piece| ReservedPiece {
                     piece,
                     radius: disc.radius,
                     min: Point::new(piece.from.x.min(piece.to.x), piece.from.y.min(piece.to.y)),
@@ -688,7 +716,7 @@ mod tests {
             },
         ])
         .unwrap();
-        MovingDisc { motion, radius: 0.5 }
+        MovingDisc::for_ever(motion, 0.5)
     }
 
     #[test]
@@ -778,12 +806,18 @@ mod tests {
     fn reserved_discs() -> impl proptest::strategy::Strategy<Value = Vec<MovingDisc>> {
         use proptest::prelude::*;
         let step = (prop_oneof![Just(0.0), 0.0..4.0f64], -8.0..8.0f64, -8.0..8.0f64);
-        let disc = (0.0..10.0f64, proptest::collection::vec(step, 1..6), 0.1..0.6f64).prop_map(
-            |(t0, steps, radius)| MovingDisc {
+        let until = prop_oneof![Just(f64::INFINITY), 0.0..30.0f64];
+        let disc = (
+            0.0..10.0f64,
+            proptest::collection::vec(step, 1..6),
+            0.1..0.6f64,
+            until,
+        )
+            .prop_map(|(t0, steps, radius, until)| MovingDisc {
                 motion: random_motion(t0, &steps),
                 radius,
-            },
-        );
+                until,
+            });
         proptest::collection::vec(disc, 0..12)
     }
 
@@ -839,12 +873,41 @@ mod tests {
     }
 
     #[test]
+    fn a_disc_is_gone_after_its_reservation_ends() {
+        let parked = MovingDisc {
+            motion: Motion::parked(p(0.0, 0.0)),
+            radius: 0.5,
+            until: 5.0,
+        };
+        let unsafe_times = unsafe_times_at(p(0.0, 0.0), 0.5, std::slice::from_ref(&parked), 0.0);
+        assert_eq!(unsafe_times.len(), 1);
+        assert_eq!(unsafe_times[0].start, 0.0);
+        assert!((unsafe_times[0].end - 5.0).abs() < 1e-6, "{unsafe_times:?}");
+        let for_ever = MovingDisc::for_ever(Motion::parked(p(0.0, 0.0)), 0.5);
+        assert_eq!(
+            unsafe_times_at(p(0.0, 0.0), 0.5, &[for_ever], 0.0)[0].end,
+            f64::INFINITY
+        );
+    }
+
+    #[test]
+    fn a_reservation_released_mid_motion_frees_the_rest_of_its_path() {
+        let mut crossing = crossing_robot();
+        let last = crossing.motion.points().last().copied().unwrap();
+        crossing.until = last.t / 2.0;
+        let goal_times = unsafe_times_at(last.point, 0.3, std::slice::from_ref(&crossing), 0.0);
+        assert!(goal_times.is_empty(), "{goal_times:?}");
+        let index = ReservationIndex::new(std::slice::from_ref(&crossing));
+        assert!(index.unsafe_times_at(last.point, 0.3, 0.0).is_empty());
+        let first = crossing.motion.points()[0].point;
+        assert!(!unsafe_times_at(first, 0.3, &[crossing], 0.0).is_empty());
+    }
+
+    #[test]
     fn a_long_piece_in_many_cells_is_reported_once() {
         let mut reserved = vec![crossing_robot()];
-        reserved.extend((0..40).map(|k| MovingDisc {
-            motion: Motion::parked(p(-20.0 + k as f64, 30.0)),
-            radius: 0.3,
-        }));
+        reserved
+            .extend((0..40).map(|k| MovingDisc::for_ever(Motion::parked(p(-20.0 + k as f64, 30.0)), 0.3)));
         let index = ReservationIndex::new(&reserved);
         let mut visits = 0;
         index.for_each_near(p(-6.0, -1.0), p(6.0, 1.0), 1.0, |piece| {

@@ -358,10 +358,7 @@ mod tests {
     fn head_on_swap_steps_into_the_pocket() {
         let roadmap = corridor_with_pocket();
         let first = plan_earliest_arrival(&query(&roadmap, 0, 2, &[])).unwrap();
-        let reserved = [MovingDisc {
-            motion: first.motion.clone(),
-            radius: 0.4,
-        }];
+        let reserved = [MovingDisc::for_ever(first.motion.clone(), 0.4)];
         let second = plan_earliest_arrival(&query(&roadmap, 2, 0, &reserved)).unwrap();
         assert!(
             second.vertices.contains(&3),
@@ -376,10 +373,7 @@ mod tests {
     #[test]
     fn goal_occupied_forever_is_a_failure() {
         let roadmap = corridor_with_pocket();
-        let parked = [MovingDisc {
-            motion: Motion::parked(p(10.0, 0.0)),
-            radius: 0.4,
-        }];
+        let parked = [MovingDisc::for_ever(Motion::parked(p(10.0, 0.0)), 0.4)];
         assert_eq!(
             plan_earliest_arrival(&query(&roadmap, 0, 2, &parked)),
             Err(SippFailure::NoConflictFreePath)
@@ -400,10 +394,7 @@ mod tests {
             },
         ])
         .unwrap();
-        let reserved = [MovingDisc {
-            motion: passing,
-            radius: 0.4,
-        }];
+        let reserved = [MovingDisc::for_ever(passing, 0.4)];
         let mut late = query(&roadmap, 0, 2, &reserved);
         late.departure = 5.0;
         assert_eq!(plan_earliest_arrival(&late), Err(SippFailure::StartOccupied));

@@ -292,10 +292,7 @@ pub fn reserve(
                 member_of.push(index);
                 members.push(member(robot, graph, roadmap));
             }
-            _ => parked.push(MovingDisc {
-                motion: Motion::parked(robot.start),
-                radius: robot.radius,
-            }),
+            _ => parked.push(MovingDisc::for_ever(Motion::parked(robot.start), robot.radius)),
         }
     }
     let outcome = plan_fleet_among(&members, &parked, &fleet_settings(scenario), deadline);
@@ -328,7 +325,7 @@ pub fn reserve(
 
 /// Side steps sit this many times the separation distance (r_i + largest radius + margin) from
 /// the path, so that a robot waiting there keeps clear of one passing on the path with slack.
-const SIDE_STEP_SLACK: f64 = 1.1;
+pub(crate) const SIDE_STEP_SLACK: f64 = 1.1;
 
 fn member<'a>(robot: &'a Robot, graph: &'a ExtendedGraph<'_>, roadmap: &RobotRoadmap<'_>) -> FleetMember<'a> {
     FleetMember {

@@ -19,6 +19,7 @@ pub mod placement;
 pub mod prepared;
 pub mod reduced_graph;
 pub mod report;
+pub mod schedule;
 pub mod team;
 
 use std::sync::Arc;

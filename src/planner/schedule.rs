@@ -1,0 +1,309 @@
+//! Planning one robot into a shared schedule: the fleet manager's sequential reservations (like
+//! the traffic schedule of Open-RMF). The robot is planned alone with its algorithm, then in space
+//! and time with SIPP on that roadmap plus side steps beside its route ([`super::fleet`]), against
+//! every reservation already granted; each of those ends at its own time (`MovingDisc::until`).
+//!
+//! Times are seconds from the schedule's origin (the request's "now"): the robot stands at its
+//! start from t = 0 and leaves at its `departure`.
+
+use super::fleet::{fleet_settings, robot_roadmap, with_side_steps, SIDE_STEP_SLACK};
+use super::{plan_robot_with, prepare, report, EdgeEvaluation, SpaceSource};
+use crate::coordination::motion::Motion;
+use crate::coordination::prioritized::{plan_fleet_among, FleetMember};
+use crate::coordination::safe_intervals::{unsafe_departures, unsafe_times_at, MovingDisc};
+use crate::coordination::sipp::SippFailure;
+use crate::deadline::Deadline;
+use crate::error::{InvalidInput, PlanError};
+use crate::geometry::distance;
+use crate::planner::fleet::Coordinated;
+use crate::result::RobotPlan;
+use crate::scenario::Scenario;
+use crate::validate::validate_scenario;
+
+/// A robot fitted into the schedule.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scheduled {
+    /// The robot's plan: path, timed trajectory (seconds from the origin), arrival, waits.
+    pub plan: RobotPlan,
+    /// The trajectory as a motion, seconds from the origin.
+    pub motion: Motion,
+}
+
+/// Why a robot could not be fitted into the schedule.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ScheduleError {
+    #[error(transparent)]
+    Plan(#[from] PlanError),
+    /// No route joins start and goal in the map for this robot (independent of the schedule).
+    #[error("{0}")]
+    Unreachable(String),
+    /// No conflict-free plan arrives within the horizon. `blocking` are the indices (into the
+    /// booked motions) of the reservations whose space-time touches the robot's direct route:
+    /// its start before departure, the path, or its goal.
+    #[error("{reason}")]
+    Conflict { reason: String, blocking: Vec<usize> },
+}
+
+/// Plans the one robot of `scenario` (its `departure` in seconds from the origin) against
+/// `booked`, the motions of the reservations already granted (seconds from the origin), so that
+/// it keeps r_i + r_j + `separation_margin` from each while they last and arrives at most
+/// `horizon` seconds after the origin.
+pub fn schedule_robot(
+    scenario: &Scenario,
+    spaces: &dyn SpaceSource,
+    booked: &[MovingDisc],
+    horizon: f64,
+    deadline: &Deadline,
+) -> Result<Scheduled, ScheduleError> {
+    validate_scenario(scenario).map_err(PlanError::from)?;
+    let [robot] = scenario.robots.as_slice() else {
+        return Err(PlanError::Invalid(InvalidInput::new(
+            crate::error::FieldPath::root().key("robots"),
+            "a reservation plans exactly one robot",
+        ))
+        .into());
+    };
+    let prepared = prepare(scenario, spaces)?;
+    let route = plan_robot_with(
+        robot,
+        scenario.algorithm,
+        &scenario.parameters,
+        &prepared.robots[0],
+        EdgeEvaluation::All,
+    );
+    let original = prepared.original.cspace();
+    let alone = report::robot_plan(robot, route.clone(), original);
+    let (Some(path), Some(roadmap)) = (
+        route.waypoints.as_deref(),
+        robot_roadmap(scenario, &prepared, 0, &route),
+    ) else {
+        return Err(ScheduleError::Unreachable(alone.reason.unwrap_or_else(|| {
+            "no collision-free path joins start and goal".to_owned()
+        })));
+    };
+    if deadline.is_expired() {
+        return Err(PlanError::DeadlineExceeded.into());
+    }
+    let margin = scenario.parameters.separation_margin;
+    let largest_radius = booked.iter().map(|disc| disc.radius).fold(robot.radius, f64::max);
+    let spacing = SIDE_STEP_SLACK * (robot.radius + largest_radius + margin);
+    let graph = with_side_steps(&roadmap, path, prepared.robots[0].robot.cspace(), spacing);
+    let member = FleetMember {
+        id: &robot.id,
+        roadmap: &graph,
+        start: roadmap.start,
+        goal: roadmap.goal,
+        radius: robot.radius,
+        speed: robot.speed,
+        departure: robot.departure,
+    };
+    let outcome = plan_fleet_among(&[member], booked, &fleet_settings(scenario), deadline);
+    let blocking = || in_the_way(scenario, path, booked);
+    let plan = match (
+        outcome.plans.into_iter().next().flatten(),
+        outcome.failures.first(),
+    ) {
+        (_, Some(&(_, SippFailure::DeadlineExceeded))) => return Err(PlanError::DeadlineExceeded.into()),
+        (Some(plan), None) => plan,
+        (_, failure) => {
+            let reason =
+                failure.map_or_else(|| "no plan found".to_owned(), |(_, failure)| failure.to_string());
+            return Err(ScheduleError::Conflict {
+                reason: format!("no conflict-free plan among the active reservations: {reason}"),
+                blocking: blocking(),
+            });
+        }
+    };
+    if plan.arrival_time > horizon {
+        return Err(ScheduleError::Conflict {
+            reason: format!(
+                "the earliest conflict-free arrival, {:.3} s after now, is beyond the horizon of {horizon} s",
+                plan.arrival_time
+            ),
+            blocking: blocking(),
+        });
+    }
+    let motion = plan.motion.clone();
+    let plan = report::coordinated_plan(robot, alone, Coordinated::Timed(plan), original);
+    Ok(Scheduled { plan, motion })
+}
+
+/// Indices of the `booked` motions whose space-time touches the robot's direct route: its start
+/// between t = 0 and its departure, any segment of `path` at any time, or its goal at any time.
+fn in_the_way(scenario: &Scenario, path: &[crate::geometry::Point], booked: &[MovingDisc]) -> Vec<usize> {
+    let robot = &scenario.robots[0];
+    let margin = scenario.parameters.separation_margin;
+    let touches = |disc: &MovingDisc| {
+        let one = std::slice::from_ref(disc);
+        let at_start = unsafe_times_at(robot.start, robot.radius, one, margin)
+            .iter()
+            .any(|interval| interval.start <= robot.departure);
+        let on_path = path.windows(2).any(|segment| {
+            let duration = distance(segment[0], segment[1]) / robot.speed;
+            !unsafe_departures(segment[0], segment[1], duration, robot.radius, one, margin).is_empty()
+        });
+        at_start || on_path || !unsafe_times_at(robot.goal, robot.radius, one, margin).is_empty()
+    };
+    booked
+        .iter()
+        .enumerate()
+        .filter(|(_, disc)| touches(disc))
+        .map(|(index, _)| index)
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::coordination::motion::{closest_approach, TimedPoint};
+    use crate::geometry::Point;
+    use crate::planner::RequestSpaces;
+    use crate::scenario::{Algorithm, Bounds, Parameters, Robot, Workspace};
+
+    fn room() -> Workspace {
+        Workspace {
+            bounds: Bounds {
+                min: Point::new(0.0, 0.0),
+                max: Point::new(10.0, 10.0),
+            },
+            obstacles: Vec::new(),
+        }
+    }
+
+    fn one_robot(start: Point, goal: Point, departure: f64, algorithm: Algorithm) -> Scenario {
+        Scenario {
+            workspace: room(),
+            robots: vec![Robot {
+                id: "new".to_owned(),
+                start,
+                goal,
+                radius: 0.2,
+                speed: 1.0,
+                departure,
+            }],
+            algorithm,
+            parameters: Parameters::default(),
+        }
+    }
+
+    fn schedule(
+        scenario: &Scenario,
+        booked: &[MovingDisc],
+        horizon: f64,
+    ) -> Result<Scheduled, ScheduleError> {
+        schedule_robot(
+            scenario,
+            &RequestSpaces::new(),
+            booked,
+            horizon,
+            &Deadline::none(),
+        )
+    }
+
+    /// A robot of radius 0.2 driving from (1, 5) to (9, 5) from t = 0 at 1 m/s, then parked until `until`.
+    fn crossing(until: f64) -> MovingDisc {
+        let motion = Motion::new(vec![
+            TimedPoint {
+                t: 0.0,
+                point: Point::new(1.0, 5.0),
+            },
+            TimedPoint {
+                t: 8.0,
+                point: Point::new(9.0, 5.0),
+            },
+        ])
+        .unwrap();
+        MovingDisc {
+            motion,
+            radius: 0.2,
+            until,
+        }
+    }
+
+    #[test]
+    fn a_robot_crossing_a_booked_route_keeps_its_separation_for_every_algorithm() {
+        for algorithm in Algorithm::ALL {
+            let scenario = one_robot(Point::new(5.0, 1.0), Point::new(5.0, 9.0), 0.0, algorithm);
+            let booked = [crossing(f64::INFINITY)];
+            let scheduled = schedule(&scenario, &booked, 1000.0).unwrap();
+            let approach = closest_approach(&scheduled.motion, &booked[0].motion);
+            assert!(approach.distance >= 0.5 - 1e-6, "{algorithm:?}: {approach:?}");
+            assert_eq!(scheduled.plan.arrival_time, Some(scheduled.motion.end_time()));
+        }
+    }
+
+    #[test]
+    fn a_goal_held_until_an_end_is_reachable_after_it() {
+        let scenario = one_robot(Point::new(9.0, 1.0), Point::new(9.0, 5.0), 0.0, Algorithm::Mrpp);
+        let held_for_ever = schedule(&scenario, &[crossing(f64::INFINITY)], 1000.0);
+        assert!(
+            matches!(&held_for_ever, Err(ScheduleError::Conflict { blocking, .. }) if blocking == &[0]),
+            "{held_for_ever:?}"
+        );
+        let scheduled = schedule(&scenario, &[crossing(20.0)], 1000.0).unwrap();
+        assert!(
+            scheduled.motion.end_time() >= 20.0 - 1e-6,
+            "{:?}",
+            scheduled.motion
+        );
+    }
+
+    #[test]
+    fn a_plan_beyond_the_horizon_is_a_conflict_naming_the_reservation() {
+        let scenario = one_robot(Point::new(9.0, 1.0), Point::new(9.0, 5.0), 0.0, Algorithm::Mrpp);
+        let outcome = schedule(&scenario, &[crossing(20.0)], 10.0);
+        match outcome {
+            Err(ScheduleError::Conflict { blocking, reason }) => {
+                assert_eq!(blocking, vec![0]);
+                assert!(reason.contains("horizon"), "{reason}");
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn a_reservation_far_away_is_not_named_and_does_not_delay() {
+        let scenario = one_robot(Point::new(1.0, 1.0), Point::new(3.0, 1.0), 0.0, Algorithm::Ca);
+        let scheduled = schedule(&scenario, &[crossing(f64::INFINITY)], 1000.0).unwrap();
+        assert!((scheduled.motion.end_time() - 2.0).abs() < 1e-9);
+        assert!(in_the_way(&scenario, &scheduled.plan.waypoints, &[crossing(f64::INFINITY)]).is_empty());
+    }
+
+    #[test]
+    fn a_start_crossed_before_departure_is_a_conflict() {
+        let scenario = one_robot(Point::new(5.0, 5.0), Point::new(5.0, 9.0), 10.0, Algorithm::Mrpp);
+        let outcome = schedule(&scenario, &[crossing(f64::INFINITY)], 1000.0);
+        assert!(
+            matches!(&outcome, Err(ScheduleError::Conflict { blocking, .. }) if blocking == &[0]),
+            "{outcome:?}"
+        );
+    }
+
+    #[test]
+    fn a_robot_walled_in_is_unreachable_and_two_robots_are_invalid() {
+        let mut scenario = one_robot(Point::new(1.0, 1.0), Point::new(9.0, 9.0), 0.0, Algorithm::Mrpp);
+        scenario.workspace.obstacles = vec![crate::scenario::Obstacle {
+            id: "wall".to_owned(),
+            vertices: vec![
+                Point::new(5.0, 0.0),
+                Point::new(5.5, 0.0),
+                Point::new(5.5, 10.0),
+                Point::new(5.0, 10.0),
+            ],
+        }];
+        assert!(matches!(
+            schedule(&scenario, &[], 1000.0),
+            Err(ScheduleError::Unreachable(_))
+        ));
+        let mut two = one_robot(Point::new(1.0, 1.0), Point::new(3.0, 1.0), 0.0, Algorithm::Mrpp);
+        let mut second = two.robots[0].clone();
+        second.id = "other".to_owned();
+        second.start = Point::new(1.0, 3.0);
+        second.goal = Point::new(3.0, 3.0);
+        two.robots.push(second);
+        assert!(matches!(
+            schedule(&two, &[], 1000.0),
+            Err(ScheduleError::Plan(PlanError::Invalid(_)))
+        ));
+    }
+}
