@@ -8,6 +8,7 @@
 //! free of the precision loss of `f64` seconds at today's epoch values. Trajectory times are
 //! seconds from the reservation's departure.
 
+mod migrations;
 pub mod sqlite;
 
 use serde::{Deserialize, Serialize};
@@ -58,6 +59,7 @@ pub struct Reservation {
     /// When the robot leaves its start; it stands there from `created_at` until then.
     pub depart_at: Micros,
     /// Positions with times in seconds from `depart_at`, start to goal (waits included).
+    #[serde(with = "timed_points")]
     pub trajectory: Vec<TimedPoint>,
     /// Seconds from `depart_at` to arrival at the goal.
     pub arrival_time: f64,
@@ -78,6 +80,39 @@ impl Reservation {
     /// Active (status and time) at `now`.
     pub fn is_active_at(&self, now: Micros) -> bool {
         self.status == ReservationStatus::Active && self.ends_at() > now
+    }
+}
+
+/// Serde form of a trajectory, `[{"t": seconds, "point": [x, y]}, ...]`: [`TimedPoint`] belongs
+/// to the planner core, which has no serde derives.
+mod timed_points {
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    use crate::coordination::motion::TimedPoint;
+    use crate::geometry::Point;
+
+    #[derive(Serialize, Deserialize)]
+    struct StoredPoint {
+        t: f64,
+        point: Point,
+    }
+
+    pub fn serialize<S: Serializer>(points: &[TimedPoint], serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.collect_seq(points.iter().map(|timed| StoredPoint {
+            t: timed.t,
+            point: timed.point,
+        }))
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(deserializer: D) -> Result<Vec<TimedPoint>, D::Error> {
+        let stored = Vec::<StoredPoint>::deserialize(deserializer)?;
+        Ok(stored
+            .into_iter()
+            .map(|point| TimedPoint {
+                t: point.t,
+                point: point.point,
+            })
+            .collect())
     }
 }
 
@@ -156,12 +191,22 @@ pub trait ReservationStore: Send + Sync + std::fmt::Debug {
     fn release(&self, id: &str, status: ReservationStatus, at: Micros) -> Result<Release, StoreError>;
 
     /// The record stored for (`scope`, `key`), if any and created at or after `not_before`.
-    fn idempotency(&self, scope: &str, key: &str, not_before: Micros) -> Result<Option<IdempotencyRecord>, StoreError>;
+    fn idempotency(
+        &self,
+        scope: &str,
+        key: &str,
+        not_before: Micros,
+    ) -> Result<Option<IdempotencyRecord>, StoreError>;
 
     /// Deletes at most `batch` reservations that ended before `ended_before` and at most `batch`
     /// idempotency records created before `idempotency_before`, in short transactions; returns
     /// how many rows went.
-    fn prune(&self, ended_before: Micros, idempotency_before: Micros, batch: usize) -> Result<usize, StoreError>;
+    fn prune(
+        &self,
+        ended_before: Micros,
+        idempotency_before: Micros,
+        batch: usize,
+    ) -> Result<usize, StoreError>;
 
     /// Number of reservations active at `now`, all maps.
     fn count_active(&self, now: Micros) -> Result<u64, StoreError>;
