@@ -23,6 +23,7 @@ pub mod render;
 pub mod result;
 pub mod sample_maps;
 pub mod scenario;
+pub mod store;
 pub mod validate;
 
 pub use error::{FieldPath, InvalidInput, PlanError};
