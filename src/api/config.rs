@@ -2,6 +2,7 @@
 //! each with an environment-variable fallback.
 
 use std::net::SocketAddr;
+use std::path::PathBuf;
 
 use clap::{Args, ValueEnum};
 
@@ -53,6 +54,34 @@ pub struct ServeConfig {
     /// Log format.
     #[arg(long, env = "LOG_FORMAT", value_enum, default_value_t = LogFormat::Text)]
     pub log_format: LogFormat,
+    /// SQLite database of maps and reservations (created with its folder if missing; `:memory:`
+    /// keeps everything in memory and loses it at exit).
+    #[arg(long, env = "FLEETPLAN_DB", default_value = "data/fleetplan.db")]
+    pub db: String,
+    /// API keys as comma-separated `fleet:key` pairs; with keys (here or in the file) every
+    /// reservation endpoint needs `Authorization: Bearer <key>`.
+    #[arg(long, env = "FLEETPLAN_API_KEYS", hide_env_values = true)]
+    pub api_keys: Option<String>,
+    /// File of API keys, one `fleet:key` per line (`#` starts a comment).
+    #[arg(long, env = "FLEETPLAN_API_KEYS_FILE")]
+    pub api_keys_file: Option<PathBuf>,
+    /// How long a robot stays parked at its goal after arriving when the request names no
+    /// `hold_at_goal`, seconds.
+    #[arg(long, env = "FLEETPLAN_HOLD_AT_GOAL_SECONDS", default_value_t = 30.0)]
+    pub hold_at_goal_seconds: f64,
+    /// Latest arrival after departure a reservation may plan for when the request names no
+    /// `horizon`, seconds.
+    #[arg(long, env = "FLEETPLAN_HORIZON_SECONDS", default_value_t = 600.0)]
+    pub horizon_seconds: f64,
+    /// How long an `Idempotency-Key` answer is kept and replayed, seconds.
+    #[arg(long, env = "FLEETPLAN_IDEMPOTENCY_SECONDS", default_value_t = 86_400)]
+    pub idempotency_seconds: u64,
+    /// Ended reservations stay readable by id this long before they are pruned, seconds.
+    #[arg(long, env = "FLEETPLAN_RETENTION_SECONDS", default_value_t = 3_600)]
+    pub retention_seconds: u64,
+    /// Seconds between two prunings of ended reservations and old idempotency answers.
+    #[arg(long, env = "FLEETPLAN_PRUNE_INTERVAL_SECONDS", default_value_t = 60)]
+    pub prune_interval_seconds: u64,
 }
 
 fn default_workers() -> usize {
@@ -61,7 +90,7 @@ fn default_workers() -> usize {
 
 impl ServeConfig {
     /// The defaults, as `fleetplan serve` with no flags and no environment would have them, but on
-    /// an ephemeral port of 127.0.0.1 (for tests and embedding).
+    /// an ephemeral port of 127.0.0.1 with an in-memory database (for tests and embedding).
     pub fn for_tests() -> Self {
         Self {
             addr: SocketAddr::from(([127, 0, 0, 1], 0)),
@@ -76,6 +105,14 @@ impl ServeConfig {
             cache_idle_seconds: None,
             max_maps: 1000,
             log_format: LogFormat::Text,
+            db: ":memory:".to_owned(),
+            api_keys: None,
+            api_keys_file: None,
+            hold_at_goal_seconds: 30.0,
+            horizon_seconds: 600.0,
+            idempotency_seconds: 86_400,
+            retention_seconds: 3_600,
+            prune_interval_seconds: 60,
         }
     }
 }

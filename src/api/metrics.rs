@@ -1,5 +1,6 @@
 //! Prometheus metrics (prometheus-client): requests by route and status, latency histograms,
-//! planning time by algorithm, and the graph cache's hits, misses, entries and weight.
+//! planning time by algorithm, the graph cache's hits, misses, entries and weight, and the
+//! reservations: active ones, conflicts and store latency by operation.
 
 use std::sync::Mutex;
 use std::time::Instant;
@@ -31,12 +32,22 @@ struct RouteLabels {
 }
 
 #[derive(Debug, Clone, Hash, PartialEq, Eq, EncodeLabelSet)]
+struct OperationLabels {
+    operation: String,
+}
+
+#[derive(Debug, Clone, Hash, PartialEq, Eq, EncodeLabelSet)]
 struct AlgorithmLabels {
     algorithm: String,
 }
 
 fn latency_histogram() -> Histogram {
     Histogram::new(exponential_buckets(0.000_25, 2.0, 18))
+}
+
+/// Store operations take microseconds to milliseconds.
+fn store_histogram() -> Histogram {
+    Histogram::new(exponential_buckets(0.000_01, 2.0, 20))
 }
 
 /// The service's metrics and their registry.
@@ -51,6 +62,9 @@ pub struct Metrics {
     cache_entries: Gauge,
     cache_bytes: Gauge,
     rejected: Counter,
+    store: Family<OperationLabels, Histogram, fn() -> Histogram>,
+    reservations_active: Gauge,
+    reservation_conflicts: Counter,
 }
 
 impl Default for Metrics {
@@ -71,6 +85,9 @@ impl Metrics {
             cache_entries: Gauge::default(),
             cache_bytes: Gauge::default(),
             rejected: Counter::default(),
+            store: Family::new_with_constructor(store_histogram),
+            reservations_active: Gauge::default(),
+            reservation_conflicts: Counter::default(),
         };
         {
             let mut registry = metrics.registry.lock().unwrap_or_else(|p| p.into_inner());
@@ -114,6 +131,21 @@ impl Metrics {
                 "Planning requests answered 503 because every worker and queue place was taken",
                 metrics.rejected.clone(),
             );
+            registry.register(
+                "store_seconds",
+                "Reservation store operations by operation, seconds",
+                metrics.store.clone(),
+            );
+            registry.register(
+                "reservations_active",
+                "Reservations holding space-time now, all maps",
+                metrics.reservations_active.clone(),
+            );
+            registry.register(
+                "reservation_conflicts",
+                "Reservation requests answered 409: no conflict-free plan within the horizon",
+                metrics.reservation_conflicts.clone(),
+            );
         }
         metrics
     }
@@ -129,6 +161,24 @@ impl Metrics {
 
     pub fn count_rejection(&self) {
         self.rejected.inc();
+    }
+
+    /// Records one store operation `operation` that took `seconds`.
+    pub fn observe_store(&self, operation: &str, seconds: f64) {
+        self.store
+            .get_or_create(&OperationLabels {
+                operation: operation.to_owned(),
+            })
+            .observe(seconds);
+    }
+
+    pub fn set_active_reservations(&self, count: u64) {
+        self.reservations_active
+            .set(i64::try_from(count).unwrap_or(i64::MAX));
+    }
+
+    pub fn count_reservation_conflict(&self) {
+        self.reservation_conflicts.inc();
     }
 
     /// The Prometheus text exposition, with the cache figures read now.

@@ -3,13 +3,16 @@
 //! concurrency and a deadline, caches graphs per map hash, and maps every error once to
 //! problem+json ([`problem`]).
 
+pub mod auth;
 pub mod cache;
 pub mod config;
 pub mod extract;
 pub mod metrics;
 pub mod openapi;
 pub mod problem;
+pub mod reservation_types;
 pub mod routes;
+pub mod schedule;
 pub mod state;
 
 use std::any::Any;
@@ -17,7 +20,7 @@ use std::future::Future;
 use std::sync::atomic::Ordering;
 
 use axum::extract::DefaultBodyLimit;
-use axum::http::{Request, StatusCode};
+use axum::http::{header, Request, StatusCode};
 use axum::response::{IntoResponse, Response};
 use axum::routing::get;
 use axum::{middleware, Router};
@@ -25,6 +28,7 @@ use tokio::net::TcpListener;
 use tower::ServiceBuilder;
 use tower_http::catch_panic::CatchPanicLayer;
 use tower_http::request_id::{MakeRequestUuid, PropagateRequestIdLayer, RequestId, SetRequestIdLayer};
+use tower_http::sensitive_headers::SetSensitiveRequestHeadersLayer;
 use tower_http::trace::TraceLayer;
 
 pub use config::ServeConfig;
@@ -47,6 +51,7 @@ pub fn app(state: AppState) -> Router {
         .layer(DefaultBodyLimit::max(body_limit))
         .layer(
             ServiceBuilder::new()
+                .layer(SetSensitiveRequestHeadersLayer::new([header::AUTHORIZATION]))
                 .layer(SetRequestIdLayer::x_request_id(MakeRequestUuid))
                 .layer(PropagateRequestIdLayer::x_request_id())
                 .layer(TraceLayer::new_for_http().make_span_with(|request: &Request<_>| {
@@ -70,6 +75,7 @@ async fn not_found() -> Response {
         detail: "no route matches this path; see /openapi.json".to_owned(),
         pointer: None,
         field: None,
+        blocking: None,
     })
 }
 
@@ -81,6 +87,7 @@ async fn method_not_allowed() -> Response {
         detail: "this path does not accept that method; see /openapi.json".to_owned(),
         pointer: None,
         field: None,
+        blocking: None,
     })
 }
 
@@ -95,20 +102,24 @@ fn panic_response(panic: Box<dyn Any + Send + 'static>) -> Response {
 }
 
 /// Serves `state` on `listener` until `shutdown` completes, then stops accepting, lets in-flight
-/// requests finish and returns. `/readyz` answers 503 from the moment shutdown begins.
+/// requests finish and returns. `/readyz` answers 503 from the moment shutdown begins. Ended
+/// reservations are pruned in the background meanwhile.
 pub async fn run(
     listener: TcpListener,
     state: AppState,
     shutdown: impl Future<Output = ()> + Send + 'static,
 ) -> std::io::Result<()> {
     let flag = state.shutting_down.clone();
-    axum::serve(listener, app(state))
+    let pruning = tokio::spawn(schedule::prune_periodically(state.clone()));
+    let served = axum::serve(listener, app(state))
         .with_graceful_shutdown(async move {
             shutdown.await;
             flag.store(true, Ordering::Relaxed);
             tracing::info!("shutting down: finishing in-flight requests");
         })
-        .await
+        .await;
+    pruning.abort();
+    served
 }
 
 /// `fleetplan serve`: logs, binds `config.addr` and serves until SIGTERM or ctrl-c.
@@ -116,7 +127,8 @@ pub async fn serve(config: ServeConfig) -> anyhow::Result<()> {
     init_tracing(config.log_format);
     let listener = TcpListener::bind(config.addr).await?;
     tracing::info!(addr = %listener.local_addr()?, "listening");
-    run(listener, AppState::new(config), shutdown_signal()).await?;
+    let state = AppState::new(config)?;
+    run(listener, state, shutdown_signal()).await?;
     Ok(())
 }
 

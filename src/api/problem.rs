@@ -6,6 +6,7 @@ use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
 use crate::error::{InvalidInput, PlanError};
+use crate::store::StoreError;
 
 /// An RFC 9457 problem document.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
@@ -33,6 +34,19 @@ pub struct Problem {
     /// The same field in dotted form (`robots[0].speed`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub field: Option<String>,
+    /// `/problems/reservation-conflict`: the active reservations whose space-time touches the
+    /// robot's direct route (its start before departure, its path, or its goal).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub blocking: Option<Vec<BlockingReservation>>,
+}
+
+/// A reservation in the way of a new one.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct BlockingReservation {
+    pub id: String,
+    pub fleet: String,
+    /// The robot's id.
+    pub robot: String,
 }
 
 /// The service's errors.
@@ -69,6 +83,27 @@ pub enum ApiError {
     /// Something failed that is not the client's fault; the detail is logged, not returned.
     #[error("internal error: {0}")]
     Internal(String),
+    /// API keys are configured and the request carries no valid one.
+    #[error("{0}")]
+    Unauthorized(String),
+    /// The caller's key belongs to another fleet.
+    #[error("{0}")]
+    Forbidden(String),
+    /// No reservation has this id (or it was pruned).
+    #[error("no reservation has id {0}")]
+    UnknownReservation(String),
+    /// The reservation already ended (completed, cancelled, replaced or expired).
+    #[error("{0}")]
+    ReservationEnded(String),
+    /// No conflict-free plan within the horizon.
+    #[error("{detail}")]
+    ReservationConflict {
+        detail: String,
+        blocking: Vec<BlockingReservation>,
+    },
+    /// The idempotency key was first used with another request.
+    #[error("the Idempotency-Key {0:?} was already used with a different request")]
+    IdempotencyKeyReused(String),
 }
 
 impl From<PlanError> for ApiError {
@@ -78,6 +113,12 @@ impl From<PlanError> for ApiError {
             PlanError::Geometry(message) => ApiError::Internal(message),
             PlanError::DeadlineExceeded => ApiError::DeadlineExceeded(0),
         }
+    }
+}
+
+impl From<StoreError> for ApiError {
+    fn from(error: StoreError) -> Self {
+        ApiError::Internal(format!("store: {error}"))
     }
 }
 
@@ -92,6 +133,11 @@ impl ApiError {
             ApiError::Saturated(_) | ApiError::ShuttingDown => StatusCode::SERVICE_UNAVAILABLE,
             ApiError::DeadlineExceeded(_) => StatusCode::GATEWAY_TIMEOUT,
             ApiError::Internal(_) => StatusCode::INTERNAL_SERVER_ERROR,
+            ApiError::Unauthorized(_) => StatusCode::UNAUTHORIZED,
+            ApiError::Forbidden(_) => StatusCode::FORBIDDEN,
+            ApiError::UnknownReservation(_) => StatusCode::NOT_FOUND,
+            ApiError::ReservationEnded(_) | ApiError::ReservationConflict { .. } => StatusCode::CONFLICT,
+            ApiError::IdempotencyKeyReused(_) => StatusCode::UNPROCESSABLE_ENTITY,
         }
     }
 
@@ -115,6 +161,20 @@ impl ApiError {
             }
             ApiError::ShuttingDown => ("/problems/shutting-down", "The server is shutting down"),
             ApiError::Internal(_) => ("/problems/internal", "Internal server error"),
+            ApiError::Unauthorized(_) => ("/problems/unauthorized", "A valid API key is required"),
+            ApiError::Forbidden(_) => ("/problems/forbidden", "The API key may not act for this fleet"),
+            ApiError::UnknownReservation(_) => ("/problems/unknown-reservation", "No such reservation"),
+            ApiError::ReservationEnded(_) => {
+                ("/problems/reservation-ended", "The reservation has already ended")
+            }
+            ApiError::ReservationConflict { .. } => (
+                "/problems/reservation-conflict",
+                "No conflict-free plan among the active reservations",
+            ),
+            ApiError::IdempotencyKeyReused(_) => (
+                "/problems/idempotency-key-reused",
+                "The idempotency key belongs to another request",
+            ),
         }
     }
 
@@ -140,6 +200,10 @@ impl ApiError {
             field: field
                 .map(|field| field.to_string())
                 .filter(|field| !field.is_empty()),
+            blocking: match self {
+                ApiError::ReservationConflict { blocking, .. } => Some(blocking.clone()),
+                _ => None,
+            },
         }
     }
 }
@@ -155,6 +219,12 @@ impl IntoResponse for ApiError {
             _ => None,
         };
         let mut response = problem_response(&self.problem());
+        if matches!(self, ApiError::Unauthorized(_)) {
+            response.headers_mut().insert(
+                header::WWW_AUTHENTICATE,
+                HeaderValue::from_static("Bearer realm=\"fleetplan\""),
+            );
+        }
         if let Some(seconds) = retry_after {
             response
                 .headers_mut()

@@ -8,12 +8,16 @@ use std::time::Duration;
 use moka::sync::Cache;
 use tokio::sync::Semaphore;
 
+use super::auth::ApiKeys;
 use super::cache::GraphCache;
 use super::config::ServeConfig;
 use super::metrics::Metrics;
 use super::problem::ApiError;
+use super::schedule::{timed, MapLocks};
 use crate::deadline::Deadline;
 use crate::scenario::Workspace;
+use crate::store::sqlite::SqliteStore;
+use crate::store::{ReservationStore, StoreError};
 
 /// Shared state of the service.
 #[derive(Debug, Clone)]
@@ -26,12 +30,29 @@ pub struct AppState {
     pub metrics: Arc<Metrics>,
     /// Set when shutdown began: `/readyz` then answers 503.
     pub shutting_down: Arc<AtomicBool>,
+    /// Maps and reservations, durable.
+    pub store: Arc<dyn ReservationStore>,
+    /// API keys of the reservation endpoints (none: open).
+    pub keys: Arc<ApiKeys>,
+    /// Serialises reservations per map.
+    pub map_locks: Arc<MapLocks>,
 }
 
 impl AppState {
-    pub fn new(config: ServeConfig) -> Self {
+    /// Opens the database (applying migrations) and reads the API keys.
+    pub fn new(config: ServeConfig) -> anyhow::Result<Self> {
+        let store = SqliteStore::open(&config.db)?;
+        let keys = ApiKeys::load(config.api_keys.as_deref(), config.api_keys_file.as_deref())?;
+        Ok(Self::around(config, Arc::new(store), keys))
+    }
+
+    /// The state around an opened `store`.
+    pub fn around(config: ServeConfig, store: Arc<dyn ReservationStore>, keys: ApiKeys) -> Self {
         let idle = config.cache_idle_seconds.map(Duration::from_secs);
         Self {
+            store,
+            keys: Arc::new(keys),
+            map_locks: Arc::default(),
             maps: Cache::new(config.max_maps),
             graphs: GraphCache::new(config.cache_mib.saturating_mul(1 << 20), idle),
             planning: Arc::new(PlanningPool::new(config.planning_workers, config.planning_queue)),
@@ -39,6 +60,33 @@ impl AppState {
             shutting_down: Arc::default(),
             config: Arc::new(config),
         }
+    }
+
+    /// The workspace of a registered map: from memory, else from the store (then kept in memory).
+    pub async fn workspace(&self, map_id: &str) -> Result<Arc<Workspace>, ApiError> {
+        if let Some(workspace) = self.maps.get(map_id) {
+            return Ok(workspace);
+        }
+        let id = map_id.to_owned();
+        let stored = self
+            .with_store("load_map", move |store| store.load_map(&id))
+            .await?;
+        let workspace = Arc::new(stored.ok_or_else(|| ApiError::UnknownMap(map_id.to_owned()))?);
+        self.maps.insert(map_id.to_owned(), workspace.clone());
+        Ok(workspace)
+    }
+
+    /// Runs `operation` on the store off the async workers, timing it as `name`.
+    pub async fn with_store<T: Send + 'static>(
+        &self,
+        name: &'static str,
+        operation: impl FnOnce(&dyn ReservationStore) -> Result<T, StoreError> + Send + 'static,
+    ) -> Result<T, ApiError> {
+        let store = self.store.clone();
+        let metrics = self.metrics.clone();
+        tokio::task::spawn_blocking(move || timed(&metrics, name, || operation(store.as_ref())))
+            .await
+            .map_err(|error| ApiError::Internal(format!("store task failed: {error}")))?
     }
 
     /// The deadline of a request asking for `requested_ms` (the default when `None`), capped by

@@ -137,7 +137,7 @@ impl Server {
     pub async fn start(config: ServeConfig) -> Self {
         let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
         let addr = listener.local_addr().unwrap();
-        let state = AppState::new(config);
+        let state = AppState::new(config).unwrap();
         let (shutdown, signal) = oneshot::channel::<()>();
         let task = tokio::spawn(fleetplan::api::run(listener, state.clone(), async move {
             let _ = signal.await;

@@ -110,9 +110,19 @@ pub async fn register_map(
     check_vertex_limit(&state, &workspace, &FieldPath::root())?;
     validate_workspace(&workspace, &FieldPath::root()).map_err(ApiError::Invalid)?;
     let map_id = map_hash(&workspace);
-    let existed = state.maps.contains_key(&map_id);
     let body = summary(map_id.clone(), &workspace);
-    state.maps.insert(map_id.clone(), Arc::new(workspace));
+    let workspace = Arc::new(workspace);
+    let (id, stored) = (map_id.clone(), workspace.clone());
+    let existed = state
+        .with_store("save_map", move |store| {
+            let existed = store.load_map(&id)?.is_some();
+            if !existed {
+                store.save_map(&id, &stored)?;
+            }
+            Ok(existed)
+        })
+        .await?;
+    state.maps.insert(map_id.clone(), workspace);
     let status = if existed {
         StatusCode::OK
     } else {
@@ -141,10 +151,7 @@ pub async fn get_map(
     State(state): State<AppState>,
     Path(map_id): Path<String>,
 ) -> Result<Json<MapDocument>, ApiError> {
-    let workspace = state
-        .maps
-        .get(&map_id)
-        .ok_or_else(|| ApiError::UnknownMap(map_id.clone()))?;
+    let workspace = state.workspace(&map_id).await?;
     Ok(Json(MapDocument {
         map_id,
         workspace: Arc::unwrap_or_clone(workspace),
@@ -176,10 +183,7 @@ pub async fn get_graph(
     let Query(query) = query.map_err(|rejection| {
         ApiError::Malformed(InvalidInput::new(FieldPath::root(), rejection.body_text()))
     })?;
-    let workspace = state
-        .maps
-        .get(&map_id)
-        .ok_or_else(|| ApiError::UnknownMap(map_id.clone()))?;
+    let workspace = state.workspace(&map_id).await?;
     let inflation = query.radius + query.safety_distance;
     for (key, value) in [
         ("radius", query.radius),

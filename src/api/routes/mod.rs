@@ -5,3 +5,4 @@ pub mod docs;
 pub mod health;
 pub mod maps;
 pub mod plan;
+pub mod reservations;

@@ -85,7 +85,7 @@ struct Resolved {
 }
 
 /// Finds the workspace, applies the server limits and validates.
-fn resolve(state: &AppState, request: PlanRequest) -> Result<Resolved, ApiError> {
+async fn resolve(state: &AppState, request: PlanRequest) -> Result<Resolved, ApiError> {
     let PlanRequest {
         workspace,
         map_id,
@@ -109,7 +109,7 @@ fn resolve(state: &AppState, request: PlanRequest) -> Result<Resolved, ApiError>
             )))
         }
         (Some(workspace), None) => workspace,
-        (None, Some(id)) => Arc::unwrap_or_clone(state.maps.get(&id).ok_or(ApiError::UnknownMap(id))?),
+        (None, Some(id)) => Arc::unwrap_or_clone(state.workspace(&id).await?),
     };
     let config = &state.config;
     if robots.len() > config.max_robots {
@@ -200,7 +200,7 @@ pub async fn plan(
         scenario,
         map_hash,
         deadline_ms,
-    } = resolve(&state, request)?;
+    } = resolve(&state, request).await?;
     let span = tracing::info_span!(
         "plan",
         map_hash = %map_hash,
@@ -261,7 +261,7 @@ pub async fn compare(
         scenario,
         map_hash,
         deadline_ms,
-    } = resolve(&state, request)?;
+    } = resolve(&state, request).await?;
     let (deadline, granted) = state.deadline(deadline_ms);
     let job_state = state.clone();
     let hash = map_hash.clone();

@@ -1,0 +1,252 @@
+//! Request and response documents of the reservation endpoints, and their translation from the
+//! store's records (integer microseconds) to RFC 3339 times.
+
+use serde::{Deserialize, Serialize};
+use time::format_description::well_known::Rfc3339;
+use time::OffsetDateTime;
+use utoipa::{IntoParams, ToSchema};
+
+use crate::error::{FieldPath, InvalidInput};
+use crate::geometry::{distance, Point};
+use crate::scenario::{Algorithm, Parameters};
+use crate::store::{Micros, Reservation, ReservationStatus};
+
+/// The robot a reservation is for.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ReservationRobot {
+    /// Unique within its fleet; a robot has at most one active reservation per map.
+    pub id: String,
+    #[schema(value_type = [f64; 2], example = json!([0.4, 0.4]))]
+    pub start: Point,
+    #[schema(value_type = [f64; 2], example = json!([9.5, 8.5]))]
+    pub goal: Point,
+    /// Disc radius, metres, ≥ 0 (default 0).
+    #[serde(default)]
+    pub radius: f64,
+    /// Cruise speed, metres per second, > 0 (default 1).
+    #[serde(default = "default_speed")]
+    pub speed: f64,
+}
+
+fn default_speed() -> f64 {
+    1.0
+}
+
+/// A request to plan one robot into the map's schedule and reserve its route.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+#[schema(example = json!({
+    "fleet": "alpha",
+    "robot": {"id": "R1", "start": [0.4, 0.4], "goal": [9.5, 8.5], "radius": 0.2, "speed": 1.0},
+    "depart_at": "2026-12-12T20:00:00Z",
+    "algorithm": "mrpp",
+    "hold_at_goal": 30.0
+}))]
+pub struct ReservationRequest {
+    /// The fleet the robot belongs to (with API keys: the key's fleet).
+    pub fleet: String,
+    pub robot: ReservationRobot,
+    /// When the robot leaves its start, RFC 3339; default now. At most one second in the past
+    /// (then taken as now) and at most one day ahead.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(format = DateTime)]
+    pub depart_at: Option<String>,
+    #[serde(default)]
+    pub algorithm: Algorithm,
+    /// The scenario parameters (separation margin, inflation, edge costs, search limits).
+    #[serde(default)]
+    pub parameters: Parameters,
+    /// Seconds the robot stays parked at its goal after arriving, an obstacle for everyone else;
+    /// default: the server's `--hold-at-goal-seconds` (30).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hold_at_goal: Option<f64>,
+    /// Latest arrival, seconds after departure; no conflict-free plan arriving by then is a 409.
+    /// Default: the server's `--horizon-seconds` (600).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub horizon: Option<f64>,
+    /// Planning deadline, milliseconds (default and maximum are server settings).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub deadline_ms: Option<u64>,
+}
+
+/// One point of a reserved trajectory.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct ReservedPoint {
+    /// Seconds from departure.
+    pub t: f64,
+    /// The same instant, RFC 3339.
+    #[schema(format = DateTime)]
+    pub at: String,
+    /// Metres.
+    pub x: f64,
+    pub y: f64,
+}
+
+/// Lifecycle of a reservation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum ReservationState {
+    Active,
+    Completed,
+    Cancelled,
+    Replaced,
+}
+
+/// A reservation: the robot's space-time on the map. The robot stands at its start from
+/// `created_at` to `depart_at`, follows `trajectory`, then stays parked at its goal until
+/// `expires_at` (or `released_at`, if that is earlier).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct ReservationDocument {
+    pub id: String,
+    pub map_id: String,
+    pub fleet: String,
+    pub robot: ReservationRobot,
+    pub algorithm: Algorithm,
+    /// `active` until it expires or is completed, cancelled or replaced.
+    pub status: ReservationState,
+    #[schema(format = DateTime)]
+    pub created_at: String,
+    #[schema(format = DateTime)]
+    pub depart_at: String,
+    #[schema(format = DateTime)]
+    pub arrival_at: String,
+    #[schema(format = DateTime)]
+    pub expires_at: String,
+    /// When it was completed, cancelled or replaced; `null` otherwise.
+    #[schema(format = DateTime)]
+    pub released_at: Option<String>,
+    /// Seconds from departure to arrival at the goal.
+    pub arrival_time: f64,
+    /// Seconds parked at the goal after arrival.
+    pub hold_at_goal: f64,
+    /// Distance travelled, metres.
+    pub length: f64,
+    /// Start to goal, waits included.
+    pub trajectory: Vec<ReservedPoint>,
+    /// In the answer that created it: the reservation of the same robot it replaced, if any.
+    pub replaced: Option<String>,
+}
+
+/// Active reservations of a map.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct ReservationList {
+    pub reservations: Vec<ReservationDocument>,
+}
+
+/// Filters of the reservation list.
+#[derive(Debug, Clone, Default, PartialEq, Deserialize, IntoParams)]
+#[into_params(parameter_in = Query)]
+pub struct ListQuery {
+    /// Only this fleet's reservations.
+    pub fleet: Option<String>,
+    /// Only this robot's (robot id).
+    pub robot: Option<String>,
+    /// Only reservations still holding space-time at or after this time, RFC 3339.
+    pub from: Option<String>,
+    /// Only reservations made before this time, RFC 3339.
+    pub until: Option<String>,
+}
+
+/// The time `micros` (since the Unix epoch) as RFC 3339 in UTC, to the microsecond.
+pub fn rfc3339(micros: Micros) -> String {
+    OffsetDateTime::from_unix_timestamp_nanos(i128::from(micros) * 1000)
+        .ok()
+        .and_then(|time| time.format(&Rfc3339).ok())
+        .unwrap_or_default()
+}
+
+/// Parses an RFC 3339 time at `field` into microseconds since the epoch.
+pub fn parse_rfc3339(text: &str, field: FieldPath) -> Result<Micros, InvalidInput> {
+    let time = OffsetDateTime::parse(text, &Rfc3339).map_err(|error| {
+        InvalidInput::new(
+            field.clone(),
+            format!("must be an RFC 3339 time such as 2026-12-12T20:00:00Z: {error}"),
+        )
+    })?;
+    Micros::try_from(time.unix_timestamp_nanos() / 1000)
+        .map_err(|_| InvalidInput::new(field, "is out of range"))
+}
+
+/// Seconds between two times.
+pub fn seconds_between(from: Micros, to: Micros) -> f64 {
+    (to - from) as f64 / 1e6
+}
+
+/// `seconds` as whole microseconds (rounded).
+pub fn micros_of(seconds: f64) -> Micros {
+    (seconds * 1e6).round() as Micros
+}
+
+/// The document of a stored reservation; `replaced` names the one it replaced (creation only).
+pub fn document(reservation: &Reservation, replaced: Option<String>) -> ReservationDocument {
+    let arrival_at = reservation.depart_at + micros_of(reservation.arrival_time);
+    let trajectory: Vec<ReservedPoint> = reservation
+        .trajectory
+        .iter()
+        .map(|point| ReservedPoint {
+            t: point.t,
+            at: rfc3339(reservation.depart_at + micros_of(point.t)),
+            x: point.point.x,
+            y: point.point.y,
+        })
+        .collect();
+    let length = reservation
+        .trajectory
+        .windows(2)
+        .map(|pair| distance(pair[0].point, pair[1].point))
+        .sum();
+    let robot = &reservation.robot;
+    ReservationDocument {
+        id: reservation.id.clone(),
+        map_id: reservation.map_id.clone(),
+        fleet: reservation.fleet.clone(),
+        robot: ReservationRobot {
+            id: robot.id.clone(),
+            start: robot.start,
+            goal: robot.goal,
+            radius: robot.radius,
+            speed: robot.speed,
+        },
+        algorithm: reservation.algorithm,
+        status: match reservation.status {
+            ReservationStatus::Active => ReservationState::Active,
+            ReservationStatus::Completed => ReservationState::Completed,
+            ReservationStatus::Cancelled => ReservationState::Cancelled,
+            ReservationStatus::Replaced => ReservationState::Replaced,
+        },
+        created_at: rfc3339(reservation.created_at),
+        depart_at: rfc3339(reservation.depart_at),
+        arrival_at: rfc3339(arrival_at),
+        expires_at: rfc3339(reservation.expires_at),
+        released_at: reservation.released_at.map(rfc3339),
+        arrival_time: reservation.arrival_time,
+        hold_at_goal: seconds_between(arrival_at, reservation.expires_at),
+        length,
+        trajectory,
+        replaced,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn times_round_trip_through_rfc3339_to_the_microsecond() {
+        let micros = 1_797_105_600_123_456;
+        let text = rfc3339(micros);
+        assert_eq!(text, "2026-12-12T20:00:00.123456Z");
+        assert_eq!(parse_rfc3339(&text, FieldPath::root()).unwrap(), micros);
+        assert_eq!(
+            parse_rfc3339("2026-12-12T21:00:00+01:00", FieldPath::root()).unwrap(),
+            1_797_105_600_000_000
+        );
+    }
+
+    #[test]
+    fn a_malformed_time_names_its_field() {
+        let error = parse_rfc3339("tomorrow", FieldPath::root().key("depart_at")).unwrap_err();
+        assert_eq!(error.field.json_pointer(), "/depart_at");
+    }
+}
