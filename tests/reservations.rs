@@ -884,6 +884,74 @@ async fn a_replacement_reads_back_naming_what_it_replaced() {
     assert_eq!(list(&server, &map_id, &[], None).await, vec![new.clone()]);
 }
 
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn concurrent_retries_and_replacements_keep_one_reservation_per_robot() {
+    let server = Arc::new(Server::start(config(|config| config.planning_queue = 64)).await);
+    let map_id = register(&server, &paper_workspace(), None).await;
+
+    // Eight copies of one request with one idempotency key, all at once: one reservation, and
+    // every answer is the first one.
+    let body = reservation_body("alpha", robot("R1", [0.4, 0.4], [9.5, 8.5], 0.2), json!({}));
+    let mut tasks = tokio::task::JoinSet::new();
+    for _ in 0..8 {
+        let (server, map_id, body) = (Arc::clone(&server), map_id.clone(), body.clone());
+        tasks.spawn(async move { reserve(&server, &map_id, &body, None, Some("retry-1")).await });
+    }
+    let answers: Vec<Reply> = tasks.join_all().await;
+    let first = created(&answers[0]);
+    for answer in &answers {
+        assert_eq!(answer.status, 201, "{}", answer.text);
+        assert_eq!(answer.json, first, "every retry answers the one reservation");
+    }
+    assert_eq!(list(&server, &map_id, &[], None).await, vec![first.clone()]);
+
+    // Eight different plans for one robot at once, without keys: each replaces the one before
+    // it, and one stays active.
+    let goals = [
+        [9.4, 0.6],
+        [0.4, 4.5],
+        [6.5, 8.7],
+        [2.5, 2.6],
+        [9.6, 4.5],
+        [5.0, 0.3],
+        [0.4, 8.5],
+        [9.5, 7.8],
+    ];
+    let mut tasks = tokio::task::JoinSet::new();
+    for goal in goals {
+        let server = Arc::clone(&server);
+        let map_id = map_id.clone();
+        let body = reservation_body("beta", robot("B1", [4.0, 8.7], goal, 0.2), json!({}));
+        tasks.spawn(async move { reserve(&server, &map_id, &body, None, None).await });
+    }
+    let granted: Vec<Value> = tasks.join_all().await.iter().map(created).collect();
+    let listed = list(&server, &map_id, &[("robot", "B1")], None).await;
+    assert_eq!(listed.len(), 1, "one active reservation for B1: {listed:?}");
+    // The replacements form one chain: each reservation but the first replaced exactly one other.
+    let replaced: Vec<&Value> = granted.iter().map(|answer| &answer["replaced"]).collect();
+    assert_eq!(
+        replaced.iter().filter(|id| id.is_null()).count(),
+        1,
+        "{replaced:?}"
+    );
+    let named: BTreeSet<&str> = replaced.iter().filter_map(|id| id.as_str()).collect();
+    assert_eq!(
+        named.len(),
+        granted.len() - 1,
+        "no reservation is replaced twice: {replaced:?}"
+    );
+    let granted_ids: BTreeSet<&str> = granted.iter().map(|answer| field(answer, "id")).collect();
+    assert!(named.is_subset(&granted_ids));
+    let survivor = field(&listed[0], "id");
+    assert!(!named.contains(survivor), "the active one was replaced by none");
+    for id in named {
+        let old = get_reservation(&server, id, None).await;
+        assert_eq!(old.json["status"], "replaced", "{id}");
+    }
+    let everything = list(&server, &map_id, &[], None).await;
+    assert_separated(&everything.iter().collect::<Vec<_>>());
+}
+
 /// A deterministic permutation of 0..n (xorshift Fisher–Yates).
 fn shuffled(n: usize, mut seed: u64) -> Vec<usize> {
     let mut order: Vec<usize> = (0..n).collect();
