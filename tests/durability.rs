@@ -120,13 +120,6 @@ async fn reserve(service: &Service, map_id: &str, fleet: &str, robot: Value) -> 
     .await
 }
 
-/// `reservation` without its `replaced` field.
-fn without_replaced(reservation: &Value) -> Value {
-    let mut reservation = reservation.clone();
-    reservation.as_object_mut().unwrap().remove("replaced");
-    reservation
-}
-
 /// Records `body` as the last acknowledged state of its reservation.
 fn remember(body: &Value, acknowledged: &mut BTreeMap<String, Value>) {
     acknowledged.insert(body["id"].as_str().unwrap().to_owned(), body.clone());
@@ -266,14 +259,7 @@ async fn acknowledged_reservations_survive_a_kill() {
     for (id, body) in &acknowledged {
         let (status, stored) = get(&service, &format!("/v1/reservations/{id}")).await;
         assert_eq!(status, 200, "acknowledged reservation {id} is lost: {stored}");
-        // The service reads back `replaced` as null even before a restart (a known bug, see
-        // tests/reservations.rs, a_replacement_reads_back_naming_what_it_replaced); the rest
-        // must be unchanged.
-        assert_eq!(
-            without_replaced(&stored),
-            without_replaced(body),
-            "acknowledged reservation {id} changed"
-        );
+        assert_eq!(&stored, body, "acknowledged reservation {id} changed");
     }
     let (status, listing) = get(&service, &format!("/v1/maps/{map_id}/reservations")).await;
     assert_eq!(status, 200, "{listing}");
@@ -290,7 +276,7 @@ async fn acknowledged_reservations_survive_a_kill() {
         .collect();
     for id in &active {
         assert!(listed.contains_key(id), "acknowledged active {id} is not listed");
-        assert_eq!(without_replaced(listed[id]), without_replaced(&acknowledged[id]));
+        assert_eq!(listed[id], &acknowledged[id]);
     }
     // A request that was committed while the answer died with the process may be listed too;
     // nothing else may.

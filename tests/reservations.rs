@@ -555,13 +555,6 @@ async fn metric(server: &Server, name: &str) -> f64 {
 // Tests against the service
 // ---------------------------------------------------------------------------------------------
 
-/// `reservation` without its `replaced` field.
-fn without_replaced(reservation: &Value) -> Value {
-    let mut reservation = reservation.clone();
-    reservation.as_object_mut().unwrap().remove("replaced");
-    reservation
-}
-
 fn field<'a>(reservation: &'a Value, name: &str) -> &'a str {
     reservation[name]
         .as_str()
@@ -801,14 +794,10 @@ async fn a_fleet_managers_session_on_the_paper_map() {
     cancel(&server, field(&r3, "id"), None)
         .await
         .assert_problem(409, "/problems/reservation-ended");
-    // `replaced` is only in the creating answer (see the ignored test below); all else is equal.
     let listed = list(&server, &map_id, &[], None).await;
-    assert_eq!(
-        listed.iter().map(without_replaced).collect::<Vec<_>>(),
-        vec![without_replaced(&r3_new)]
-    );
+    assert_eq!(listed, vec![r3_new.clone()]);
     let read_back = get_reservation(&server, field(&r3_new, "id"), None).await;
-    assert_eq!(without_replaced(&read_back.json), without_replaced(&r3_new));
+    assert_eq!(read_back.json, r3_new);
     assert_eq!(
         ids(&list(&server, &map_id, &[("robot", "R3")], None).await),
         id_set(&[&r3_new])
@@ -869,8 +858,6 @@ async fn a_fleet_managers_session_on_the_paper_map() {
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-#[ignore = "bug: GET /v1/reservations/{reservation_id} and the listing answer `replaced: null` for a \
-            reservation whose 201 answer named the reservation it replaced (not stored)"]
 async fn a_replacement_reads_back_naming_what_it_replaced() {
     let server = Server::start(config(|_| {})).await;
     let map_id = register(&server, &paper_workspace(), None).await;

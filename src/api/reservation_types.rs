@@ -124,7 +124,7 @@ pub struct ReservationDocument {
     pub length: f64,
     /// Start to goal, waits included.
     pub trajectory: Vec<ReservedPoint>,
-    /// In the answer that created it: the reservation of the same robot it replaced, if any.
+    /// The reservation of the same robot that this one replaced, if any.
     pub replaced: Option<String>,
 }
 
@@ -178,8 +178,8 @@ pub fn micros_of(seconds: f64) -> Micros {
     (seconds * 1e6).round() as Micros
 }
 
-/// The document of a stored reservation; `replaced` names the one it replaced (creation only).
-pub fn document(reservation: &Reservation, replaced: Option<String>) -> ReservationDocument {
+/// The document of a stored reservation.
+pub fn document(reservation: &Reservation) -> ReservationDocument {
     let arrival_at = reservation.depart_at + micros_of(reservation.arrival_time);
     let trajectory: Vec<ReservedPoint> = reservation
         .trajectory
@@ -224,7 +224,7 @@ pub fn document(reservation: &Reservation, replaced: Option<String>) -> Reservat
         hold_at_goal: seconds_between(arrival_at, reservation.expires_at),
         length,
         trajectory,
-        replaced,
+        replaced: reservation.replaces.clone(),
     }
 }
 

@@ -196,9 +196,9 @@ pub fn book(
         expires_at: depart_at + micros_of(arrival_time + booking.hold_at_goal),
         status: ReservationStatus::Active,
         released_at: None,
+        replaces: own.first().map(|previous| previous.id.clone()),
     };
-    let replaces = own.first().map(|previous| previous.id.clone());
-    let body = serde_json::to_string(&document(&reservation, replaces.clone()))
+    let body = serde_json::to_string(&document(&reservation))
         .map_err(|error| ApiError::Internal(error.to_string()))?;
     let record = booking.idempotency.map(|key| IdempotencyRecord {
         scope: key.scope,
@@ -209,7 +209,7 @@ pub fn book(
         created_at: now,
     });
     timed(metrics, "insert", || {
-        store.insert(&reservation, replaces.as_deref(), record.as_ref())
+        store.insert(&reservation, reservation.replaces.as_deref(), record.as_ref())
     })?;
     Ok(Booked::Created {
         id: reservation.id,

@@ -68,6 +68,9 @@ pub struct Reservation {
     pub status: ReservationStatus,
     /// When a cancel, complete or replacement ended it early.
     pub released_at: Option<Micros>,
+    /// The reservation of the same robot this one replaced, if any.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub replaces: Option<String>,
 }
 
 impl Reservation {

@@ -476,6 +476,7 @@ mod tests {
             expires_at,
             status: ReservationStatus::Active,
             released_at: None,
+            replaces: None,
         }
     }
 

@@ -9,6 +9,7 @@ use axum::Json;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
+use crate::api::schedule::now_micros;
 use crate::api::state::AppState;
 
 /// A health answer.
@@ -55,6 +56,13 @@ pub async fn readyz(State(state): State<AppState>) -> (StatusCode, Json<Health>)
     responses((status = 200, description = "Prometheus text format", body = String, content_type = "text/plain"))
 )]
 pub async fn metrics(State(state): State<AppState>) -> impl IntoResponse {
+    let now = now_micros();
+    if let Ok(active) = state
+        .with_store("count_active", move |store| store.count_active(now))
+        .await
+    {
+        state.metrics.set_active_reservations(active);
+    }
     (
         [(header::CONTENT_TYPE, "text/plain; version=0.0.4; charset=utf-8")],
         state.metrics.render(&state.graphs),

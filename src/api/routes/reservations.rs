@@ -251,7 +251,7 @@ pub async fn list_reservations(
     Ok(Json(ReservationList {
         reservations: reservations
             .iter()
-            .map(|reservation| document(reservation, None))
+            .map(|reservation| document(reservation))
             .collect(),
     }))
 }
@@ -279,7 +279,7 @@ pub async fn get_reservation(
         .with_store("get", move |store| store.get(&id))
         .await?
         .ok_or(ApiError::UnknownReservation(reservation_id))?;
-    Ok(Json(document(&reservation, None)))
+    Ok(Json(document(&reservation)))
 }
 
 /// Cancel a reservation: its space-time is released now.
@@ -354,7 +354,7 @@ async fn release(
         state.metrics.set_active_reservations(active);
     }
     match released {
-        Release::Released(reservation) => Ok(Json(document(&reservation, None))),
+        Release::Released(reservation) => Ok(Json(document(&reservation))),
         Release::AlreadyEnded(reservation) => {
             let how = match reservation.status {
                 ReservationStatus::Active => "expired",
