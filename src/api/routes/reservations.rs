@@ -249,10 +249,7 @@ pub async fn list_reservations(
         .with_store("list", move |store| store.list(&filter, now_micros()))
         .await?;
     Ok(Json(ReservationList {
-        reservations: reservations
-            .iter()
-            .map(|reservation| document(reservation))
-            .collect(),
+        reservations: reservations.iter().map(document).collect(),
     }))
 }
 
