@@ -8,6 +8,7 @@ use std::time::Duration;
 
 use moka::sync::Cache;
 
+use crate::deadline::{Deadline, NO_DEADLINE};
 use crate::error::PlanError;
 use crate::planner::{PreparedSpace, SpaceKey, SpaceSource};
 use crate::scenario::Workspace;
@@ -44,11 +45,19 @@ impl GraphCache {
         }
     }
 
-    /// A [`SpaceSource`] for one request on the map with hash `map_hash`.
+    /// A [`SpaceSource`] for one request on the map with hash `map_hash`, without deadline.
     pub fn source<'a>(&'a self, map_hash: &'a str) -> CachedSpaces<'a> {
+        self.source_until(map_hash, &NO_DEADLINE)
+    }
+
+    /// A [`SpaceSource`] for one request on the map with hash `map_hash` whose visibility graph
+    /// builds give up with [`PlanError::DeadlineExceeded`] once `deadline` expires; a space whose
+    /// build was given up is not cached.
+    pub fn source_until<'a>(&'a self, map_hash: &'a str, deadline: &'a Deadline) -> CachedSpaces<'a> {
         CachedSpaces {
             cache: self,
             map_hash,
+            deadline,
             missed: AtomicBool::new(false),
         }
     }
@@ -73,6 +82,7 @@ impl GraphCache {
 pub struct CachedSpaces<'a> {
     cache: &'a GraphCache,
     map_hash: &'a str,
+    deadline: &'a Deadline,
     missed: AtomicBool,
 }
 
@@ -92,16 +102,21 @@ impl SpaceSource for CachedSpaces<'_> {
     ) -> Result<Arc<PreparedSpace>, PlanError> {
         let key = (self.map_hash.to_owned(), SpaceKey::new(inflation, arc_segments));
         let mut built = false;
-        let space = self
-            .cache
-            .spaces
-            .try_get_with(key, || {
+        let space = loop {
+            let outcome = self.cache.spaces.try_get_with(key.clone(), || {
                 built = true;
                 let space = PreparedSpace::build(workspace, inflation, arc_segments)?;
-                space.visibility_graph();
+                space.visibility_graph_until(self.deadline)?;
                 Ok::<_, PlanError>(Arc::new(space))
-            })
-            .map_err(|error| (*error).clone())?;
+            });
+            match outcome {
+                Ok(space) => break space,
+                // A concurrent request's build, which this one waited for, ran out of its own
+                // deadline: build again under this request's deadline.
+                Err(error) if *error == PlanError::DeadlineExceeded && !self.deadline.is_expired() => {}
+                Err(error) => return Err((*error).clone()),
+            }
+        };
         let counter = if built {
             self.missed.store(true, Ordering::Relaxed);
             &self.cache.misses
@@ -137,6 +152,21 @@ mod tests {
         let (entries, bytes) = cache.usage();
         assert_eq!(entries, 1);
         assert!(bytes > 0);
+    }
+
+    #[test]
+    fn a_build_cut_short_by_its_deadline_is_not_cached() {
+        let cache = GraphCache::new(1 << 30, None);
+        let workspace = paper_scenario().workspace;
+        let expired = Deadline::within(Duration::ZERO);
+        let outcome = cache
+            .source_until("paper", &expired)
+            .prepared_space(&workspace, 0.2, 32);
+        assert_eq!(outcome.map(|_| ()), Err(PlanError::DeadlineExceeded));
+        assert_eq!(cache.usage().0, 0);
+        let again = cache.source("paper");
+        let built = again.prepared_space(&workspace, 0.2, 32).unwrap();
+        assert!(again.missed() && built.has_visibility_graph());
     }
 
     #[test]

@@ -30,9 +30,14 @@ use query::QueryGraph;
 use triangulation::{FreeSpaceTriangulation, Location, NONE};
 
 use super::{Roadmap, SpatialGraph};
+use crate::deadline::{Deadline, NO_DEADLINE};
 use crate::geometry::{distance, ConfigurationSpace, Point};
 use crate::result::GraphSize;
 use crate::scenario::Search;
+
+/// Corners expanded between two deadline checks of [`VisibilityGraph::build_until`]: one
+/// expansion costs microseconds, a check (reading the clock) tens of nanoseconds.
+pub const CORNERS_PER_DEADLINE_CHECK: usize = 64;
 
 /// A path through the visibility graph between two free points.
 #[derive(Debug, Clone, PartialEq)]
@@ -161,16 +166,30 @@ struct Connections {
 impl VisibilityGraph {
     /// Builds the graph by triangular expansion (see the module documentation).
     pub fn build(cspace: &ConfigurationSpace) -> Self {
+        Self::build_until(cspace, &NO_DEADLINE).expect("a build without deadline runs to completion")
+    }
+
+    /// [`build`](Self::build) that gives up (`None`) once `deadline` expires, so that a huge map
+    /// cannot hold a request past its deadline. Checked before and after the triangulation and
+    /// every [`CORNERS_PER_DEADLINE_CHECK`] corners of the expansion (every row of the pairwise
+    /// fallback).
+    pub fn build_until(cspace: &ConfigurationSpace, deadline: &Deadline) -> Option<Self> {
+        if deadline.is_expired() {
+            return None;
+        }
         let Some(triangulation) = FreeSpaceTriangulation::build(cspace) else {
-            return Self::build_naive_from(cspace, CornerSet::new(cspace, &[]));
+            return Self::build_naive_from(cspace, CornerSet::new(cspace, &[]), deadline);
         };
+        if deadline.is_expired() {
+            return None;
+        }
         let corners = CornerSet::new(cspace, &triangulation.convex_obstacle_wedges());
         match SightMap::new(cspace, &corners, triangulation) {
             Some(sight) => {
-                let edges = sight.bitangent_edges(&corners);
-                Self::assemble(corners, &edges, Some(sight))
+                let edges = sight.bitangent_edges(&corners, deadline)?;
+                Some(Self::assemble(corners, &edges, Some(sight)))
             }
-            None => Self::build_naive_from(cspace, corners),
+            None => Self::build_naive_from(cspace, corners, deadline),
         }
     }
 
@@ -181,12 +200,20 @@ impl VisibilityGraph {
         let meeting_wedges = FreeSpaceTriangulation::build(cspace)
             .map(|triangulation| triangulation.convex_obstacle_wedges())
             .unwrap_or_default();
-        Self::build_naive_from(cspace, CornerSet::new(cspace, &meeting_wedges))
+        Self::build_naive_from(cspace, CornerSet::new(cspace, &meeting_wedges), &NO_DEADLINE)
+            .expect("a build without deadline runs to completion")
     }
 
-    fn build_naive_from(cspace: &ConfigurationSpace, corners: CornerSet) -> Self {
+    fn build_naive_from(
+        cspace: &ConfigurationSpace,
+        corners: CornerSet,
+        deadline: &Deadline,
+    ) -> Option<Self> {
         let mut edges = Vec::new();
         for a in 0..corners.len() {
+            if deadline.is_expired() {
+                return None;
+            }
             for b in a + 1..corners.len() {
                 let (pa, pb) = (corners.point(a), corners.point(b));
                 if corners.is_tangent(a, pb) && corners.is_tangent(b, pa) && cspace.segment_is_free(pa, pb) {
@@ -194,7 +221,7 @@ impl VisibilityGraph {
                 }
             }
         }
-        Self::assemble(corners, &edges, None)
+        Some(Self::assemble(corners, &edges, None))
     }
 
     fn assemble(corners: CornerSet, edges: &[(u32, u32)], sight: Option<SightMap>) -> Self {
@@ -419,10 +446,14 @@ impl SightMap {
     }
 
     /// Bitangent edges between mutually visible corners, each once as (a, b) with a < b.
-    fn bitangent_edges(&self, corners: &CornerSet) -> Vec<(u32, u32)> {
+    /// `None` once `deadline` expires.
+    fn bitangent_edges(&self, corners: &CornerSet, deadline: &Deadline) -> Option<Vec<(u32, u32)>> {
         let mut expansion = Expansion::new(&self.triangulation, &self.stops);
         let mut edges = Vec::new();
         for (corner, &vertex) in self.vertex_of.iter().enumerate() {
+            if corner % CORNERS_PER_DEADLINE_CHECK == 0 && deadline.is_expired() {
+                return None;
+            }
             let apex = corners.point(corner);
             let location = Location {
                 vertex: Some(vertex),
@@ -441,7 +472,7 @@ impl SightMap {
                 }
             });
         }
-        edges
+        Some(edges)
     }
 
     /// Corners seen from `point` along lines tangent at the corner, with distances; a corner at
@@ -1137,5 +1168,24 @@ mod tests {
         assert!(VisibilityGraph::build(&cspace)
             .attach(&cspace, p(1.5, 1.5), p(0.4, 0.4))
             .is_none());
+    }
+
+    #[test]
+    fn an_expired_deadline_stops_the_build_and_a_later_build_gives_the_same_graph() {
+        let workspace = crate::sample_maps::warehouse_workspace(4, 3);
+        let cspace = ConfigurationSpace::build(&workspace, 0.2, 16).unwrap();
+        let expired = crate::deadline::Deadline::within(std::time::Duration::ZERO);
+        assert!(VisibilityGraph::build_until(&cspace, &expired).is_none());
+        let flag = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(true));
+        let cancelled = crate::deadline::Deadline::none().cancelled_by(flag);
+        assert!(VisibilityGraph::build_until(&cspace, &cancelled).is_none());
+        let later = VisibilityGraph::build_until(&cspace, &NO_DEADLINE).expect("no deadline");
+        let reference = VisibilityGraph::build(&cspace);
+        assert!(reference.size().edges > 0);
+        assert_eq!(later.corners(), reference.corners());
+        assert_eq!(
+            later.edges().collect::<Vec<_>>(),
+            reference.edges().collect::<Vec<_>>()
+        );
     }
 }

@@ -29,7 +29,7 @@ pub use central::EdgeEvaluation;
 pub use prepared::{PreparedSpace, RequestSpaces, SpaceKey, SpaceSource};
 pub use report::Route;
 
-use crate::deadline::Deadline;
+use crate::deadline::{Deadline, NO_DEADLINE};
 use crate::error::PlanError;
 use crate::result::{PlanResult, RobotPlan, Timings};
 use crate::scenario::{Algorithm, Coordination, Parameters, Robot, Scenario};
@@ -65,13 +65,14 @@ pub fn plan_validated(scenario: &Scenario, spaces: &dyn SpaceSource) -> Result<P
 }
 
 /// [`plan_validated`] that gives up with [`PlanError::DeadlineExceeded`] once `deadline`
-/// expires (checked between robots and during the space-time searches).
+/// expires (checked while visibility graphs are built, between robots and during the space-time
+/// searches).
 pub fn plan_validated_until(
     scenario: &Scenario,
     spaces: &dyn SpaceSource,
     deadline: &Deadline,
 ) -> Result<PlanResult, PlanError> {
-    let prepared = prepare(scenario, spaces)?;
+    let prepared = prepare_until(scenario, spaces, deadline)?;
     let coordination = scenario.parameters.coordination;
     let edges = match coordination {
         Coordination::Reservations | Coordination::Penalty => EdgeEvaluation::All,
@@ -156,6 +157,16 @@ pub struct PreparedScenario {
 /// inflated by radius + safety distance), checks every start and goal against the robot's space
 /// ([`placement::check_placement`]), and for MRPP builds the visibility graphs up front.
 pub fn prepare(scenario: &Scenario, spaces: &dyn SpaceSource) -> Result<PreparedScenario, PlanError> {
+    prepare_until(scenario, spaces, &NO_DEADLINE)
+}
+
+/// [`prepare`] that gives up with [`PlanError::DeadlineExceeded`] when `deadline` expires while
+/// a visibility graph is built.
+pub fn prepare_until(
+    scenario: &Scenario,
+    spaces: &dyn SpaceSource,
+    deadline: &Deadline,
+) -> Result<PreparedScenario, PlanError> {
     let started = Instant::now();
     let workspace = &scenario.workspace;
     let parameters = &scenario.parameters;
@@ -177,7 +188,7 @@ pub fn prepare(scenario: &Scenario, spaces: &dyn SpaceSource) -> Result<Prepared
             Algorithm::Mrpp | Algorithm::Ca => None,
         };
         if scenario.algorithm == Algorithm::Mrpp {
-            space.visibility_graph();
+            space.visibility_graph_until(deadline)?;
         }
         robots.push(RobotSpaces { robot: space, safety });
     }

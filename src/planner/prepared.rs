@@ -6,6 +6,7 @@ use std::collections::HashMap;
 use std::sync::{Arc, Mutex, OnceLock};
 use std::time::{Duration, Instant};
 
+use crate::deadline::{Deadline, NO_DEADLINE};
 use crate::error::PlanError;
 use crate::geometry::ConfigurationSpace;
 use crate::graph::VisibilityGraph;
@@ -18,6 +19,9 @@ pub struct PreparedSpace {
     cspace: ConfigurationSpace,
     cspace_build_time: Duration,
     visibility: OnceLock<(VisibilityGraph, Duration)>,
+    /// Held while the visibility graph is built, so concurrent callers wait for one build rather
+    /// than each starting their own; a build cut short by its deadline leaves `visibility` empty.
+    building: Mutex<()>,
 }
 
 impl PreparedSpace {
@@ -28,6 +32,7 @@ impl PreparedSpace {
             cspace,
             cspace_build_time: Duration::ZERO,
             visibility: OnceLock::new(),
+            building: Mutex::new(()),
         }
     }
 
@@ -40,6 +45,7 @@ impl PreparedSpace {
             cspace,
             cspace_build_time: started.elapsed(),
             visibility: OnceLock::new(),
+            building: Mutex::new(()),
         })
     }
 
@@ -61,14 +67,33 @@ impl PreparedSpace {
     /// (or a concurrent one that won the race) built it. Lets callers charge the build to
     /// `graph_build` rather than to the search that happened to trigger it.
     pub fn visibility_graph_timed(&self) -> (&VisibilityGraph, Duration) {
-        let mut spent = Duration::ZERO;
-        let (graph, _) = self.visibility.get_or_init(|| {
-            let started = Instant::now();
-            let graph = VisibilityGraph::build(&self.cspace);
-            spent = started.elapsed();
-            (graph, spent)
-        });
-        (graph, spent)
+        self.visibility_graph_until(&NO_DEADLINE)
+            .expect("a build without deadline runs to completion")
+    }
+
+    /// [`visibility_graph_timed`](Self::visibility_graph_timed) that gives up with
+    /// [`PlanError::DeadlineExceeded`] once `deadline` expires. A build given up is not kept: the
+    /// next call builds again. A caller waiting for another caller's build waits for it to end.
+    pub fn visibility_graph_until(
+        &self,
+        deadline: &Deadline,
+    ) -> Result<(&VisibilityGraph, Duration), PlanError> {
+        if let Some((graph, _)) = self.visibility.get() {
+            return Ok((graph, Duration::ZERO));
+        }
+        let _building = self
+            .building
+            .lock()
+            .unwrap_or_else(|poisoned| poisoned.into_inner());
+        if let Some((graph, _)) = self.visibility.get() {
+            return Ok((graph, Duration::ZERO));
+        }
+        let started = Instant::now();
+        let graph =
+            VisibilityGraph::build_until(&self.cspace, deadline).ok_or(PlanError::DeadlineExceeded)?;
+        let spent = started.elapsed();
+        let (graph, _) = self.visibility.get_or_init(|| (graph, spent));
+        Ok((graph, spent))
     }
 
     /// Whether the visibility graph has been built already.
@@ -217,5 +242,20 @@ mod tests {
         assert!(space.has_visibility_graph());
         assert!(first > Duration::ZERO);
         assert_eq!(second, Duration::ZERO);
+    }
+
+    #[test]
+    fn a_visibility_graph_build_cut_short_by_its_deadline_is_not_kept() {
+        let space = PreparedSpace::build(&paper_scenario().workspace, 0.2, 32).unwrap();
+        let expired = Deadline::within(Duration::ZERO);
+        assert_eq!(
+            space.visibility_graph_until(&expired).map(|_| ()),
+            Err(PlanError::DeadlineExceeded)
+        );
+        assert!(!space.has_visibility_graph());
+        let (graph, spent) = space.visibility_graph_until(&Deadline::none()).unwrap();
+        assert!(spent > Duration::ZERO);
+        assert_eq!(graph.size(), VisibilityGraph::build(space.cspace()).size());
+        assert!(space.visibility_graph_until(&expired).is_ok(), "kept once built");
     }
 }

@@ -10,7 +10,7 @@ use axum::Json;
 use serde::{Deserialize, Serialize};
 use utoipa::{IntoParams, ToSchema};
 
-use super::plan::{check_vertex_limit, CacheOutcome};
+use super::plan::{check_vertex_limit, planning_error, CacheOutcome};
 use crate::api::extract::JsonBody;
 use crate::api::problem::{ApiError, Problem};
 use crate::api::state::AppState;
@@ -173,6 +173,7 @@ pub async fn get_map(
         (status = 404, description = "Unknown map", body = Problem, content_type = "application/problem+json"),
         (status = 422, description = "Radius out of range", body = Problem, content_type = "application/problem+json"),
         (status = 503, description = "Saturated (see Retry-After)", body = Problem, content_type = "application/problem+json"),
+        (status = 504, description = "Deadline exceeded while the graph was built", body = Problem, content_type = "application/problem+json"),
     )
 )]
 pub async fn get_graph(
@@ -212,10 +213,13 @@ pub async fn get_graph(
     let hash = map_id.clone();
     let arc_segments = query.arc_segments;
     let (vertices, edges, missed) = state
-        .run_planning(deadline, granted, move |_: &Deadline| {
-            let spaces = job_state.graphs.source(&hash);
-            let space = spaces.prepared_space(&workspace, inflation, arc_segments)?;
-            let graph = space.visibility_graph();
+        .run_planning(deadline, granted, move |deadline: &Deadline| {
+            let spaces = job_state.graphs.source_until(&hash, deadline);
+            let failed = |error| planning_error(error, granted);
+            let space = spaces
+                .prepared_space(&workspace, inflation, arc_segments)
+                .map_err(failed)?;
+            let (graph, _) = space.visibility_graph_until(deadline).map_err(failed)?;
             let edges: Vec<[usize; 2]> = graph.edges().map(|(a, b)| [a, b]).collect();
             Ok((graph.corners().to_vec(), edges, spaces.missed()))
         })

@@ -157,7 +157,7 @@ pub fn check_vertex_limit(
 }
 
 /// A planning failure as the service reports it; `granted_ms` is the request's deadline.
-fn planning_error(error: PlanError, granted_ms: u64) -> ApiError {
+pub(super) fn planning_error(error: PlanError, granted_ms: u64) -> ApiError {
     match error {
         PlanError::DeadlineExceeded => ApiError::DeadlineExceeded(granted_ms),
         other => ApiError::from(other),
@@ -215,7 +215,7 @@ pub async fn plan(
     let (result, missed, seconds) = state
         .run_planning(deadline, granted, move |deadline| {
             let started = Instant::now();
-            let spaces = job_state.graphs.source(&hash);
+            let spaces = job_state.graphs.source_until(&hash, deadline);
             let result =
                 plan_validated_until(&scenario, &spaces, deadline).map_err(|e| planning_error(e, granted))?;
             Ok((result, spaces.missed(), started.elapsed().as_secs_f64()))
@@ -267,7 +267,7 @@ pub async fn compare(
     let hash = map_hash.clone();
     let (comparison, missed) = state
         .run_planning(deadline, granted, move |deadline| {
-            let spaces = job_state.graphs.source(&hash);
+            let spaces = job_state.graphs.source_until(&hash, deadline);
             let comparison =
                 compare_validated(&scenario, &spaces, deadline).map_err(|e| planning_error(e, granted))?;
             Ok((comparison, spaces.missed()))
