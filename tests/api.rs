@@ -438,6 +438,31 @@ async fn a_passed_deadline_is_answered_504_promptly() {
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_deadline_stops_a_cold_graph_build_and_the_given_up_build_is_not_cached() {
+    let server = Server::start(config(|_| {})).await;
+    let started = Instant::now();
+    let reply = server.post_json(PLAN, PLAN, &heavy_request(5, 1)).await;
+    let elapsed = started.elapsed();
+    let problem = reply.assert_problem(504, "/problems/deadline-exceeded");
+    assert!(problem["detail"].as_str().unwrap().contains("1 ms"), "{problem}");
+    assert!(elapsed < Duration::from_secs(5), "the 504 took {elapsed:?}");
+    let (entries, _) = server.state.graphs.usage();
+    assert_eq!(entries, 0, "a given-up build is not cached");
+
+    let started = Instant::now();
+    let reply = server
+        .post_json(PLAN, PLAN, &plan_body(&warehouse_scenario(25, 20, 5), json!({})))
+        .await;
+    assert_eq!(reply.status, 200, "{}", reply.text);
+    assert_eq!(reply.json["cache"], "miss", "built again");
+    eprintln!(
+        "504 after {elapsed:?}; the full build and plan took {:?} (graph_build {} ms)",
+        started.elapsed(),
+        reply.json["timings_ms"]["graph_build"]
+    );
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn the_same_map_written_differently_hits_the_cache() {
     let server = Server::start(config(|_| {})).await;
     let first = server
@@ -580,6 +605,46 @@ async fn graceful_shutdown_finishes_in_flight_requests() {
     let body: Value = slow.json().await.unwrap();
     assert_eq!(body["robots"].as_array().unwrap().len(), 40);
     server.join(Duration::from_secs(20)).await.unwrap();
+    assert!(tokio::net::TcpStream::connect(server.addr).await.is_err());
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn shutdown_drains_readiness_while_still_serving() {
+    let drain = Duration::from_millis(2_000);
+    let mut server = Server::start(config(|config| {
+        config.shutdown_drain_ms = drain.as_millis() as u64;
+    }))
+    .await;
+    assert_eq!(server.get("/readyz", "/readyz").await.status, 200);
+    let began = Instant::now();
+    server.begin_shutdown();
+
+    loop {
+        let ready = server.get("/readyz", "/readyz").await;
+        if ready.status == 503 {
+            assert_eq!(ready.json["status"], "shutting_down", "{}", ready.text);
+            break;
+        }
+        assert!(
+            began.elapsed() < drain,
+            "/readyz still {} during the drain",
+            ready.status
+        );
+        tokio::time::sleep(Duration::from_millis(10)).await;
+    }
+    let fresh = reqwest::Client::builder().no_proxy().build().unwrap();
+    let health = fresh.get(server.url("/healthz")).send().await;
+    assert_eq!(
+        health.expect("new connections are accepted").status().as_u16(),
+        200
+    );
+    let plan = server
+        .post_json(PLAN, PLAN, &plan_body(&paper_scenario(), json!({})))
+        .await;
+    assert_eq!(plan.status, 200, "{}", plan.text);
+
+    server.join(Duration::from_secs(20)).await.unwrap();
+    assert!(began.elapsed() >= drain, "returned before the drain ended");
     assert!(tokio::net::TcpStream::connect(server.addr).await.is_err());
 }
 

@@ -51,6 +51,11 @@ pub struct ServeConfig {
     /// Most registered maps kept (least recently used ones go first).
     #[arg(long, env = "FLEETPLAN_MAX_MAPS", default_value_t = 1000)]
     pub max_maps: u64,
+    /// On SIGTERM or ctrl-c, how long `/readyz` answers 503 while requests are still served
+    /// normally, so that load balancers stop sending traffic before the listener closes,
+    /// milliseconds.
+    #[arg(long, env = "FLEETPLAN_SHUTDOWN_DRAIN_MS", default_value_t = 5_000)]
+    pub shutdown_drain_ms: u64,
     /// Log format.
     #[arg(long, env = "LOG_FORMAT", value_enum, default_value_t = LogFormat::Text)]
     pub log_format: LogFormat,
@@ -90,7 +95,8 @@ fn default_workers() -> usize {
 
 impl ServeConfig {
     /// The defaults, as `fleetplan serve` with no flags and no environment would have them, but on
-    /// an ephemeral port of 127.0.0.1 with an in-memory database (for tests and embedding).
+    /// an ephemeral port of 127.0.0.1 with an in-memory database and no shutdown drain (for tests
+    /// and embedding).
     pub fn for_tests() -> Self {
         Self {
             addr: SocketAddr::from(([127, 0, 0, 1], 0)),
@@ -104,6 +110,7 @@ impl ServeConfig {
             cache_mib: 512,
             cache_idle_seconds: None,
             max_maps: 1000,
+            shutdown_drain_ms: 0,
             log_format: LogFormat::Text,
             db: ":memory:".to_owned(),
             api_keys: None,

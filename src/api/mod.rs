@@ -18,6 +18,7 @@ pub mod state;
 use std::any::Any;
 use std::future::Future;
 use std::sync::atomic::Ordering;
+use std::time::Duration;
 
 use axum::extract::DefaultBodyLimit;
 use axum::http::{header, Request, StatusCode};
@@ -101,20 +102,29 @@ fn panic_response(panic: Box<dyn Any + Send + 'static>) -> Response {
     ApiError::Internal(format!("handler panicked: {message}")).into_response()
 }
 
-/// Serves `state` on `listener` until `shutdown` completes, then stops accepting, lets in-flight
-/// requests finish and returns. `/readyz` answers 503 from the moment shutdown begins. Ended
-/// reservations are pruned in the background meanwhile.
+/// Serves `state` on `listener` until `shutdown` completes. From then on `/readyz` answers 503
+/// while everything else is served normally for `shutdown_drain_ms` of the configuration (time
+/// for load balancers to notice); then the server stops accepting, lets in-flight requests finish
+/// and returns. Ended reservations are pruned in the background meanwhile.
 pub async fn run(
     listener: TcpListener,
     state: AppState,
     shutdown: impl Future<Output = ()> + Send + 'static,
 ) -> std::io::Result<()> {
     let flag = state.shutting_down.clone();
+    let drain = Duration::from_millis(state.config.shutdown_drain_ms);
     let pruning = tokio::spawn(schedule::prune_periodically(state.clone()));
     let served = axum::serve(listener, app(state))
         .with_graceful_shutdown(async move {
             shutdown.await;
             flag.store(true, Ordering::Relaxed);
+            if !drain.is_zero() {
+                tracing::info!(
+                    drain_ms = drain.as_millis() as u64,
+                    "shutting down: not ready, still serving"
+                );
+                tokio::time::sleep(drain).await;
+            }
             tracing::info!("shutting down: finishing in-flight requests");
         })
         .await;
