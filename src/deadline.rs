@@ -1,6 +1,7 @@
 //! A planning deadline: a point in time after which long searches give up, and a flag that lets
 //! the caller give up sooner (a service whose client went away). Checked cooperatively by the
-//! planners between robots and every few hundred search expansions.
+//! planners between robots and every few hundred search expansions, and by visibility-graph
+//! builds every few dozen corners.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
