@@ -7,7 +7,7 @@
 //! start from t = 0 and leaves at its `departure`.
 
 use super::fleet::{fleet_settings, robot_roadmap, with_side_steps, SIDE_STEP_SLACK};
-use super::{plan_robot_with, prepare, report, EdgeEvaluation, SpaceSource};
+use super::{plan_robot_with, prepare_until, report, EdgeEvaluation, SpaceSource};
 use crate::coordination::motion::Motion;
 use crate::coordination::prioritized::{plan_fleet_among, FleetMember};
 use crate::coordination::safe_intervals::{unsafe_departures, unsafe_times_at, MovingDisc};
@@ -63,7 +63,7 @@ pub fn schedule_robot(
         ))
         .into());
     };
-    let prepared = prepare(scenario, spaces)?;
+    let prepared = prepare_until(scenario, spaces, deadline)?;
     let route = plan_robot_with(
         robot,
         scenario.algorithm,

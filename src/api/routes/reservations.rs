@@ -164,7 +164,7 @@ pub async fn create_reservation(
     let outcome = state
         .run_planning(deadline, granted, move |deadline| {
             let _serialised = guard;
-            let spaces = job_state.graphs.source(&map_id);
+            let spaces = job_state.graphs.source_until(&map_id, deadline);
             let store = job_state.store.as_ref();
             let booked = book(
                 store,
