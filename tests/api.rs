@@ -698,3 +698,20 @@ fn the_committed_openapi_document_is_current() {
          `cargo run -- openapi > openapi/openapi.json`"
     );
 }
+
+#[test]
+fn every_operation_documents_the_internal_error_answer() {
+    let document: Value = serde_json::from_str(committed_openapi()).unwrap();
+    let mut operations = 0;
+    for (path, item) in document["paths"].as_object().unwrap() {
+        for (method, operation) in item.as_object().unwrap() {
+            let internal = &operation["responses"]["500"]["content"]["application/problem+json"];
+            assert_eq!(
+                internal["schema"]["$ref"], "#/components/schemas/Problem",
+                "{method} {path} does not document its 500 problem answer"
+            );
+            operations += 1;
+        }
+    }
+    assert!(operations >= 13, "only {operations} operations documented");
+}

@@ -16,7 +16,9 @@ use super::state::AppState;
         description = "Collision-free route planning for fleets of mobile robots in 2D polygonal \
                        workspaces: MRPP (visibility graph), CA and OCA (central-baseline reduced graphs), \
                        coordinated by sequential space-time reservations. Errors are RFC 9457 \
-                       application/problem+json documents."
+                       application/problem+json documents; besides the answers each operation lists, \
+                       an unknown path answers 404, a method a path does not list 405, and an internal \
+                       failure 500, all as problem documents."
     ),
     tags(
         (name = "planning", description = "Plan fleets and compare the algorithms"),
@@ -70,9 +72,49 @@ pub fn api_router() -> OpenApiRouter<AppState> {
         .routes(routes!(health::metrics))
 }
 
+/// The whole OpenAPI document: the routes' own answers plus the ones every operation can give.
+pub fn openapi_document() -> utoipa::openapi::OpenApi {
+    let (_, mut document) = api_router().split_for_parts();
+    add_common_responses(&mut document);
+    document
+}
+
+/// Adds to every operation the answer the layers can give on any route: 500 (a handler panicked
+/// or failed inside; details are logged, not returned). A 405 belongs to the methods a path does
+/// not list, so it has no operation to sit on: the document's description states it.
+fn add_common_responses(document: &mut utoipa::openapi::OpenApi) {
+    use utoipa::openapi::{ContentBuilder, Ref, ResponseBuilder};
+    let problem = |description: &str| {
+        ResponseBuilder::new()
+            .description(description)
+            .content(
+                "application/problem+json",
+                ContentBuilder::new()
+                    .schema(Some(Ref::from_schema_name("Problem")))
+                    .build(),
+            )
+            .build()
+    };
+    for item in document.paths.paths.values_mut() {
+        let operations = [
+            &mut item.get,
+            &mut item.put,
+            &mut item.post,
+            &mut item.delete,
+            &mut item.patch,
+        ];
+        for operation in operations.into_iter().flatten() {
+            let responses = &mut operation.responses.responses;
+            responses
+                .entry("500".to_owned())
+                .or_insert_with(|| problem("Internal error (logged; no details are returned)").into());
+        }
+    }
+}
+
 /// The OpenAPI document as pretty-printed JSON with a trailing newline.
 pub fn openapi_json() -> String {
-    let (_, document) = api_router().split_for_parts();
+    let document = openapi_document();
     let mut text = document.to_pretty_json().unwrap_or_else(|_| "{}".to_owned());
     text.push('\n');
     text
