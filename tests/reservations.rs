@@ -1358,3 +1358,26 @@ async fn bad_reservation_input_is_answered_with_problems() {
         .await
         .assert_problem(404, "/problems/unknown-reservation");
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_full_map_refuses_new_robots_but_lets_them_replace_their_own() {
+    let server = Server::start(config(|config| config.max_reservations_per_map = 2)).await;
+    let map_id = register(&server, &paper_workspace(), None).await;
+    let body = |id: &str, start: [f64; 2], goal: [f64; 2]| {
+        reservation_body("alpha", robot(id, start, goal, 0.2), json!({}))
+    };
+    created(&reserve(&server, &map_id, &body("R1", [0.4, 0.4], [9.5, 8.5]), None, None).await);
+    created(&reserve(&server, &map_id, &body("R2", [0.4, 8.5], [9.4, 0.6]), None, None).await);
+    let third = reserve(&server, &map_id, &body("R3", [9.6, 4.5], [0.4, 4.5]), None, None).await;
+    let problem = third.assert_problem(422, "/problems/limit-exceeded");
+    assert!(
+        problem["detail"]
+            .as_str()
+            .unwrap()
+            .contains("FLEETPLAN_MAX_RESERVATIONS_PER_MAP"),
+        "{problem}"
+    );
+    let replaced = created(&reserve(&server, &map_id, &body("R2", [0.4, 8.5], [2.4, 8.5]), None, None).await);
+    assert!(replaced["replaced"].is_string(), "{replaced}");
+    assert_eq!(list(&server, &map_id, &[], None).await.len(), 2);
+}

@@ -87,6 +87,9 @@ pub struct ServeConfig {
     /// Seconds between two prunings of ended reservations and old idempotency answers.
     #[arg(long, env = "FLEETPLAN_PRUNE_INTERVAL_SECONDS", default_value_t = 60)]
     pub prune_interval_seconds: u64,
+    /// Most reservations active at once on one map; a new robot beyond that is refused (422).
+    #[arg(long, env = "FLEETPLAN_MAX_RESERVATIONS_PER_MAP", default_value_t = 5_000)]
+    pub max_reservations_per_map: usize,
 }
 
 fn default_workers() -> usize {
@@ -120,6 +123,7 @@ impl ServeConfig {
             idempotency_seconds: 86_400,
             retention_seconds: 3_600,
             prune_interval_seconds: 60,
+            max_reservations_per_map: 5_000,
         }
     }
 }

@@ -96,6 +96,8 @@ pub struct Booking {
     pub idempotency: Option<IdempotencyKey>,
     /// Replayed idempotency answers older than this are ignored.
     pub idempotency_not_before: Micros,
+    /// Most active reservations on the map (the robot's own replaced one not counted).
+    pub max_active: usize,
 }
 
 /// What a reservation request produced.
@@ -153,6 +155,16 @@ pub fn book(
     let (own, others): (Vec<&Reservation>, Vec<&Reservation>) = active.iter().partition(|reservation| {
         reservation.fleet == booking.fleet && reservation.robot.id == booking.robot.id
     });
+    if others.len() >= booking.max_active {
+        return Err(ApiError::OverLimit(InvalidInput::new(
+            FieldPath::root().key("robot"),
+            format!(
+                "the map already holds {} active reservations, the server limit \
+                 (FLEETPLAN_MAX_RESERVATIONS_PER_MAP); cancel or complete some first",
+                others.len()
+            ),
+        )));
+    }
     let booked: Vec<MovingDisc> = others
         .iter()
         .map(|reservation| booked_disc(reservation, now))

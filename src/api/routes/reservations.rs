@@ -152,6 +152,7 @@ pub async fn create_reservation(
         hold_at_goal,
         horizon,
         idempotency,
+        max_active: config.max_reservations_per_map,
         idempotency_not_before: now
             - i64::try_from(config.idempotency_seconds.saturating_mul(1_000_000)).unwrap_or(i64::MAX),
     };
