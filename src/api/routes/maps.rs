@@ -10,15 +10,13 @@ use axum::Json;
 use serde::{Deserialize, Serialize};
 use utoipa::{IntoParams, ToSchema};
 
-use super::plan::{check_vertex_limit, planning_error, CacheOutcome};
+use super::plan::{check_vertex_limit, on_cached_spaces, CacheOutcome};
 use crate::api::extract::JsonBody;
 use crate::api::problem::{ApiError, Problem};
 use crate::api::state::AppState;
-use crate::deadline::Deadline;
 use crate::error::{FieldPath, InvalidInput};
 use crate::geometry::cspace::ARC_SEGMENTS;
 use crate::map_hash::map_hash;
-use crate::planner::SpaceSource;
 use crate::scenario::{Bounds, Workspace};
 use crate::validate::{validate_workspace, MAX_LENGTH};
 
@@ -208,32 +206,20 @@ pub async fn get_graph(
             ),
         )));
     }
-    let (deadline, granted) = state.deadline(None);
-    let job_state = state.clone();
-    let hash = map_id.clone();
     let arc_segments = query.arc_segments;
-    let (vertices, edges, missed) = state
-        .run_planning(deadline, granted, move |deadline: &Deadline| {
-            let spaces = job_state.graphs.source_until(&hash, deadline);
-            let failed = |error| planning_error(error, granted);
-            let space = spaces
-                .prepared_space(&workspace, inflation, arc_segments)
-                .map_err(failed)?;
-            let (graph, _) = space.visibility_graph_until(deadline).map_err(failed)?;
-            let edges: Vec<[usize; 2]> = graph.edges().map(|(a, b)| [a, b]).collect();
-            Ok((graph.corners().to_vec(), edges, spaces.missed()))
-        })
-        .await?;
+    let ((vertices, edges), cache, _) = on_cached_spaces(&state, &map_id, None, move |spaces, deadline| {
+        let space = spaces.prepared_space(&workspace, inflation, arc_segments)?;
+        let (graph, _) = space.visibility_graph_until(deadline)?;
+        let edges: Vec<[usize; 2]> = graph.edges().map(|(a, b)| [a, b]).collect();
+        Ok((graph.corners().to_vec(), edges))
+    })
+    .await?;
     Ok(Json(MapGraph {
         map_id,
         inflation,
         arc_segments,
         vertices,
         edges,
-        cache: if missed {
-            CacheOutcome::Miss
-        } else {
-            CacheOutcome::Hit
-        },
+        cache,
     }))
 }

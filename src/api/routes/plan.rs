@@ -12,9 +12,10 @@ use crate::api::extract::JsonBody;
 use crate::api::problem::{ApiError, Problem};
 use crate::api::state::AppState;
 use crate::comparison::{compare_validated, Comparison};
+use crate::deadline::Deadline;
 use crate::error::{FieldPath, InvalidInput, PlanError};
 use crate::map_hash::map_hash;
-use crate::planner::plan_validated_until;
+use crate::planner::{plan_validated_until, SpaceSource};
 use crate::result::PlanResult;
 use crate::scenario::{Algorithm, Parameters, Robot, Scenario, Workspace};
 use crate::validate::validate_scenario;
@@ -56,6 +57,16 @@ pub enum CacheOutcome {
     Hit,
     /// At least one was built for this request (and is cached now).
     Miss,
+}
+
+impl CacheOutcome {
+    /// `hit` or `miss`, as serialised.
+    pub fn name(self) -> &'static str {
+        match self {
+            CacheOutcome::Hit => "hit",
+            CacheOutcome::Miss => "miss",
+        }
+    }
 }
 
 /// The result document with the map it was planned on.
@@ -157,7 +168,7 @@ pub fn check_vertex_limit(
 }
 
 /// A planning failure as the service reports it; `granted_ms` is the request's deadline.
-pub(super) fn planning_error(error: PlanError, granted_ms: u64) -> ApiError {
+fn planning_error(error: PlanError, granted_ms: u64) -> ApiError {
     match error {
         PlanError::DeadlineExceeded => ApiError::DeadlineExceeded(granted_ms),
         other => ApiError::from(other),
@@ -209,26 +220,19 @@ pub async fn plan(
         planning_ms = tracing::field::Empty,
         cache = tracing::field::Empty,
     );
-    let (deadline, granted) = state.deadline(deadline_ms);
-    let job_state = state.clone();
-    let hash = map_hash.clone();
-    let (result, missed, seconds) = state
-        .run_planning(deadline, granted, move |deadline| {
-            let started = Instant::now();
-            let spaces = job_state.graphs.source_until(&hash, deadline);
-            let result =
-                plan_validated_until(&scenario, &spaces, deadline).map_err(|e| planning_error(e, granted))?;
-            Ok((result, spaces.missed(), started.elapsed().as_secs_f64()))
+    let (result, cache, seconds) =
+        on_cached_spaces(&state, &map_hash, deadline_ms, move |spaces, deadline| {
+            plan_validated_until(&scenario, spaces, deadline)
         })
         .await?;
     state.metrics.observe_planning(result.algorithm.name(), seconds);
     span.record("planning_ms", seconds * 1e3);
-    span.record("cache", if missed { "miss" } else { "hit" });
+    span.record("cache", cache.name());
     span.in_scope(|| tracing::info!("planned"));
     Ok(Json(PlanResponse {
         result,
         map_hash,
-        cache: cache_outcome(missed),
+        cache,
     }))
 }
 
@@ -262,20 +266,38 @@ pub async fn compare(
         map_hash,
         deadline_ms,
     } = resolve(&state, request).await?;
-    let (deadline, granted) = state.deadline(deadline_ms);
-    let job_state = state.clone();
-    let hash = map_hash.clone();
-    let (comparison, missed) = state
-        .run_planning(deadline, granted, move |deadline| {
-            let spaces = job_state.graphs.source_until(&hash, deadline);
-            let comparison =
-                compare_validated(&scenario, &spaces, deadline).map_err(|e| planning_error(e, granted))?;
-            Ok((comparison, spaces.missed()))
-        })
-        .await?;
+    let (comparison, cache, _) = on_cached_spaces(&state, &map_hash, deadline_ms, move |spaces, deadline| {
+        compare_validated(&scenario, spaces, deadline)
+    })
+    .await?;
     Ok(Json(CompareResponse {
         comparison,
         map_hash,
-        cache: cache_outcome(missed),
+        cache,
     }))
+}
+
+/// Runs `job` on the planning pool with the map's cached spaces under the request's deadline;
+/// returns what it computed, whether the cache missed, and the seconds it took.
+pub(crate) async fn on_cached_spaces<T: Send + 'static>(
+    state: &AppState,
+    map_hash: &str,
+    deadline_ms: Option<u64>,
+    job: impl FnOnce(&dyn SpaceSource, &Deadline) -> Result<T, PlanError> + Send + 'static,
+) -> Result<(T, CacheOutcome, f64), ApiError> {
+    let (deadline, granted) = state.deadline(deadline_ms);
+    let job_state = state.clone();
+    let hash = map_hash.to_owned();
+    state
+        .run_planning(deadline, granted, move |deadline| {
+            let started = Instant::now();
+            let spaces = job_state.graphs.source_until(&hash, deadline);
+            let value = job(&spaces, deadline).map_err(|error| planning_error(error, granted))?;
+            Ok((
+                value,
+                cache_outcome(spaces.missed()),
+                started.elapsed().as_secs_f64(),
+            ))
+        })
+        .await
 }
