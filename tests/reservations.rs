@@ -1381,3 +1381,62 @@ async fn a_full_map_refuses_new_robots_but_lets_them_replace_their_own() {
     assert!(replaced["replaced"].is_string(), "{replaced}");
     assert_eq!(list(&server, &map_id, &[], None).await.len(), 2);
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_map_in_use_serialises_reservations_but_not_reads_or_other_maps() {
+    let server = Server::start(config(|_| {})).await;
+    let paper = register(&server, &paper_workspace(), None).await;
+    let room = register(&server, &empty_room(20.0), None).await;
+    let first = created(
+        &reserve(
+            &server,
+            &paper,
+            &reservation_body("alpha", robot("R1", [0.4, 0.4], [9.5, 8.5], 0.2), json!({})),
+            None,
+            None,
+        )
+        .await,
+    );
+    // Hold the paper map's schedule as a plan in progress would.
+    let in_progress = server.state.map_locks.lock(&paper).await;
+    let waiting = {
+        let request = server
+            .client
+            .post(server.url(&reservations_path(&paper)))
+            .json(&reservation_body(
+                "alpha",
+                robot("R2", [0.4, 8.5], [9.4, 0.6], 0.2),
+                json!({}),
+            ));
+        tokio::spawn(async move { request.send().await.map(|response| response.status().as_u16()) })
+    };
+    let listed = tokio::time::timeout(Duration::from_secs(10), list(&server, &paper, &[], None))
+        .await
+        .expect("a read answers while the map's schedule is in use");
+    assert_eq!(ids(&listed), id_set(&[&first]));
+    let other_map = tokio::time::timeout(
+        Duration::from_secs(10),
+        reserve(
+            &server,
+            &room,
+            &reservation_body("alpha", robot("R9", [1.0, 1.0], [5.0, 5.0], 0.2), json!({})),
+            None,
+            None,
+        ),
+    )
+    .await
+    .expect("another map is served while this one is in use");
+    created(&other_map);
+    assert!(
+        !waiting.is_finished(),
+        "a reservation on the map in use waits for it"
+    );
+    drop(in_progress);
+    let status = tokio::time::timeout(Duration::from_secs(20), waiting)
+        .await
+        .expect("the waiting reservation is served once the map is free")
+        .unwrap()
+        .unwrap();
+    assert_eq!(status, 201);
+    assert_eq!(list(&server, &paper, &[], None).await.len(), 2);
+}
