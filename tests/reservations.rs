@@ -1440,3 +1440,55 @@ async fn a_map_in_use_serialises_reservations_but_not_reads_or_other_maps() {
     assert_eq!(status, 201);
     assert_eq!(list(&server, &paper, &[], None).await.len(), 2);
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn every_pair_keeps_the_larger_of_its_two_separation_margins() {
+    let server = Server::start(config(|_| {})).await;
+    let room = register(&server, &empty_room(20.0), None).await;
+    let wide = created(
+        &reserve(
+            &server,
+            &room,
+            &reservation_body(
+                "alpha",
+                robot("R1", [2.0, 10.0], [18.0, 10.0], 0.2),
+                json!({ "parameters": {"separation_margin": 0.5}, "hold_at_goal": 60.0 }),
+            ),
+            None,
+            None,
+        )
+        .await,
+    );
+    let narrow = created(
+        &reserve(
+            &server,
+            &room,
+            &reservation_body(
+                "beta",
+                robot("R2", [10.0, 2.0], [10.0, 18.0], 0.2),
+                json!({ "parameters": {"separation_margin": 0.0} }),
+            ),
+            None,
+            None,
+        )
+        .await,
+    );
+    let violations = separation_violations(&tracks(&[&wide, &narrow]), 0.5);
+    assert!(violations.is_empty(), "{violations:?}");
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_replacement_starts_where_the_robot_is() {
+    let server = Server::start(config(|_| {})).await;
+    let room = register(&server, &empty_room(20.0), None).await;
+    let body =
+        |start: [f64; 2], goal: [f64; 2]| reservation_body("alpha", robot("R1", start, goal, 0.2), json!({}));
+    created(&reserve(&server, &room, &body([2.0, 2.0], [18.0, 2.0]), None, None).await);
+    let elsewhere = reserve(&server, &room, &body([2.0, 10.0], [18.0, 10.0]), None, None).await;
+    assert_eq!(
+        elsewhere.assert_problem(422, "/problems/validation")["pointer"],
+        "/robot/start"
+    );
+    let from_here = created(&reserve(&server, &room, &body([2.0, 2.0], [2.0, 18.0]), None, None).await);
+    assert!(from_here["replaced"].is_string(), "{from_here}");
+}

@@ -47,8 +47,10 @@ pub struct ReservationRequest {
     /// The fleet the robot belongs to (with API keys: the key's fleet).
     pub fleet: String,
     pub robot: ReservationRobot,
-    /// When the robot leaves its start, RFC 3339; default now. At most one second in the past
-    /// (then taken as now) and at most one day ahead.
+    /// Earliest departure from the start, RFC 3339; default as soon as possible. At most one
+    /// second in the past and one day ahead. The departure granted is at least one second after
+    /// the request reaches the planner (time to plan, commit and answer); if planning takes
+    /// longer than that, it is planned again from a later departure.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[schema(format = DateTime)]
     pub depart_at: Option<String>,

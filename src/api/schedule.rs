@@ -86,7 +86,9 @@ pub struct Booking {
     pub map_id: String,
     pub fleet: String,
     pub robot: ReservedRobot,
-    pub depart_at: Micros,
+    /// Earliest departure; `None`: as soon as possible. The departure granted is at least
+    /// [`DEPARTURE_LEAD`] after planning starts.
+    pub depart_at: Option<Micros>,
     pub algorithm: Algorithm,
     pub parameters: Parameters,
     /// Seconds parked at the goal after arrival.
@@ -147,68 +149,18 @@ pub fn book(
             });
         }
     }
-    let now = now_micros();
-    let depart_at = booking.depart_at.max(now);
-    let active = timed(metrics, "active_on_map", || {
-        store.active_on_map(&booking.map_id, now)
-    })?;
-    let (own, others): (Vec<&Reservation>, Vec<&Reservation>) = active.iter().partition(|reservation| {
-        reservation.fleet == booking.fleet && reservation.robot.id == booking.robot.id
-    });
-    if others.len() >= booking.max_active {
-        return Err(ApiError::OverLimit(InvalidInput::new(
-            FieldPath::root().key("robot"),
-            format!(
-                "the map already holds {} active reservations, the server limit \
-                 (FLEETPLAN_MAX_RESERVATIONS_PER_MAP); cancel or complete some first",
-                others.len()
-            ),
-        )));
-    }
-    let booked: Vec<MovingDisc> = others
-        .iter()
-        .map(|reservation| booked_disc(reservation, now))
-        .collect::<Result<_, _>>()?;
-    let departure = seconds_between(now, depart_at);
-    let scenario = Scenario {
-        workspace: workspace.clone(),
-        robots: vec![Robot {
-            id: booking.robot.id.clone(),
-            start: booking.robot.start,
-            goal: booking.robot.goal,
-            radius: booking.robot.radius,
-            speed: booking.robot.speed,
-            departure,
-        }],
-        algorithm: booking.algorithm,
-        parameters: booking.parameters,
-    };
-    let scheduled = schedule_robot(&scenario, spaces, &booked, departure + booking.horizon, deadline)
-        .map_err(|error| schedule_error(error, &others, granted_ms))?;
-    let trajectory: Vec<TimedPoint> = scheduled
-        .plan
-        .trajectory
-        .iter()
-        .map(|point| TimedPoint {
-            t: (point.t - departure).max(0.0),
-            point: crate::geometry::Point::new(point.x, point.y),
-        })
-        .collect();
-    let arrival_time = trajectory.last().map_or(0.0, |point| point.t);
-    let reservation = Reservation {
-        id: uuid::Uuid::new_v4().to_string(),
-        map_id: booking.map_id,
-        fleet: booking.fleet,
-        robot: booking.robot,
-        algorithm: scenario.algorithm,
-        created_at: now,
-        depart_at,
-        trajectory,
-        arrival_time,
-        expires_at: depart_at + micros_of(arrival_time + booking.hold_at_goal),
-        status: ReservationStatus::Active,
-        released_at: None,
-        replaces: own.first().map(|previous| previous.id.clone()),
+    let mut attempts = 0;
+    let (reservation, now) = loop {
+        let now = now_micros();
+        if let Some(reservation) = plan_booking(
+            store, metrics, spaces, workspace, &booking, now, deadline, granted_ms,
+        )? {
+            break (reservation, now);
+        }
+        attempts += 1;
+        if attempts == PLANNING_ATTEMPTS {
+            return Err(ApiError::DeadlineExceeded(granted_ms));
+        }
     };
     let body = serde_json::to_string(&document(&reservation))
         .map_err(|error| ApiError::Internal(error.to_string()))?;
@@ -229,8 +181,130 @@ pub fn book(
     })
 }
 
-/// A granted reservation as the planner sees it: seconds from `now`, gone when it ends.
-fn booked_disc(reservation: &Reservation, now: Micros) -> Result<MovingDisc, ApiError> {
+/// How far ahead of the request a departure is set at the earliest, microseconds: time to plan,
+/// commit and answer before the robot is due to leave.
+const DEPARTURE_LEAD: Micros = 1_000_000;
+/// Time kept for the commit and the answer after planning, microseconds.
+const COMMIT_ALLOWANCE: Micros = 200_000;
+/// Plans tried when planning outlasts the departure lead (the departure is then moved on).
+const PLANNING_ATTEMPTS: usize = 3;
+
+/// Plans `booking` at `now` against the map's other active reservations. `None` when planning
+/// took so long that the robot could no longer leave at the planned departure (the caller plans
+/// again from a later now); errors for conflicts and bad requests.
+#[allow(clippy::too_many_arguments)]
+fn plan_booking(
+    store: &dyn ReservationStore,
+    metrics: &Metrics,
+    spaces: &dyn SpaceSource,
+    workspace: &Workspace,
+    booking: &Booking,
+    now: Micros,
+    deadline: &Deadline,
+    granted_ms: u64,
+) -> Result<Option<Reservation>, ApiError> {
+    let depart_at = booking.depart_at.unwrap_or(now).max(now + DEPARTURE_LEAD);
+    let active = timed(metrics, "active_on_map", || {
+        store.active_on_map(&booking.map_id, now)
+    })?;
+    let (own, others): (Vec<&Reservation>, Vec<&Reservation>) = active.iter().partition(|reservation| {
+        reservation.fleet == booking.fleet && reservation.robot.id == booking.robot.id
+    });
+    if others.len() >= booking.max_active {
+        return Err(ApiError::OverLimit(InvalidInput::new(
+            FieldPath::root().key("robot"),
+            format!(
+                "the map already holds {} active reservations, the server limit \
+                 (FLEETPLAN_MAX_RESERVATIONS_PER_MAP); cancel or complete some first",
+                others.len()
+            ),
+        )));
+    }
+    if let Some(previous) = own.first() {
+        check_replacement_start(previous, &booking.robot, now)?;
+    }
+    let margin = booking.parameters.separation_margin;
+    let booked: Vec<MovingDisc> = others
+        .iter()
+        .map(|reservation| booked_disc(reservation, now, margin))
+        .collect::<Result<_, _>>()?;
+    let departure = seconds_between(now, depart_at);
+    let robot = &booking.robot;
+    let scenario = Scenario {
+        workspace: workspace.clone(),
+        robots: vec![Robot {
+            id: robot.id.clone(),
+            start: robot.start,
+            goal: robot.goal,
+            radius: robot.radius,
+            speed: robot.speed,
+            departure,
+        }],
+        algorithm: booking.algorithm,
+        parameters: booking.parameters.clone(),
+    };
+    let scheduled = schedule_robot(&scenario, spaces, &booked, departure + booking.horizon, deadline)
+        .map_err(|error| schedule_error(error, &others, granted_ms))?;
+    if now_micros() + COMMIT_ALLOWANCE > depart_at {
+        return Ok(None);
+    }
+    let trajectory: Vec<TimedPoint> = scheduled
+        .plan
+        .trajectory
+        .iter()
+        .map(|point| TimedPoint {
+            t: (point.t - departure).max(0.0),
+            point: crate::geometry::Point::new(point.x, point.y),
+        })
+        .collect();
+    let arrival_time = trajectory.last().map_or(0.0, |point| point.t);
+    Ok(Some(Reservation {
+        id: uuid::Uuid::new_v4().to_string(),
+        map_id: booking.map_id.clone(),
+        fleet: booking.fleet.clone(),
+        robot: booking.robot.clone(),
+        algorithm: scenario.algorithm,
+        created_at: now,
+        depart_at,
+        trajectory,
+        arrival_time,
+        expires_at: depart_at + micros_of(arrival_time + booking.hold_at_goal),
+        status: ReservationStatus::Active,
+        released_at: None,
+        replaces: own.first().map(|previous| previous.id.clone()),
+        separation_margin: margin,
+    }))
+}
+
+/// A replacement must start where the robot is: its previous reservation's position now (its
+/// start before it left, its goal once arrived), within the robot's radius. Otherwise the rest of
+/// the old route would be released while the robot may still be driving it.
+fn check_replacement_start(
+    previous: &Reservation,
+    robot: &ReservedRobot,
+    now: Micros,
+) -> Result<(), ApiError> {
+    let position = booked_disc(previous, now, previous.separation_margin)?
+        .motion
+        .position(0.0);
+    let tolerance = robot.radius.max(1e-3);
+    if crate::geometry::distance(position, robot.start) <= tolerance {
+        return Ok(());
+    }
+    Err(ApiError::Invalid(InvalidInput::new(
+        FieldPath::root().key("robot").key("start"),
+        format!(
+            "robot {} is at ({:.3}, {:.3}) now according to its active reservation {}; a \
+             replacement must start within {tolerance} m of there (or cancel that one first)",
+            robot.id, position.x, position.y, previous.id
+        ),
+    )))
+}
+
+/// A granted reservation as the planner sees it: seconds from `now`, gone when it ends. Its disc
+/// grows by what its own separation margin exceeds `margin` (the new robot's), so every pair keeps
+/// the larger of their two margins.
+fn booked_disc(reservation: &Reservation, now: Micros, margin: f64) -> Result<MovingDisc, ApiError> {
     let offset = seconds_between(now, reservation.depart_at);
     let points: Vec<TimedPoint> = reservation
         .trajectory
@@ -248,7 +322,7 @@ fn booked_disc(reservation: &Reservation, now: Micros) -> Result<MovingDisc, Api
     })?;
     Ok(MovingDisc {
         motion,
-        radius: reservation.robot.radius,
+        radius: reservation.robot.radius + (reservation.separation_margin - margin).max(0.0),
         until: seconds_between(now, reservation.ends_at()),
     })
 }

@@ -71,6 +71,14 @@ pub struct Reservation {
     /// The reservation of the same robot this one replaced, if any.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub replaces: Option<String>,
+    /// Extra separation beyond the sum of radii this reservation was granted with, metres;
+    /// later reservations keep the larger of theirs and this one.
+    #[serde(default = "default_separation_margin")]
+    pub separation_margin: f64,
+}
+
+fn default_separation_margin() -> f64 {
+    crate::scenario::Parameters::default().separation_margin
 }
 
 impl Reservation {

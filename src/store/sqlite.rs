@@ -484,6 +484,7 @@ mod tests {
             status: ReservationStatus::Active,
             released_at: None,
             replaces: None,
+            separation_margin: 0.1,
         }
     }
 
@@ -811,6 +812,10 @@ mod tests {
             .query_row("PRAGMA journal_mode", [], |row| row.get(0))
             .expect("journal mode");
         assert_eq!(mode, "wal");
+        let synchronous: i64 = lock(&store.writer)
+            .query_row("PRAGMA synchronous", [], |row| row.get(0))
+            .expect("synchronous");
+        assert_eq!(synchronous, 2, "FULL: a commit is synced before it returns");
         let reopened = store.get("r1").expect("get").expect("committed reservation");
         assert_eq!(
             (reopened.status, reopened.released_at),

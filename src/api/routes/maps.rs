@@ -11,6 +11,7 @@ use serde::{Deserialize, Serialize};
 use utoipa::{IntoParams, ToSchema};
 
 use super::plan::{check_vertex_limit, on_cached_spaces, CacheOutcome};
+use crate::api::auth::Caller;
 use crate::api::extract::JsonBody;
 use crate::api::problem::{ApiError, Problem};
 use crate::api::state::AppState;
@@ -95,6 +96,7 @@ fn summary(map_id: String, workspace: &Workspace) -> MapSummary {
     responses(
         (status = 201, description = "Registered", body = MapSummary),
         (status = 200, description = "Already registered", body = MapSummary),
+        (status = 401, description = "API keys are configured and none valid was given (maps are stored in the database)", body = Problem, content_type = "application/problem+json"),
         (status = 400, description = "Malformed JSON", body = Problem, content_type = "application/problem+json"),
         (status = 413, description = "Body too large", body = Problem, content_type = "application/problem+json"),
         (status = 415, description = "Body is not JSON", body = Problem, content_type = "application/problem+json"),
@@ -103,6 +105,7 @@ fn summary(map_id: String, workspace: &Workspace) -> MapSummary {
 )]
 pub async fn register_map(
     State(state): State<AppState>,
+    _caller: Caller,
     JsonBody(workspace): JsonBody<Workspace>,
 ) -> Result<Response, ApiError> {
     check_vertex_limit(&state, &workspace, &FieldPath::root())?;

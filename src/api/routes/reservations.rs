@@ -114,17 +114,39 @@ pub async fn create_reservation(
     caller.may_act_for(&request.fleet)?;
     check_name(&request.robot.id, root.key("robot").key("id"))?;
     let now = now_micros();
+    let config = &state.config;
+    let idempotency_not_before =
+        now - i64::try_from(config.idempotency_seconds.saturating_mul(1_000_000)).unwrap_or(i64::MAX);
+    let path = format!("/v1/maps/{map_id}/reservations");
+    let idempotency = idempotency_key(&headers)?.map(|key| IdempotencyKey::new(key, &path, &request));
+    if let Some(key) = idempotency.clone() {
+        let earlier = state
+            .with_store("idempotency", move |store| {
+                store.idempotency(&key.scope, &key.key, idempotency_not_before)
+            })
+            .await?;
+        if let (Some(record), Some(key)) = (earlier, &idempotency) {
+            if record.request_hash != key.request_hash {
+                return Err(ApiError::IdempotencyKeyReused(key.key.clone()));
+            }
+            return Ok(answer(Booked::Replayed {
+                status: record.status,
+                body: record.body,
+            }));
+        }
+    }
     let depart_at = match &request.depart_at {
-        None => now,
-        Some(text) => parse_rfc3339(text, root.key("depart_at")).map_err(ApiError::Invalid)?,
+        None => None,
+        Some(text) => Some(parse_rfc3339(text, root.key("depart_at")).map_err(ApiError::Invalid)?),
     };
-    if depart_at < now - DEPARTURE_TOLERANCE || depart_at > now + MAX_DEPARTURE_AHEAD {
+    if depart_at.is_some_and(|depart_at| {
+        depart_at < now - DEPARTURE_TOLERANCE || depart_at > now + MAX_DEPARTURE_AHEAD
+    }) {
         return Err(invalid(
             root.key("depart_at"),
             "must lie between now (one second of tolerance) and one day ahead",
         ));
     }
-    let config = &state.config;
     let hold_at_goal = check_seconds(
         request.hold_at_goal,
         config.hold_at_goal_seconds,
@@ -132,8 +154,6 @@ pub async fn create_reservation(
         false,
     )?;
     let horizon = check_seconds(request.horizon, config.horizon_seconds, "horizon", true)?;
-    let path = format!("/v1/maps/{map_id}/reservations");
-    let idempotency = idempotency_key(&headers)?.map(|key| IdempotencyKey::new(key, &path, &request));
     let workspace = state.workspace(&map_id).await?;
     let robot = &request.robot;
     let booking = Booking {
@@ -153,8 +173,7 @@ pub async fn create_reservation(
         horizon,
         idempotency,
         max_active: config.max_reservations_per_map,
-        idempotency_not_before: now
-            - i64::try_from(config.idempotency_seconds.saturating_mul(1_000_000)).unwrap_or(i64::MAX),
+        idempotency_not_before,
     };
     let (deadline, granted) = state.deadline(request.deadline_ms);
     let waiting = std::time::Duration::from_millis(granted);
@@ -185,7 +204,12 @@ pub async fn create_reservation(
     if matches!(outcome, Err(ApiError::ReservationConflict { .. })) {
         state.metrics.count_reservation_conflict();
     }
-    let (status, body, location) = match outcome? {
+    Ok(answer(outcome?))
+}
+
+/// The HTTP answer of a reservation request: 201 with its `Location`, or the replayed first answer.
+fn answer(booked: Booked) -> Response {
+    let (status, body, location) = match booked {
         Booked::Created { id, body } => (StatusCode::CREATED, body, Some(format!("/v1/reservations/{id}"))),
         Booked::Replayed { status, body } => {
             let id = serde_json::from_str::<ReservationDocument>(&body)
@@ -204,7 +228,7 @@ pub async fn create_reservation(
     if let Some(location) = location.and_then(|location| HeaderValue::from_str(&location).ok()) {
         response.headers_mut().insert(header::LOCATION, location);
     }
-    Ok(response)
+    response
 }
 
 /// List a map's active reservations.
