@@ -1,8 +1,10 @@
 //! Reservation throughput on one map: the service runs in this process on an ephemeral loopback
 //! port with a file database (WAL, synchronous commits: the durability a real deployment has),
-//! the 500-rack warehouse is registered, `--active` robots reserve routes that hold their goals
-//! for an hour, and then `--connections` clients re-reserve those robots (each request replaces
-//! the robot's reservation, so the schedule keeps its size) for `--duration` seconds. Prints
+//! the 500-rack warehouse is registered, `--active` robots reserve routes that all leave ten
+//! minutes from now and hold their goals for an hour, and then `--connections` clients
+//! re-reserve those robots with the same departure (each request replaces the robot's
+//! reservation, starting where it stands, so the schedule keeps its size) for `--duration`
+//! seconds. Prints
 //! requests per second, latency percentiles of the 201 answers, and the store's share of the
 //! server-side latency (from the service's own `fleetplan_store_seconds` and request-duration
 //! metrics).
@@ -63,10 +65,13 @@ fn server_seconds(state: &AppState) -> (f64, f64) {
     (store, requests)
 }
 
-fn reservation_body(robot: &fleetplan::scenario::Robot) -> Value {
+/// A reservation of `robot` leaving at `depart_at` (the same for the setup and every
+/// replacement, so a replacement starts where the robot still stands: its start).
+fn reservation_body(robot: &fleetplan::scenario::Robot, depart_at: &str) -> Value {
     json!({
         "fleet": "bench",
         "robot": {"id": robot.id, "start": robot.start, "goal": robot.goal, "radius": robot.radius, "speed": robot.speed},
+        "depart_at": depart_at,
         "hold_at_goal": 3600.0,
         "deadline_ms": 30_000
     })
@@ -101,12 +106,14 @@ async fn main() -> anyhow::Result<()> {
         .await?;
     let map_id = registered["map_id"].as_str().context("no map_id")?.to_owned();
     let url = format!("http://{addr}/v1/maps/{map_id}/reservations");
+    let depart_at = (time::OffsetDateTime::now_utc() + time::Duration::seconds(600))
+        .format(&time::format_description::well_known::Rfc3339)?;
     let setup = Instant::now();
     let mut booked = Vec::new();
     for robot in &scenario.robots {
-        let response = client.post(&url).json(&reservation_body(robot)).send().await?;
+        let response = client.post(&url).json(&reservation_body(robot, &depart_at)).send().await?;
         if response.status().as_u16() == 201 {
-            booked.push(reservation_body(robot));
+            booked.push(reservation_body(robot, &depart_at));
         }
     }
     println!(
