@@ -111,7 +111,11 @@ async fn main() -> anyhow::Result<()> {
     let setup = Instant::now();
     let mut booked = Vec::new();
     for robot in &scenario.robots {
-        let response = client.post(&url).json(&reservation_body(robot, &depart_at)).send().await?;
+        let response = client
+            .post(&url)
+            .json(&reservation_body(robot, &depart_at))
+            .send()
+            .await?;
         if response.status().as_u16() == 201 {
             booked.push(reservation_body(robot, &depart_at));
         }

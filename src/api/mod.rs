@@ -135,9 +135,10 @@ pub async fn run(
 /// `fleetplan serve`: logs, binds `config.addr` and serves until SIGTERM or ctrl-c.
 pub async fn serve(config: ServeConfig) -> anyhow::Result<()> {
     init_tracing(config.log_format);
-    let listener = TcpListener::bind(config.addr).await?;
-    tracing::info!(addr = %listener.local_addr()?, "listening");
+    let addr = config.addr;
     let state = AppState::new(config)?;
+    let listener = TcpListener::bind(addr).await?;
+    tracing::info!(addr = %listener.local_addr()?, "listening");
     run(listener, state, shutdown_signal()).await?;
     Ok(())
 }

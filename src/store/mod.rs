@@ -171,6 +171,9 @@ pub enum StoreError {
     Corrupt(String),
     #[error("the reservation to replace, {0}, is no longer active")]
     ReplacedNotActive(String),
+    /// Another process holds the database (one server per database file).
+    #[error("the database {0} is in use by another fleetplan process")]
+    InUse(String),
 }
 
 /// Durable schedule storage. Every write is durable when it returns (committed and synced);

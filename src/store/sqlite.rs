@@ -36,6 +36,24 @@ const MAX_IDLE_READERS: usize = 4;
 /// SQL for "when the reservation's space-time ends": `expires_at`, or `released_at` if earlier.
 const ENDS_AT: &str = "MIN(expires_at, COALESCE(released_at, expires_at))";
 
+/// Takes the exclusive lock of `<database>.lock` beside the database file.
+fn lock_for_this_process(database: &Path) -> Result<std::fs::File, StoreError> {
+    let mut name = database.as_os_str().to_owned();
+    name.push(".lock");
+    let lock_path = PathBuf::from(name);
+    let file = std::fs::OpenOptions::new()
+        .create(true)
+        .truncate(false)
+        .write(true)
+        .open(&lock_path)
+        .map_err(|_| rusqlite::Error::InvalidPath(lock_path.clone()))?;
+    match file.try_lock() {
+        Ok(()) => Ok(file),
+        Err(std::fs::TryLockError::WouldBlock) => Err(StoreError::InUse(database.display().to_string())),
+        Err(std::fs::TryLockError::Error(_)) => Err(rusqlite::Error::InvalidPath(lock_path).into()),
+    }
+}
+
 /// The SQLite store. See the module documentation for its connections.
 pub struct SqliteStore {
     /// The database file, or `:memory:`.
@@ -44,6 +62,10 @@ pub struct SqliteStore {
     writer: Mutex<Connection>,
     /// Read-only connections of a file database; `None` for `:memory:`.
     readers: Option<ReaderPool>,
+    /// Held (exclusively locked) for the store's life: the schedule's consistency rests on one
+    /// process serialising each map, so a second server on the same file is refused. The
+    /// operating system releases the lock when the process dies, `kill -9` included.
+    _process_lock: Option<std::fs::File>,
 }
 
 /// Idle read-only connections to one database file.
@@ -74,6 +96,7 @@ impl SqliteStore {
                 path: path.to_owned(),
                 writer: Mutex::new(connection),
                 readers: None,
+                _process_lock: None,
             });
         }
         let file = Path::new(path);
@@ -81,6 +104,7 @@ impl SqliteStore {
             std::fs::create_dir_all(parent)
                 .map_err(|_| rusqlite::Error::InvalidPath(parent.to_path_buf()))?;
         }
+        let process_lock = lock_for_this_process(file)?;
         let mut connection = Connection::open(file)?;
         connection.busy_timeout(BUSY_TIMEOUT)?;
         let mode: String = connection.query_row("PRAGMA journal_mode=WAL", [], |row| row.get(0))?;
@@ -101,6 +125,7 @@ impl SqliteStore {
                 path: file.to_path_buf(),
                 idle: Mutex::new(Vec::new()),
             }),
+            _process_lock: Some(process_lock),
         })
     }
 
@@ -786,6 +811,17 @@ mod tests {
         assert_eq!(store.count_active(5 * SECOND).expect("count"), 2);
         assert_eq!(store.count_active(10 * SECOND).expect("count"), 1);
         assert_eq!(store.count_active(100 * SECOND).expect("count"), 0);
+    }
+
+    #[test]
+    fn a_second_store_on_the_same_file_is_refused_until_the_first_is_gone() {
+        let folder = tempfile::tempdir().expect("temporary folder");
+        let path = folder.path().join("schedule.db");
+        let path = path.to_str().expect("utf-8 path");
+        let first = SqliteStore::open(path).expect("first open");
+        assert!(matches!(SqliteStore::open(path), Err(StoreError::InUse(_))));
+        drop(first);
+        SqliteStore::open(path).expect("open after the first closed");
     }
 
     #[test]
