@@ -118,7 +118,10 @@ impl From<PlanError> for ApiError {
 
 impl From<StoreError> for ApiError {
     fn from(error: StoreError) -> Self {
-        ApiError::Internal(format!("store: {error}"))
+        match error {
+            StoreError::IdempotencyKeyTaken(key) => ApiError::IdempotencyKeyReused(key),
+            other => ApiError::Internal(format!("store: {other}")),
+        }
     }
 }
 

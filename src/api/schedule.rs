@@ -171,6 +171,7 @@ pub fn book(
         status: 201,
         body: body.clone(),
         created_at: now,
+        expired_before: booking.idempotency_not_before,
     });
     timed(metrics, "insert", || {
         store.insert(&reservation, reservation.replaces.as_deref(), record.as_ref())

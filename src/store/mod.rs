@@ -150,6 +150,10 @@ pub struct IdempotencyRecord {
     pub status: u16,
     pub body: String,
     pub created_at: Micros,
+    /// Writing only: an earlier record of the same scope and key created before this time has
+    /// expired and is replaced; a newer one makes the insert fail with
+    /// [`StoreError::IdempotencyKeyTaken`]. Records read back carry 0.
+    pub expired_before: Micros,
 }
 
 /// What [`ReservationStore::release`] found.
@@ -171,6 +175,9 @@ pub enum StoreError {
     Corrupt(String),
     #[error("the reservation to replace, {0}, is no longer active")]
     ReplacedNotActive(String),
+    /// A live record of this idempotency key exists (a concurrent request with the same key).
+    #[error("the idempotency key {0:?} is already recorded for another request")]
+    IdempotencyKeyTaken(String),
     /// Another process holds the database (one server per database file).
     #[error("the database {0} is in use by another fleetplan process")]
     InUse(String),

@@ -366,18 +366,25 @@ impl ReservationStore for SqliteStore {
                 ],
             )?;
             if let Some(record) = idempotency {
-                transaction.execute(
+                let written = transaction.execute(
                     "INSERT INTO idempotency (scope, key, request_hash, status, body, created_at)
-                     VALUES (?1, ?2, ?3, ?4, ?5, ?6)",
+                     VALUES (?1, ?2, ?3, ?4, ?5, ?6)
+                     ON CONFLICT (scope, key) DO UPDATE SET request_hash = excluded.request_hash,
+                         status = excluded.status, body = excluded.body, created_at = excluded.created_at
+                     WHERE idempotency.created_at < ?7",
                     params![
                         record.scope,
                         record.key,
                         record.request_hash,
                         record.status,
                         record.body,
-                        record.created_at
+                        record.created_at,
+                        record.expired_before
                     ],
                 )?;
+                if written == 0 {
+                    return Err(StoreError::IdempotencyKeyTaken(record.key.clone()));
+                }
             }
             Ok(())
         })
@@ -418,6 +425,7 @@ impl ReservationStore for SqliteStore {
                             status: row.get(1)?,
                             body: row.get(2)?,
                             created_at: row.get(3)?,
+                            expired_before: 0,
                         })
                     },
                 )
@@ -521,7 +529,34 @@ mod tests {
             status: 201,
             body: "{\"id\":\"r1\"}".to_owned(),
             created_at,
+            expired_before: 0,
         }
+    }
+
+    #[test]
+    fn an_expired_idempotency_record_is_replaced_and_a_live_one_is_not() {
+        let store = memory();
+        let first = reservation("r1", "fleet-1", "robot-1", 0, 20 * SECOND);
+        store.insert(&first, None, Some(&record("k1", 0))).expect("first");
+        let second = reservation("r2", "fleet-1", "robot-2", 100 * SECOND, 200 * SECOND);
+        let live = store.insert(&second, None, Some(&record("k1", 100 * SECOND)));
+        assert!(
+            matches!(live, Err(StoreError::IdempotencyKeyTaken(_))),
+            "{live:?}"
+        );
+        assert_eq!(store.get("r2").expect("get"), None, "nothing written");
+        let expired = IdempotencyRecord {
+            expired_before: 50 * SECOND,
+            ..record("k1", 100 * SECOND)
+        };
+        store
+            .insert(&second, None, Some(&expired))
+            .expect("replaces the expired record");
+        let now_recorded = store
+            .idempotency("fleet-1", "k1", 0)
+            .expect("read")
+            .expect("a record");
+        assert_eq!(now_recorded.created_at, 100 * SECOND);
     }
 
     fn memory() -> SqliteStore {
@@ -684,7 +719,7 @@ mod tests {
             .expect("insert");
         let new = reservation("new", "fleet-1", "robot-1", 10 * SECOND, 200 * SECOND);
         let duplicate_key = store.insert(&new, Some("old"), Some(&record("k1", 10 * SECOND)));
-        assert!(matches!(duplicate_key, Err(StoreError::Database(_))));
+        assert!(matches!(duplicate_key, Err(StoreError::IdempotencyKeyTaken(_))));
         assert_eq!(store.get("new").expect("get"), None);
         let old = store.get("old").expect("get").expect("old is kept");
         assert_eq!((old.status, old.released_at), (ReservationStatus::Active, None));
