@@ -95,27 +95,24 @@ fn run_plan(args: &PlanArgs, stdout: &mut dyn Write) -> anyhow::Result<()> {
         .map_err(planning_error)
         .with_context(|| source.clone())?;
 
-    if let Some(path) = &args.svg {
-        let inflated = render::inflated_obstacles(&scenario, result.algorithm)
-            .context("computing the inflated obstacles for the drawing")?;
-        write_file(path, &render::plan_svg(&scenario, &result, &inflated))?;
-    }
-    let document = json::to_pretty_json(&result).context("serialising the result")?;
-    if let Some(path) = &args.out {
-        write_file(path, &document)?;
-    }
-    match args.format {
-        OutputFormat::Table => {
-            let wall_ms = started.elapsed().as_secs_f64() * 1e3;
-            write!(
-                stdout,
-                "scenario: {source}\n{}",
-                table::plan_report(&result, wall_ms)
-            )?;
-        }
-        OutputFormat::Json => stdout.write_all(document.as_bytes())?,
-    }
-    Ok(())
+    let output = Output {
+        source: &source,
+        started,
+        format: args.format,
+        out: args.out.as_deref(),
+        svg: args.svg.as_deref(),
+    };
+    output.write(
+        &result,
+        "result",
+        || {
+            let inflated = render::inflated_obstacles(&scenario, result.algorithm)
+                .context("computing the inflated obstacles for the drawing")?;
+            Ok(render::plan_svg(&scenario, &result, &inflated))
+        },
+        |wall_ms| table::plan_report(&result, wall_ms),
+        stdout,
+    )
 }
 
 fn run_compare(args: &CompareArgs, stdout: &mut dyn Write) -> anyhow::Result<()> {
@@ -126,30 +123,65 @@ fn run_compare(args: &CompareArgs, stdout: &mut dyn Write) -> anyhow::Result<()>
         .map_err(planning_error)
         .with_context(|| source.clone())?;
 
-    if let Some(path) = &args.svg {
-        let inflated = render::compare::inflated_obstacles_per_algorithm(&scenario)
-            .context("computing the inflated obstacles for the drawing")?;
-        write_file(
-            path,
-            &render::compare::comparison_svg(&scenario, &comparison, &inflated),
-        )?;
-    }
-    let document = json::to_pretty_json(&comparison).context("serialising the comparison")?;
-    if let Some(path) = &args.out {
-        write_file(path, &document)?;
-    }
-    match args.format {
-        OutputFormat::Table => {
-            let wall_ms = started.elapsed().as_secs_f64() * 1e3;
-            write!(
-                stdout,
-                "scenario: {source}\n{}",
-                compare::compare_report(&comparison, wall_ms)
-            )?;
+    let output = Output {
+        source: &source,
+        started,
+        format: args.format,
+        out: args.out.as_deref(),
+        svg: args.svg.as_deref(),
+    };
+    output.write(
+        &comparison,
+        "comparison",
+        || {
+            let inflated = render::compare::inflated_obstacles_per_algorithm(&scenario)
+                .context("computing the inflated obstacles for the drawing")?;
+            Ok(render::compare::comparison_svg(&scenario, &comparison, &inflated))
+        },
+        |wall_ms| compare::compare_report(&comparison, wall_ms),
+        stdout,
+    )
+}
+
+/// Where `plan` and `compare` put what they computed.
+struct Output<'a> {
+    /// The scenario's origin, for the table's heading.
+    source: &'a str,
+    /// When the command started (the table reports the wall time since).
+    started: Instant,
+    format: OutputFormat,
+    out: Option<&'a Path>,
+    svg: Option<&'a Path>,
+}
+
+impl Output<'_> {
+    /// Writes the drawing (`draw`) to `--svg`, the pretty JSON of `document` to `--out`, then the
+    /// table (`table`, given the wall milliseconds) or the JSON to `stdout`. `what` names the
+    /// document in error messages.
+    fn write<T: serde::Serialize>(
+        &self,
+        document: &T,
+        what: &str,
+        draw: impl FnOnce() -> anyhow::Result<String>,
+        table: impl FnOnce(f64) -> String,
+        stdout: &mut dyn Write,
+    ) -> anyhow::Result<()> {
+        if let Some(path) = self.svg {
+            write_file(path, &draw()?)?;
         }
-        OutputFormat::Json => stdout.write_all(document.as_bytes())?,
+        let json = json::to_pretty_json(document).with_context(|| format!("serialising the {what}"))?;
+        if let Some(path) = self.out {
+            write_file(path, &json)?;
+        }
+        match self.format {
+            OutputFormat::Table => {
+                let wall_ms = self.started.elapsed().as_secs_f64() * 1e3;
+                write!(stdout, "scenario: {}\n{}", self.source, table(wall_ms))?;
+            }
+            OutputFormat::Json => stdout.write_all(json.as_bytes())?,
+        }
+        Ok(())
     }
-    Ok(())
 }
 
 /// A planning error for the command line: invalid input is shown as the bare `field: message`
