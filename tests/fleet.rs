@@ -1080,18 +1080,18 @@ fn crossing_failures(count: usize, hub: f64) -> (usize, usize) {
 /// stay parked) must be rare.
 #[test]
 fn few_robots_fail_on_crossing_fleets_around_a_hub() {
-    let (robots, failed) = crossing_failures(24, 1.0);
-    assert!(robots > 100, "{robots} robots only");
-    assert!(
-        (failed as f64) < 0.05 * robots as f64,
-        "{failed} of {robots} robots failed"
-    );
+    assert_few_fail_on_crossing_fleets(1.0);
 }
 
 /// The same run on the crossing mix (an empty circle 70 % of the time).
 #[test]
 fn few_robots_fail_on_crossing_fleets() {
-    let (robots, failed) = crossing_failures(24, 0.3);
+    assert_few_fail_on_crossing_fleets(0.3);
+}
+
+/// 24 crossing fleets with a hub `hub` of the time: over 100 robots, under 5 % of them fail.
+fn assert_few_fail_on_crossing_fleets(hub: f64) {
+    let (robots, failed) = crossing_failures(24, hub);
     assert!(robots > 100, "{robots} robots only");
     assert!(
         (failed as f64) < 0.05 * robots as f64,

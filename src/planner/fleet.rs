@@ -374,6 +374,17 @@ mod tests {
         reserve(scenario, &prepared, &routes, &roadmaps, &Deadline::none()).unwrap()
     }
 
+    /// Every robot's timed plan; panics naming `algorithm` when one was not planned in time.
+    fn timed_plans(run: &FleetRun, algorithm: Algorithm) -> Vec<&TimedPlan> {
+        run.robots
+            .iter()
+            .map(|robot| match robot {
+                Coordinated::Timed(plan) => plan,
+                other => panic!("{algorithm:?}: {other:?}"),
+            })
+            .collect()
+    }
+
     #[test]
     fn every_algorithm_reserves_the_paper_fleet_without_conflicts() {
         for algorithm in Algorithm::ALL {
@@ -385,14 +396,7 @@ mod tests {
             let mut sequence = run.sequence.clone();
             sequence.sort_unstable();
             assert_eq!(sequence, vec![0, 1, 2, 3, 4], "{algorithm:?}");
-            let plans: Vec<&TimedPlan> = run
-                .robots
-                .iter()
-                .map(|robot| match robot {
-                    Coordinated::Timed(plan) => plan,
-                    other => panic!("{algorithm:?}: {other:?}"),
-                })
-                .collect();
+            let plans = timed_plans(&run, algorithm);
             let required = 0.2 + 0.2 + scenario.parameters.separation_margin;
             for i in 0..plans.len() {
                 for j in (i + 1)..plans.len() {
@@ -431,14 +435,7 @@ mod tests {
                 parameters: Parameters::default(),
             };
             let run = reserved(&scenario, &[]);
-            let plans: Vec<&TimedPlan> = run
-                .robots
-                .iter()
-                .map(|robot| match robot {
-                    Coordinated::Timed(plan) => plan,
-                    other => panic!("{algorithm:?}: {other:?}"),
-                })
-                .collect();
+            let plans = timed_plans(&run, algorithm);
             let approach = closest_approach(&plans[0].motion, &plans[1].motion);
             assert!(approach.distance >= 0.5 - 1e-6, "{algorithm:?}: {approach:?}");
             assert!(
