@@ -378,7 +378,7 @@ const PRUNE_BATCH: usize = 500;
 
 /// Every `prune_interval_seconds`, deletes reservations ended more than `retention_seconds` ago
 /// and idempotency answers older than `idempotency_seconds`, in short batches on the blocking
-/// pool (requests never wait for it), and refreshes the active-reservations gauge.
+/// pool (requests never wait for it).
 pub async fn prune_periodically(state: super::state::AppState) {
     let period = std::time::Duration::from_secs(state.config.prune_interval_seconds.max(1));
     let mut ticks = tokio::time::interval(period);
@@ -405,12 +405,6 @@ pub async fn prune_periodically(state: super::state::AppState) {
             Ok(0) => {}
             Ok(rows) => tracing::info!(rows, "pruned ended reservations and old idempotency answers"),
             Err(error) => tracing::warn!(%error, "pruning failed; retrying at the next interval"),
-        }
-        if let Ok(active) = state
-            .with_store("count_active", |store| store.count_active(now_micros()))
-            .await
-        {
-            state.metrics.set_active_reservations(active);
         }
     }
 }

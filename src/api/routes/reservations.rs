@@ -186,7 +186,7 @@ pub async fn create_reservation(
             let _serialised = guard;
             let spaces = job_state.graphs.source_until(&map_id, deadline);
             let store = job_state.store.as_ref();
-            let booked = book(
+            book(
                 store,
                 &job_state.metrics,
                 &spaces,
@@ -194,11 +194,7 @@ pub async fn create_reservation(
                 booking,
                 deadline,
                 granted,
-            );
-            if let Ok(active) = store.count_active(now_micros()) {
-                job_state.metrics.set_active_reservations(active);
-            }
-            booked
+            )
         })
         .await;
     if matches!(outcome, Err(ApiError::ReservationConflict { .. })) {
@@ -369,12 +365,6 @@ async fn release(
     let released = state
         .with_store("release", move |store| store.release(&id, status, now_micros()))
         .await?;
-    if let Ok(active) = state
-        .with_store("count_active", |store| store.count_active(now_micros()))
-        .await
-    {
-        state.metrics.set_active_reservations(active);
-    }
     match released {
         Release::Released(reservation) => Ok(Json(document(&reservation))),
         Release::AlreadyEnded(reservation) => {
