@@ -118,12 +118,29 @@ pub enum Coordination {
 #[serde(rename_all = "snake_case")]
 pub enum Sequence {
     /// Greedy by algebraic connectivity: next the robot whose plan keeps the team's minimum λ2
-    /// highest (MRPP's default).
+    /// highest (MRPP's default); at each step the first 16 remaining robots by longer
+    /// straight-line distance, then id, are scored.
     Lambda2,
     /// Input order (CA's and OCA's default).
     Given,
     /// Longest straight-line start–goal distance first.
     LongestFirst,
+}
+
+/// Which instants the result's λ2 history holds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize, utoipa::ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum Lambda2HistoryMode {
+    /// Every multiple of `lambda2_step` from 0 to the makespan, and the makespan: a history whose
+    /// size follows the plan's duration. `min_lambda2` and the spans below `lambda_min` are
+    /// taken over these samples.
+    #[default]
+    Sampled,
+    /// Also every trajectory event of every robot (thousands in a large fleet): exact at each
+    /// waypoint and wait, as before this option existed.
+    Events,
+    /// No history: `lambda2_history` and `relay_suggestions` are empty and `min_lambda2` is null.
+    None,
 }
 
 /// Tuning parameters. Every field has a default, so `{}` is a valid value.
@@ -162,8 +179,11 @@ pub struct Parameters {
     pub communication_range: f64,
     /// λ2 threshold below which the team counts as poorly connected, ≥ 0. Default 0.5.
     pub lambda_min: f64,
-    /// λ2 history sampling step (besides every trajectory event), seconds, > 0. Default 0.5.
+    /// λ2 history sampling step, seconds, > 0. Default 0.5.
     pub lambda2_step: f64,
+    /// Which instants the λ2 history holds: `sampled` (default: every `lambda2_step`),
+    /// `events` (also every trajectory event) or `none`.
+    pub lambda2_history: Lambda2HistoryMode,
     /// Penalty mode: relative extra cost of a roadmap edge per earlier robot whose path passes
     /// within separation distance of it, ≥ 0. Default 1.0.
     pub penalty_weight: f64,
@@ -189,6 +209,7 @@ impl Default for Parameters {
             communication_range: 5.0,
             lambda_min: 0.5,
             lambda2_step: 0.5,
+            lambda2_history: Lambda2HistoryMode::Sampled,
             penalty_weight: 1.0,
             max_expansions: 1_000_000,
         }

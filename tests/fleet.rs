@@ -1510,3 +1510,114 @@ fn a_single_robot_has_no_separation_and_no_lambda2() {
     assert_eq!(result.min_lambda2, None);
     assert!(result.relay_suggestions.is_empty());
 }
+
+// ---------------------------------------------------------------------------------------------
+// Warehouse fleets at scale
+// ---------------------------------------------------------------------------------------------
+
+/// Every pair of a large fleet kept apart by `margin`: the exact closest approach of every pair
+/// whose tracks' boxes come within reach (the others cannot conflict), densely sampled for the
+/// closest pairs as a cross-check. Returns the pairs in conflict.
+fn large_fleet_conflicts(scenario: &Scenario, result: &PlanResult) -> Result<Vec<(usize, usize)>, String> {
+    let robots = &scenario.robots;
+    let region = Region::from_polygons(&polygons(&scenario.workspace));
+    for (robot, plan) in robots.iter().zip(&result.robots) {
+        check_robot(&scenario.workspace, &region, robot, plan)?;
+    }
+    let tracks: Vec<Track> = robots
+        .iter()
+        .zip(&result.robots)
+        .map(|(robot, plan)| Track::of(robot, plan))
+        .collect();
+    let boxes: Vec<(Point, Point)> = tracks
+        .iter()
+        .map(|track| {
+            track
+                .points
+                .iter()
+                .map(|p| p.1)
+                .chain([track.start])
+                .fold((pt(f64::MAX, f64::MAX), pt(f64::MIN, f64::MIN)), |(lo, hi), p| {
+                    (pt(lo.x.min(p.x), lo.y.min(p.y)), pt(hi.x.max(p.x), hi.y.max(p.y)))
+                })
+        })
+        .collect();
+    let margin = scenario.parameters.separation_margin;
+    let mut conflicts = Vec::new();
+    let mut closest: Vec<(f64, usize, usize)> = Vec::new();
+    for i in 0..tracks.len() {
+        for j in (i + 1)..tracks.len() {
+            let reach = robots[i].radius + robots[j].radius + margin;
+            let ((a0, a1), (b0, b1)) = (boxes[i], boxes[j]);
+            if a0.x > b1.x + reach || b0.x > a1.x + reach || a0.y > b1.y + reach || b0.y > a1.y + reach {
+                continue;
+            }
+            let gap = exact_approach(&tracks[i], &tracks[j]).distance - robots[i].radius - robots[j].radius;
+            if gap < margin - GAP_TOLERANCE {
+                conflicts.push((i, j));
+            }
+            closest.push((gap, i, j));
+        }
+    }
+    closest.sort_by(|a, b| a.0.total_cmp(&b.0));
+    for &(gap, i, j) in closest.iter().take(20) {
+        let sampled = sampled_distance(&tracks[i], &tracks[j], 0.01) - robots[i].radius - robots[j].radius;
+        if sampled < gap - 1e-9 {
+            return Err(format!(
+                "{} and {}: sampled gap {sampled} below the exact {gap}",
+                robots[i].id, robots[j].id
+            ));
+        }
+    }
+    Ok(conflicts)
+}
+
+/// The built-in warehouse with its goals dealt out again by `seed` (every robot keeps a distinct
+/// aisle goal while the generator has enough of them).
+fn shuffled_warehouse(columns: usize, rows: usize, robots: usize, seed: u64) -> Scenario {
+    let mut scenario = fleetplan::sample_maps::warehouse_scenario(columns, rows, robots);
+    let mut goals: Vec<Point> = scenario.robots.iter().map(|robot| robot.goal).collect();
+    let mut state = seed | 1;
+    for k in (1..goals.len()).rev() {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        goals.swap(k, (state % (k as u64 + 1)) as usize);
+    }
+    for (robot, goal) in scenario.robots.iter_mut().zip(goals) {
+        robot.goal = goal;
+    }
+    // Small floors repeat aisle goals: keep one robot per goal.
+    let mut kept: Vec<Point> = Vec::new();
+    scenario.robots.retain(|robot| {
+        let fresh = kept.iter().all(|&goal| distance(goal, robot.goal) >= 1.0);
+        kept.push(robot.goal);
+        fresh
+    });
+    scenario
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 4, ..ProptestConfig::default() })]
+
+    /// Random warehouse fleets of 50-200 robots with the default coordination: every robot is
+    /// sound (walls, speed, endpoints), no pair comes closer than r_i + r_j + margin by the
+    /// checker above, and the result reports no conflict.
+    #[test]
+    fn warehouse_fleets_of_fifty_to_two_hundred_robots_keep_apart(
+        columns in 12usize..22,
+        rows in 8usize..14,
+        robots in 50usize..=200,
+        seed in any::<u64>(),
+    ) {
+        let probe = fleetplan::sample_maps::warehouse_workspace(columns, rows);
+        let capacity = (1.2 * (probe.bounds.max.x + probe.bounds.max.y)) as usize;
+        let scenario = shuffled_warehouse(columns, rows, robots.min(capacity), seed);
+        prop_assume!(scenario.robots.len() >= 50);
+        let result = plan(&scenario).expect("warehouse fleets plan");
+        let conflicts = large_fleet_conflicts(&scenario, &result).map_err(TestCaseError::fail)?;
+        prop_assert!(conflicts.is_empty(), "{} robots: pairs in conflict {:?}", scenario.robots.len(), conflicts);
+        prop_assert!(result.summary.conflicts.is_empty());
+        prop_assert!(result.summary.planned + result.summary.failed + result.summary.unreachable == scenario.robots.len());
+    }
+}

@@ -76,20 +76,126 @@ pub fn connectivity(positions: &[Point], range: f64) -> Connectivity {
     spectrum(&laplacian(&adjacency(positions, range)))
 }
 
-/// [`connectivity`] that counts components by graph search first and skips the
+/// [`connectivity`] that counts components first ([`component_count`]) and skips the
 /// eigen-decomposition when the team is split (λ2 is then exactly 0): the common case on large
-/// floors, where it saves the O(n³) work.
+/// floors, where it saves the O(n²) matrix and the O(n³) work.
 pub fn fast_connectivity(positions: &[Point], range: f64) -> Connectivity {
-    let adjacency = adjacency(positions, range);
-    let labels = component_labels(&adjacency);
-    let components = labels.iter().copied().max().map_or(0, |largest| largest + 1);
+    let components = component_count(positions, range);
     if components > 1 {
         return Connectivity {
             lambda2: 0.0,
             components,
         };
     }
-    spectrum(&laplacian(&adjacency))
+    spectrum(&laplacian(&adjacency(positions, range)))
+}
+
+/// Connected components of the communication graph of robots at `positions` (links up to
+/// `range` metres, as in [`adjacency`]), found with a union–find over a uniform grid of
+/// `range`-sized cells, so that only robots in neighbouring cells are compared: O(n) for teams
+/// spread over a floor instead of the O(n²) of a dense adjacency matrix.
+pub fn component_count(positions: &[Point], range: f64) -> usize {
+    let n = positions.len();
+    if n < 2 {
+        return n;
+    }
+    let mut parent: Vec<usize> = (0..n).collect();
+    fn root(parent: &mut [usize], mut vertex: usize) -> usize {
+        while parent[vertex] != vertex {
+            parent[vertex] = parent[parent[vertex]];
+            vertex = parent[vertex];
+        }
+        vertex
+    }
+    let mut components = n;
+    let mut link = |parent: &mut [usize], a: usize, b: usize| {
+        let (ra, rb) = (root(parent, a), root(parent, b));
+        if ra != rb {
+            parent[ra] = rb;
+            components -= 1;
+        }
+    };
+    if !(range.is_finite() && range > 0.0) {
+        for a in 0..n {
+            for b in a + 1..n {
+                if distance(positions[a], positions[b]) <= range {
+                    link(&mut parent, a, b);
+                }
+            }
+        }
+        return components;
+    }
+    let (mut low, mut high) = (positions[0], positions[0]);
+    for p in positions {
+        low = Point::new(low.x.min(p.x), low.y.min(p.y));
+        high = Point::new(high.x.max(p.x), high.y.max(p.y));
+    }
+    // At most about 4n cells: a sparse team over a wide floor gets larger cells (still correct,
+    // only with more comparisons per cell).
+    let (width, height) = (high.x - low.x, high.y - low.y);
+    let side = range
+        .max((width * height / (4 * n) as f64).sqrt())
+        .max(width.max(height) / (4 * n) as f64);
+    let columns = (width / side) as usize + 1;
+    let rows = (height / side) as usize + 1;
+    let cell_of = |p: Point| {
+        let column = (((p.x - low.x) / side) as usize).min(columns - 1);
+        let row = (((p.y - low.y) / side) as usize).min(rows - 1);
+        row * columns + column
+    };
+    // Robots bucketed by cell: a counting sort into `order`, cell c holding
+    // order[start[c]..start[c + 1]].
+    let mut start = vec![0u32; columns * rows + 1];
+    let cells: Vec<usize> = positions.iter().map(|&p| cell_of(p)).collect();
+    for &cell in &cells {
+        start[cell + 1] += 1;
+    }
+    for cell in 0..columns * rows {
+        start[cell + 1] += start[cell];
+    }
+    let mut fill = start.clone();
+    let mut order = vec![0u32; n];
+    for (robot, &cell) in cells.iter().enumerate() {
+        order[fill[cell] as usize] = robot as u32;
+        fill[cell] += 1;
+    }
+    let members = |column: usize, row: usize| {
+        let cell = row * columns + column;
+        &order[start[cell] as usize..start[cell + 1] as usize]
+    };
+    for row in 0..rows {
+        for column in 0..columns {
+            let here = members(column, row);
+            if here.is_empty() {
+                continue;
+            }
+            let neighbours = [(0isize, 0isize), (1, -1), (1, 0), (1, 1), (0, 1)];
+            for (dx, dy) in neighbours {
+                let (other_column, other_row) = (column as isize + dx, row as isize + dy);
+                if other_column < 0
+                    || other_row < 0
+                    || other_column as usize >= columns
+                    || other_row as usize >= rows
+                {
+                    continue;
+                }
+                let there = members(other_column as usize, other_row as usize);
+                for (k, &a) in here.iter().enumerate() {
+                    let candidates = if (dx, dy) == (0, 0) {
+                        &there[k + 1..]
+                    } else {
+                        there
+                    };
+                    for &b in candidates {
+                        if distance(positions[a as usize], positions[b as usize]) <= range {
+                            link(&mut parent, a as usize, b as usize);
+                        }
+                    }
+                }
+            }
+        }
+    }
+    components
 }
 
 /// A link between two robots in different components whose addition raises λ2 the most
@@ -104,9 +210,15 @@ pub struct RelaySuggestion {
     pub gap: f64,
 }
 
-/// When the communication graph is split, the cross-component link that maximises λ2(L + L_ij);
-/// ties (e.g. more than two components, where one link cannot reconnect the team) go to the
-/// shorter gap. `None` when the team is connected or has fewer than two robots.
+/// Most cross-component links whose λ2 is evaluated by [`best_relay_link`]: the shortest gaps.
+pub const RELAY_CANDIDATES: usize = 32;
+
+/// When the communication graph is split, the cross-component link that maximises λ2(L + L_ij)
+/// among the [`RELAY_CANDIDATES`] shortest cross-component gaps (every such link in teams of up
+/// to 9 robots; in larger teams a relay across a long gap is no practical suggestion, and each
+/// candidate costs an eigen-decomposition); ties (e.g. more than two components, where one link
+/// cannot reconnect the team) go to the shorter gap. `None` when the team is connected or has
+/// fewer than two robots.
 pub fn best_relay_link(positions: &[Point], range: f64) -> Option<RelaySuggestion> {
     let adjacency = adjacency(positions, range);
     let base = laplacian(&adjacency);
@@ -118,12 +230,22 @@ pub fn best_relay_link(positions: &[Point], range: f64) -> Option<RelaySuggestio
     // With three or more components one link leaves the team split: λ2 stays 0 for every
     // candidate, so no eigen-decomposition is needed to rank them.
     let reconnects = components == 2;
-    let mut best: Option<RelaySuggestion> = None;
+    let mut links: Vec<(f64, usize, usize)> = Vec::new();
     for i in 0..positions.len() {
         for j in (i + 1)..positions.len() {
-            if component[i] == component[j] {
-                continue;
+            if component[i] != component[j] {
+                links.push((distance(positions[i], positions[j]), i, j));
             }
+        }
+    }
+    if links.len() > RELAY_CANDIDATES {
+        links.select_nth_unstable_by(RELAY_CANDIDATES - 1, |a, b| a.0.total_cmp(&b.0));
+        links.truncate(RELAY_CANDIDATES);
+    }
+    links.sort_by_key(|&(_, i, j)| (i, j));
+    let mut best: Option<RelaySuggestion> = None;
+    for &(_, i, j) in &links {
+        {
             let lambda2_with_link = if reconnects {
                 let mut candidate = base.clone();
                 candidate[(i, i)] += 1.0;
@@ -182,6 +304,39 @@ fn component_labels(adjacency: &DMatrix<f64>) -> Vec<usize> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn grid_component_count_agrees_with_the_adjacency_matrix() {
+        let mut seed = 7u64;
+        let mut next = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for team in 0..200 {
+            let n = 1 + team % 40;
+            let size = 2.0 + (team % 7) as f64 * 5.0;
+            let positions: Vec<Point> = (0..n)
+                .map(|_| Point::new(next() * size - 3.0, next() * size))
+                .collect();
+            // Points exactly at the range, across cell borders, count as linked.
+            let mut positions = positions;
+            positions.push(Point::new(-5.0, 0.0));
+            positions.push(Point::new(-2.5, 0.0));
+            for range in [0.5, 2.5, 4.0] {
+                let labels = component_labels(&adjacency(&positions, range));
+                let expected = labels.iter().copied().max().map_or(0, |m| m + 1);
+                assert_eq!(
+                    component_count(&positions, range),
+                    expected,
+                    "team {team} range {range}"
+                );
+            }
+        }
+        assert_eq!(component_count(&[], 1.0), 0);
+        assert_eq!(component_count(&[Point::new(1.0, 1.0)], 1.0), 1);
+    }
 
     #[test]
     fn fast_connectivity_agrees_with_the_spectrum() {

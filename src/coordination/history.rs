@@ -46,12 +46,36 @@ pub fn sample_times(motions: &[&Motion], step: f64) -> Vec<f64> {
     times
 }
 
-/// λ2 history of the team moving along `motions` with communication range `range` metres.
+/// Sample times at multiples of `step` seconds from 0 up to the last event, and the last event
+/// itself (the team's final configuration): a history whose size depends on the plan's duration,
+/// not on the number of trajectory events (thousands in a large fleet).
+pub fn step_times(motions: &[&Motion], step: f64) -> Vec<f64> {
+    let end = motions.iter().map(|m| m.end_time()).fold(0.0, f64::max);
+    let mut times = vec![0.0];
+    if step > 0.0 && step.is_finite() && end.is_finite() {
+        let count = (end / step).floor().min(MAX_STEP_SAMPLES as f64) as usize;
+        times.extend((1..=count).map(|k| k as f64 * step));
+    }
+    if end.is_finite() && end > *times.last().unwrap_or(&0.0) {
+        times.push(end);
+    }
+    times
+}
+
+/// λ2 history of the team moving along `motions` with communication range `range` metres,
+/// sampled at every trajectory event and every multiple of `step` ([`sample_times`]).
 pub fn lambda2_history(motions: &[&Motion], range: f64, step: f64, lambda_min: f64) -> Lambda2History {
-    let samples: Vec<Lambda2Sample> = sample_times(motions, step)
-        .into_iter()
+    lambda2_history_at(motions, range, &sample_times(motions, step), lambda_min)
+}
+
+/// λ2 history of the team sampled at `times` (ascending seconds, e.g. [`step_times`]).
+pub fn lambda2_history_at(motions: &[&Motion], range: f64, times: &[f64], lambda_min: f64) -> Lambda2History {
+    let mut cursors: Vec<_> = motions.iter().map(|m| m.cursor()).collect();
+    let samples: Vec<Lambda2Sample> = times
+        .iter()
+        .copied()
         .map(|t| {
-            let positions: Vec<Point> = motions.iter().map(|m| m.position(t)).collect();
+            let positions: Vec<Point> = cursors.iter_mut().map(|m| m.position(t)).collect();
             let spectrum = fast_connectivity(&positions, range);
             Lambda2Sample {
                 t,
@@ -90,6 +114,26 @@ pub fn lambda2_history(motions: &[&Motion], range: f64, step: f64, lambda_min: f
 mod tests {
     use super::*;
     use crate::coordination::motion::TimedPoint;
+
+    #[test]
+    fn step_times_are_the_multiples_of_the_step_and_the_end() {
+        let a = Motion::new(vec![
+            TimedPoint {
+                t: 0.3,
+                point: Point::new(0.0, 0.0),
+            },
+            TimedPoint {
+                t: 2.2,
+                point: Point::new(1.0, 0.0),
+            },
+        ])
+        .unwrap();
+        assert_eq!(step_times(&[&a], 1.0), vec![0.0, 1.0, 2.0, 2.2]);
+        assert_eq!(
+            step_times(&[&Motion::parked(Point::new(0.0, 0.0))], 1.0),
+            vec![0.0]
+        );
+    }
 
     #[test]
     fn team_splitting_and_rejoining_is_reported() {

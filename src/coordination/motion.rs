@@ -74,6 +74,14 @@ impl Motion {
         self.points[self.points.len() - 1].point
     }
 
+    /// A reader of positions at non-decreasing times, each in amortised constant time.
+    pub fn cursor(&self) -> MotionCursor<'_> {
+        MotionCursor {
+            points: &self.points,
+            window: 0,
+        }
+    }
+
     /// Highest speed over any segment, metres per second (infinite for a jump in zero time).
     pub fn max_speed(&self) -> f64 {
         self.points
@@ -90,6 +98,36 @@ impl Motion {
                 }
             })
             .fold(0.0, f64::max)
+    }
+}
+
+/// Positions of a [`Motion`] read at non-decreasing times: the same values as
+/// [`Motion::position`], found by advancing through the points instead of scanning from the start.
+#[derive(Debug, Clone)]
+pub struct MotionCursor<'m> {
+    points: &'m [TimedPoint],
+    /// Index of the first point of the window that held the last time read.
+    window: usize,
+}
+
+impl MotionCursor<'_> {
+    /// Position at time `t`, seconds; `t` must not be earlier than the previous call's.
+    pub fn position(&mut self, t: f64) -> Point {
+        let points = self.points;
+        if t <= points[0].t {
+            return points[0].point;
+        }
+        while self.window + 1 < points.len() && t > points[self.window + 1].t {
+            self.window += 1;
+        }
+        let Some(&b) = points.get(self.window + 1) else {
+            return points[points.len() - 1].point;
+        };
+        let a = points[self.window];
+        if b.t == a.t {
+            return b.point;
+        }
+        a.point + (b.point - a.point) * ((t - a.t) / (b.t - a.t))
     }
 }
 
@@ -122,23 +160,20 @@ pub fn closest_approach(first: &Motion, second: &Motion) -> ClosestApproach {
     let mut times: Vec<f64> = first.points.iter().chain(&second.points).map(|p| p.t).collect();
     times.sort_by(f64::total_cmp);
     times.dedup();
+    let (mut a, mut b) = (first.cursor(), second.cursor());
+    let (mut a0, mut b0) = (a.position(times[0]), b.position(times[0]));
     let mut best = ClosestApproach {
-        distance: distance(first.position(times[0]), second.position(times[0])),
+        distance: distance(a0, b0),
         t: times[0],
     };
     for window in times.windows(2) {
         let (t0, t1) = (window[0], window[1]);
-        let approach = linear_closest_approach(
-            first.position(t0),
-            first.position(t1),
-            second.position(t0),
-            second.position(t1),
-            t0,
-            t1,
-        );
+        let (a1, b1) = (a.position(t1), b.position(t1));
+        let approach = linear_closest_approach(a0, a1, b0, b1, t0, t1);
         if approach.distance < best.distance {
             best = approach;
         }
+        (a0, b0) = (a1, b1);
     }
     best
 }
@@ -151,6 +186,24 @@ mod tests {
         TimedPoint {
             t,
             point: Point::new(x, y),
+        }
+    }
+
+    #[test]
+    fn a_cursor_reads_the_positions_of_the_motion() {
+        let motion = Motion::new(vec![
+            timed(1.0, 0.0, 0.0),
+            timed(3.0, 2.0, 0.0),
+            timed(3.0, 2.0, 1.0),
+            timed(4.0, 2.0, 1.0),
+            timed(6.0, 0.0, 3.0),
+        ])
+        .unwrap();
+        let mut cursor = motion.cursor();
+        for k in 0..80 {
+            let t = k as f64 * 0.1;
+            assert_eq!(cursor.position(t), motion.position(t), "t = {t}");
+            assert_eq!(cursor.position(t), motion.position(t), "again at t = {t}");
         }
     }
 

@@ -10,13 +10,14 @@
 //! still arrives as early as a new one would), and a candidate's λ2 score stops being evaluated
 //! once it can no longer beat the best so far.
 
-use std::cell::OnceCell;
+use std::cell::{Cell, OnceCell};
 
-use super::connectivity::connectivity;
+use super::connectivity::{component_count, connectivity};
 use super::history::sample_times;
 use super::motion::{closest_approach, Motion};
+use super::safe_intervals::ReservationIndex;
 use super::safe_intervals::{MovingDisc, PLANNING_SLACK};
-use super::sipp::{distances_to, plan_earliest_arrival_with_distances, SippFailure, SippQuery, TimedPlan};
+use super::sipp::{distances_to, plan_earliest_arrival_indexed, SippFailure, SippQuery, TimedPlan};
 use crate::deadline::{Deadline, NO_DEADLINE};
 use crate::geometry::{distance, Point};
 use crate::graph::{AttachedQuery, QueryRoadmap, SpatialGraph};
@@ -64,6 +65,15 @@ impl<'a> FleetMember<'a> {
     }
 }
 
+/// A larger roadmap for a member whose own roadmap (typically a corridor along its route) has no
+/// conflict-free plan: it is planned again there. Start and goal are vertices of `roadmap`.
+#[derive(Debug, Clone, Copy)]
+pub struct WiderRoadmap<'a> {
+    pub roadmap: &'a dyn SpatialGraph,
+    pub start: usize,
+    pub goal: usize,
+}
+
 /// Order in which robots are planned.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum SequencePolicy {
@@ -73,7 +83,8 @@ pub enum SequencePolicy {
     /// Longest straight-line start–goal distance first.
     LongestFirst,
     /// Greedy: next the robot whose plan keeps the team's minimum λ2 highest (robots not yet
-    /// planned held at their starts); ties by longer straight-line distance, then id. The minimum
+    /// planned held at their starts); ties by longer straight-line distance, then id. Only the
+    /// first [`LAMBDA2_WINDOW`] remaining robots by that tie rule are scored at each step. The minimum
     /// is taken over the samples of [`crate::coordination::history::lambda2_history`] (every
     /// trajectory event and multiples of `lambda2_step`); robots that cannot be planned score −∞.
     Lambda2,
@@ -126,8 +137,14 @@ struct FleetPlanner<'m, 'a> {
     parked: &'m [MovingDisc],
     /// When planning gives up.
     deadline: &'m Deadline,
+    /// Per member, a wider roadmap to plan on when its own has no plan (empty: none for anyone).
+    wider: &'m [Option<WiderRoadmap<'a>>],
     /// Roadmap distances to each member's goal, metres, computed on first use.
     to_goal: Vec<OnceCell<Vec<f64>>>,
+    /// The same on each member's wider roadmap.
+    wider_to_goal: Vec<OnceCell<Vec<f64>>>,
+    /// Where λ2 scoring last found the team split, seconds (see [`team_min_lambda2`]).
+    split_hint: Cell<Option<f64>>,
     /// Keep λ2 candidates' plans between steps while they stay conflict-free (off only to
     /// compare against replanning in tests).
     keep_candidate_plans: bool,
@@ -140,29 +157,55 @@ impl<'m, 'a> FleetPlanner<'m, 'a> {
             settings,
             parked: &[],
             deadline: &NO_DEADLINE,
+            wider: &[],
             to_goal: members.iter().map(|_| OnceCell::new()).collect(),
+            wider_to_goal: members.iter().map(|_| OnceCell::new()).collect(),
+            split_hint: Cell::new(None),
             keep_candidate_plans: true,
         }
     }
 
-    /// Earliest-arrival plan of `member` against `reserved`.
-    fn plan(&self, member: usize, reserved: &[MovingDisc]) -> Result<TimedPlan, SippFailure> {
+    /// Earliest-arrival plan of `member` against `reserved`, on its own roadmap or, when that
+    /// has no conflict-free plan, on its wider roadmap.
+    fn plan(&self, member: usize, reserved: &Reserved) -> Result<TimedPlan, SippFailure> {
         let fleet_member = &self.members[member];
-        let to_goal =
-            self.to_goal[member].get_or_init(|| distances_to(fleet_member.roadmap, fleet_member.goal));
-        plan_earliest_arrival_with_distances(
+        let own = WiderRoadmap {
+            roadmap: fleet_member.roadmap,
+            start: fleet_member.start,
+            goal: fleet_member.goal,
+        };
+        let planned = self.plan_on(member, &own, &self.to_goal[member], reserved);
+        match (&planned, self.wider.get(member).copied().flatten()) {
+            (Err(SippFailure::NoConflictFreePath | SippFailure::ExpansionLimit), Some(wider)) => {
+                self.plan_on(member, &wider, &self.wider_to_goal[member], reserved)
+            }
+            _ => planned,
+        }
+    }
+
+    fn plan_on(
+        &self,
+        member: usize,
+        roadmap: &WiderRoadmap<'_>,
+        to_goal: &OnceCell<Vec<f64>>,
+        reserved: &Reserved,
+    ) -> Result<TimedPlan, SippFailure> {
+        let fleet_member = &self.members[member];
+        let to_goal = to_goal.get_or_init(|| distances_to(roadmap.roadmap, roadmap.goal));
+        plan_earliest_arrival_indexed(
             &SippQuery {
-                roadmap: fleet_member.roadmap,
-                start: fleet_member.start,
-                goal: fleet_member.goal,
+                roadmap: roadmap.roadmap,
+                start: roadmap.start,
+                goal: roadmap.goal,
                 radius: fleet_member.radius,
                 speed: fleet_member.speed,
                 departure: fleet_member.departure,
                 margin: self.settings.separation_margin,
-                reserved,
+                reserved: &reserved.discs,
                 max_expansions: self.settings.max_expansions,
                 deadline: self.deadline,
             },
+            &reserved.index,
             to_goal,
         )
     }
@@ -173,11 +216,21 @@ impl<'m, 'a> FleetPlanner<'m, 'a> {
 /// whose communication graph is split has λ2 = 0, the smallest possible, so the samples are first
 /// checked for a split (a graph search, no eigen-decomposition) and only a team connected at every
 /// sample has its λ2 computed.
+///
+/// `base_times` are the [`sample_times`] of the team without `candidate`'s plan (every member
+/// but those planned parked); the candidate's own sample times are merged into them, which is
+/// [`sample_times`] of the whole team without sorting it again for every candidate.
+///
+/// `split_hint` is the last time at which a team was found split; it is tried first (one team
+/// split there is usually split there with any other candidate too), and updated.
 fn team_min_lambda2(
     members: &[FleetMember<'_>],
     motions: &[Option<Motion>],
+    candidate: &Motion,
+    base_times: &[f64],
     settings: &FleetSettings,
     bar: f64,
+    split_hint: &Cell<Option<f64>>,
 ) -> f64 {
     let parked: Vec<Motion> = members.iter().map(parked_at_start).collect();
     let all: Vec<&Motion> = motions
@@ -185,18 +238,31 @@ fn team_min_lambda2(
         .zip(&parked)
         .map(|(motion, parked)| motion.as_ref().unwrap_or(parked))
         .collect();
-    let times = sample_times(&all, settings.lambda2_step);
+    let times = merge_sorted(base_times, &sample_times(&[candidate], settings.lambda2_step));
     let mut positions = Vec::with_capacity(all.len());
-    let place = |t: f64, positions: &mut Vec<Point>| {
-        positions.clear();
+    if let Some(t) = split_hint.get() {
         positions.extend(all.iter().map(|motion| motion.position(t)));
-    };
-    for &t in &times {
-        place(t, &mut positions);
         if is_split(&positions, settings.communication_range) {
             return 0.0;
         }
     }
+    let mut cursors: Vec<_> = all.iter().map(|motion| motion.cursor()).collect();
+    let mut place = |t: f64, positions: &mut Vec<Point>| {
+        positions.clear();
+        positions.extend(cursors.iter_mut().map(|cursor| cursor.position(t)));
+    };
+    for &t in &times {
+        place(t, &mut positions);
+        if is_split(&positions, settings.communication_range) {
+            split_hint.set(Some(t));
+            return 0.0;
+        }
+    }
+    let mut cursors: Vec<_> = all.iter().map(|motion| motion.cursor()).collect();
+    let mut place = |t: f64, positions: &mut Vec<Point>| {
+        positions.clear();
+        positions.extend(cursors.iter_mut().map(|cursor| cursor.position(t)));
+    };
     let mut minimum = f64::INFINITY;
     for &t in &times {
         place(t, &mut positions);
@@ -212,27 +278,36 @@ fn team_min_lambda2(
     }
 }
 
+/// The union of two sorted, duplicate-free lists of times, sorted and duplicate-free.
+fn merge_sorted(a: &[f64], b: &[f64]) -> Vec<f64> {
+    let mut merged = Vec::with_capacity(a.len() + b.len());
+    let (mut i, mut j) = (0, 0);
+    while i < a.len() || j < b.len() {
+        let next = match (a.get(i), b.get(j)) {
+            (Some(&x), Some(&y)) if x <= y => {
+                i += 1;
+                j += usize::from(x == y);
+                x
+            }
+            (_, Some(&y)) => {
+                j += 1;
+                y
+            }
+            (Some(&x), None) => {
+                i += 1;
+                x
+            }
+            (None, None) => unreachable!("the loop runs while one list has times left"),
+        };
+        merged.push(next);
+    }
+    merged
+}
+
 /// Is the communication graph of robots at `positions` (links up to `range` metres, as in
 /// [`crate::coordination::connectivity::adjacency`]) split into two or more components?
 fn is_split(positions: &[Point], range: f64) -> bool {
-    let mut reached = vec![false; positions.len()];
-    let mut stack = Vec::with_capacity(positions.len());
-    if positions.is_empty() {
-        return false;
-    }
-    reached[0] = true;
-    stack.push(0);
-    let mut count = 1;
-    while let Some(robot) = stack.pop() {
-        for other in 0..positions.len() {
-            if !reached[other] && distance(positions[robot], positions[other]) <= range {
-                reached[other] = true;
-                count += 1;
-                stack.push(other);
-            }
-        }
-    }
-    count < positions.len()
+    component_count(positions, range) > 1
 }
 
 /// Plans every member in sequence against the reservations of those before it.
@@ -248,13 +323,17 @@ pub fn plan_fleet(members: &[FleetMember<'_>], settings: &FleetSettings) -> Flee
 /// [`plan_fleet`] around `parked` bodies that are not planned but occupy the floor all along
 /// (robots that cannot reach their goals, standing at their starts), giving up at `deadline`:
 /// then the outcome's failures include [`SippFailure::DeadlineExceeded`] and planning stopped.
-pub fn plan_fleet_among(
-    members: &[FleetMember<'_>],
+/// A member with a `wider` roadmap (same index; the slice may be empty) is planned there when
+/// its own roadmap has no conflict-free plan.
+pub fn plan_fleet_among<'a>(
+    members: &[FleetMember<'a>],
+    wider: &[Option<WiderRoadmap<'a>>],
     parked: &[MovingDisc],
     settings: &FleetSettings,
     deadline: &Deadline,
 ) -> FleetOutcome {
     let mut planner = FleetPlanner::new(members, settings);
+    planner.wider = wider;
     planner.parked = parked;
     planner.deadline = deadline;
     plan_fleet_with(&planner)
@@ -301,12 +380,21 @@ fn plan_in_order(
     let is_given_up = |member: usize| given_up.iter().any(|&(m, _)| m == member);
     let mut plans: Vec<Option<TimedPlan>> = vec![None; n];
     let mut motions: Vec<Option<Motion>> = vec![None; n];
-    let mut reserved: Vec<MovingDisc> = planner.parked.to_vec();
-    reserved.extend(
-        given_up.iter().map(|&(member, _)| {
-            MovingDisc::for_ever(parked_at_start(&members[member]), members[member].radius)
-        }),
-    );
+    let largest = members
+        .iter()
+        .map(|member| member.radius)
+        .chain(planner.parked.iter().map(|disc| disc.radius))
+        .fold(0.0, f64::max);
+    let mut reserved = Reserved::new(2.0 * largest + settings.separation_margin);
+    for disc in planner.parked {
+        reserved.push(disc.clone());
+    }
+    for &(member, _) in given_up {
+        reserved.push(MovingDisc::for_ever(
+            parked_at_start(&members[member]),
+            members[member].radius,
+        ));
+    }
     let mut failures = Vec::new();
     let mut sequence = Vec::new();
     let mut remaining: Vec<usize> = (0..n)
@@ -358,6 +446,27 @@ fn plan_in_order(
     }
 }
 
+/// The motions reserved so far, with their index for the space-time searches.
+struct Reserved {
+    discs: Vec<MovingDisc>,
+    index: ReservationIndex,
+}
+
+impl Reserved {
+    /// Nothing reserved yet; searches will reach about `reach` metres (two radii and the margin).
+    fn new(reach: f64) -> Self {
+        Self {
+            discs: Vec::new(),
+            index: ReservationIndex::with_reach(reach),
+        }
+    }
+
+    fn push(&mut self, disc: MovingDisc) {
+        self.index.push(&disc);
+        self.discs.push(disc);
+    }
+}
+
 /// λ2 candidates' plans (or failures) against the current reservations, per member index.
 struct CandidatePlans {
     kept: Vec<Option<Result<TimedPlan, SippFailure>>>,
@@ -377,7 +486,7 @@ impl CandidatePlans {
         &mut self,
         planner: &FleetPlanner<'_, '_>,
         member: usize,
-        reserved: &[MovingDisc],
+        reserved: &Reserved,
     ) -> Result<TimedPlan, SippFailure> {
         if let Some(kept) = &self.kept[member] {
             return kept.clone();
@@ -425,8 +534,15 @@ fn wins_tie(members: &[FleetMember<'_>], candidate: usize, current: usize) -> bo
     mine > theirs || (mine == theirs && members[candidate].id < members[current].id)
 }
 
-/// Picks the remaining candidate whose plan leaves the highest team λ2 (see
-/// [`SequencePolicy::Lambda2`]); when all fail, the first remaining one with its failure.
+/// Most candidates whose λ2 score is evaluated at one step of [`SequencePolicy::Lambda2`]: the
+/// first remaining members by the tie rule. Every candidate of teams of up to this size; larger
+/// fleets would cost a space-time plan and a λ2 history per remaining robot and step (quadratic
+/// in the fleet), which warehouse fleets of hundreds cannot afford.
+pub const LAMBDA2_WINDOW: usize = 16;
+
+/// Picks, among the first [`LAMBDA2_WINDOW`] remaining candidates by the tie rule, the one whose
+/// plan leaves the highest team λ2 (see [`SequencePolicy::Lambda2`]); when all fail, the first
+/// of them with its failure.
 ///
 /// When every robot departs at t ≥ 0 and the team at its starts is already split, every plan
 /// scores λ2 = 0 at t = 0, so the pick is the first candidate by the tie rule that can be planned:
@@ -434,7 +550,7 @@ fn wins_tie(members: &[FleetMember<'_>], candidate: usize, current: usize) -> bo
 fn pick_by_lambda2(
     planner: &FleetPlanner<'_, '_>,
     candidates: &mut CandidatePlans,
-    reserved: &[MovingDisc],
+    reserved: &Reserved,
     motions: &[Option<Motion>],
     remaining: &mut Vec<usize>,
 ) -> (usize, Result<TimedPlan, SippFailure>) {
@@ -451,15 +567,7 @@ fn pick_by_lambda2(
     let all_depart_later = remaining.iter().all(|&m| members[m].departure >= 0.0);
     if all_depart_later && is_split(&starts, settings.communication_range) {
         let mut by_tie_rule = remaining.clone();
-        by_tie_rule.sort_by(|&a, &b| {
-            if wins_tie(members, a, b) {
-                std::cmp::Ordering::Less
-            } else if wins_tie(members, b, a) {
-                std::cmp::Ordering::Greater
-            } else {
-                std::cmp::Ordering::Equal
-            }
-        });
+        by_tie_rule.sort_by(|&a, &b| tie_order(members, a, b));
         for member in by_tie_rule {
             if let Ok(plan) = candidates.plan(planner, member, reserved) {
                 candidates.take(member);
@@ -472,15 +580,33 @@ fn pick_by_lambda2(
         candidates.take(member);
         return (member, planned);
     }
+    let mut window = remaining.clone();
+    window.sort_by(|&a, &b| tie_order(members, a, b));
+    window.truncate(LAMBDA2_WINDOW);
     let mut best: Option<(usize, f64, Result<TimedPlan, SippFailure>)> = None;
+    let parked: Vec<Motion> = members.iter().map(parked_at_start).collect();
+    let team: Vec<&Motion> = motions
+        .iter()
+        .zip(&parked)
+        .map(|(motion, parked)| motion.as_ref().unwrap_or(parked))
+        .collect();
+    let base_times = sample_times(&team, settings.lambda2_step);
     let mut trial = motions.to_vec();
-    for (position, &member) in remaining.iter().enumerate() {
+    for member in window {
         let planned = candidates.plan(planner, member, reserved);
         let bar = best.as_ref().map_or(f64::NEG_INFINITY, |(_, score, _)| *score);
         let score = match &planned {
             Ok(plan) => {
                 trial[member] = Some(plan.motion.clone());
-                let score = team_min_lambda2(members, &trial, settings, bar);
+                let score = team_min_lambda2(
+                    members,
+                    &trial,
+                    &plan.motion,
+                    &base_times,
+                    settings,
+                    bar,
+                    &planner.split_hint,
+                );
                 trial[member] = None;
                 score
             }
@@ -488,20 +614,30 @@ fn pick_by_lambda2(
         };
         let better = match &best {
             None => true,
-            Some((current_position, current_score, _)) => {
+            Some((current, current_score, _)) => {
                 score > *current_score + 1e-12
-                    || ((score - *current_score).abs() <= 1e-12
-                        && wins_tie(members, member, remaining[*current_position]))
+                    || ((score - *current_score).abs() <= 1e-12 && wins_tie(members, member, *current))
             }
         };
         if better {
-            best = Some((position, score, planned));
+            best = Some((member, score, planned));
         }
     }
-    let (position, _, planned) = best.expect("remaining is not empty");
-    let member = remaining.remove(position);
+    let (member, _, planned) = best.expect("remaining is not empty");
+    remaining.retain(|&m| m != member);
     candidates.take(member);
     (member, planned)
+}
+
+/// The tie rule of [`wins_tie`] as an ordering: preferred members first.
+fn tie_order(members: &[FleetMember<'_>], a: usize, b: usize) -> std::cmp::Ordering {
+    if wins_tie(members, a, b) {
+        std::cmp::Ordering::Less
+    } else if wins_tie(members, b, a) {
+        std::cmp::Ordering::Greater
+    } else {
+        std::cmp::Ordering::Equal
+    }
 }
 
 #[cfg(test)]
@@ -677,6 +813,16 @@ mod tests {
             let (kept, replanned) = with_and_without_kept_plans(&members, &settings);
             assert_eq!(kept, replanned, "range {range}");
         }
+    }
+
+    #[test]
+    fn merged_sample_times_are_the_sorted_union() {
+        assert_eq!(
+            merge_sorted(&[0.0, 1.0, 2.5], &[0.5, 1.0, 3.0]),
+            vec![0.0, 0.5, 1.0, 2.5, 3.0]
+        );
+        assert_eq!(merge_sorted(&[], &[1.0]), vec![1.0]);
+        assert_eq!(merge_sorted(&[2.0], &[]), vec![2.0]);
     }
 
     #[test]

@@ -10,6 +10,8 @@
 //! [`ReservationIndex`] buckets the reserved pieces in a grid so that a query only looks at the
 //! pieces that can come within reach of it.
 
+use std::collections::HashMap;
+
 use nalgebra::Vector2;
 
 use super::motion::{linear_closest_approach, Motion};
@@ -265,6 +267,10 @@ fn segment_distance(a: Point, b: Point, c: Point, d: Point) -> f64 {
         .min(to_segment(d, a, b))
 }
 
+/// The cell under which pieces too long for the grid are filed (no real cell: coordinates
+/// would have to be about 10^19 cells away).
+const OVERFLOW_CELL: (i64, i64) = (i64::MIN, i64::MIN);
+
 /// One piece of a reserved motion with the radius of its disc (metres) and its path's bounding
 /// box `min`–`max` (metres).
 #[derive(Debug, Clone, Copy)]
@@ -276,160 +282,149 @@ struct ReservedPiece {
 }
 
 /// Reserved motions cut into linear pieces and bucketed by their paths' bounding boxes in a
-/// uniform grid, so that a point or edge query looks only at pieces whose box comes within the
-/// largest possible reach of it. The exact per-piece tests are those of [`unsafe_times_at`] and
-/// [`unsafe_departures`], which also skip every piece whose box is farther than the reach along
-/// x or y; the grid only avoids visiting those pieces, so the answers are identical.
+/// sparse uniform grid, so that a point or edge query looks only at pieces whose box comes within
+/// the largest possible reach of it. Motions are added one at a time ([`Self::push`]), so a
+/// planner that reserves robot after robot keeps one index instead of rebuilding it per search.
+/// The exact per-piece tests are those of [`unsafe_times_at`] and [`unsafe_departures`], which
+/// also skip every piece whose box is farther than the reach along x or y; the grid only avoids
+/// visiting those pieces, so the answers are identical.
 #[derive(Debug, Clone)]
 pub struct ReservationIndex {
     pieces: Vec<ReservedPiece>,
-    /// Lower-left corner of the grid, metres.
-    origin: Point,
-    /// Side of a square cell, metres.
+    /// Side of a square cell, metres; cell (i, j) covers [i·side, (i+1)·side) × [j·side, (j+1)·side).
     cell_size: f64,
-    columns: usize,
-    rows: usize,
-    /// Pieces of cell `c` (row-major) are `cell_pieces[cell_start[c]..cell_start[c + 1]]`.
-    cell_start: Vec<usize>,
-    cell_pieces: Vec<u32>,
+    /// Pieces whose bounding box overlaps each non-empty cell.
+    cells: HashMap<(i64, i64), Vec<u32>>,
     /// Largest reserved radius, metres.
     largest_radius: f64,
 }
 
-/// Upper bound on grid cells per reserved piece on average (keeps the grid small for few pieces).
-const CELLS_PER_PIECE: f64 = 4.0;
+/// Most cells one piece is filed under; a piece whose box covers more is filed under the
+/// overflow cell, which every query looks at (long pieces are rare on the roadmaps of floors).
+const MAX_CELLS_PER_PIECE: i64 = 4096;
 
 impl ReservationIndex {
-    /// Indexes every piece of every reserved motion.
+    /// Indexes every piece of every reserved motion, with cells sized for them.
     pub fn new(reserved: &[MovingDisc]) -> Self {
-        let pieces: Vec<ReservedPiece> = reserved
-            .iter()
-            .flat_map(|disc| {
-                pieces(disc).into_iter().map(move |piece| ReservedPiece {
-                    piece,
-                    radius: disc.radius,
-                    min: Point::new(piece.from.x.min(piece.to.x), piece.from.y.min(piece.to.y)),
-                    max: Point::new(piece.from.x.max(piece.to.x), piece.from.y.max(piece.to.y)),
-                })
-            })
-            .collect();
-        let largest_radius = reserved.iter().map(|disc| disc.radius).fold(0.0, f64::max);
-        let (origin, far) = pieces.iter().fold(
-            (
-                Point::new(f64::INFINITY, f64::INFINITY),
-                Point::new(f64::NEG_INFINITY, f64::NEG_INFINITY),
-            ),
-            |(low, high), p| {
-                (
-                    Point::new(low.x.min(p.min.x), low.y.min(p.min.y)),
-                    Point::new(high.x.max(p.max.x), high.y.max(p.max.y)),
-                )
-            },
-        );
-        let (origin, far) = if pieces.is_empty() {
-            (Point::origin(), Point::origin())
-        } else {
-            (origin, far)
-        };
-        let area = ((far.x - origin.x) * (far.y - origin.y)).max(1e-12);
-        let cell_size = (area / (CELLS_PER_PIECE * pieces.len().max(1) as f64))
-            .sqrt()
-            .max((far.x - origin.x).max(far.y - origin.y) / 4096.0)
-            .max(1e-6);
-        let columns = ((far.x - origin.x) / cell_size).floor() as usize + 1;
-        let rows = ((far.y - origin.y) / cell_size).floor() as usize + 1;
-        let mut index = Self {
-            pieces,
-            origin,
-            cell_size,
-            columns,
-            rows,
-            cell_start: vec![0; columns * rows + 1],
-            cell_pieces: Vec::new(),
-            largest_radius,
-        };
-        index.fill_cells();
+        let largest = reserved.iter().map(|disc| disc.radius).fold(0.0, f64::max);
+        let mut index = Self::with_reach(2.0 * largest);
+        for disc in reserved {
+            index.push(disc);
+        }
         index
     }
 
-    /// Buckets every piece into each cell its bounding box overlaps (counting pass, then filling).
-    fn fill_cells(&mut self) {
-        let mut counts = vec![0usize; self.columns * self.rows + 1];
-        for piece in &self.pieces {
-            let (columns, rows) = self.cell_range(piece.min, piece.max);
-            for row in rows {
-                for column in columns.clone() {
-                    counts[row * self.columns + column + 1] += 1;
-                }
-            }
-        }
-        for cell in 0..self.columns * self.rows {
-            counts[cell + 1] += counts[cell];
-        }
-        self.cell_start = counts.clone();
-        self.cell_pieces = vec![0; counts[self.columns * self.rows]];
-        for (number, piece) in self.pieces.iter().enumerate() {
-            let (columns, rows) = self.cell_range(piece.min, piece.max);
-            for row in rows {
-                for column in columns.clone() {
-                    let slot = &mut counts[row * self.columns + column];
-                    self.cell_pieces[*slot] = number as u32;
-                    *slot += 1;
-                }
-            }
+    /// An empty index whose cells suit queries that reach about `reach` metres (the sum of two
+    /// radii and the margin): cells of four times that, at least 0.5 m.
+    pub fn with_reach(reach: f64) -> Self {
+        Self {
+            pieces: Vec::new(),
+            cell_size: (4.0 * reach).max(0.5),
+            cells: HashMap::new(),
+            largest_radius: 0.0,
         }
     }
 
-    /// Cell column or row of coordinate `value` along an axis starting at `origin`, clamped to
-    /// `0..count`.
-    fn cell_of(&self, value: f64, origin: f64, count: usize) -> usize {
-        let cell = (value - origin) / self.cell_size;
-        // Truncation is the floor for cell ≥ 0; NaN and negative values clamp to cell 0.
-        if cell >= 0.0 {
-            (cell as usize).min(count - 1)
-        } else {
-            0
+    /// Adds every piece of `disc`'s motion.
+    pub fn push(&mut self, disc: &MovingDisc) {
+        self.largest_radius = self.largest_radius.max(disc.radius);
+        for piece in pieces(disc) {
+            let reserved = ReservedPiece {
+                piece,
+                radius: disc.radius,
+                min: Point::new(piece.from.x.min(piece.to.x), piece.from.y.min(piece.to.y)),
+                max: Point::new(piece.from.x.max(piece.to.x), piece.from.y.max(piece.to.y)),
+            };
+            let number = self.pieces.len() as u32;
+            let (columns, rows) = self.cell_range(reserved.min, reserved.max);
+            for row in rows {
+                for column in columns.clone() {
+                    self.cells.entry((column, row)).or_default().push(number);
+                }
+            }
+            self.pieces.push(reserved);
         }
     }
 
-    /// Column and row ranges of the cells overlapping the box `min`–`max`.
+    /// Cell coordinate of `value` metres.
+    fn cell_of(&self, value: f64) -> i64 {
+        // Saturating float-to-int conversion: far-away and non-finite coordinates clamp.
+        (value / self.cell_size).floor() as i64
+    }
+
+    /// Column and row ranges of the cells overlapping the box `min`–`max`, or the overflow cell
+    /// alone for a box covering more than [`MAX_CELLS_PER_PIECE`] cells.
     fn cell_range(
         &self,
         min: Point,
         max: Point,
-    ) -> (std::ops::RangeInclusive<usize>, std::ops::RangeInclusive<usize>) {
-        (
-            self.cell_of(min.x, self.origin.x, self.columns)
-                ..=self.cell_of(max.x, self.origin.x, self.columns),
-            self.cell_of(min.y, self.origin.y, self.rows)..=self.cell_of(max.y, self.origin.y, self.rows),
-        )
+    ) -> (std::ops::RangeInclusive<i64>, std::ops::RangeInclusive<i64>) {
+        let (x0, x1) = (self.cell_of(min.x), self.cell_of(max.x));
+        let (y0, y1) = (self.cell_of(min.y), self.cell_of(max.y));
+        let cells =
+            (x1.saturating_sub(x0).saturating_add(1)).saturating_mul(y1.saturating_sub(y0).saturating_add(1));
+        if !(1..=MAX_CELLS_PER_PIECE).contains(&cells) {
+            return (
+                OVERFLOW_CELL.0..=OVERFLOW_CELL.0,
+                OVERFLOW_CELL.1..=OVERFLOW_CELL.1,
+            );
+        }
+        (x0..=x1, y0..=y1)
     }
 
     /// Calls `visit` once for every piece whose bounding box overlaps the box of `a` and `b`
-    /// grown by `grow` metres. A piece stored in several cells is reported only from the cell
-    /// holding the lower-left corner of its overlap with the query box.
+    /// grown by `grow` metres (and for every piece filed under the overflow cell). A piece
+    /// stored in several cells is reported only from the cell holding the lower-left corner of
+    /// its overlap with the query box.
     fn for_each_near(&self, a: Point, b: Point, grow: f64, mut visit: impl FnMut(&ReservedPiece)) {
         if self.pieces.is_empty() {
             return;
         }
         let low = Point::new(a.x.min(b.x) - grow, a.y.min(b.y) - grow);
         let high = Point::new(a.x.max(b.x) + grow, a.y.max(b.y) + grow);
+        let overlaps = |piece: &ReservedPiece| {
+            piece.min.x.max(low.x) <= piece.max.x.min(high.x)
+                && piece.min.y.max(low.y) <= piece.max.y.min(high.y)
+        };
+        if let Some(overflow) = self.cells.get(&OVERFLOW_CELL) {
+            for &number in overflow {
+                let piece = &self.pieces[number as usize];
+                if overlaps(piece) {
+                    visit(piece);
+                }
+            }
+        }
         let (columns, rows) = self.cell_range(low, high);
+        let scan_cells = (columns.end() - columns.start() + 1).saturating_mul(rows.end() - rows.start() + 1);
+        if scan_cells as usize > self.cells.len() || columns.start() == &OVERFLOW_CELL.0 {
+            // A query box larger than the filled grid: visit the pieces directly.
+            for piece in &self.pieces {
+                if overlaps(piece) && !self.filed_in_overflow(piece) {
+                    visit(piece);
+                }
+            }
+            return;
+        }
         for row in rows {
             for column in columns.clone() {
-                let cell = row * self.columns + column;
-                for &number in &self.cell_pieces[self.cell_start[cell]..self.cell_start[cell + 1]] {
+                let Some(numbers) = self.cells.get(&(column, row)) else {
+                    continue;
+                };
+                for &number in numbers {
                     let piece = &self.pieces[number as usize];
                     let corner = Point::new(piece.min.x.max(low.x), piece.min.y.max(low.y));
-                    let overlaps = corner.x <= piece.max.x.min(high.x) && corner.y <= piece.max.y.min(high.y);
-                    let home = self.cell_of(corner.x, self.origin.x, self.columns) == column
-                        && self.cell_of(corner.y, self.origin.y, self.rows) == row;
-                    if overlaps && home {
+                    let home = self.cell_of(corner.x) == column && self.cell_of(corner.y) == row;
+                    if overlaps(piece) && home {
                         visit(piece);
                     }
                 }
             }
         }
+    }
+
+    /// Is `piece` filed under the overflow cell (its box spans too many cells)?
+    fn filed_in_overflow(&self, piece: &ReservedPiece) -> bool {
+        self.cell_range(piece.min, piece.max).0.start() == &OVERFLOW_CELL.0
     }
 
     /// Same as [`unsafe_times_at`] against the indexed motions.

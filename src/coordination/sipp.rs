@@ -144,8 +144,17 @@ pub fn plan_earliest_arrival_with_distances(
     query: &SippQuery<'_>,
     to_goal: &[f64],
 ) -> Result<TimedPlan, SippFailure> {
+    plan_earliest_arrival_indexed(query, &ReservationIndex::new(query.reserved), to_goal)
+}
+
+/// [`plan_earliest_arrival_with_distances`] against `reserved`, an index of exactly the motions
+/// of `query.reserved` (kept by a planner that reserves robot after robot).
+pub fn plan_earliest_arrival_indexed(
+    query: &SippQuery<'_>,
+    reserved: &ReservationIndex,
+    to_goal: &[f64],
+) -> Result<TimedPlan, SippFailure> {
     let roadmap = query.roadmap;
-    let reserved = ReservationIndex::new(query.reserved);
     if !to_goal[query.start].is_finite() {
         return Err(SippFailure::NoConflictFreePath);
     }

@@ -12,7 +12,9 @@
 use super::central::{path_is_free, GOAL, START};
 use super::{PreparedScenario, Route};
 use crate::coordination::motion::Motion;
-use crate::coordination::prioritized::{plan_fleet_among, FleetMember, FleetSettings, SequencePolicy};
+use crate::coordination::prioritized::{
+    plan_fleet_among, FleetMember, FleetSettings, SequencePolicy, WiderRoadmap,
+};
 use crate::coordination::safe_intervals::MovingDisc;
 use crate::coordination::sipp::{SippFailure, TimedPlan};
 use crate::deadline::Deadline;
@@ -176,7 +178,9 @@ pub fn with_side_steps<'g>(
         let directions = [(1.0, 0.0), (0.0, 1.0), (-1.0, 0.0), (0.0, -1.0)];
         for (dx, dy) in directions {
             let point = graph.point(at) + Vector::new(dx, dy) * spacing;
-            if cspace.point_is_free(point) && cspace.segment_is_free(graph.point(at), point) {
+            // The cheap local segment test first: it rejects most side steps into racks; a
+            // point it lets through is still tested, as the test presumes free end points.
+            if cspace.segment_is_free(graph.point(at), point) && cspace.point_is_free(point) {
                 let side = extended.add_vertex(point);
                 extended.add_edge(at, side, spacing);
             }
@@ -205,7 +209,7 @@ pub fn with_side_steps<'g>(
                 for (level, &multiple) in SIDE_STEP_LEVELS.iter().enumerate() {
                     let point = extended.point(on_path) + normal * (side * multiple * spacing);
                     let inner_point = extended.point(inner);
-                    if !cspace.point_is_free(point) || !cspace.segment_is_free(inner_point, point) {
+                    if !cspace.segment_is_free(inner_point, point) || !cspace.point_is_free(point) {
                         break;
                     }
                     let vertex = extended.add_vertex(point);
@@ -255,10 +259,134 @@ fn path_vertices(graph: &dyn SpatialGraph, start: usize, path: &[Point]) -> Opti
     Some(vertices)
 }
 
+/// The roadmap a robot on a shared visibility graph is coordinated on first: its own route
+/// (`path`, free segments) with side steps beside it ([`with_side_steps`]), as one small graph of
+/// its own. Start is vertex 0, the goal the last vertex of the route. Searching this corridor
+/// instead of the whole visibility graph keeps a fleet's space-time searches small; the whole
+/// graph is searched only for the robots that find no conflict-free plan in their corridor.
+pub fn corridor(path: &[Point], cspace: &ConfigurationSpace, spacing: f64) -> RobotRoadmap<'static> {
+    let mut route = Roadmap::new(path.to_vec());
+    for (index, pair) in path.windows(2).enumerate() {
+        route.add_edge(index, index + 1, crate::geometry::distance(pair[0], pair[1]));
+    }
+    let on_route = RobotRoadmap {
+        base: RoadmapBase::Owned(route),
+        start: 0,
+        goal: path.len().saturating_sub(1),
+        cost_per_metre: 1.0,
+    };
+    let extended = with_side_steps(&on_route, path, cspace, spacing);
+    let mut flat = Roadmap::new((0..extended.vertex_count()).map(|v| extended.point(v)).collect());
+    let mut neighbours = Vec::new();
+    for vertex in 0..extended.vertex_count() {
+        extended.neighbours_into(vertex, &mut neighbours);
+        for &(next, weight) in &neighbours {
+            if vertex < next {
+                flat.add_edge(vertex, next, weight);
+            }
+        }
+    }
+    RobotRoadmap {
+        base: RoadmapBase::Owned(flat),
+        ..on_route
+    }
+}
+
+/// The roadmaps one robot is coordinated on: `first` (with its start and goal) and, for a robot
+/// on a shared visibility graph, the whole graph with side steps beside its route as `wider`.
+pub struct CoordinationRoadmaps<'g> {
+    corridor: Option<RobotRoadmap<'static>>,
+    whole: ExtendedGraph<'g>,
+    start: usize,
+    goal: usize,
+}
+
+impl<'g> CoordinationRoadmaps<'g> {
+    /// The roadmaps of a robot on `roadmap` with its route `path`, side steps `spacing` metres
+    /// apart in `cspace`. On a shared visibility graph the side steps are placed once, in the
+    /// corridor, and laid over the whole graph at the route's vertices.
+    pub fn new(
+        roadmap: &'g RobotRoadmap<'_>,
+        path: &[Point],
+        cspace: &ConfigurationSpace,
+        spacing: f64,
+    ) -> Self {
+        let graph = roadmap.graph();
+        let glued = match &roadmap.base {
+            RoadmapBase::Attached(_) => path_vertices(graph, roadmap.start, path),
+            RoadmapBase::Owned(_) => None,
+        };
+        let Some(on_route) = glued else {
+            return Self {
+                corridor: None,
+                whole: with_side_steps(roadmap, path, cspace, spacing),
+                start: roadmap.start,
+                goal: roadmap.goal,
+            };
+        };
+        let corridor = corridor(path, cspace, spacing);
+        let mut whole = ExtendedGraph::new(graph);
+        let lane = corridor.graph();
+        let in_whole: Vec<usize> = (0..lane.vertex_count())
+            .map(|vertex| match on_route.get(vertex) {
+                Some(&shared) => shared,
+                None => whole.add_vertex(lane.point(vertex)),
+            })
+            .collect();
+        let mut neighbours = Vec::new();
+        for vertex in 0..lane.vertex_count() {
+            lane.neighbours_into(vertex, &mut neighbours);
+            for &(next, weight) in &neighbours {
+                let both_on_route = vertex < on_route.len() && next < on_route.len();
+                if vertex < next && !both_on_route {
+                    whole.add_edge(in_whole[vertex], in_whole[next], weight);
+                }
+            }
+        }
+        Self {
+            corridor: Some(corridor),
+            whole,
+            start: roadmap.start,
+            goal: roadmap.goal,
+        }
+    }
+
+    /// The member planned first on its corridor (or its own small roadmap) and, where there is
+    /// one, the wider roadmap it falls back to.
+    pub fn member<'a>(&'a self, robot: &'a Robot) -> (FleetMember<'a>, Option<WiderRoadmap<'a>>) {
+        let whole = WiderRoadmap {
+            roadmap: &self.whole,
+            start: self.start,
+            goal: self.goal,
+        };
+        let (first, wider) = match &self.corridor {
+            Some(corridor) => (
+                WiderRoadmap {
+                    roadmap: corridor.graph(),
+                    start: corridor.start,
+                    goal: corridor.goal,
+                },
+                Some(whole),
+            ),
+            None => (whole, None),
+        };
+        let member = FleetMember {
+            id: &robot.id,
+            roadmap: first.roadmap,
+            start: first.start,
+            goal: first.goal,
+            radius: robot.radius,
+            speed: robot.speed,
+            departure: robot.departure,
+        };
+        (member, wider)
+    }
+}
+
 /// Plans the fleet with sequential space-time reservations: robots with a roadmap are planned in
-/// the scenario's sequence, each against those before it, on their roadmap with side steps
-/// beside their own route (`routes[i].waypoints`); robots without one stand at their starts
-/// throughout and are avoided.
+/// the scenario's sequence, each against those before it, first in their corridor and then, if
+/// need be, on their whole roadmap ([`CoordinationRoadmaps`]); robots without one stand at their
+/// starts throughout and are avoided.
 pub fn reserve(
     scenario: &Scenario,
     prepared: &PreparedScenario,
@@ -272,7 +400,7 @@ pub fn reserve(
         .map(|robot| robot.radius)
         .fold(0.0, f64::max);
     let margin = scenario.parameters.separation_margin;
-    let graphs: Vec<Option<ExtendedGraph<'_>>> = roadmaps
+    let graphs: Vec<Option<CoordinationRoadmaps<'_>>> = roadmaps
         .iter()
         .zip(routes)
         .zip(scenario.robots.iter().zip(&prepared.robots))
@@ -280,22 +408,30 @@ pub fn reserve(
             let roadmap = roadmap.as_ref()?;
             let path = route.waypoints.as_deref()?;
             let spacing = SIDE_STEP_SLACK * (robot.radius + largest_radius + margin);
-            Some(with_side_steps(roadmap, path, spaces.robot.cspace(), spacing))
+            Some(CoordinationRoadmaps::new(
+                roadmap,
+                path,
+                spaces.robot.cspace(),
+                spacing,
+            ))
         })
         .collect();
     let mut member_of = Vec::new();
     let mut members = Vec::new();
+    let mut wider = Vec::new();
     let mut parked = Vec::new();
-    for (index, ((robot, graph), roadmap)) in scenario.robots.iter().zip(&graphs).zip(roadmaps).enumerate() {
-        match (graph, roadmap) {
-            (Some(graph), Some(roadmap)) => {
+    for (index, (robot, graphs)) in scenario.robots.iter().zip(&graphs).enumerate() {
+        match graphs {
+            Some(graphs) => {
+                let (member, fallback) = graphs.member(robot);
                 member_of.push(index);
-                members.push(member(robot, graph, roadmap));
+                members.push(member);
+                wider.push(fallback);
             }
-            _ => parked.push(MovingDisc::for_ever(Motion::parked(robot.start), robot.radius)),
+            None => parked.push(MovingDisc::for_ever(Motion::parked(robot.start), robot.radius)),
         }
     }
-    let outcome = plan_fleet_among(&members, &parked, &fleet_settings(scenario), deadline);
+    let outcome = plan_fleet_among(&members, &wider, &parked, &fleet_settings(scenario), deadline);
     if outcome
         .failures
         .iter()
@@ -326,18 +462,6 @@ pub fn reserve(
 /// Side steps sit this many times the separation distance (r_i + largest radius + margin) from
 /// the path, so that a robot waiting there keeps clear of one passing on the path with slack.
 pub(crate) const SIDE_STEP_SLACK: f64 = 1.1;
-
-fn member<'a>(robot: &'a Robot, graph: &'a ExtendedGraph<'_>, roadmap: &RobotRoadmap<'_>) -> FleetMember<'a> {
-    FleetMember {
-        id: &robot.id,
-        roadmap: graph,
-        start: roadmap.start,
-        goal: roadmap.goal,
-        radius: robot.radius,
-        speed: robot.speed,
-        departure: robot.departure,
-    }
-}
 
 fn failure_reason(failure: SippFailure) -> String {
     format!("no plan keeps clear of the other robots' reservations, also after restarts: {failure}")

@@ -6,10 +6,10 @@
 //! Times are seconds from the schedule's origin (the request's "now"): the robot stands at its
 //! start from t = 0 and leaves at its `departure`.
 
-use super::fleet::{fleet_settings, robot_roadmap, with_side_steps, SIDE_STEP_SLACK};
+use super::fleet::{fleet_settings, robot_roadmap, CoordinationRoadmaps, SIDE_STEP_SLACK};
 use super::{plan_robot_with, prepare_until, report, EdgeEvaluation, SpaceSource};
 use crate::coordination::motion::Motion;
-use crate::coordination::prioritized::{plan_fleet_among, FleetMember};
+use crate::coordination::prioritized::plan_fleet_among;
 use crate::coordination::safe_intervals::{unsafe_departures, unsafe_times_at, MovingDisc};
 use crate::coordination::sipp::SippFailure;
 use crate::deadline::Deadline;
@@ -87,17 +87,9 @@ pub fn schedule_robot(
     let margin = scenario.parameters.separation_margin;
     let largest_radius = booked.iter().map(|disc| disc.radius).fold(robot.radius, f64::max);
     let spacing = SIDE_STEP_SLACK * (robot.radius + largest_radius + margin);
-    let graph = with_side_steps(&roadmap, path, prepared.robots[0].robot.cspace(), spacing);
-    let member = FleetMember {
-        id: &robot.id,
-        roadmap: &graph,
-        start: roadmap.start,
-        goal: roadmap.goal,
-        radius: robot.radius,
-        speed: robot.speed,
-        departure: robot.departure,
-    };
-    let outcome = plan_fleet_among(&[member], booked, &fleet_settings(scenario), deadline);
+    let graphs = CoordinationRoadmaps::new(&roadmap, path, prepared.robots[0].robot.cspace(), spacing);
+    let (member, wider) = graphs.member(robot);
+    let outcome = plan_fleet_among(&[member], &[wider], booked, &fleet_settings(scenario), deadline);
     let blocking = || in_the_way(scenario, path, booked);
     let plan = match (
         outcome.plans.into_iter().next().flatten(),

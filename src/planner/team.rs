@@ -3,11 +3,11 @@
 //! the result's trajectories alone, so every coordination mode is measured the same way.
 
 use crate::coordination::connectivity::best_relay_link;
-use crate::coordination::history::lambda2_history;
+use crate::coordination::history::{lambda2_history_at, sample_times, step_times};
 use crate::coordination::motion::{Motion, TimedPoint};
 use crate::coordination::separation::{measure_separation, Body};
 use crate::result::{Conflict, Lambda2Point, RelaySuggestion, RobotPlan, TimeSpan};
-use crate::scenario::{Parameters, Robot};
+use crate::scenario::{Lambda2HistoryMode, Parameters, Robot};
 
 /// Separation and connectivity of a planned fleet.
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -69,7 +69,13 @@ pub fn team_report(robots: &[Robot], plans: &[RobotPlan], parameters: &Parameter
     }
     let team: Vec<&Motion> = motions.iter().collect();
     let range = parameters.communication_range;
-    let history = lambda2_history(&team, range, parameters.lambda2_step, parameters.lambda_min);
+    let step = parameters.lambda2_step;
+    let times = match parameters.lambda2_history {
+        Lambda2HistoryMode::None => return report,
+        Lambda2HistoryMode::Sampled => step_times(&team, step),
+        Lambda2HistoryMode::Events => sample_times(&team, step),
+    };
+    let history = lambda2_history_at(&team, range, &times, parameters.lambda_min);
     report.min_lambda2 = Some(history.min_lambda2);
     report.lambda2_below_minimum = history
         .below_minimum
