@@ -129,6 +129,57 @@ pub fn warehouse_workspace(columns: usize, rows: usize) -> Workspace {
     }
 }
 
+/// Side of the square cell holding one clutter obstacle, metres.
+const CLUTTER_CELL: f64 = 5.0;
+
+/// A cluttered floor of `obstacles` convex polygons (3 to 7 vertices, 0.8–2.2 m from centre to
+/// vertex, random orientation) scattered one per 5 m cell of a near-square grid, with a 2 m free
+/// margin to the walls; the same `seed` gives the same map. Neighbouring polygons stay at least
+/// 0.6 m apart, so every gap is passable. The benches' and tests' second map kind beside the
+/// rack grid.
+pub fn clutter_workspace(obstacles: usize, seed: u64) -> Workspace {
+    let mut state = seed;
+    let mut uniform = move || {
+        state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        (z ^ (z >> 31)) as f64 / u64::MAX as f64
+    };
+    let columns = ((obstacles as f64).sqrt().ceil() as usize).max(1);
+    let rows = obstacles.div_ceil(columns).max(1);
+    let mut placed = Vec::with_capacity(obstacles);
+    for index in 0..obstacles {
+        let (column, row) = (index % columns, index / columns);
+        let radius = 0.8 + 1.4 * uniform();
+        let slack = CLUTTER_CELL / 2.0 - 0.3 - radius;
+        let centre = (
+            MARGIN + (column as f64 + 0.5) * CLUTTER_CELL + slack * (2.0 * uniform() - 1.0),
+            MARGIN + (row as f64 + 0.5) * CLUTTER_CELL + slack * (2.0 * uniform() - 1.0),
+        );
+        let sides = 3 + (uniform() * 5.0) as usize % 5;
+        let turn = std::f64::consts::TAU / sides as f64;
+        let offset = uniform() * turn;
+        let vertices: Vec<(f64, f64)> = (0..sides)
+            .map(|k| {
+                let angle = offset + turn * (k as f64 + 0.6 * (uniform() - 0.5));
+                (centre.0 + radius * angle.cos(), centre.1 + radius * angle.sin())
+            })
+            .collect();
+        placed.push(polygon(&format!("clutter-{index}"), &vertices));
+    }
+    Workspace {
+        bounds: Bounds {
+            min: pt(0.0, 0.0),
+            max: pt(
+                2.0 * MARGIN + columns as f64 * CLUTTER_CELL,
+                2.0 * MARGIN + rows as f64 * CLUTTER_CELL,
+            ),
+        },
+        obstacles: placed,
+    }
+}
+
 /// Distance of the outer ring of start slots from the walls, metres (0.2 m inside the free band
 /// of a 0.3 m robot, which leaves a 1.2 m-wide lane between it and the rack corners).
 const START_INSET: f64 = 0.5;
@@ -280,6 +331,25 @@ mod tests {
                     robot.id,
                     robot.goal
                 );
+            }
+        }
+    }
+
+    #[test]
+    fn clutter_maps_are_repeatable_convex_and_inside_their_bounds() {
+        let workspace = clutter_workspace(1000, 7);
+        assert_eq!(workspace.obstacles.len(), 1000);
+        assert_eq!(workspace.obstacles, clutter_workspace(1000, 7).obstacles);
+        assert_ne!(workspace.obstacles, clutter_workspace(1000, 8).obstacles);
+        for obstacle in &workspace.obstacles {
+            let v = &obstacle.vertices;
+            assert!((3..=7).contains(&v.len()));
+            for (i, a) in v.iter().enumerate() {
+                let (b, c) = (v[(i + 1) % v.len()], v[(i + 2) % v.len()]);
+                let turn = (b.x - a.x) * (c.y - b.y) - (b.y - a.y) * (c.x - b.x);
+                assert!(turn > 0.0, "{}: not convex counter-clockwise", obstacle.id);
+                assert!(a.x > 2.0 && a.y > 2.0);
+                assert!(a.x < workspace.bounds.max.x - 2.0 && a.y < workspace.bounds.max.y - 2.0);
             }
         }
     }
