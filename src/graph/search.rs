@@ -5,7 +5,9 @@
 //! the cached 2,000-rack visibility graph (8,000 corners, 196 k edges, ~390 k relaxations and
 //! ~150 k decrease-keys for a query across the floor) `pathfinding` took 20–44 ms for Dijkstra
 //! against 3–4 ms here, and a lazy-deletion `BinaryHeap` or a radix heap took longer than the
-//! indexed heap (2–6×). Both searches stop when the goal is settled.
+//! indexed heap (2–6×). Both searches stop when the goal is settled. [`search_with`] takes any
+//! admissible heuristic, such as the landmark bounds of
+//! [`VisibilityGraph`](super::VisibilityGraph).
 
 mod heap;
 
@@ -87,28 +89,47 @@ pub fn search_graph<G: WeightedGraph>(
         }
         Search::Astar => 0.0,
     };
+    if heuristic_scale == 0.0 {
+        return search_with(graph, start, goal, |_| 0.0);
+    }
     let goal_point = graph.position(goal);
-    let heuristic = |vertex: usize| {
-        if heuristic_scale == 0.0 {
-            0.0
+    search_with(graph, start, goal, |vertex| {
+        heuristic_scale * distance(graph.position(vertex), goal_point)
+    })
+}
+
+/// A* from `start` to `goal` with `heuristic(vertex)`, a lower bound (metres, or the graph's cost
+/// unit) on the cost from `vertex` to the goal; a constant 0 makes it Dijkstra. A vertex whose
+/// cost improves after it was expanded is expanded again, so a heuristic that is admissible but
+/// not exactly consistent (rounding, landmark tables) still gives the cheapest path. Non-finite or
+/// negative heuristic values count as 0. `None` when the goal is unreachable or an index is out of
+/// range; edges with a negative or NaN cost are ignored.
+pub fn search_with<G: WeightedGraph, H: Fn(usize) -> f64>(
+    graph: &G,
+    start: usize,
+    goal: usize,
+    heuristic: H,
+) -> Option<PathSearch> {
+    let vertex_count = graph.vertex_count();
+    if start >= vertex_count || goal >= vertex_count {
+        return None;
+    }
+    let estimate = |vertex: usize| {
+        let value = heuristic(vertex);
+        if value.is_finite() && value > 0.0 {
+            value
         } else {
-            let estimate = heuristic_scale * distance(graph.position(vertex), goal_point);
-            if estimate.is_finite() {
-                estimate
-            } else {
-                0.0
-            }
+            0.0
         }
     };
-
     let mut cost = vec![f64::INFINITY; vertex_count];
     let mut parent = vec![usize::MAX; vertex_count];
-    let mut settled = vec![false; vertex_count];
+    // The heuristic of every vertex reached, computed once when it is first reached.
+    let mut remaining = vec![0.0; vertex_count];
     let mut queue = IndexedHeap::new(vertex_count);
     cost[start] = 0.0;
-    queue.push_or_decrease(start, heuristic(start));
+    queue.push_or_decrease(start, estimate(start));
     while let Some(vertex) = queue.pop() {
-        settled[vertex] = true;
         if vertex == goal {
             return Some(PathSearch {
                 vertices: walk_back(&parent, start, goal),
@@ -118,18 +139,49 @@ pub fn search_graph<G: WeightedGraph>(
         let base = cost[vertex];
         graph.for_each_neighbour(vertex, |neighbour, weight| {
             let usable_weight = weight >= 0.0; // false for NaN
-            if neighbour >= vertex_count || settled[neighbour] || !usable_weight {
+            if neighbour >= vertex_count || !usable_weight {
+                return;
+            }
+            let candidate = base + weight;
+            if candidate < cost[neighbour] {
+                if cost[neighbour] == f64::INFINITY {
+                    remaining[neighbour] = estimate(neighbour);
+                }
+                cost[neighbour] = candidate;
+                parent[neighbour] = vertex;
+                queue.push_or_decrease(neighbour, candidate + remaining[neighbour]);
+            }
+        });
+    }
+    None
+}
+
+/// Cost of the cheapest path from `source` to every vertex (infinity where unreachable), by a
+/// full Dijkstra.
+pub fn distances_from<G: WeightedGraph>(graph: &G, source: usize) -> Vec<f64> {
+    let vertex_count = graph.vertex_count();
+    let mut cost = vec![f64::INFINITY; vertex_count];
+    if source >= vertex_count {
+        return cost;
+    }
+    let mut queue = IndexedHeap::new(vertex_count);
+    cost[source] = 0.0;
+    queue.push_or_decrease(source, 0.0);
+    while let Some(vertex) = queue.pop() {
+        let base = cost[vertex];
+        graph.for_each_neighbour(vertex, |neighbour, weight| {
+            let usable_weight = weight >= 0.0; // false for NaN
+            if neighbour >= vertex_count || !usable_weight {
                 return;
             }
             let candidate = base + weight;
             if candidate < cost[neighbour] {
                 cost[neighbour] = candidate;
-                parent[neighbour] = vertex;
-                queue.push_or_decrease(neighbour, candidate + heuristic(neighbour));
+                queue.push_or_decrease(neighbour, candidate);
             }
         });
     }
-    None
+    cost
 }
 
 fn walk_back(parent: &[usize], start: usize, goal: usize) -> Vec<usize> {
@@ -198,6 +250,34 @@ mod tests {
                 assert_eq!(astar.vertices.last(), Some(&goal));
             }
         }
+    }
+
+    #[test]
+    fn an_admissible_heuristic_that_is_not_consistent_still_gives_the_cheapest_path() {
+        // s = 0, a = 1, b = 2, g = 3: the heuristic at a (4, below its true 11) delays a, so b is
+        // first expanded at cost 4 through the direct edge and must be expanded again at 2.
+        let mut roadmap = Roadmap::new(vec![p(0.0, 0.0), p(1.0, 0.0), p(2.0, 0.0), p(3.0, 0.0)]);
+        roadmap.add_edge(0, 1, 1.0);
+        roadmap.add_edge(0, 2, 4.0);
+        roadmap.add_edge(1, 2, 1.0);
+        roadmap.add_edge(2, 3, 10.0);
+        let found = search_with(&roadmap, 0, 3, |v| if v == 1 { 4.0 } else { 0.0 }).unwrap();
+        assert_eq!(found.cost, 12.0);
+        assert_eq!(found.vertices, vec![0, 1, 2, 3]);
+    }
+
+    #[test]
+    fn distances_from_a_vertex_match_single_pair_searches() {
+        let roadmap = grid();
+        let distances = distances_from(&roadmap, 8);
+        for (goal, &length) in distances.iter().enumerate() {
+            let found = shortest_path(&roadmap, 8, goal, Search::Dijkstra, 1.0).unwrap();
+            assert_eq!(length, found.cost);
+        }
+        let mut split = Roadmap::new(vec![p(0.0, 0.0), p(1.0, 0.0), p(5.0, 5.0)]);
+        connect(&mut split, 0, 1);
+        assert_eq!(distances_from(&split, 0), vec![0.0, 1.0, f64::INFINITY]);
+        assert_eq!(distances_from(&split, 7), vec![f64::INFINITY; 3]);
     }
 
     #[test]

@@ -20,18 +20,22 @@
 mod chains;
 mod corners;
 mod expansion;
+mod landmarks;
 mod query;
 mod triangulation;
 
 use chains::{HubGraph, Rows};
 use corners::CornerSet;
 use expansion::{Expansion, Target};
+use landmarks::GoalBounds;
+pub use landmarks::{Landmarks, DEFAULT_LANDMARKS};
 use query::QueryGraph;
 use triangulation::{FreeSpaceTriangulation, Location, NONE};
 
 use super::{Roadmap, SpatialGraph};
 use crate::deadline::{Deadline, NO_DEADLINE};
 use crate::geometry::{distance, ConfigurationSpace, Point};
+use crate::graph::search::WeightedGraph;
 use crate::result::GraphSize;
 use crate::scenario::Search;
 
@@ -72,6 +76,8 @@ pub struct AttachedQuery<'g> {
     to_goal: Vec<(usize, f64)>,
     /// Start and goal see each other.
     direct: bool,
+    /// The goal's landmark distances, valid for paths through the start too.
+    goal_bounds: GoalBounds,
     /// Vertex index of the start.
     pub start: usize,
     /// Vertex index of the goal.
@@ -79,6 +85,25 @@ pub struct AttachedQuery<'g> {
 }
 
 impl AttachedQuery<'_> {
+    /// Lower bound, metres, on the length of every path from `vertex` to the goal in this graph
+    /// (paths through the start included): the larger of the straight line and the graph's
+    /// landmark bound (see [`Landmarks`]). Admissible and, up to a rounding slack of a micrometre
+    /// per kilometre, consistent, so an A* over this graph or over a space-time graph built on it
+    /// (where waiting only adds cost) may use it as its heuristic. 0 for out-of-range vertices.
+    pub fn lower_bound(&self, vertex: usize) -> f64 {
+        let straight = (1.0 - STRAIGHT_LINE_SHRINK)
+            * distance(SpatialGraph::point(self, vertex.min(self.goal)), self.goal_point);
+        let landmarks = &self.graph.landmarks;
+        let bound = if vertex < self.start {
+            landmarks.lower_bound(vertex, &self.goal_bounds)
+        } else if vertex == self.start {
+            landmarks.lower_bound_from(&self.from_start, &self.goal_bounds)
+        } else {
+            return 0.0;
+        };
+        straight.max(bound)
+    }
+
     /// The attached edge from `corner` in `joined` (sorted by corner), if any.
     fn joined_length(joined: &[(usize, f64)], corner: usize) -> Option<f64> {
         joined
@@ -128,6 +153,10 @@ impl SpatialGraph for AttachedQuery<'_> {
     }
 }
 
+/// Relative amount by which straight-line bounds are shrunk so that rounding in the edge lengths
+/// (each computed separately) can never make them exceed the true remaining length.
+const STRAIGHT_LINE_SHRINK: f64 = 1e-12;
+
 /// Visibility graph over the convex corners of a configuration space, built once per
 /// (map, inflation) and reused by every query.
 #[derive(Debug, Clone)]
@@ -141,6 +170,26 @@ pub struct VisibilityGraph {
     /// The graph between corners of other degrees than two, for searching.
     hubs: HubGraph,
     sight: Option<SightMap>,
+    /// Landmark distance tables for the A* bound.
+    landmarks: Landmarks,
+}
+
+/// The corner graph alone (vertex i = corner i), for whole-graph searches such as the landmark
+/// Dijkstras.
+impl WeightedGraph for VisibilityGraph {
+    fn vertex_count(&self) -> usize {
+        self.corners.len()
+    }
+
+    fn position(&self, vertex: usize) -> Point {
+        self.corners.point(vertex)
+    }
+
+    fn for_each_neighbour<F: FnMut(usize, f64)>(&self, vertex: usize, mut visit: F) {
+        for (neighbour, length) in self.neighbours_of(vertex) {
+            visit(neighbour, length);
+        }
+    }
 }
 
 /// The triangulation kept for queries, with the corner at each triangulation vertex.
@@ -170,10 +219,27 @@ impl VisibilityGraph {
     }
 
     /// [`build`](Self::build) that gives up (`None`) once `deadline` expires, so that a huge map
-    /// cannot hold a request past its deadline. Checked before and after the triangulation and
+    /// cannot hold a request past its deadline. Checked before and after the triangulation,
     /// every [`CORNERS_PER_DEADLINE_CHECK`] corners of the expansion (every row of the pairwise
-    /// fallback).
+    /// fallback) and before each landmark's Dijkstra.
     pub fn build_until(cspace: &ConfigurationSpace, deadline: &Deadline) -> Option<Self> {
+        Self::build_with_landmarks(cspace, deadline, DEFAULT_LANDMARKS)
+    }
+
+    /// [`build_until`](Self::build_until) with `landmarks` landmark tables instead of
+    /// [`DEFAULT_LANDMARKS`] (0: A* falls back to the straight-line bound). Lengths found do not
+    /// depend on it, only the work of A*.
+    pub fn build_with_landmarks(
+        cspace: &ConfigurationSpace,
+        deadline: &Deadline,
+        landmarks: usize,
+    ) -> Option<Self> {
+        let mut graph = Self::build_corner_graph(cspace, deadline)?;
+        graph.landmarks = Landmarks::select(&graph, landmarks, deadline)?;
+        Some(graph)
+    }
+
+    fn build_corner_graph(cspace: &ConfigurationSpace, deadline: &Deadline) -> Option<Self> {
         if deadline.is_expired() {
             return None;
         }
@@ -200,8 +266,11 @@ impl VisibilityGraph {
         let meeting_wedges = FreeSpaceTriangulation::build(cspace)
             .map(|triangulation| triangulation.convex_obstacle_wedges())
             .unwrap_or_default();
-        Self::build_naive_from(cspace, CornerSet::new(cspace, &meeting_wedges), &NO_DEADLINE)
-            .expect("a build without deadline runs to completion")
+        let mut graph = Self::build_naive_from(cspace, CornerSet::new(cspace, &meeting_wedges), &NO_DEADLINE)
+            .expect("a build without deadline runs to completion");
+        graph.landmarks = Landmarks::select(&graph, DEFAULT_LANDMARKS, &NO_DEADLINE)
+            .expect("a selection without deadline runs to completion");
+        graph
     }
 
     fn build_naive_from(
@@ -257,7 +326,24 @@ impl VisibilityGraph {
             lengths,
             hubs,
             sight,
+            landmarks: Landmarks::default(),
         }
+    }
+
+    /// The landmark tables prepared with the graph.
+    pub fn landmarks(&self) -> &Landmarks {
+        &self.landmarks
+    }
+
+    /// Lower bound, metres, on the graph distance between corners `a` and `b`: the larger of the
+    /// straight line and the landmark bound. 0 for out-of-range corners.
+    pub fn lower_bound(&self, a: usize, b: usize) -> f64 {
+        let n = self.corners.len();
+        if a >= n || b >= n {
+            return 0.0;
+        }
+        let straight = (1.0 - STRAIGHT_LINE_SHRINK) * distance(self.corners.point(a), self.corners.point(b));
+        straight.max(self.landmarks.between(a, b))
     }
 
     /// Vertices and edges of the corner graph (without any query's start and goal).
@@ -365,13 +451,20 @@ impl VisibilityGraph {
             joined
         };
         let n = self.corners.len();
+        let from_start = sorted(&connections.from_start);
+        let to_goal = sorted(&connections.to_goal);
+        let goal_bounds = self.landmarks.goal_bounds(
+            to_goal.iter().copied(),
+            Some((from_start.as_slice(), distance(start, goal))),
+        );
         Some(AttachedQuery {
             graph: self,
             start_point: start,
             goal_point: goal,
-            from_start: sorted(&connections.from_start),
-            to_goal: sorted(&connections.to_goal),
+            from_start,
+            to_goal,
             direct: connections.direct,
+            goal_bounds,
             start: n,
             goal: n + 1,
         })
@@ -573,7 +666,7 @@ mod tests {
     use super::*;
     use crate::geometry::predicates::on_open_segment;
     use crate::geometry::Ring;
-    use crate::graph::shortest_path;
+    use crate::graph::{search, shortest_path};
     use crate::scenario::Bounds;
 
     fn p(x: f64, y: f64) -> Point {
@@ -1170,6 +1263,100 @@ mod tests {
             .is_none());
     }
 
+    /// Spaces for the landmark tests: a small inflated warehouse and clutter maps bare and
+    /// inflated.
+    fn landmark_spaces() -> Vec<ConfigurationSpace> {
+        let clutter = crate::sample_maps::clutter_workspace(64, 3);
+        let bare_clutter = ConfigurationSpace::from_rings(
+            clutter.bounds,
+            0.0,
+            clutter
+                .obstacles
+                .iter()
+                .map(|obstacle| Ring::outer(obstacle.vertices.clone()))
+                .collect(),
+        );
+        vec![
+            ConfigurationSpace::build(&crate::sample_maps::warehouse_workspace(8, 5), 0.3, 16).unwrap(),
+            bare_clutter,
+            ConfigurationSpace::build(&clutter, 0.25, 12).unwrap(),
+        ]
+    }
+
+    fn random_free_point(random: &mut Random, cspace: &ConfigurationSpace) -> Point {
+        let max = cspace.bounds().max;
+        loop {
+            let point = p(
+                random.below(10_000) as f64 / 10_000.0 * max.x,
+                random.below(10_000) as f64 / 10_000.0 * max.y,
+            );
+            if cspace.point_is_free(point) {
+                return point;
+            }
+        }
+    }
+
+    #[test]
+    fn landmark_bounds_never_exceed_the_true_remaining_length() {
+        let mut random = Random(0x5851_f42d_4c95_7f2d);
+        for cspace in landmark_spaces() {
+            let graph = VisibilityGraph::build(&cspace);
+            assert_eq!(graph.landmarks().len(), DEFAULT_LANDMARKS);
+            let n = graph.corners().len();
+            let mut tighter = 0;
+            for _ in 0..12 {
+                let (start, goal) = (
+                    random_free_point(&mut random, &cspace),
+                    random_free_point(&mut random, &cspace),
+                );
+                let attached = graph.attach(&cspace, start, goal).unwrap();
+                // Every path in the attached graph, through the start or not.
+                let copied = graph.query_roadmap(&cspace, start, goal).unwrap();
+                let to_goal_any = search::distances_from(&copied.roadmap, copied.goal);
+                // Paths that never pass through the start, as the query search takes them.
+                let mut without_start = graph.to_roadmap();
+                let goal_vertex = without_start.add_vertex(goal);
+                for &(corner, length) in &attached.to_goal {
+                    without_start.add_edge(corner, goal_vertex, length);
+                }
+                let to_goal_direct = search::distances_from(&without_start, goal_vertex);
+                let joined = attached.to_goal.iter().copied();
+                let mut search_bounds = graph.landmarks.goal_bounds(joined, None);
+                let all_bounds = search_bounds.clone();
+                search_bounds.narrow(&graph.landmarks, &attached.from_start, 0.0, 4);
+                for vertex in 0..n + 2 {
+                    let bound = attached.lower_bound(vertex);
+                    assert!(
+                        bound <= to_goal_any[vertex],
+                        "{start:?} → {goal:?}, vertex {vertex}: bound {bound} > {}",
+                        to_goal_any[vertex]
+                    );
+                    if vertex < n {
+                        let truth = to_goal_direct[vertex];
+                        for bounds in [&all_bounds, &search_bounds] {
+                            let bound = graph.landmarks.lower_bound(vertex, bounds);
+                            assert!(bound <= truth, "vertex {vertex}: {bound} > {truth}");
+                        }
+                        let straight = distance(graph.corners()[vertex], goal);
+                        if graph.landmarks.lower_bound(vertex, &all_bounds) > straight + 1.0 {
+                            tighter += 1;
+                        }
+                    }
+                }
+                assert_eq!(attached.lower_bound(attached.goal), 0.0);
+                let corner = random.below(n as u64) as usize;
+                let from_corner = search::distances_from(&graph, corner);
+                for (other, &length) in from_corner.iter().enumerate() {
+                    assert!(graph.lower_bound(corner, other) <= length);
+                }
+            }
+            assert!(
+                tighter > 0,
+                "the landmarks never beat the straight line by a metre"
+            );
+        }
+    }
+
     #[test]
     fn an_expired_deadline_stops_the_build_and_a_later_build_gives_the_same_graph() {
         let workspace = crate::sample_maps::warehouse_workspace(4, 3);
@@ -1179,7 +1366,11 @@ mod tests {
         let flag = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(true));
         let cancelled = crate::deadline::Deadline::none().cancelled_by(flag);
         assert!(VisibilityGraph::build_until(&cspace, &cancelled).is_none());
+        let corner_graph = VisibilityGraph::build_with_landmarks(&cspace, &NO_DEADLINE, 0).unwrap();
+        assert!(corner_graph.landmarks().is_empty());
+        assert!(Landmarks::select(&corner_graph, 4, &expired).is_none());
         let later = VisibilityGraph::build_until(&cspace, &NO_DEADLINE).expect("no deadline");
+        assert_eq!(later.landmarks().len(), DEFAULT_LANDMARKS);
         let reference = VisibilityGraph::build(&cspace);
         assert!(reference.size().edges > 0);
         assert_eq!(later.corners(), reference.corners());

@@ -102,12 +102,12 @@ impl PreparedSpace {
     }
 
     /// A rough size measure for cache weighing: ring points plus, once built, the visibility
-    /// graph's vertices and edges.
+    /// graph's vertices and edges and one unit per 64 bytes of its landmark table.
     pub fn weight(&self) -> usize {
         let points: usize = self.cspace.rings().iter().map(|ring| ring.len()).sum();
         let graph = self.visibility.get().map_or(0, |(graph, _)| {
             let size = graph.size();
-            size.vertices + size.edges
+            size.vertices + size.edges + graph.landmarks().memory_bytes().div_ceil(64)
         });
         points + graph
     }

@@ -9,8 +9,14 @@ use super::chains::Rows;
 use super::triangulation::NONE;
 use super::{Connections, VisibilityGraph};
 use crate::geometry::{distance, Point};
-use crate::graph::search::{search_graph, WeightedGraph};
+use crate::graph::search::{search_graph, search_with, WeightedGraph};
 use crate::scenario::Search;
+
+/// Landmarks an A* query evaluates at most: those whose bound at the start is largest.
+const ACTIVE_LANDMARKS: usize = 4;
+
+/// A landmark is used only when its bound at the start exceeds the straight line by this factor.
+const ACTIVE_LANDMARK_GAIN: f64 = 1.01;
 
 /// How one step of the query graph runs through corners that are not search vertices: from
 /// `entry` (reached from `previous`) along its chain up to and including `last`, or up to the
@@ -62,7 +68,10 @@ impl<'g> QueryGraph<'g> {
     /// Shortest path from start to goal as points, and its length in metres.
     pub(super) fn shortest_path(&self, search: Search) -> Option<(Vec<Point>, f64)> {
         let start = self.graph.corners.len();
-        let found = search_graph(self, start, start + 1, search, 1.0)?;
+        let found = match search {
+            Search::Dijkstra => search_graph(self, start, start + 1, search, 1.0)?,
+            Search::Astar => self.landmark_astar()?,
+        };
         let mut waypoints = vec![self.start];
         for step in found.vertices.windows(2) {
             let (from, to) = (step[0], step[1]);
@@ -80,6 +89,40 @@ impl<'g> QueryGraph<'g> {
             waypoints.push(self.position(to));
         }
         Some((waypoints, found.cost))
+    }
+
+    /// A* with the larger of the straight-line and the landmark bound as heuristic. The goal
+    /// bounds ignore paths through the start, which the search never takes.
+    fn landmark_astar(&self) -> Option<crate::graph::PathSearch> {
+        let corner_count = self.graph.corners.len();
+        let landmarks = &self.graph.landmarks;
+        let joined = self
+            .connections
+            .to_goal
+            .iter()
+            .map(|&(c, length)| (c as usize, length));
+        let mut bounds = landmarks.goal_bounds(joined, None);
+        let from_start: Vec<(usize, f64)> = self
+            .connections
+            .from_start
+            .iter()
+            .map(|&(c, length)| (c as usize, length))
+            .collect();
+        let shrink = 1.0 - super::STRAIGHT_LINE_SHRINK;
+        let floor = ACTIVE_LANDMARK_GAIN * distance(self.start, self.goal);
+        bounds.narrow(landmarks, &from_start, floor, ACTIVE_LANDMARKS);
+        let use_landmarks = !bounds.is_empty();
+        search_with(self, corner_count, corner_count + 1, |vertex| {
+            if vertex >= corner_count {
+                return 0.0;
+            }
+            let straight = shrink * distance(self.graph.corners.point(vertex), self.goal);
+            if use_landmarks {
+                straight.max(landmarks.lower_bound(vertex, &bounds))
+            } else {
+                straight
+            }
+        })
     }
 
     fn on_chain(&self, corner: u32) -> bool {
