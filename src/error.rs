@@ -2,6 +2,30 @@
 
 use std::fmt;
 
+use crate::geometry::Point;
+
+/// A number as messages print it: the shortest text that reads back as the same `f64`, in
+/// exponent form when the plain form would be long (`1e308`, `2.5e-9`, not 309 digits).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Number(pub f64);
+
+impl fmt::Display for Number {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let value = self.0;
+        let magnitude = value.abs();
+        if value.is_finite() && value != 0.0 && !(1e-4..1e16).contains(&magnitude) {
+            write!(f, "{value:e}")
+        } else {
+            write!(f, "{value}")
+        }
+    }
+}
+
+/// A point as messages print it, in the document's own form: `[x, y]`.
+pub fn format_point(point: Point) -> String {
+    format!("[{}, {}]", Number(point.x), Number(point.y))
+}
+
 /// One step of a path into the scenario document: an object key or an array index.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum FieldSegment {
@@ -92,4 +116,23 @@ pub enum PlanError {
     /// Planning did not finish before its [`crate::deadline::Deadline`].
     #[error("planning did not finish before its deadline")]
     DeadlineExceeded,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbers_print_compactly_and_read_back() {
+        assert_eq!(Number(1e308).to_string(), "1e308");
+        assert_eq!(Number(-2.5e-9).to_string(), "-2.5e-9");
+        assert_eq!(Number(0.2).to_string(), "0.2");
+        assert_eq!(Number(1_000_000.0).to_string(), "1000000");
+        assert_eq!(Number(0.0).to_string(), "0");
+        assert_eq!(Number(f64::NAN).to_string(), "NaN");
+        for value in [1e308, 1.234_567_890_123_4e-300, 3.0e16, 0.1 + 0.2] {
+            assert_eq!(Number(value).to_string().parse::<f64>().unwrap(), value);
+        }
+        assert_eq!(format_point(Point::new(5.0, 1e20)), "[5, 1e20]");
+    }
 }

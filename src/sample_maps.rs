@@ -118,8 +118,7 @@ pub fn warehouse_workspace(columns: usize, rows: usize) -> Workspace {
             ));
         }
     }
-    let width = 2.0 * MARGIN + (columns.max(1) - 1) as f64 * PITCH.0 + RACK.0;
-    let height = 2.0 * MARGIN + (rows.max(1) - 1) as f64 * PITCH.1 + RACK.1;
+    let (width, height) = floor_size(columns, rows);
     Workspace {
         bounds: Bounds {
             min: pt(0.0, 0.0),
@@ -187,6 +186,48 @@ fn start_slots(width: f64, height: f64, count: usize) -> Vec<Point> {
     slots
 }
 
+/// Most racks of a generated warehouse: 50,000 racks are 200,000 obstacle vertices, the
+/// service's default `--max-vertices`, and a scenario file of about 10 MB.
+pub const MAX_WAREHOUSE_RACKS: usize = 50_000;
+
+/// How many robots [`warehouse_scenario`] can place on a `columns` × `rows` floor with every two
+/// starts at least [`START_SPACING`] apart along their ring (both rings full) and every two
+/// goals at distinct aisle places (2 m or more apart).
+pub fn warehouse_robot_capacity(columns: usize, rows: usize) -> usize {
+    let (width, height) = floor_size(columns, rows);
+    let ring_capacity = |inset: f64| {
+        (2.0 * (width + height - 4.0 * inset) / START_SPACING)
+            .floor()
+            .max(0.0) as usize
+    };
+    let starts = ring_capacity(START_INSET) + ring_capacity(INNER_START_INSET);
+    let mut goals = std::collections::HashSet::new();
+    (0..starts)
+        .take_while(|&i| {
+            let goal = goal_slot(i, columns, rows, width, height);
+            goals.insert((goal.x.to_bits(), goal.y.to_bits()))
+        })
+        .count()
+}
+
+/// Width and height of the floor of a `columns` × `rows` warehouse, metres.
+fn floor_size(columns: usize, rows: usize) -> (f64, f64) {
+    (
+        2.0 * MARGIN + (columns.max(1) - 1) as f64 * PITCH.0 + RACK.0,
+        2.0 * MARGIN + (rows.max(1) - 1) as f64 * PITCH.1 + RACK.1,
+    )
+}
+
+/// The goal of robot `i` of a `columns` × `rows` warehouse of `width` × `height` metres: the
+/// middle of an aisle segment, aisles and rack levels stepped by 7 and 5.
+fn goal_slot(i: usize, columns: usize, rows: usize, width: f64, height: f64) -> Point {
+    let aisle = (i * 7 + 3) % columns.max(1);
+    let level = (i * 5 + 1) % rows.max(1);
+    let goal_x = MARGIN + aisle as f64 * PITCH.0 + RACK.0 + (PITCH.0 - RACK.0) / 2.0;
+    let goal_y = (MARGIN + level as f64 * PITCH.1 + RACK.1 / 2.0).min(height - 1.0);
+    pt(goal_x.min(width - 1.0), goal_y)
+}
+
 /// A warehouse scenario with `columns` × `rows` racks and `robots` robots (radius 0.3 m, 1.5 m/s)
 /// that travel from start slots spread along the wall margins into aisles spread over the floor.
 /// Starts are pairwise at least 1 m apart (see [`start_slots`]); goals are the middles of
@@ -200,19 +241,13 @@ pub fn warehouse_scenario(columns: usize, rows: usize, robots: usize) -> Scenari
     let robots = starts
         .into_iter()
         .enumerate()
-        .map(|(i, start)| {
-            let aisle = (i * 7 + 3) % columns.max(1);
-            let level = (i * 5 + 1) % rows.max(1);
-            let goal_x = MARGIN + aisle as f64 * PITCH.0 + RACK.0 + (PITCH.0 - RACK.0) / 2.0;
-            let goal_y = (MARGIN + level as f64 * PITCH.1 + RACK.1 / 2.0).min(height - 1.0);
-            Robot {
-                id: format!("AMR-{:02}", i + 1),
-                start,
-                goal: pt(goal_x.min(width - 1.0), goal_y),
-                radius: 0.3,
-                speed: 1.5,
-                departure: 0.0,
-            }
+        .map(|(i, start)| Robot {
+            id: format!("AMR-{:02}", i + 1),
+            start,
+            goal: goal_slot(i, columns, rows, width, height),
+            radius: 0.3,
+            speed: 1.5,
+            departure: 0.0,
         })
         .collect();
     Scenario {
@@ -282,6 +317,27 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn a_warehouse_filled_to_its_capacity_keeps_starts_and_goals_apart() {
+        assert_eq!(
+            warehouse_robot_capacity(25, 20),
+            100,
+            "the aisle sequence repeats after 100"
+        );
+        for (columns, rows) in [(3, 2), (1, 1), (25, 20), (50, 40), (7, 5)] {
+            let capacity = warehouse_robot_capacity(columns, rows);
+            assert!(capacity >= 1, "{columns}x{rows}");
+            let scenario = warehouse_scenario(columns, rows, capacity);
+            let starts: Vec<Point> = scenario.robots.iter().map(|r| r.start).collect();
+            let goals: Vec<Point> = scenario.robots.iter().map(|r| r.goal).collect();
+            assert!(min_pairwise_distance(&starts) >= 1.0, "{columns}x{rows}: starts");
+            assert!(min_pairwise_distance(&goals) >= 1.0, "{columns}x{rows}: goals");
+        }
+        let over = warehouse_scenario(25, 20, 101);
+        let goals: Vec<Point> = over.robots.iter().map(|r| r.goal).collect();
+        assert_eq!(min_pairwise_distance(&goals), 0.0, "robot 101 repeats a goal");
     }
 
     #[test]

@@ -5,13 +5,74 @@ use serde::{Deserialize, Serialize};
 
 use crate::geometry::Point;
 
+/// Decoding of points from their document form `[x, y]` (exactly two numbers), for
+/// `#[serde(deserialize_with = …)]`; errors say `expected [x, y]`. Points are written by
+/// nalgebra's own `Serialize`, in the same form.
+pub mod point_form {
+    use std::fmt;
+
+    use serde::de::{Error, IgnoredAny, SeqAccess, Visitor};
+    use serde::{Deserialize, Deserializer};
+
+    use crate::geometry::Point;
+
+    struct PointVisitor;
+
+    impl<'de> Visitor<'de> for PointVisitor {
+        type Value = Point;
+
+        fn expecting(&self, formatter: &mut fmt::Formatter<'_>) -> fmt::Result {
+            formatter.write_str("[x, y]")
+        }
+
+        fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<Point, A::Error> {
+            let x: f64 = seq
+                .next_element()?
+                .ok_or_else(|| Error::invalid_length(0, &self))?;
+            let y: f64 = seq
+                .next_element()?
+                .ok_or_else(|| Error::invalid_length(1, &self))?;
+            let mut length = 2;
+            while seq.next_element::<IgnoredAny>()?.is_some() {
+                length += 1;
+            }
+            if length != 2 {
+                return Err(Error::invalid_length(length, &self));
+            }
+            Ok(Point::new(x, y))
+        }
+    }
+
+    /// One point in document form.
+    struct DocumentPoint(Point);
+
+    impl<'de> Deserialize<'de> for DocumentPoint {
+        fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+            deserializer.deserialize_seq(PointVisitor).map(DocumentPoint)
+        }
+    }
+
+    /// A point `[x, y]`.
+    pub fn deserialize<'de, D: Deserializer<'de>>(deserializer: D) -> Result<Point, D::Error> {
+        deserializer.deserialize_seq(PointVisitor)
+    }
+
+    /// A list of points `[[x, y], …]`.
+    pub fn deserialize_vec<'de, D: Deserializer<'de>>(deserializer: D) -> Result<Vec<Point>, D::Error> {
+        let points = Vec::<DocumentPoint>::deserialize(deserializer)?;
+        Ok(points.into_iter().map(|point| point.0).collect())
+    }
+}
+
 /// Axis-aligned rectangle the robots must stay inside (metres).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Bounds {
     #[schema(value_type = [f64; 2], example = json!([0.5, 0.5]))]
+    #[serde(deserialize_with = "point_form::deserialize")]
     pub min: Point,
     #[schema(value_type = [f64; 2], example = json!([0.5, 0.5]))]
+    #[serde(deserialize_with = "point_form::deserialize")]
     pub max: Point,
 }
 
@@ -21,6 +82,7 @@ pub struct Bounds {
 pub struct Obstacle {
     pub id: String,
     #[schema(value_type = Vec<[f64; 2]>)]
+    #[serde(deserialize_with = "point_form::deserialize_vec")]
     pub vertices: Vec<Point>,
 }
 
@@ -39,8 +101,10 @@ pub struct Workspace {
 pub struct Robot {
     pub id: String,
     #[schema(value_type = [f64; 2], example = json!([0.5, 0.5]))]
+    #[serde(deserialize_with = "point_form::deserialize")]
     pub start: Point,
     #[schema(value_type = [f64; 2], example = json!([0.5, 0.5]))]
+    #[serde(deserialize_with = "point_form::deserialize")]
     pub goal: Point,
     /// Disc radius, metres, ≥ 0.
     #[serde(default)]

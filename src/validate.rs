@@ -6,7 +6,7 @@
 
 use std::collections::HashMap;
 
-use crate::error::{FieldPath, InvalidInput};
+use crate::error::{format_point, FieldPath, InvalidInput, Number};
 use crate::geometry::cspace::ARC_SEGMENTS;
 use crate::geometry::polygon::{all_collinear, without_consecutive_duplicates};
 use crate::geometry::simplicity::{find_simplicity_defect, SimplicityDefect};
@@ -28,6 +28,13 @@ pub const MAX_RESTARTS: u32 = 1000;
 pub const MAX_EXPANSIONS: u32 = 10_000_000;
 /// Largest accepted `max_refinement_rounds`.
 pub const MAX_REFINEMENT_ROUNDS: u32 = 64;
+/// Slowest accepted robot speed, metres per second (1 mm/s): slower robots would take years
+/// to cross a large map.
+pub const MIN_SPEED: f64 = 1e-3;
+/// Fastest accepted robot speed, metres per second.
+pub const MAX_SPEED: f64 = 1e3;
+/// Most characters of a robot id (the same rule as reservations' fleet and robot names).
+pub const MAX_ROBOT_ID_CHARS: usize = 200;
 
 /// Checks a workspace on its own (as a map registry does): bounds, then every obstacle (unique
 /// ids, simple polygons of non-zero area, finite coordinates in range); `field` is where the
@@ -63,6 +70,13 @@ pub fn validate_scenario(scenario: &Scenario) -> Result<(), InvalidInput> {
     for (index, robot) in scenario.robots.iter().enumerate() {
         let field = robots.index(index);
         validate_id(&robot.id, index, &mut robot_ids, &field.key("id"), &robots)?;
+        let length = robot.id.chars().count();
+        if length > MAX_ROBOT_ID_CHARS {
+            return Err(InvalidInput::new(
+                field.key("id"),
+                format!("must be at most {MAX_ROBOT_ID_CHARS} characters, got {length}"),
+            ));
+        }
         validate_robot(robot, bounds, &field)?;
     }
     validate_parameters(&scenario.parameters, &FieldPath::root().key("parameters"))?;
@@ -90,12 +104,14 @@ fn validate_spacing(scenario: &Scenario, robots: &FieldPath) -> Result<(), Inval
                     return Err(InvalidInput::new(
                         robots.index(j).key(key),
                         format!(
-                            "{} is {gap} m from the {key} {} of robots[{i}] ({}), closer than their \
-                             radii plus separation_margin ({required} m): with reservations both \
+                            "{} is {} m from the {key} {} of robots[{i}] ({}), closer than their \
+                             radii plus separation_margin ({} m): with reservations both \
                              robots cannot stand there",
                             format_point(place(&fleet[j])),
+                            Number(gap),
                             format_point(place(&fleet[i])),
-                            fleet[i].id
+                            fleet[i].id,
+                            Number(required)
                         ),
                     ));
                 }
@@ -105,16 +121,15 @@ fn validate_spacing(scenario: &Scenario, robots: &FieldPath) -> Result<(), Inval
     Ok(())
 }
 
-fn format_point(point: Point) -> String {
-    format!("[{}, {}]", point.x, point.y)
-}
-
 /// A finite point within the supported coordinate range.
 fn validate_point(point: Point, field: &FieldPath) -> Result<(), InvalidInput> {
     if !(point.x.is_finite() && point.y.is_finite()) {
         return Err(InvalidInput::new(
             field.clone(),
-            format!("coordinates must be finite numbers, got {}", format_point(point)),
+            format!(
+                "coordinates must be finite numbers (non-finite numbers are not allowed), got {}",
+                format_point(point)
+            ),
         ));
     }
     if point.x.abs() > MAX_COORDINATE || point.y.abs() > MAX_COORDINATE {
@@ -226,10 +241,10 @@ fn validate_robot(robot: &Robot, bounds: &Bounds, field: &FieldPath) -> Result<(
                 format!(
                     "{} is outside the workspace bounds [{}, {}] × [{}, {}]",
                     format_point(point),
-                    bounds.min.x,
-                    bounds.max.x,
-                    bounds.min.y,
-                    bounds.max.y
+                    Number(bounds.min.x),
+                    Number(bounds.max.x),
+                    Number(bounds.min.y),
+                    Number(bounds.max.y)
                 ),
             ));
         }
@@ -239,14 +254,17 @@ fn validate_robot(robot: &Robot, bounds: &Bounds, field: &FieldPath) -> Result<(
             field.key("radius"),
             format!(
                 "must be a finite distance between 0 and {MAX_LENGTH} m, got {}",
-                robot.radius
+                Number(robot.radius)
             ),
         ));
     }
-    if !(robot.speed.is_finite() && robot.speed > 0.0) {
+    if !(robot.speed.is_finite() && (MIN_SPEED..=MAX_SPEED).contains(&robot.speed)) {
         return Err(InvalidInput::new(
             field.key("speed"),
-            format!("must be a finite speed greater than 0 m/s, got {}", robot.speed),
+            format!(
+                "must be a finite speed between {MIN_SPEED} and {MAX_SPEED} m/s, got {}",
+                Number(robot.speed)
+            ),
         ));
     }
     if !(robot.departure.is_finite() && (0.0..=MAX_TIME).contains(&robot.departure)) {
@@ -254,7 +272,7 @@ fn validate_robot(robot: &Robot, bounds: &Bounds, field: &FieldPath) -> Result<(
             field.key("departure"),
             format!(
                 "must be a finite time between 0 and {MAX_TIME} s, got {}",
-                robot.departure
+                Number(robot.departure)
             ),
         ));
     }
@@ -266,21 +284,27 @@ fn validate_parameters(parameters: &Parameters, field: &FieldPath) -> Result<(),
     if !(safety.is_finite() && (0.0..=MAX_LENGTH).contains(&safety)) {
         return Err(InvalidInput::new(
             field.key("safety_distance"),
-            format!("must be a finite distance between 0 and {MAX_LENGTH} m, got {safety}"),
+            format!(
+                "must be a finite distance between 0 and {MAX_LENGTH} m, got {}",
+                Number(safety)
+            ),
         ));
     }
     let clearance = parameters.clearance;
     if !(clearance.is_finite() && clearance > 0.0 && clearance <= MAX_LENGTH) {
         return Err(InvalidInput::new(
             field.key("clearance"),
-            format!("must be a finite distance greater than 0 and at most {MAX_LENGTH} m, got {clearance}"),
+            format!(
+                "must be a finite distance greater than 0 and at most {MAX_LENGTH} m, got {}",
+                Number(clearance)
+            ),
         ));
     }
     for (key, weight) in [("alpha", parameters.alpha), ("beta", parameters.beta)] {
         if !(weight.is_finite() && weight >= 0.0) {
             return Err(InvalidInput::new(
                 field.key(key),
-                format!("must be a finite number of at least 0, got {weight}"),
+                format!("must be a finite number of at least 0, got {}", Number(weight)),
             ));
         }
     }
@@ -318,7 +342,10 @@ fn validate_coordination(parameters: &Parameters, field: &FieldPath) -> Result<(
     if !(margin.is_finite() && (0.0..=MAX_LENGTH).contains(&margin)) {
         return Err(InvalidInput::new(
             field.key("separation_margin"),
-            format!("must be a finite distance between 0 and {MAX_LENGTH} m, got {margin}"),
+            format!(
+                "must be a finite distance between 0 and {MAX_LENGTH} m, got {}",
+                Number(margin)
+            ),
         ));
     }
     if parameters.max_restarts > MAX_RESTARTS {
@@ -331,7 +358,10 @@ fn validate_coordination(parameters: &Parameters, field: &FieldPath) -> Result<(
     if !(range.is_finite() && range > 0.0 && range <= 2.0 * MAX_COORDINATE * std::f64::consts::SQRT_2) {
         return Err(InvalidInput::new(
             field.key("communication_range"),
-            format!("must be a finite distance greater than 0 m, got {range}"),
+            format!(
+                "must be a finite distance greater than 0 m, got {}",
+                Number(range)
+            ),
         ));
     }
     for (key, value) in [
@@ -341,7 +371,10 @@ fn validate_coordination(parameters: &Parameters, field: &FieldPath) -> Result<(
         if !(value.is_finite() && (0.0..=1e6).contains(&value)) {
             return Err(InvalidInput::new(
                 field.key(key),
-                format!("must be a finite number between 0 and 1000000, got {value}"),
+                format!(
+                    "must be a finite number between 0 and 1000000, got {}",
+                    Number(value)
+                ),
             ));
         }
     }
@@ -349,7 +382,10 @@ fn validate_coordination(parameters: &Parameters, field: &FieldPath) -> Result<(
     if !(step.is_finite() && (MIN_LAMBDA2_STEP..=MAX_TIME).contains(&step)) {
         return Err(InvalidInput::new(
             field.key("lambda2_step"),
-            format!("must be a finite time between {MIN_LAMBDA2_STEP} and {MAX_TIME} s, got {step}"),
+            format!(
+                "must be a finite time between {MIN_LAMBDA2_STEP} and {MAX_TIME} s, got {}",
+                Number(step)
+            ),
         ));
     }
     if !(1..=MAX_EXPANSIONS).contains(&parameters.max_expansions) {
@@ -515,8 +551,21 @@ mod tests {
         let error = error_after(|s| s.robots[4].speed = 0.0);
         assert_eq!(
             error,
-            "robots[4].speed: must be a finite speed greater than 0 m/s, got 0"
+            "robots[4].speed: must be a finite speed between 0.001 and 1000 m/s, got 0"
         );
+        let error = error_after(|s| s.robots[4].speed = 1e-300);
+        assert_eq!(
+            error,
+            "robots[4].speed: must be a finite speed between 0.001 and 1000 m/s, got 1e-300"
+        );
+        assert!(error_after(|s| s.robots[4].speed = 1e308).ends_with("got 1e308"));
+        assert_eq!(error_after(|s| s.robots[4].speed = MIN_SPEED), "ok");
+        assert_eq!(error_after(|s| s.robots[4].speed = MAX_SPEED), "ok");
+        let error = error_after(|s| s.robots[2].id = "r".repeat(201));
+        assert_eq!(error, "robots[2].id: must be at most 200 characters, got 201");
+        assert_eq!(error_after(|s| s.robots[2].id = "é".repeat(200)), "ok");
+        let error = error_after(|s| s.workspace.obstacles[0].vertices[0].x = 1e308);
+        assert!(error.ends_with("got [1e308, 1]"), "{error}");
         let error = error_after(|s| s.robots[1].start = p(11.0, 3.0));
         assert_eq!(
             error,

@@ -132,14 +132,30 @@ async fn maps_plans_comparisons_and_graphs() {
     let bad_radius = server
         .get(GRAPH, &format!("/v1/maps/{map_id}/graph?radius=-1"))
         .await;
-    assert_eq!(
-        bad_radius.assert_problem(422, "/problems/validation")["pointer"],
-        "/radius"
-    );
-    let bad_query = server
-        .get(GRAPH, &format!("/v1/maps/{map_id}/graph?radius=wide"))
-        .await;
-    bad_query.assert_problem(400, "/problems/malformed-request");
+    let problem = bad_radius.assert_problem(422, "/problems/validation");
+    assert_eq!(problem["parameter"], "radius");
+    assert!(problem.get("pointer").is_none(), "{problem}");
+    for (query, parameter) in [
+        ("radius=wide", "radius"),
+        ("radius=abc", "radius"),
+        ("radius=0.1&radius=0.2", "radius"),
+        ("arc_segments=1.5", "arc_segments"),
+    ] {
+        let bad_query = server
+            .get(GRAPH, &format!("/v1/maps/{map_id}/graph?{query}"))
+            .await;
+        let problem = bad_query.assert_problem(400, "/problems/malformed-request");
+        assert_eq!(problem["parameter"], parameter, "{query}: {problem}");
+        assert!(
+            problem.get("pointer").is_none() && problem.get("field").is_none(),
+            "{query}: {problem}"
+        );
+        assert!(
+            problem["detail"].as_str().unwrap().starts_with(parameter),
+            "{query}: {problem}"
+        );
+        assert!(!problem["title"].as_str().unwrap().contains("body"), "{problem}");
+    }
     let unknown_graph = server.get(GRAPH, "/v1/maps/0000/graph").await;
     unknown_graph.assert_problem(404, "/problems/unknown-map");
     let unknown = server.get(MAP, "/v1/maps/0000").await;
@@ -714,4 +730,147 @@ fn every_operation_documents_the_internal_error_answer() {
         }
     }
     assert!(operations >= 13, "only {operations} operations documented");
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn invented_methods_and_unknown_paths_do_not_grow_the_metrics() {
+    let server = Server::start(config(|_| {})).await;
+    for index in 0..20 {
+        let method = reqwest::Method::from_bytes(format!("M{index:05}X").as_bytes()).unwrap();
+        let reply = server
+            .send(None, server.client.request(method, server.url(PLAN)))
+            .await;
+        assert!(reply.status >= 400, "{}", reply.status);
+        server
+            .send(None, server.client.get(server.url(&format!("/nowhere/{index}"))))
+            .await;
+    }
+    let metrics = server.get("/metrics", "/metrics").await.text;
+    let requests: Vec<&str> = metrics
+        .lines()
+        .filter(|line| line.starts_with("fleetplan_http_requests_total{"))
+        .collect();
+    assert!(
+        requests.iter().all(|line| !line.contains("M0000")),
+        "{requests:#?}"
+    );
+    assert!(
+        requests.iter().any(|line| line.contains("method=\"other\"")),
+        "{requests:#?}"
+    );
+    assert!(
+        requests.iter().all(|line| !line.contains("/nowhere")),
+        "{requests:#?}"
+    );
+    assert!(requests.len() <= 4, "{requests:#?}");
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn bodies_in_array_form_and_out_of_range_values_are_refused() {
+    let server = Server::start(config(|_| {})).await;
+    let post_text = |path: &str, body: &'static str| {
+        server
+            .client
+            .post(server.url(path))
+            .header("content-type", "application/json")
+            .body(body)
+    };
+    let map = server
+        .send(Some(MAPS), post_text(MAPS, "[[[0,0],[5,5]],[]]"))
+        .await;
+    let problem = map.assert_problem(400, "/problems/malformed-request");
+    assert!(
+        problem["detail"]
+            .as_str()
+            .unwrap()
+            .contains("expected struct Workspace"),
+        "{problem}"
+    );
+    let workspace = paper_workspace().to_string();
+    let robots = paper_robots().to_string();
+    let array_plan: &'static str = format!("[{workspace},null,{robots},\"mrpp\",{{}},2000]").leak();
+    for path in [PLAN, COMPARE] {
+        let plan = server.send(Some(path), post_text(path, array_plan)).await;
+        plan.assert_problem(400, "/problems/malformed-request");
+    }
+    let mut nested = paper_workspace();
+    nested["bounds"] = json!([[0, 0], [10, 9]]);
+    let problem = server.post_json(MAPS, MAPS, &nested).await;
+    assert_eq!(
+        problem.assert_problem(400, "/problems/malformed-request")["pointer"],
+        "/bounds"
+    );
+
+    let mut three = plan_body(&paper_scenario(), json!({}));
+    three["robots"][1]["goal"] = json!([1.0, 2.0, 3.0]);
+    let problem = server.post_json(PLAN, PLAN, &three).await;
+    let problem = problem.assert_problem(400, "/problems/malformed-request");
+    assert_eq!(problem["pointer"], "/robots/1/goal");
+    assert!(
+        problem["detail"]
+            .as_str()
+            .unwrap()
+            .contains("invalid length 3, expected [x, y]"),
+        "{problem}"
+    );
+
+    let zero_deadline = plan_body(&paper_scenario(), json!({ "deadline_ms": 0 }));
+    let problem = server.post_json(PLAN, PLAN, &zero_deadline).await;
+    assert_eq!(
+        problem.assert_problem(422, "/problems/validation")["pointer"],
+        "/deadline_ms"
+    );
+    let one = plan_body(&paper_scenario(), json!({ "deadline_ms": 1 }));
+    let reply = server.post_json(PLAN, PLAN, &one).await;
+    assert!(reply.status == 200 || reply.status == 504, "{}", reply.text);
+
+    let mut slow = plan_body(&paper_scenario(), json!({}));
+    slow["robots"][0]["speed"] = json!(1e-300);
+    let problem = server.post_json(PLAN, PLAN, &slow).await;
+    let problem = problem.assert_problem(422, "/problems/validation");
+    assert_eq!(problem["pointer"], "/robots/0/speed");
+    assert!(
+        problem["detail"].as_str().unwrap().ends_with("got 1e-300"),
+        "{problem}"
+    );
+
+    let mut long_id = plan_body(&paper_scenario(), json!({}));
+    long_id["robots"][0]["id"] = json!("r".repeat(201));
+    let problem = server.post_json(PLAN, PLAN, &long_id).await;
+    assert_eq!(
+        problem.assert_problem(422, "/problems/validation")["pointer"],
+        "/robots/0/id"
+    );
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn only_short_safe_request_ids_are_kept() {
+    let server = Server::start(config(|_| {})).await;
+    let with_id = |id: &str| {
+        server
+            .client
+            .get(server.url("/healthz"))
+            .header("x-request-id", id)
+    };
+    let longest = "a".repeat(128);
+    for kept in ["trace-42", "a.b_c:d-E9", longest.as_str()] {
+        let reply = server.send(Some("/healthz"), with_id(kept)).await;
+        assert_eq!(reply.header("x-request-id"), Some(kept));
+    }
+    let too_long = "a".repeat(129);
+    for refused in [
+        too_long.as_str(),
+        "x} level=ERROR msg=forged",
+        "a b",
+        "id\"quoted",
+    ] {
+        let reply = server.send(Some("/healthz"), with_id(refused)).await;
+        assert_eq!(reply.status, 200);
+        let generated = reply.header("x-request-id").expect("a generated id");
+        assert_ne!(generated, refused);
+        assert!(
+            uuid::Uuid::parse_str(generated).is_ok(),
+            "{refused:?} replaced by {generated:?}"
+        );
+    }
 }

@@ -112,3 +112,69 @@ fn example_command_prints_the_committed_file() {
         std::fs::read_to_string(example("paper.json")).unwrap()
     );
 }
+
+#[test]
+fn example_warehouse_refuses_what_it_cannot_place_naming_the_option() {
+    let cases: [(&[&str], &str); 6] = [
+        (
+            &["example", "warehouse", "--robots", "0"],
+            "--robots must be at least 1",
+        ),
+        (
+            &["example", "warehouse", "--robots", "100000"],
+            "--robots 100000: a 25 × 20 warehouse",
+        ),
+        (&["example", "warehouse", "--robots", "101"], "at most 100 robots"),
+        (
+            &["example", "warehouse", "--columns", "1000000"],
+            "--columns: 1000000 × 20 racks exceed",
+        ),
+        (
+            &["example", "warehouse", "--rows", "0"],
+            "--rows must be at least 1",
+        ),
+        (
+            &["example", "paper", "--columns", "3"],
+            "--columns applies to `example warehouse` only",
+        ),
+    ];
+    for (arguments, expected) in cases {
+        let output = fleetplan(arguments);
+        let stderr = text(&output.stderr);
+        assert_eq!(output.status.code(), Some(2), "{arguments:?}: {stderr}");
+        assert!(stderr.contains(expected), "{arguments:?}: {stderr}");
+        assert_eq!(stderr.trim_end().lines().count(), 1, "{arguments:?}: {stderr}");
+        assert!(output.stdout.is_empty(), "{arguments:?} wrote a scenario");
+    }
+    let output = fleetplan(&[
+        "example",
+        "warehouse",
+        "--columns",
+        "3",
+        "--rows",
+        "2",
+        "--robots",
+        "100",
+    ]);
+    assert_eq!(output.status.code(), Some(2), "{}", text(&output.stderr));
+    let output = fleetplan(&["example", "warehouse", "--robots", "100"]);
+    assert!(output.status.success(), "{}", text(&output.stderr));
+}
+
+#[test]
+fn a_scenario_file_in_array_form_is_refused() {
+    let directory = tempfile::tempdir().unwrap();
+    let path = directory.path().join("array.json");
+    std::fs::write(
+        &path,
+        r#"[{"bounds": {"min": [0, 0], "max": [10, 9]}}, [{"id": "R1", "start": [1, 1], "goal": [2, 2]}]]"#,
+    )
+    .unwrap();
+    let output = fleetplan(&["plan", path.to_str().unwrap()]);
+    let stderr = text(&output.stderr);
+    assert_eq!(output.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("invalid type: sequence, expected struct Scenario"),
+        "{stderr}"
+    );
+}

@@ -1492,3 +1492,75 @@ async fn a_replacement_starts_where_the_robot_is() {
     let from_here = created(&reserve(&server, &room, &body([2.0, 2.0], [2.0, 18.0]), None, None).await);
     assert!(from_here["replaced"].is_string(), "{from_here}");
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn query_and_header_errors_name_the_parameter() {
+    let server = Server::start(config(|_| {})).await;
+    let map_id = register(&server, &paper_workspace(), None).await;
+    let path = reservations_path(&map_id);
+    for (query, parameter) in [
+        ("from=yesterday", "from"),
+        ("until=2026-13-01T00:00:00Z", "until"),
+        ("fleet=a&fleet=b", "fleet"),
+    ] {
+        let reply = server
+            .send(
+                Some(RESERVATIONS),
+                server.client.get(server.url(&format!("{path}?{query}"))),
+            )
+            .await;
+        let problem = reply.assert_problem(400, "/problems/malformed-request");
+        assert_eq!(problem["parameter"], parameter, "{query}: {problem}");
+        assert!(problem.get("pointer").is_none(), "{query}: {problem}");
+        assert!(problem.get("field").is_none(), "{query}: {problem}");
+    }
+    let body = reservation_body("alpha", robot("R1", [0.4, 0.4], [9.5, 8.5], 0.2), json!({}));
+    let too_long = "k".repeat(201);
+    let reply = reserve(&server, &map_id, &body, None, Some(&too_long)).await;
+    let problem = reply.assert_problem(400, "/problems/malformed-request");
+    assert_eq!(problem["parameter"], "Idempotency-Key", "{problem}");
+    assert!(problem.get("pointer").is_none(), "{problem}");
+
+    let zero = reservation_body(
+        "alpha",
+        robot("R1", [0.4, 0.4], [9.5, 8.5], 0.2),
+        json!({ "deadline_ms": 0 }),
+    );
+    let reply = reserve(&server, &map_id, &zero, None, None).await;
+    assert_eq!(
+        reply.assert_problem(422, "/problems/validation")["pointer"],
+        "/deadline_ms"
+    );
+    let as_array = server
+        .send(
+            Some(RESERVATIONS),
+            server
+                .client
+                .post(server.url(&path))
+                .header("content-type", "application/json")
+                .body(r#"["alpha", {"id": "R1", "start": [0.4, 0.4], "goal": [9.5, 8.5]}]"#),
+        )
+        .await;
+    as_array.assert_problem(400, "/problems/malformed-request");
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_bearer_scheme_is_case_insensitive() {
+    let server = Server::start(config(|config| {
+        config.api_keys = Some("alpha:key-alpha".to_owned());
+    }))
+    .await;
+    let map_id = register(&server, &paper_workspace(), Some("key-alpha")).await;
+    for scheme in ["bearer", "BEARER", "Bearer"] {
+        let reply = server
+            .send(
+                Some(RESERVATIONS),
+                server
+                    .client
+                    .get(server.url(&reservations_path(&map_id)))
+                    .header("authorization", format!("{scheme} key-alpha")),
+            )
+            .await;
+        assert_eq!(reply.status, 200, "{scheme}: {}", reply.text);
+    }
+}

@@ -113,6 +113,16 @@ impl Caller {
     }
 }
 
+/// The credentials of an `Authorization` value with the `Bearer` scheme, which is
+/// case-insensitive (RFC 9110 §11.1): `bearer KEY` and `BEARER KEY` carry `KEY`.
+fn bearer_credentials(value: &str) -> Option<&str> {
+    let (scheme, credentials) = value.trim_start().split_once(' ')?;
+    scheme
+        .eq_ignore_ascii_case("bearer")
+        .then(|| credentials.trim())
+        .filter(|credentials| !credentials.is_empty())
+}
+
 impl FromRequestParts<AppState> for Caller {
     type Rejection = ApiError;
 
@@ -124,8 +134,7 @@ impl FromRequestParts<AppState> for Caller {
             .headers
             .get(AUTHORIZATION)
             .and_then(|value| value.to_str().ok())
-            .and_then(|value| value.strip_prefix("Bearer "))
-            .map(str::trim)
+            .and_then(bearer_credentials)
             .ok_or_else(|| {
                 ApiError::Unauthorized("an `Authorization: Bearer <key>` header is required".to_owned())
             })?;
@@ -161,6 +170,16 @@ mod tests {
         assert!(error.to_string().contains("entry 2"), "{error}");
         assert!(ApiKeys::load(Some(":key"), None).is_err());
         assert!(!ApiKeys::load(None, None).unwrap().enabled());
+    }
+
+    #[test]
+    fn the_bearer_scheme_is_case_insensitive() {
+        for value in ["Bearer key-a", "bearer key-a", "BEARER  key-a ", "bEaReR key-a"] {
+            assert_eq!(bearer_credentials(value), Some("key-a"), "{value:?}");
+        }
+        assert_eq!(bearer_credentials("Basic key-a"), None);
+        assert_eq!(bearer_credentials("Bearerkey-a"), None);
+        assert_eq!(bearer_credentials("Bearer "), None);
     }
 
     #[test]

@@ -10,6 +10,7 @@ pub mod extract;
 pub mod metrics;
 pub mod openapi;
 pub mod problem;
+pub mod request_id;
 pub mod reservation_types;
 pub mod routes;
 pub mod schedule;
@@ -53,6 +54,7 @@ pub fn app(state: AppState) -> Router {
         .layer(
             ServiceBuilder::new()
                 .layer(SetSensitiveRequestHeadersLayer::new([header::AUTHORIZATION]))
+                .layer(middleware::from_fn(request_id::screen))
                 .layer(SetRequestIdLayer::x_request_id(MakeRequestUuid))
                 .layer(PropagateRequestIdLayer::x_request_id())
                 .layer(TraceLayer::new_for_http().make_span_with(|request: &Request<_>| {
@@ -61,7 +63,16 @@ pub fn app(state: AppState) -> Router {
                         .get::<RequestId>()
                         .and_then(|id| id.header_value().to_str().ok())
                         .unwrap_or("-");
-                    tracing::info_span!("request", method = %request.method(), uri = %request.uri(), request_id = %id)
+                    let span = tracing::info_span!("request", method = %request.method(), uri = %request.uri(), request_id = %id);
+                    if let Some(refused) = request.extensions().get::<request_id::RefusedRequestId>() {
+                        span.in_scope(|| {
+                            tracing::warn!(
+                                refused_length = refused.length,
+                                "the client's x-request-id is not 1 to 128 characters of [A-Za-z0-9._:-]; using a generated one"
+                            )
+                        });
+                    }
+                    span
                 }))
                 .layer(CatchPanicLayer::custom(panic_response)),
         )
@@ -76,6 +87,7 @@ async fn not_found() -> Response {
         detail: "no route matches this path; see /openapi.json".to_owned(),
         pointer: None,
         field: None,
+        parameter: None,
         blocking: None,
     })
 }
@@ -88,6 +100,7 @@ async fn method_not_allowed() -> Response {
         detail: "this path does not accept that method; see /openapi.json".to_owned(),
         pointer: None,
         field: None,
+        parameter: None,
         blocking: None,
     })
 }

@@ -14,7 +14,7 @@ use crate::store::StoreError;
     "type": "/problems/validation",
     "title": "The request is not a valid scenario",
     "status": 422,
-    "detail": "robots[0].speed: must be a finite speed greater than 0 m/s, got -1",
+    "detail": "robots[0].speed: must be a finite speed between 0.001 and 1000 m/s, got -1",
     "pointer": "/robots/0/speed",
     "field": "robots[0].speed"
 }))]
@@ -34,6 +34,10 @@ pub struct Problem {
     /// The same field in dotted form (`robots[0].speed`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub field: Option<String>,
+    /// The query parameter (`radius`) or header (`Idempotency-Key`) to blame, when the problem is
+    /// not in the body.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub parameter: Option<String>,
     /// `/problems/reservation-conflict`: the active reservations whose space-time touches the
     /// robot's direct route (its start before departure, its path, or its goal).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -55,6 +59,12 @@ pub enum ApiError {
     /// The body is not JSON, or not of the expected shape.
     #[error("{0}")]
     Malformed(InvalidInput),
+    /// A query parameter or header is malformed, missing its meaning or given twice.
+    #[error("{parameter}: {message}")]
+    MalformedParameter { parameter: String, message: String },
+    /// A query parameter is well formed but out of its range.
+    #[error("{parameter}: {message}")]
+    InvalidParameter { parameter: String, message: String },
     /// The body is not `application/json`.
     #[error("expected a JSON body with content type application/json")]
     UnsupportedMediaType,
@@ -128,10 +138,12 @@ impl From<StoreError> for ApiError {
 impl ApiError {
     pub fn status(&self) -> StatusCode {
         match self {
-            ApiError::Malformed(_) => StatusCode::BAD_REQUEST,
+            ApiError::Malformed(_) | ApiError::MalformedParameter { .. } => StatusCode::BAD_REQUEST,
             ApiError::UnsupportedMediaType => StatusCode::UNSUPPORTED_MEDIA_TYPE,
             ApiError::BodyTooLarge(_) => StatusCode::PAYLOAD_TOO_LARGE,
-            ApiError::Invalid(_) | ApiError::OverLimit(_) => StatusCode::UNPROCESSABLE_ENTITY,
+            ApiError::Invalid(_) | ApiError::InvalidParameter { .. } | ApiError::OverLimit(_) => {
+                StatusCode::UNPROCESSABLE_ENTITY
+            }
             ApiError::UnknownMap(_) => StatusCode::NOT_FOUND,
             ApiError::Saturated(_) | ApiError::ShuttingDown => StatusCode::SERVICE_UNAVAILABLE,
             ApiError::DeadlineExceeded(_) => StatusCode::GATEWAY_TIMEOUT,
@@ -150,12 +162,20 @@ impl ApiError {
                 "/problems/malformed-request",
                 "The request body is not valid JSON of the expected shape",
             ),
+            ApiError::MalformedParameter { .. } => (
+                "/problems/malformed-request",
+                "A query parameter or header of the request is malformed",
+            ),
             ApiError::UnsupportedMediaType => (
                 "/problems/unsupported-media-type",
                 "The request body must be JSON",
             ),
             ApiError::BodyTooLarge(_) => ("/problems/body-too-large", "The request body is too large"),
             ApiError::Invalid(_) => ("/problems/validation", "The request is not a valid scenario"),
+            ApiError::InvalidParameter { .. } => (
+                "/problems/validation",
+                "A query parameter of the request is out of range",
+            ),
             ApiError::OverLimit(_) => ("/problems/limit-exceeded", "The request exceeds a server limit"),
             ApiError::UnknownMap(_) => ("/problems/unknown-map", "No such map"),
             ApiError::Saturated(_) => ("/problems/saturated", "The planner is saturated"),
@@ -203,6 +223,11 @@ impl ApiError {
             field: field
                 .map(|field| field.to_string())
                 .filter(|field| !field.is_empty()),
+            parameter: match self {
+                ApiError::MalformedParameter { parameter, .. }
+                | ApiError::InvalidParameter { parameter, .. } => Some(parameter.clone()),
+                _ => None,
+            },
             blocking: match self {
                 ApiError::ReservationConflict { blocking, .. } => Some(blocking.clone()),
                 _ => None,
@@ -266,6 +291,22 @@ mod tests {
         assert_eq!(problem.pointer.as_deref(), Some("/robots/0/speed"));
         assert_eq!(problem.field.as_deref(), Some("robots[0].speed"));
         assert_eq!(problem.detail, "robots[0].speed: must be > 0");
+    }
+
+    #[test]
+    fn parameter_problems_name_the_parameter_not_a_pointer() {
+        let problem = ApiError::MalformedParameter {
+            parameter: "radius".to_owned(),
+            message: "invalid float literal".to_owned(),
+        }
+        .problem();
+        assert_eq!(problem.status, 400);
+        assert_eq!(problem.kind, "/problems/malformed-request");
+        assert_eq!(problem.parameter.as_deref(), Some("radius"));
+        assert_eq!((problem.pointer, problem.field), (None, None));
+        assert_eq!(problem.detail, "radius: invalid float literal");
+        let json = serde_json::to_value(ApiError::UnknownMap("m".into()).problem()).unwrap();
+        assert!(json.get("parameter").is_none(), "{json}");
     }
 
     #[test]

@@ -18,8 +18,10 @@ pub struct ReservationRobot {
     /// Unique within its fleet; a robot has at most one active reservation per map.
     pub id: String,
     #[schema(value_type = [f64; 2], example = json!([0.4, 0.4]))]
+    #[serde(deserialize_with = "crate::scenario::point_form::deserialize")]
     pub start: Point,
     #[schema(value_type = [f64; 2], example = json!([9.5, 8.5]))]
+    #[serde(deserialize_with = "crate::scenario::point_form::deserialize")]
     pub goal: Point,
     /// Disc radius, metres, ≥ 0 (default 0).
     #[serde(default)]
@@ -67,8 +69,9 @@ pub struct ReservationRequest {
     /// Default: the server's `--horizon-seconds` (600).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub horizon: Option<f64>,
-    /// Planning deadline, milliseconds (default and maximum are server settings).
+    /// Planning deadline, milliseconds, at least 1 (default and maximum are server settings).
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(minimum = 1)]
     pub deadline_ms: Option<u64>,
 }
 

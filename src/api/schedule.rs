@@ -295,7 +295,7 @@ fn check_replacement_start(
     Err(ApiError::Invalid(InvalidInput::new(
         FieldPath::root().key("robot").key("start"),
         format!(
-            "robot {} is at ({:.3}, {:.3}) now according to its active reservation {}; a \
+            "robot {} is at [{:.3}, {:.3}] now according to its active reservation {}; a \
              replacement must start within {tolerance} m of there (or cancel that one first)",
             robot.id, position.x, position.y, previous.id
         ),

@@ -84,23 +84,56 @@ pub struct ExampleArgs {
     #[arg(value_name = "NAME")]
     pub name: ExampleName,
     #[command(flatten)]
-    pub warehouse: WarehouseSize,
+    pub warehouse: WarehouseOptions,
     /// Write the scenario to this file instead of standard output.
     #[arg(long, value_name = "FILE")]
     pub out: Option<PathBuf>,
 }
 
-/// Size of the generated warehouse (ignored for the paper map).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Args)]
+/// The size options of `fleetplan example warehouse`, as given (refused for `paper`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Args)]
+pub struct WarehouseOptions {
+    /// Rack columns (along x, 2 m apart), warehouse only [default: 25].
+    #[arg(long)]
+    pub columns: Option<usize>,
+    /// Rack rows (along y, 3.6 m apart), warehouse only [default: 20].
+    #[arg(long)]
+    pub rows: Option<usize>,
+    /// Robots, starting along the walls, warehouse only [default: 8].
+    #[arg(long)]
+    pub robots: Option<usize>,
+}
+
+impl WarehouseOptions {
+    /// The first option given, as typed (`--columns`), if any.
+    pub fn first_given(&self) -> Option<&'static str> {
+        [
+            (self.columns, "--columns"),
+            (self.rows, "--rows"),
+            (self.robots, "--robots"),
+        ]
+        .into_iter()
+        .find_map(|(value, name)| value.map(|_| name))
+    }
+
+    /// The size asked for, with the defaults of [`WarehouseSize::DEFAULT`] for what is not given.
+    pub fn size(&self) -> WarehouseSize {
+        WarehouseSize {
+            columns: self.columns.unwrap_or(WarehouseSize::DEFAULT.columns),
+            rows: self.rows.unwrap_or(WarehouseSize::DEFAULT.rows),
+            robots: self.robots.unwrap_or(WarehouseSize::DEFAULT.robots),
+        }
+    }
+}
+
+/// Size of a generated warehouse.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct WarehouseSize {
     /// Rack columns (along x, 2 m apart).
-    #[arg(long, default_value_t = WarehouseSize::DEFAULT.columns)]
     pub columns: usize,
     /// Rack rows (along y, 3.6 m apart).
-    #[arg(long, default_value_t = WarehouseSize::DEFAULT.rows)]
     pub rows: usize,
-    /// Robots, starting along the bottom wall.
-    #[arg(long, default_value_t = WarehouseSize::DEFAULT.robots)]
+    /// Robots, starting along the walls.
     pub robots: usize,
 }
 
@@ -237,6 +270,12 @@ mod tests {
             panic!("expected example");
         };
         assert_eq!(args.name, ExampleName::Warehouse);
-        assert_eq!(args.warehouse, WarehouseSize::DEFAULT);
+        assert_eq!(args.warehouse.size(), WarehouseSize::DEFAULT);
+        assert_eq!(args.warehouse.first_given(), None);
+        let cli = Cli::try_parse_from(["fleetplan", "example", "paper", "--rows", "3"]).unwrap();
+        let Command::Example(args) = cli.command else {
+            panic!("expected example");
+        };
+        assert_eq!(args.warehouse.first_given(), Some("--rows"));
     }
 }

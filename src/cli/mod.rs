@@ -11,6 +11,7 @@ pub mod args;
 mod compare;
 pub mod input;
 pub mod json;
+mod objects_only;
 pub mod table;
 
 use std::io::Write;
@@ -20,13 +21,16 @@ use std::time::Instant;
 use anyhow::Context;
 use clap::ValueEnum;
 
-pub use args::{Cli, Command, CompareArgs, ExampleArgs, ExampleName, OutputFormat, PlanArgs, WarehouseSize};
+pub use args::{
+    Cli, Command, CompareArgs, ExampleArgs, ExampleName, OutputFormat, PlanArgs, WarehouseOptions,
+    WarehouseSize,
+};
 
 use crate::comparison::compare;
 use crate::error::{InvalidInput, PlanError};
 use crate::planner::plan;
 use crate::render;
-use crate::sample_maps::{paper_scenario, warehouse_scenario};
+use crate::sample_maps::{paper_scenario, warehouse_robot_capacity, warehouse_scenario, MAX_WAREHOUSE_RACKS};
 use crate::scenario::Scenario;
 
 /// Exit status for invalid input, as clap uses for usage errors.
@@ -55,9 +59,16 @@ fn run_serve(config: &crate::api::ServeConfig) -> anyhow::Result<()> {
     runtime.block_on(crate::api::serve(config.clone()))
 }
 
-/// The process exit status for a failed command: 2 when the input was invalid, 1 otherwise.
+/// A command-line option with a value the command cannot use; the message names the option.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{0}")]
+pub struct UsageError(pub String);
+
+/// The process exit status for a failed command: 2 when the input or usage was invalid, 1
+/// otherwise.
 pub fn exit_code(error: &anyhow::Error) -> u8 {
     let invalid = error.downcast_ref::<InvalidInput>().is_some()
+        || error.downcast_ref::<UsageError>().is_some()
         || matches!(error.downcast_ref::<PlanError>(), Some(PlanError::Invalid(_)));
     if invalid {
         EXIT_INVALID_INPUT
@@ -198,8 +209,55 @@ fn example_label(name: ExampleName) -> String {
         .map_or_else(String::new, |value| value.get_name().to_owned())
 }
 
+/// The warehouse size of `fleetplan example NAME` with `options`: the options apply to the
+/// warehouse only; it needs at least one rack column, row and robot, at most
+/// [`MAX_WAREHOUSE_RACKS`] racks, and no more robots than it has separated places for
+/// ([`warehouse_robot_capacity`]).
+pub fn example_size(name: ExampleName, options: &WarehouseOptions) -> Result<WarehouseSize, UsageError> {
+    if name == ExampleName::Paper {
+        if let Some(option) = options.first_given() {
+            return Err(UsageError(format!(
+                "{option} applies to `example warehouse` only; the paper map has a fixed size"
+            )));
+        }
+        return Ok(WarehouseSize::DEFAULT);
+    }
+    let size = options.size();
+    for (option, value) in [
+        ("--columns", size.columns),
+        ("--rows", size.rows),
+        ("--robots", size.robots),
+    ] {
+        if value == 0 {
+            return Err(UsageError(format!("{option} must be at least 1, got 0")));
+        }
+    }
+    let racks = size.columns.saturating_mul(size.rows);
+    if racks > MAX_WAREHOUSE_RACKS {
+        let option = if size.columns >= size.rows {
+            "--columns"
+        } else {
+            "--rows"
+        };
+        return Err(UsageError(format!(
+            "{option}: {} × {} racks exceed the limit of {MAX_WAREHOUSE_RACKS} racks",
+            size.columns, size.rows
+        )));
+    }
+    let capacity = warehouse_robot_capacity(size.columns, size.rows);
+    if size.robots > capacity {
+        return Err(UsageError(format!(
+            "--robots {}: a {} × {} warehouse has separated start and goal places for at most \
+             {capacity} robots",
+            size.robots, size.columns, size.rows
+        )));
+    }
+    Ok(size)
+}
+
 fn run_example(args: &ExampleArgs, stdout: &mut dyn Write) -> anyhow::Result<()> {
-    let scenario = example_scenario(args.name, args.warehouse);
+    let size = example_size(args.name, &args.warehouse)?;
+    let scenario = example_scenario(args.name, size);
     let document = json::to_pretty_json(&scenario).context("serialising the scenario")?;
     match &args.out {
         Some(path) => write_file(path, &document),
@@ -238,10 +296,10 @@ mod tests {
         let cli = Cli {
             command: Command::Example(ExampleArgs {
                 name: ExampleName::Warehouse,
-                warehouse: WarehouseSize {
-                    columns: 3,
-                    rows: 2,
-                    robots: 2,
+                warehouse: WarehouseOptions {
+                    columns: Some(3),
+                    rows: Some(2),
+                    robots: Some(2),
                 },
                 out: None,
             }),

@@ -5,7 +5,7 @@
 
 use std::f64::consts::PI;
 
-use crate::error::{FieldPath, InvalidInput};
+use crate::error::{format_point, FieldPath, InvalidInput};
 use crate::geometry::cspace::point_segment_distance;
 use crate::geometry::{ConfigurationSpace, Point, Ring};
 use crate::scenario::{Robot, Scenario};
@@ -40,18 +40,21 @@ fn explain(scenario: &Scenario, robot: &Robot, key: &str, point: Point) -> Strin
     // A circumscribed polygon reaches up to radius / cos(π / n) from the corner it rounds.
     let approximated_radius = radius / (PI / f64::from(arc_segments)).cos() * (1.0 + 1e-9) + 1e-12;
     let mut reasons = Vec::new();
-    let mut obstacles: Vec<(f64, &str)> = scenario
+    let mut obstacles: Vec<(Nearness, &str)> = scenario
         .workspace
         .obstacles
         .iter()
         .filter(|obstacle| obstacle.vertices.len() >= 3)
-        .map(|obstacle| (polygon_distance(&obstacle.vertices, point), obstacle.id.as_str()))
-        .filter(|(distance, _)| *distance < approximated_radius)
+        .map(|obstacle| (polygon_nearness(&obstacle.vertices, point), obstacle.id.as_str()))
+        .filter(|(nearness, _)| nearness.distance() < approximated_radius)
         .collect();
-    obstacles.sort_by(|a, b| a.0.total_cmp(&b.0));
-    for &(distance, id) in obstacles.iter().take(NAMED_OBSTACLES) {
-        reasons.push(if distance == 0.0 {
+    obstacles.sort_by(|a, b| a.0.nearest_first(&b.0));
+    for &(nearness, id) in obstacles.iter().take(NAMED_OBSTACLES) {
+        let distance = nearness.distance();
+        reasons.push(if nearness == Nearness::Inside {
             format!("inside obstacle {id}")
+        } else if nearness == Nearness::OnBoundary {
+            format!("on the boundary of obstacle {id}")
         } else if distance < radius {
             format!("{distance:.3} m from obstacle {id}")
         } else {
@@ -79,23 +82,58 @@ fn explain(scenario: &Scenario, robot: &Robot, key: &str, point: Point) -> Strin
         reasons.push("inside the inflated obstacles".to_owned());
     }
     format!(
-        "{key} ({}, {}) is not free for robot {} of radius {radius} m: {}",
-        point.x,
-        point.y,
+        "{key} {} is not free for robot {} of radius {radius} m: {}",
+        format_point(point),
         robot.id,
         reasons.join("; ")
     )
 }
 
-/// Distance from `point` to the closed polygon `vertices` (0 inside or on it), metres.
-fn polygon_distance(vertices: &[Point], point: Point) -> f64 {
-    let ring = Ring::outer(vertices.to_vec());
-    if ring.winding_number(point) != Some(0) {
-        return 0.0;
+/// Where a point lies relative to one obstacle polygon; ordered nearest first.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Nearness {
+    Inside,
+    OnBoundary,
+    /// Outside, this far from the polygon, metres.
+    Outside(f64),
+}
+
+impl Nearness {
+    fn distance(self) -> f64 {
+        match self {
+            Nearness::Inside | Nearness::OnBoundary => 0.0,
+            Nearness::Outside(distance) => distance,
+        }
     }
-    ring.edges()
-        .map(|(a, b)| point_segment_distance(point, a, b))
-        .fold(f64::INFINITY, f64::min)
+
+    fn rank(self) -> u8 {
+        match self {
+            Nearness::Inside => 0,
+            Nearness::OnBoundary => 1,
+            Nearness::Outside(_) => 2,
+        }
+    }
+
+    fn nearest_first(&self, other: &Self) -> std::cmp::Ordering {
+        self.rank()
+            .cmp(&other.rank())
+            .then(self.distance().total_cmp(&other.distance()))
+    }
+}
+
+/// Where `point` lies relative to the closed polygon `vertices`: inside, on its boundary (decided
+/// exactly), or outside at some distance.
+fn polygon_nearness(vertices: &[Point], point: Point) -> Nearness {
+    let ring = Ring::outer(vertices.to_vec());
+    match ring.winding_number(point) {
+        None => Nearness::OnBoundary,
+        Some(0) => Nearness::Outside(
+            ring.edges()
+                .map(|(a, b)| point_segment_distance(point, a, b))
+                .fold(f64::INFINITY, f64::min),
+        ),
+        Some(_) => Nearness::Inside,
+    }
 }
 
 #[cfg(test)]
@@ -185,6 +223,27 @@ mod tests {
             wall.message.contains("0.200 m from the workspace boundary"),
             "{}",
             wall.message
+        );
+    }
+
+    #[test]
+    fn a_start_on_the_edge_two_obstacles_share_is_on_their_boundaries_not_inside() {
+        let mut shared = scenario(p(4.0, 5.0), p(9.0, 9.0));
+        shared.workspace.obstacles[1].vertices = vec![p(4.0, 4.0), p(6.0, 4.0), p(6.0, 6.0), p(4.0, 6.0)];
+        let error = check_placement(&shared, 0, &space()).unwrap_err();
+        assert_eq!(error.field.to_string(), "robots[0].start");
+        assert!(
+            error
+                .message
+                .ends_with("on the boundary of obstacle left; on the boundary of obstacle right"),
+            "{}",
+            error.message
+        );
+        assert!(!error.message.contains("inside"), "{}", error.message);
+        assert!(
+            error.message.starts_with("start [4, 5] is not free"),
+            "{}",
+            error.message
         );
     }
 

@@ -3,7 +3,7 @@
 
 use std::sync::Arc;
 
-use axum::extract::{Path, Query, State};
+use axum::extract::{Path, RawQuery, State};
 use axum::http::{header, StatusCode};
 use axum::response::{IntoResponse, Response};
 use axum::Json;
@@ -12,10 +12,10 @@ use utoipa::{IntoParams, ToSchema};
 
 use super::plan::{check_vertex_limit, on_cached_spaces, CacheOutcome};
 use crate::api::auth::Caller;
-use crate::api::extract::JsonBody;
+use crate::api::extract::{parse_query, JsonBody};
 use crate::api::problem::{ApiError, Problem};
 use crate::api::state::AppState;
-use crate::error::{FieldPath, InvalidInput};
+use crate::error::{FieldPath, Number};
 use crate::geometry::cspace::ARC_SEGMENTS;
 use crate::map_hash::map_hash;
 use crate::scenario::{Bounds, Workspace};
@@ -170,9 +170,9 @@ pub async fn get_map(
     params(("map_id" = String, Path, description = "Id returned by POST /v1/maps"), GraphQuery),
     responses(
         (status = 200, description = "The roadmap", body = MapGraph),
-        (status = 400, description = "Malformed query", body = Problem, content_type = "application/problem+json"),
+        (status = 400, description = "Malformed query (a value of the wrong type, a parameter given twice); `parameter` names it", body = Problem, content_type = "application/problem+json"),
         (status = 404, description = "Unknown map", body = Problem, content_type = "application/problem+json"),
-        (status = 422, description = "Radius out of range", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "A parameter out of range; `parameter` names it", body = Problem, content_type = "application/problem+json"),
         (status = 503, description = "Saturated (see Retry-After)", body = Problem, content_type = "application/problem+json"),
         (status = 504, description = "Deadline exceeded while the graph was built", body = Problem, content_type = "application/problem+json"),
     )
@@ -180,11 +180,9 @@ pub async fn get_map(
 pub async fn get_graph(
     State(state): State<AppState>,
     Path(map_id): Path<String>,
-    query: Result<Query<GraphQuery>, axum::extract::rejection::QueryRejection>,
+    RawQuery(query): RawQuery,
 ) -> Result<Json<MapGraph>, ApiError> {
-    let Query(query) = query.map_err(|rejection| {
-        ApiError::Malformed(InvalidInput::new(FieldPath::root(), rejection.body_text()))
-    })?;
+    let query: GraphQuery = parse_query(query.as_deref())?;
     let workspace = state.workspace(&map_id).await?;
     let inflation = query.radius + query.safety_distance;
     for (key, value) in [
@@ -192,22 +190,25 @@ pub async fn get_graph(
         ("safety_distance", query.safety_distance),
     ] {
         if !(value.is_finite() && (0.0..=MAX_LENGTH).contains(&value)) {
-            return Err(ApiError::Invalid(InvalidInput::new(
-                FieldPath::root().key(key),
-                format!("must be a finite distance between 0 and {MAX_LENGTH} m, got {value}"),
-            )));
+            return Err(ApiError::InvalidParameter {
+                parameter: key.to_owned(),
+                message: format!(
+                    "must be a finite distance between 0 and {MAX_LENGTH} m, got {}",
+                    Number(value)
+                ),
+            });
         }
     }
     if !ARC_SEGMENTS.contains(&query.arc_segments) {
-        return Err(ApiError::Invalid(InvalidInput::new(
-            FieldPath::root().key("arc_segments"),
-            format!(
+        return Err(ApiError::InvalidParameter {
+            parameter: "arc_segments".to_owned(),
+            message: format!(
                 "must be between {} and {}, got {}",
                 ARC_SEGMENTS.start(),
                 ARC_SEGMENTS.end(),
                 query.arc_segments
             ),
-        )));
+        });
     }
     let arc_segments = query.arc_segments;
     let ((vertices, edges), cache, _) = on_cached_spaces(&state, &map_id, None, move |spaces, deadline| {

@@ -43,9 +43,10 @@ pub struct PlanRequest {
     pub algorithm: Algorithm,
     #[serde(default)]
     pub parameters: Parameters,
-    /// Planning deadline, milliseconds; default and maximum are server settings. When it
-    /// passes, the answer is 504 with problem type `/problems/deadline-exceeded`.
+    /// Planning deadline, milliseconds, at least 1; default and maximum are server settings.
+    /// When it passes, the answer is 504 with problem type `/problems/deadline-exceeded`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(minimum = 1)]
     pub deadline_ms: Option<u64>,
 }
 
@@ -106,6 +107,7 @@ async fn resolve(state: &AppState, request: PlanRequest) -> Result<Resolved, Api
         deadline_ms,
     } = request;
     let root = FieldPath::root();
+    check_deadline_ms(deadline_ms, &root)?;
     let workspace = match (workspace, map_id) {
         (Some(_), Some(_)) => {
             return Err(ApiError::Invalid(InvalidInput::new(
@@ -146,6 +148,17 @@ async fn resolve(state: &AppState, request: PlanRequest) -> Result<Resolved, Api
         scenario,
         deadline_ms,
     })
+}
+
+/// 422 for a `deadline_ms` of 0: a request that may not take any time cannot be planned.
+pub fn check_deadline_ms(deadline_ms: Option<u64>, root: &FieldPath) -> Result<(), ApiError> {
+    if deadline_ms == Some(0) {
+        return Err(ApiError::Invalid(InvalidInput::new(
+            root.key("deadline_ms"),
+            "must be at least 1 ms, got 0",
+        )));
+    }
+    Ok(())
 }
 
 /// 422 when the workspace has more obstacle vertices than the server accepts.

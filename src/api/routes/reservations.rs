@@ -1,17 +1,18 @@
 //! The fleet manager's reservations: reserve one robot at a time on a map's shared schedule,
 //! list, read, cancel and complete them.
 
-use axum::extract::{Path, Query, State};
+use axum::extract::{Path, RawQuery, State};
 use axum::http::{header, HeaderMap, HeaderValue, StatusCode};
 use axum::response::{IntoResponse, Response};
 use axum::Json;
 
 use crate::api::auth::Caller;
-use crate::api::extract::JsonBody;
+use crate::api::extract::{parse_query, JsonBody};
 use crate::api::problem::{ApiError, Problem};
 use crate::api::reservation_types::{
     document, parse_rfc3339, ListQuery, ReservationDocument, ReservationList, ReservationRequest,
 };
+use crate::api::routes::plan::check_deadline_ms;
 use crate::api::schedule::{book, now_micros, Booked, Booking, IdempotencyKey};
 use crate::api::state::AppState;
 use crate::error::{FieldPath, InvalidInput};
@@ -63,11 +64,9 @@ fn idempotency_key(headers: &HeaderMap) -> Result<Option<String>, ApiError> {
         .to_str()
         .ok()
         .filter(|key| !key.is_empty() && key.len() <= MAX_NAME)
-        .ok_or_else(|| {
-            invalid(
-                FieldPath::root(),
-                format!("the Idempotency-Key header must be 1 to {MAX_NAME} visible ASCII characters"),
-            )
+        .ok_or_else(|| ApiError::MalformedParameter {
+            parameter: "Idempotency-Key".to_owned(),
+            message: format!("the header must be 1 to {MAX_NAME} visible ASCII characters"),
         })?;
     Ok(Some(key.to_owned()))
 }
@@ -90,7 +89,7 @@ fn idempotency_key(headers: &HeaderMap) -> Result<Option<String>, ApiError> {
     security((), ("api_key" = [])),
     responses(
         (status = 201, description = "Reserved", body = ReservationDocument, headers(("Location" = String, description = "The reservation's URL"))),
-        (status = 400, description = "Malformed JSON or wrong types", body = Problem, content_type = "application/problem+json"),
+        (status = 400, description = "Malformed JSON or wrong types, or a malformed Idempotency-Key header (`parameter` names it)", body = Problem, content_type = "application/problem+json"),
         (status = 401, description = "API keys are configured and none valid was given", body = Problem, content_type = "application/problem+json"),
         (status = 403, description = "The key belongs to another fleet", body = Problem, content_type = "application/problem+json"),
         (status = 404, description = "Unknown map", body = Problem, content_type = "application/problem+json"),
@@ -110,6 +109,7 @@ pub async fn create_reservation(
     JsonBody(request): JsonBody<ReservationRequest>,
 ) -> Result<Response, ApiError> {
     let root = FieldPath::root();
+    check_deadline_ms(request.deadline_ms, &root)?;
     check_name(&request.fleet, root.key("fleet"))?;
     caller.may_act_for(&request.fleet)?;
     check_name(&request.robot.id, root.key("robot").key("id"))?;
@@ -236,27 +236,27 @@ fn answer(booked: Booked) -> Response {
     security((), ("api_key" = [])),
     responses(
         (status = 200, description = "Active reservations, oldest first", body = ReservationList),
-        (status = 400, description = "Malformed query", body = Problem, content_type = "application/problem+json"),
+        (status = 400, description = "Malformed query (a parameter given twice, a time filter that is not RFC 3339); `parameter` names it", body = Problem, content_type = "application/problem+json"),
         (status = 401, description = "API keys are configured and none valid was given", body = Problem, content_type = "application/problem+json"),
         (status = 404, description = "Unknown map", body = Problem, content_type = "application/problem+json"),
-        (status = 422, description = "A time filter is not RFC 3339", body = Problem, content_type = "application/problem+json"),
     )
 )]
 pub async fn list_reservations(
     State(state): State<AppState>,
     Path(map_id): Path<String>,
     _caller: Caller,
-    query: Result<Query<ListQuery>, axum::extract::rejection::QueryRejection>,
+    RawQuery(query): RawQuery,
 ) -> Result<Json<ReservationList>, ApiError> {
-    let Query(query) = query.map_err(|rejection| {
-        ApiError::Malformed(InvalidInput::new(FieldPath::root(), rejection.body_text()))
-    })?;
+    let query: ListQuery = parse_query(query.as_deref())?;
     let time = |value: &Option<String>, key: &str| {
         value
             .as_deref()
             .map(|text| parse_rfc3339(text, FieldPath::root().key(key)))
             .transpose()
-            .map_err(ApiError::Invalid)
+            .map_err(|error| ApiError::MalformedParameter {
+                parameter: key.to_owned(),
+                message: error.message,
+            })
     };
     let filter = ReservationFilter {
         from: time(&query.from, "from")?,
