@@ -60,6 +60,39 @@ impl<T> PerAlgorithm<T> {
     }
 }
 
+/// The OpenAPI schemas of [`PerAlgorithm`] of a named type: the three values refer to that
+/// type's schema (utoipa would inline a copy of it into every generic instance, and generated
+/// clients would get three incompatible classes).
+mod per_algorithm_schemas {
+    #![allow(dead_code)]
+    use super::{ComputationTime, GraphSize, PlanResult, RobotStatus};
+
+    macro_rules! per_algorithm_schema {
+        ($name:ident, $schema_name:ident, $value:ty) => {
+            /// One value for each of the three planners.
+            #[derive(utoipa::ToSchema)]
+            #[schema(as = $schema_name)]
+            pub struct $name {
+                pub mrpp: $value,
+                pub ca: $value,
+                pub oca: $value,
+            }
+        };
+    }
+
+    per_algorithm_schema!(PerAlgorithmPlanResult, PerAlgorithm_PlanResult, PlanResult);
+    per_algorithm_schema!(PerAlgorithmRobotStatus, PerAlgorithm_RobotStatus, RobotStatus);
+    per_algorithm_schema!(PerAlgorithmGraphSize, PerAlgorithm_GraphSize, GraphSize);
+    per_algorithm_schema!(
+        PerAlgorithmComputationTime,
+        PerAlgorithm_ComputationTime,
+        ComputationTime
+    );
+}
+use per_algorithm_schemas::{
+    PerAlgorithmComputationTime, PerAlgorithmGraphSize, PerAlgorithmPlanResult, PerAlgorithmRobotStatus,
+};
+
 /// Percentage differences (L_A − L_B) / L_A × 100 between two planners' path lengths: positive when
 /// B's paths are shorter than A's, negative when they are longer. `null` when A's length is zero
 /// or either length is missing.
@@ -131,6 +164,7 @@ impl ComputationTime {
 pub struct RobotComparison {
     pub id: String,
     /// Outcome of the robot's planning.
+    #[schema(value_type = PerAlgorithmRobotStatus)]
     pub status: PerAlgorithm<RobotStatus>,
     /// Path length, metres; `null` when the robot was not planned.
     pub length: PerAlgorithm<Option<f64>>,
@@ -143,6 +177,7 @@ pub struct RobotComparison {
     /// or the map has no obstacles.
     pub min_clearance: PerAlgorithm<Option<f64>>,
     /// Roadmap the path was searched on, vertices and edges (start and goal included).
+    #[schema(value_type = PerAlgorithmGraphSize)]
     pub graph: PerAlgorithm<GraphSize>,
 }
 
@@ -152,6 +187,7 @@ pub struct Comparison {
     /// The coordination mode all three ran with (the scenario's).
     pub coordination: Coordination,
     /// The full result of each run.
+    #[schema(value_type = PerAlgorithmPlanResult)]
     pub results: PerAlgorithm<PlanResult>,
     /// One entry per robot, in scenario order.
     pub robots: Vec<RobotComparison>,
@@ -178,6 +214,7 @@ pub struct Comparison {
     /// Robots that coordination could not keep clear of the others.
     pub failed: PerAlgorithm<usize>,
     /// Computation time of each run, milliseconds.
+    #[schema(value_type = PerAlgorithmComputationTime)]
     pub timings_ms: PerAlgorithm<ComputationTime>,
     /// Building the configuration spaces shared by the three runs, once, milliseconds.
     pub shared_build_ms: f64,

@@ -65,8 +65,8 @@ pub struct RobotPlan {
     /// CA/OCA: true when the reduced graph found no path and the visibility graph was used.
     pub fallback: bool,
     /// CA/OCA: the candidate detour waypoints that were generated (for drawing); empty for MRPP.
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
-    #[schema(value_type = Vec<[f64; 2]>)]
+    #[serde(default)]
+    #[schema(value_type = Vec<[f64; 2]>, required = true)]
     pub candidate_waypoints: Vec<Point>,
     /// Why the robot is unreachable, when it is.
     #[serde(default, skip_serializing_if = "Option::is_none")]

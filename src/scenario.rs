@@ -1,17 +1,114 @@
 //! The scenario document: a workspace, a fleet of robots, the algorithm and its parameters.
 //! This is also the body of `POST /v1/plan`; field names are a public contract (snake_case).
 
+use std::borrow::Cow;
+
 use serde::{Deserialize, Serialize};
+use utoipa::openapi::schema::{ArrayBuilder, KnownFormat, ObjectBuilder, SchemaFormat, Type};
+use utoipa::openapi::{RefOr, Schema};
 
 use crate::geometry::Point;
+use crate::validate::MAX_COORDINATE;
+
+/// Integer fields that accept an integral number written with a fraction (`32.0`), as JSON
+/// Schema's `integer` does; `32.5`, negative numbers and values out of range are refused.
+pub mod integer {
+    use serde::de::{Deserializer, Error, Unexpected, Visitor};
+
+    struct Integral<T>(std::marker::PhantomData<T>);
+
+    impl<T: TryFrom<u64>> Visitor<'_> for Integral<T> {
+        type Value = T;
+
+        fn expecting(&self, formatter: &mut std::fmt::Formatter) -> std::fmt::Result {
+            write!(
+                formatter,
+                "a non-negative integer of at most {} bits",
+                std::mem::size_of::<T>() * 8
+            )
+        }
+
+        fn visit_u64<E: Error>(self, value: u64) -> Result<T, E> {
+            T::try_from(value).map_err(|_| E::invalid_value(Unexpected::Unsigned(value), &self))
+        }
+
+        fn visit_i64<E: Error>(self, value: i64) -> Result<T, E> {
+            u64::try_from(value)
+                .map_err(|_| E::invalid_value(Unexpected::Signed(value), &self))
+                .and_then(|value| self.visit_u64(value))
+        }
+
+        fn visit_f64<E: Error>(self, value: f64) -> Result<T, E> {
+            if value.fract() == 0.0 && (0.0..u64::MAX as f64).contains(&value) {
+                self.visit_u64(value as u64)
+            } else {
+                Err(E::invalid_value(Unexpected::Float(value), &self))
+            }
+        }
+    }
+
+    /// Deserializes an unsigned integer (`u32`, `u64`).
+    pub fn deserialize<'de, D: Deserializer<'de>, T: TryFrom<u64>>(deserializer: D) -> Result<T, D::Error> {
+        deserializer.deserialize_any(Integral(std::marker::PhantomData))
+    }
+
+    /// Deserializes an optional unsigned integer: `null` is `None`.
+    pub fn optional<'de, D: Deserializer<'de>, T: TryFrom<u64>>(
+        deserializer: D,
+    ) -> Result<Option<T>, D::Error> {
+        struct Wrapper<T>(T);
+        impl<'de, T: TryFrom<u64>> serde::Deserialize<'de> for Wrapper<T> {
+            fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+                deserialize(deserializer).map(Wrapper)
+            }
+        }
+        Ok(
+            <Option<Wrapper<T>> as serde::Deserialize>::deserialize(deserializer)?
+                .map(|Wrapper(value)| value),
+        )
+    }
+}
+
+/// OpenAPI schema (`Point`) of a point of a request: `[x, y]`, metres, each coordinate within
+/// ±[`MAX_COORDINATE`].
+///
+/// Ids and names carry the pattern of what validation accepts: at least one character that is
+/// not white space in Rust's sense (`char::is_whitespace`, spelled out so every regex engine
+/// agrees).
+pub struct PointSchema;
+
+impl utoipa::PartialSchema for PointSchema {
+    fn schema() -> RefOr<Schema> {
+        let coordinate = ObjectBuilder::new()
+            .schema_type(Type::Number)
+            .format(Some(SchemaFormat::KnownFormat(KnownFormat::Double)))
+            .minimum(Some(-MAX_COORDINATE))
+            .maximum(Some(MAX_COORDINATE));
+        ArrayBuilder::new()
+            .items(coordinate)
+            .min_items(Some(2))
+            .max_items(Some(2))
+            .description(Some("A point [x, y], metres, each coordinate within ±1000000"))
+            .examples([serde_json::json!([0.4, 0.4])])
+            .into()
+    }
+}
+
+impl utoipa::ToSchema for PointSchema {
+    fn name() -> Cow<'static, str> {
+        Cow::Borrowed("Point")
+    }
+}
 
 /// Axis-aligned rectangle the robots must stay inside (metres).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
+#[schema(example = json!({"min": [0.0, 0.0], "max": [10.0, 9.0]}))]
 pub struct Bounds {
-    #[schema(value_type = [f64; 2], example = json!([0.5, 0.5]))]
+    /// Lower left corner; less than `max` on both axes.
+    #[schema(value_type = PointSchema)]
     pub min: Point,
-    #[schema(value_type = [f64; 2], example = json!([0.5, 0.5]))]
+    #[schema(value_type = PointSchema)]
     pub max: Point,
 }
 
@@ -19,8 +116,14 @@ pub struct Bounds {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Obstacle {
+    /// Unique among the workspace's obstacles; not blank.
+    #[schema(
+        min_length = 1,
+        pattern = "[^\\t\\n\\u000b\\f\\r \\u0085\\u00a0\\u1680\\u2000-\\u200a\\u2028\\u2029\\u202f\\u205f\\u3000]"
+    )]
     pub id: String,
-    #[schema(value_type = Vec<[f64; 2]>)]
+    /// At least 3 distinct vertices, non-zero area, no self-intersection.
+    #[schema(value_type = Vec<PointSchema>, min_items = 3)]
     pub vertices: Vec<Point>,
 }
 
@@ -36,21 +139,33 @@ pub struct Workspace {
 /// A disc-shaped robot moving at constant speed from `start` to `goal`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
+#[schema(example = json!({"id": "R1", "start": [0.4, 0.4], "goal": [9.5, 8.5], "radius": 0.2, "speed": 1.0}))]
 pub struct Robot {
+    /// Unique among the request's robots; not blank, at most 200 characters.
+    #[schema(
+        min_length = 1,
+        max_length = 200,
+        pattern = "[^\\t\\n\\u000b\\f\\r \\u0085\\u00a0\\u1680\\u2000-\\u200a\\u2028\\u2029\\u202f\\u205f\\u3000]"
+    )]
     pub id: String,
-    #[schema(value_type = [f64; 2], example = json!([0.5, 0.5]))]
+    /// Inside the workspace bounds (closed) and free of the inflated obstacles.
+    #[schema(value_type = PointSchema)]
     pub start: Point,
-    #[schema(value_type = [f64; 2], example = json!([0.5, 0.5]))]
+    /// Inside the workspace bounds (closed) and free of the inflated obstacles.
+    #[schema(value_type = PointSchema)]
     pub goal: Point,
-    /// Disc radius, metres, ≥ 0.
+    /// Disc radius, metres, 0–1000000. Default 0.
     #[serde(default)]
+    #[schema(minimum = 0.0, maximum = 1e6, default = 0.0)]
     pub radius: f64,
-    /// Cruise speed, metres per second, > 0.
+    /// Cruise speed, metres per second, > 0. Default 1.
     #[serde(default = "default_speed")]
+    #[schema(exclusive_minimum = 0.0, default = 1.0)]
     pub speed: f64,
-    /// Time the robot leaves its start, seconds after the plan's t = 0, ≥ 0; it sits at its start
-    /// until then. Default 0 (not written when 0).
+    /// Time the robot leaves its start, seconds after the plan's t = 0, 0–1000000; it sits at its
+    /// start until then. Default 0 (not written when 0).
     #[serde(default, skip_serializing_if = "is_zero")]
+    #[schema(minimum = 0.0, maximum = 1e6, default = 0.0)]
     pub departure: f64,
 }
 
@@ -132,43 +247,60 @@ pub enum Sequence {
 pub struct Parameters {
     /// OCA safety distance D_s added to the robot radius when inflating obstacles, metres, ≥ 0.
     /// Default 0.2.
+    #[schema(minimum = 0.0, maximum = 1e6)]
     pub safety_distance: f64,
     /// CA/OCA waypoint clearance δ beyond the farthest obstacle vertex, metres, > 0. Default 0.1.
+    #[schema(exclusive_minimum = 0.0, maximum = 1e6)]
     pub clearance: f64,
     /// OCA weight of edge length in w = α·d + β/δ, ≥ 0. Default 1.0.
+    #[schema(minimum = 0.0)]
     pub alpha: f64,
     /// OCA weight of inverse clearance in w = α·d + β/δ, metres², ≥ 0. Default 0.1.
+    #[schema(minimum = 0.0)]
     pub beta: f64,
     /// Number of straight segments that approximate a full circle when obstacles are inflated
     /// (round joins, circumscribed), 4–1024. Default 32.
+    #[schema(minimum = 4, maximum = 1024)]
+    #[serde(deserialize_with = "integer::deserialize")]
     pub arc_segments: u32,
     /// Graph search on the roadmap. Default `dijkstra`.
     pub search: Search,
     /// CA/OCA completion: maximum rounds of adding waypoints for obstacles that block candidate
     /// edges before falling back to the visibility graph, 0–64. Default 8.
+    #[schema(minimum = 0, maximum = 64)]
+    #[serde(deserialize_with = "integer::deserialize")]
     pub max_refinement_rounds: u32,
     /// How robots keep clear of each other. Default `reservations`.
     pub coordination: Coordination,
     /// Extra gap required between two robots' discs beyond the sum of their radii, metres, ≥ 0.
     /// Default 0.1.
+    #[schema(minimum = 0.0, maximum = 1e6)]
     pub separation_margin: f64,
     /// Reservations: how many times planning restarts with a robot that could not be planned
     /// moved to the front, 0–1000. Default 8.
+    #[schema(minimum = 0, maximum = 1000)]
+    #[serde(deserialize_with = "integer::deserialize")]
     pub max_restarts: u32,
     /// Planning order; `null` (default) means `lambda2` for MRPP and `given` for CA and OCA.
     pub sequence: Option<Sequence>,
     /// Two robots communicate when their centres are at most this far apart, metres, > 0.
     /// Default 5.0.
+    #[schema(exclusive_minimum = 0.0, maximum = 2828427.1247461904)]
     pub communication_range: f64,
     /// λ2 threshold below which the team counts as poorly connected, ≥ 0. Default 0.5.
+    #[schema(minimum = 0.0, maximum = 1e6)]
     pub lambda_min: f64,
     /// λ2 history sampling step (besides every trajectory event), seconds, > 0. Default 0.5.
+    #[schema(minimum = 0.001, maximum = 1e6)]
     pub lambda2_step: f64,
     /// Penalty mode: relative extra cost of a roadmap edge per earlier robot whose path passes
     /// within separation distance of it, ≥ 0. Default 1.0.
+    #[schema(minimum = 0.0, maximum = 1e6)]
     pub penalty_weight: f64,
     /// Reservations: bound on space-time search expansions per robot, 1–10,000,000.
     /// Default 1,000,000.
+    #[schema(minimum = 1, maximum = 10000000)]
+    #[serde(deserialize_with = "integer::deserialize")]
     pub max_expansions: u32,
 }
 
@@ -211,6 +343,8 @@ impl Parameters {
 #[serde(deny_unknown_fields)]
 pub struct Scenario {
     pub workspace: Workspace,
+    /// At least one robot (a server also caps the number: `FLEETPLAN_MAX_ROBOTS`).
+    #[schema(min_items = 1)]
     pub robots: Vec<Robot>,
     #[serde(default)]
     pub algorithm: Algorithm,

@@ -1,6 +1,8 @@
 //! The OpenAPI document, derived by utoipa from the real handlers and request/response types.
 //! It is committed at `openapi/openapi.json`; a test fails when the code generates another one.
 
+use serde_json::{json, Value};
+use utoipa::openapi::link::LinkBuilder;
 use utoipa::openapi::security::{HttpAuthScheme, HttpBuilder, SecurityScheme};
 use utoipa::{Modify, OpenApi};
 use utoipa_axum::router::OpenApiRouter;
@@ -76,7 +78,151 @@ pub fn api_router() -> OpenApiRouter<AppState> {
 pub fn openapi_document() -> utoipa::openapi::OpenApi {
     let (_, mut document) = api_router().split_for_parts();
     add_common_responses(&mut document);
+    add_links(&mut document);
+    add_request_examples(&mut document);
     document
+}
+
+/// A small map: a 10 m × 9 m floor with one square obstacle in the middle.
+fn example_workspace() -> Value {
+    json!({
+        "bounds": {"min": [0.0, 0.0], "max": [10.0, 9.0]},
+        "obstacles": [{"id": "O1", "vertices": [[4.0, 3.0], [6.0, 3.0], [6.0, 6.0], [4.0, 6.0]]}]
+    })
+}
+
+/// A robot that can cross [`example_workspace`] around its obstacle.
+fn example_robot(id: &str, start: [f64; 2], goal: [f64; 2]) -> Value {
+    json!({"id": id, "start": start, "goal": goal, "radius": 0.2, "speed": 1.0})
+}
+
+/// Request examples that the server accepts, for the operations with a body (the reservation
+/// one needs a registered map, so it fits any map containing the points).
+fn add_request_examples(document: &mut utoipa::openapi::OpenApi) {
+    let plan = json!({
+        "workspace": example_workspace(),
+        "robots": [
+            example_robot("R1", [1.0, 4.0], [9.0, 5.0]),
+            example_robot("R2", [9.0, 1.0], [1.0, 8.0])
+        ],
+        "algorithm": "mrpp",
+        "parameters": {"coordination": "reservations"},
+        "deadline_ms": 2000
+    });
+    let reservation = json!({
+        "fleet": "alpha",
+        "robot": example_robot("R1", [1.0, 4.0], [9.0, 5.0]),
+        "algorithm": "mrpp",
+        "hold_at_goal": 30.0,
+        "horizon": 600.0,
+        "deadline_ms": 2000
+    });
+    let examples = [
+        ("/v1/maps", example_workspace()),
+        ("/v1/plan", plan.clone()),
+        ("/v1/compare", plan),
+        ("/v1/maps/{map_id}/reservations", reservation),
+    ];
+    for (path, example) in examples {
+        let body = document
+            .paths
+            .paths
+            .get_mut(path)
+            .and_then(|item| item.post.as_mut())
+            .and_then(|operation| operation.request_body.as_mut());
+        if let Some(content) = body.and_then(|body| body.content.get_mut("application/json")) {
+            content.example = Some(example);
+        }
+    }
+}
+
+/// OpenAPI links: from a registered map to what can be done with its id, and from a new
+/// reservation to reading, cancelling and completing it.
+fn add_links(document: &mut utoipa::openapi::OpenApi) {
+    let map_id = "$response.body#/map_id";
+    let by_map_id = |operation: &str, description: &str| {
+        LinkBuilder::new()
+            .operation_id(operation)
+            .parameter("map_id", map_id)
+            .description(description)
+            .build()
+    };
+    let map_links = || {
+        [
+            ("GetMap", by_map_id("get_map", "The registered map")),
+            ("GetGraph", by_map_id("get_graph", "Its roadmap")),
+            (
+                "CreateReservation",
+                by_map_id("create_reservation", "Reserve a robot's route on it"),
+            ),
+            (
+                "ListReservations",
+                by_map_id("list_reservations", "Its active reservations"),
+            ),
+            (
+                "Plan",
+                LinkBuilder::new()
+                    .operation_id("plan")
+                    .request_body(Some(json!({"map_id": map_id})))
+                    .description("Plan a fleet on it (map_id instead of workspace)")
+                    .build(),
+            ),
+            (
+                "Compare",
+                LinkBuilder::new()
+                    .operation_id("compare")
+                    .request_body(Some(json!({"map_id": map_id})))
+                    .description("Compare the planners on it")
+                    .build(),
+            ),
+        ]
+    };
+    let reservation_id = "$response.body#/id";
+    let by_reservation_id = |operation: &str, description: &str| {
+        LinkBuilder::new()
+            .operation_id(operation)
+            .parameter("reservation_id", reservation_id)
+            .description(description)
+            .build()
+    };
+    let reservation_links = || {
+        [
+            (
+                "GetReservation",
+                by_reservation_id("get_reservation", "The reservation"),
+            ),
+            (
+                "CancelReservation",
+                by_reservation_id("cancel_reservation", "Cancel it"),
+            ),
+            (
+                "CompleteReservation",
+                by_reservation_id("complete_reservation", "Complete it"),
+            ),
+        ]
+    };
+    let responses = [
+        ("/v1/maps", "201", map_links().to_vec()),
+        ("/v1/maps", "200", map_links().to_vec()),
+        (
+            "/v1/maps/{map_id}/reservations",
+            "201",
+            reservation_links().to_vec(),
+        ),
+    ];
+    for (path, status, links) in responses {
+        let response = document
+            .paths
+            .paths
+            .get_mut(path)
+            .and_then(|item| item.post.as_mut())
+            .and_then(|operation| operation.responses.responses.get_mut(status));
+        if let Some(utoipa::openapi::RefOr::T(response)) = response {
+            for (name, link) in links {
+                response.links.insert(name.to_owned(), link.into());
+            }
+        }
+    }
 }
 
 /// Adds to every operation the answer the layers can give on any route: 500 (a handler panicked
@@ -117,5 +263,14 @@ pub fn openapi_json() -> String {
     let document = openapi_document();
     let mut text = document.to_pretty_json().unwrap_or_else(|_| "{}".to_owned());
     text.push('\n');
-    text
+    spell_link_fields(&text)
+}
+
+/// utoipa 5.5 writes a link's fields in snake case (`operation_id`, `request_body`,
+/// `operation_ref`); OpenAPI spells them in camel case, and no other key of the document has
+/// these names.
+fn spell_link_fields(text: &str) -> String {
+    text.replace("\"operation_id\": ", "\"operationId\": ")
+        .replace("\"operation_ref\": ", "\"operationRef\": ")
+        .replace("\"request_body\": ", "\"requestBody\": ")
 }

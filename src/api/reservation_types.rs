@@ -8,24 +8,34 @@ use utoipa::{IntoParams, ToSchema};
 
 use crate::error::{FieldPath, InvalidInput};
 use crate::geometry::{distance, Point};
-use crate::scenario::{Algorithm, Parameters};
+use crate::scenario::{Algorithm, Parameters, PointSchema};
 use crate::store::{Micros, Reservation, ReservationStatus};
 
 /// The robot a reservation is for.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ReservationRobot {
-    /// Unique within its fleet; a robot has at most one active reservation per map.
+    /// Unique within its fleet; a robot has at most one active reservation per map. Not blank, at
+    /// most 200 characters.
+    #[schema(
+        min_length = 1,
+        max_length = 200,
+        pattern = "[^\\t\\n\\u000b\\f\\r \\u0085\\u00a0\\u1680\\u2000-\\u200a\\u2028\\u2029\\u202f\\u205f\\u3000]"
+    )]
     pub id: String,
-    #[schema(value_type = [f64; 2], example = json!([0.4, 0.4]))]
+    /// Inside the map's bounds and free of its inflated obstacles.
+    #[schema(value_type = PointSchema)]
     pub start: Point,
-    #[schema(value_type = [f64; 2], example = json!([9.5, 8.5]))]
+    /// Inside the map's bounds and free of its inflated obstacles.
+    #[schema(value_type = PointSchema)]
     pub goal: Point,
-    /// Disc radius, metres, ≥ 0 (default 0).
+    /// Disc radius, metres, 0–1000000 (default 0).
     #[serde(default)]
+    #[schema(minimum = 0.0, maximum = 1e6, default = 0.0)]
     pub radius: f64,
     /// Cruise speed, metres per second, > 0 (default 1).
     #[serde(default = "default_speed")]
+    #[schema(exclusive_minimum = 0.0, default = 1.0)]
     pub speed: f64,
 }
 
@@ -44,7 +54,13 @@ fn default_speed() -> f64 {
     "hold_at_goal": 30.0
 }))]
 pub struct ReservationRequest {
-    /// The fleet the robot belongs to (with API keys: the key's fleet).
+    /// The fleet the robot belongs to (with API keys: the key's fleet). Not blank, at most 200
+    /// characters.
+    #[schema(
+        min_length = 1,
+        max_length = 200,
+        pattern = "[^\\t\\n\\u000b\\f\\r \\u0085\\u00a0\\u1680\\u2000-\\u200a\\u2028\\u2029\\u202f\\u205f\\u3000]"
+    )]
     pub fleet: String,
     pub robot: ReservationRobot,
     /// Earliest departure from the start, RFC 3339; default as soon as possible. At most one
@@ -60,15 +76,23 @@ pub struct ReservationRequest {
     #[serde(default)]
     pub parameters: Parameters,
     /// Seconds the robot stays parked at its goal after arriving, an obstacle for everyone else;
-    /// default: the server's `--hold-at-goal-seconds` (30).
+    /// 0–86400; default: the server's `--hold-at-goal-seconds` (30).
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(minimum = 0.0, maximum = 86400.0)]
     pub hold_at_goal: Option<f64>,
     /// Latest arrival, seconds after departure; no conflict-free plan arriving by then is a 409.
-    /// Default: the server's `--horizon-seconds` (600).
+    /// Greater than 0 and at most 86400. Default: the server's `--horizon-seconds` (600).
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(exclusive_minimum = 0.0, maximum = 86400.0)]
     pub horizon: Option<f64>,
-    /// Planning deadline, milliseconds (default and maximum are server settings).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    /// Planning deadline, milliseconds, ≥ 1; default and maximum (a larger one is lowered to it)
+    /// are server settings.
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "crate::scenario::integer::optional"
+    )]
+    #[schema(minimum = 1)]
     pub deadline_ms: Option<u64>,
 }
 
@@ -145,8 +169,10 @@ pub struct ListQuery {
     /// Only this robot's (robot id).
     pub robot: Option<String>,
     /// Only reservations still holding space-time at or after this time, RFC 3339.
+    #[param(format = DateTime)]
     pub from: Option<String>,
     /// Only reservations made before this time, RFC 3339.
+    #[param(format = DateTime)]
     pub until: Option<String>,
 }
 

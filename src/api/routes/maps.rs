@@ -45,14 +45,17 @@ pub struct MapDocument {
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize, IntoParams)]
 #[into_params(parameter_in = Query)]
 pub struct GraphQuery {
-    /// Robot radius, metres (default 0).
+    /// Robot radius, metres, 0–1000000 (default 0).
     #[serde(default)]
+    #[param(minimum = 0.0, maximum = 1e6)]
     pub radius: f64,
-    /// Extra inflation (OCA's safety distance), metres (default 0).
+    /// Extra inflation (OCA's safety distance), metres, 0–1000000 (default 0).
     #[serde(default)]
+    #[param(minimum = 0.0, maximum = 1e6)]
     pub safety_distance: f64,
-    /// Segments per full circle of the round joins (default 32).
+    /// Segments per full circle of the round joins, 4–1024 (default 32).
     #[serde(default = "default_arc_segments")]
+    #[param(minimum = 4, maximum = 1024)]
     pub arc_segments: u32,
 }
 
@@ -93,6 +96,7 @@ fn summary(map_id: String, workspace: &Workspace) -> MapSummary {
     path = "/v1/maps",
     tag = "maps",
     request_body = Workspace,
+    security((), ("api_key" = [])),
     responses(
         (status = 201, description = "Registered", body = MapSummary),
         (status = 200, description = "Already registered", body = MapSummary),

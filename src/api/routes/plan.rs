@@ -24,13 +24,6 @@ use crate::validate::validate_scenario;
 /// registered (`map_id`), and an optional deadline.
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize, ToSchema)]
 #[serde(deny_unknown_fields)]
-#[schema(example = json!({
-    "map_id": "5f0c…(from POST /v1/maps)",
-    "robots": [{"id": "R1", "start": [0.4, 0.4], "goal": [9.5, 8.5], "radius": 0.2, "speed": 1.0}],
-    "algorithm": "mrpp",
-    "parameters": {"coordination": "reservations"},
-    "deadline_ms": 2000
-}))]
 pub struct PlanRequest {
     /// The map, inline. Give either this or `map_id`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -38,14 +31,23 @@ pub struct PlanRequest {
     /// A map registered with `POST /v1/maps`. Give either this or `workspace`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub map_id: Option<String>,
+    /// At least one robot; at most the server's `FLEETPLAN_MAX_ROBOTS` (500 by default, more is
+    /// a 422 `limit-exceeded`).
+    #[schema(min_items = 1)]
     pub robots: Vec<Robot>,
     #[serde(default)]
     pub algorithm: Algorithm,
     #[serde(default)]
     pub parameters: Parameters,
-    /// Planning deadline, milliseconds; default and maximum are server settings. When it
-    /// passes, the answer is 504 with problem type `/problems/deadline-exceeded`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    /// Planning deadline, milliseconds, ≥ 1; default and maximum (a larger one is lowered to it)
+    /// are server settings. When it passes, the answer is 504 with problem type
+    /// `/problems/deadline-exceeded`.
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "crate::scenario::integer::optional"
+    )]
+    #[schema(minimum = 1)]
     pub deadline_ms: Option<u64>,
 }
 

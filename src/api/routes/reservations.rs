@@ -84,7 +84,7 @@ fn idempotency_key(headers: &HeaderMap) -> Result<Option<String>, ApiError> {
     tag = "reservations",
     params(
         ("map_id" = String, Path, description = "Id returned by POST /v1/maps"),
-        ("Idempotency-Key" = Option<String>, Header, description = "Makes a retry return the first answer (kept for the server's --idempotency-seconds, default one day)"),
+        ("Idempotency-Key" = Option<String>, Header, nullable = false, min_length = 1, max_length = 200, pattern = "^[!-~]([ -~]*[!-~])?$", description = "Makes a retry return the first answer (kept for the server's --idempotency-seconds, default one day); 1 to 200 visible ASCII characters"),
     ),
     request_body = ReservationRequest,
     security((), ("api_key" = [])),
