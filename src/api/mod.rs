@@ -137,7 +137,9 @@ pub async fn serve(config: ServeConfig) -> anyhow::Result<()> {
     init_tracing(config.log_format);
     let addr = config.addr;
     let state = AppState::new(config)?;
-    let listener = TcpListener::bind(addr).await?;
+    let listener = TcpListener::bind(addr)
+        .await
+        .map_err(|error| anyhow::anyhow!("cannot listen on {addr}: {error}"))?;
     tracing::info!(addr = %listener.local_addr()?, "listening");
     run(listener, state, shutdown_signal()).await?;
     Ok(())

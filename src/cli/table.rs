@@ -43,16 +43,23 @@ pub fn plan_report(result: &PlanResult, wall_ms: f64) -> String {
     }
     let summary = &result.summary;
     out.push_str(&format!(
-        "summary: {} planned, {} unreachable; total length {:.3} m, average {:.3} m\n",
-        summary.planned, summary.unreachable, summary.total_length, summary.average_length
+        "summary: {} planned, {} unreachable; total length {} m, average {} m\n",
+        summary.planned,
+        summary.unreachable,
+        fixed(summary.total_length),
+        fixed(summary.average_length)
     ));
+    let sequence = if summary.sequence.is_empty() {
+        "- (no robot planned)".to_owned()
+    } else {
+        summary.sequence.join(" ")
+    };
     out.push_str(&format!(
-        "fleet: makespan {:.3} s, sum of arrival times {:.3} s, {} failed, {} restarts; sequence {}\n",
-        summary.makespan,
-        summary.sum_of_arrival_times,
+        "fleet: makespan {} s, sum of arrival times {} s, {} failed, {} restarts; sequence {sequence}\n",
+        fixed(summary.makespan),
+        fixed(summary.sum_of_arrival_times),
         summary.failed,
         summary.restarts,
-        summary.sequence.join(" ")
     ));
     out.push_str(&format!(
         "separation: min {} m, {} conflicts; min lambda2 {}, {} spans below lambda_min\n",
@@ -63,8 +70,12 @@ pub fn plan_report(result: &PlanResult, wall_ms: f64) -> String {
     ));
     for conflict in &summary.conflicts {
         out.push_str(&format!(
-            "conflict: {} and {} at t = {:.3} s, gap {:.3} m < {:.3} m\n",
-            conflict.robots[0], conflict.robots[1], conflict.t, conflict.separation, conflict.required
+            "conflict: {} and {} at t = {} s, gap {} m < {} m\n",
+            conflict.robots[0],
+            conflict.robots[1],
+            fixed(conflict.t),
+            fixed(conflict.separation),
+            fixed(conflict.required)
         ));
     }
     out.push_str(&format!(
@@ -93,7 +104,7 @@ fn robot_row(robot: &RobotPlan) -> [String; 8] {
             RobotStatus::Failed => "failed".to_owned(),
         },
         if planned {
-            format!("{:.3}", robot.length)
+            fixed(robot.length)
         } else {
             "-".to_owned()
         },
@@ -106,7 +117,17 @@ fn robot_row(robot: &RobotPlan) -> [String; 8] {
 }
 
 fn optional(value: Option<f64>) -> String {
-    value.map_or_else(|| "-".to_owned(), |value| format!("{value:.3}"))
+    value.map_or_else(|| "-".to_owned(), fixed)
+}
+
+/// `value` with three decimals; a value that rounds to zero prints as `0.000`, never `-0.000`
+/// (λ2 of a split team comes out as −1e-17, a gap of touching discs as −0.0).
+fn fixed(value: f64) -> String {
+    let text = format!("{value:.3}");
+    match text.strip_prefix('-') {
+        Some(magnitude) if magnitude.bytes().all(|byte| byte == b'0' || byte == b'.') => magnitude.to_owned(),
+        _ => text,
+    }
 }
 
 fn push_row(out: &mut String, cells: &[String; 8], widths: &[usize; 8]) {
@@ -205,5 +226,37 @@ mod tests {
             lines[7]
         );
         assert!(lines[8].contains("graph build 1.250 ms, search 0.500 ms, coordination 0.250 ms"));
+    }
+
+    #[test]
+    fn a_fleet_where_every_robot_failed_prints_no_negative_zero_and_says_the_sequence_is_empty() {
+        let result = PlanResult {
+            robots: vec![plan("R1", RobotStatus::Failed), plan("R2", RobotStatus::Failed)],
+            summary: Summary {
+                failed: 2,
+                min_separation: Some(-0.0),
+                ..Summary::default()
+            },
+            min_lambda2: Some(-1.2e-17),
+            ..PlanResult::default()
+        };
+        let report = plan_report(&result, 1.0);
+        assert!(!report.contains("-0.000"), "{report}");
+        assert!(
+            report.contains("separation: min 0.000 m, 0 conflicts; min lambda2 0.000,"),
+            "{report}"
+        );
+        assert!(
+            report.contains("2 failed, 0 restarts; sequence - (no robot planned)\n"),
+            "{report}"
+        );
+    }
+
+    #[test]
+    fn negative_values_keep_their_sign() {
+        assert_eq!(fixed(-0.0004), "0.000");
+        assert_eq!(fixed(-0.0006), "-0.001");
+        assert_eq!(fixed(-2.5), "-2.500");
+        assert_eq!(fixed(0.0), "0.000");
     }
 }
