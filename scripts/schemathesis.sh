@@ -33,7 +33,8 @@ if ! "$venv/bin/st" --version 2>/dev/null | grep -q "$version"; then
     "$venv/bin/pip" install --quiet --disable-pip-version-check "schemathesis==$version"
 fi
 
-cargo build --locked --quiet
+# The test profile: after `cargo test` (as in .ci/run) nothing is left to build.
+cargo build --locked --quiet --profile test
 binary=target/debug/fleetplan
 
 scratch=$(mktemp -d)

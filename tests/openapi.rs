@@ -39,7 +39,12 @@ fn next_down(value: f64) -> f64 {
 fn validate_with(pointer: &str, value: Value) -> Result<(), String> {
     let mut document = serde_json::to_value(paper_scenario()).unwrap();
     document["parameters"]["coordination"] = json!("none");
-    *document.pointer_mut(pointer).unwrap() = value;
+    let (parent, key) = pointer.rsplit_once('/').unwrap();
+    let parent = document.pointer_mut(parent).unwrap();
+    match parent {
+        Value::Array(items) => items[key.parse::<usize>().unwrap()] = value,
+        _ => parent[key] = value,
+    }
     let scenario: Scenario = serde_json::from_value(document).map_err(|error| format!("serde: {error}"))?;
     validate_scenario(&scenario).map_err(|error| error.field.to_string())
 }
@@ -127,12 +132,16 @@ fn points_are_two_coordinates_in_the_supported_range() {
     assert_eq!(point["items"]["minimum"].as_f64(), Some(-limit));
     assert_eq!(point["items"]["maximum"].as_f64(), Some(limit));
     assert_eq!(
-        validate_with("/workspace/obstacles/0/vertices/0", json!([0.5, limit])),
+        validate_with("/workspace/bounds/max", json!([10.0, limit])),
         Ok(())
     );
     assert_eq!(
-        validate_with("/workspace/obstacles/0/vertices/0", json!([0.5, next_up(limit)])),
-        Err("workspace.obstacles[0].vertices[0]".to_owned())
+        validate_with("/workspace/bounds/max", json!([10.0, next_up(limit)])),
+        Err("workspace.bounds.max".to_owned())
+    );
+    assert_eq!(
+        validate_with("/workspace/bounds/min", json!([-limit, 0.0])),
+        Ok(())
     );
     assert!(validate_with("/robots/0/start", json!([0.5, 0.5, 0.5])).is_err());
     let validator = component_validator("Point");
@@ -317,7 +326,11 @@ async fn the_request_examples_are_accepted() {
 
 #[test]
 fn candidate_waypoints_are_always_written() {
-    let result = fleetplan::planner::plan(&paper_scenario()).unwrap();
+    let scenario = Scenario {
+        algorithm: fleetplan::scenario::Algorithm::Mrpp,
+        ..paper_scenario()
+    };
+    let result = fleetplan::planner::plan(&scenario).unwrap();
     let document = serde_json::to_value(&result).unwrap();
     for robot in document["robots"].as_array().unwrap() {
         assert_eq!(robot["candidate_waypoints"], json!([]), "MRPP has no candidates");

@@ -61,12 +61,16 @@ pub fn plan_report(result: &PlanResult, wall_ms: f64) -> String {
         summary.failed,
         summary.restarts,
     ));
+    let spans = result.lambda2_below_minimum.len();
     out.push_str(&format!(
-        "separation: min {} m, {} conflicts; min lambda2 {}, {} spans below lambda_min\n",
-        optional(summary.min_separation),
+        "separation: min {}, {} conflicts; min lambda2 {}, {spans} {} below lambda_min\n",
+        summary.min_separation.map_or_else(
+            || "- (fewer than two robots)".to_owned(),
+            |gap| format!("{} m", fixed(gap))
+        ),
         summary.conflicts.len(),
         optional(result.min_lambda2),
-        result.lambda2_below_minimum.len()
+        if spans == 1 { "span" } else { "spans" }
     ));
     for conflict in &summary.conflicts {
         out.push_str(&format!(
