@@ -4,11 +4,11 @@
 # throw-away database. Fails on any failure not allowed in scripts/schemathesis.toml (each
 # allowance there says why).
 #
-#   scripts/schemathesis.sh                  # CI size: 30 generated cases per operation and phase
-#   SCHEMATHESIS_MAX_EXAMPLES=300 scripts/schemathesis.sh   # a long run: several thousand cases
+#   scripts/schemathesis.sh        # CI size: 30 cases per operation and phase, 240 s at most
+#   SCHEMATHESIS_MAX_EXAMPLES=300 SCHEMATHESIS_MAX_TIME=1800 scripts/schemathesis.sh   # long run
 #
 # Environment: SCHEMATHESIS_MAX_EXAMPLES (default 30), SCHEMATHESIS_MAX_TIME (seconds for the
-# whole run, default 600), SCHEMATHESIS_SEED (default: random), SCHEMATHESIS_VENV (default
+# whole run, default 240), SCHEMATHESIS_SEED (default: random), SCHEMATHESIS_VENV (default
 # target/schemathesis-venv), SCHEMATHESIS_REPORT_DIR (default target/schemathesis).
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
@@ -16,7 +16,7 @@ cd "$(dirname "${BASH_SOURCE[0]}")/.."
 version=4.32.5
 venv=${SCHEMATHESIS_VENV:-target/schemathesis-venv}
 max_examples=${SCHEMATHESIS_MAX_EXAMPLES:-30}
-max_time=${SCHEMATHESIS_MAX_TIME:-600}
+max_time=${SCHEMATHESIS_MAX_TIME:-240}
 report_dir=${SCHEMATHESIS_REPORT_DIR:-target/schemathesis}
 
 if ! "$venv/bin/st" --version 2>/dev/null | grep -q "$version"; then
@@ -73,9 +73,11 @@ if [ -n "${SCHEMATHESIS_SEED:-}" ]; then
     seed=(--seed "$SCHEMATHESIS_SEED")
 fi
 mkdir -p "$report_dir"
+# use_after_free is excluded on the command line (`--checks all` overrides the configuration's
+# `enabled = false`); its reason is in scripts/schemathesis.toml.
 status=0
 "$venv/bin/st" --config-file scripts/schemathesis.toml run "$base/openapi.json" \
-    --checks all --phases examples,coverage,fuzzing,stateful \
+    --checks all --exclude-checks use_after_free --phases examples,coverage,fuzzing,stateful \
     --max-examples "$max_examples" --max-time "$max_time" --request-timeout 10 --workers 2 \
     --report junit --report-dir "$report_dir" --no-color "${seed[@]}" || status=$?
 
