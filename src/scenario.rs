@@ -222,9 +222,9 @@ pub struct Robot {
     #[serde(default)]
     #[schema(minimum = 0.0, maximum = 1e6, default = 0.0)]
     pub radius: f64,
-    /// Cruise speed, metres per second, > 0. Default 1.
+    /// Cruise speed, metres per second, 0.001–1000. Default 1.
     #[serde(default = "default_speed")]
-    #[schema(exclusive_minimum = 0.0, default = 1.0)]
+    #[schema(minimum = 0.001, maximum = 1000.0, default = 1.0)]
     pub speed: f64,
     /// Time the robot leaves its start, seconds after the plan's t = 0, 0–1000000; it sits at its
     /// start until then. Default 0 (not written when 0).

@@ -37,7 +37,7 @@ pub struct ReservationRobot {
     pub radius: f64,
     /// Cruise speed, metres per second, > 0 (default 1).
     #[serde(default = "default_speed")]
-    #[schema(exclusive_minimum = 0.0, default = 1.0)]
+    #[schema(minimum = 0.001, maximum = 1000.0, default = 1.0)]
     pub speed: f64,
 }
 
