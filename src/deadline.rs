@@ -34,6 +34,27 @@ impl Deadline {
         }
     }
 
+    /// Expires at `at` (a request's arrival plus its budget, say).
+    pub fn at(at: Instant) -> Self {
+        Self {
+            at: Some(at),
+            cancelled: None,
+        }
+    }
+
+    /// `budget` after `start`; never when that is not representable.
+    pub fn after(start: Instant, budget: Duration) -> Self {
+        Self {
+            at: start.checked_add(budget),
+            cancelled: None,
+        }
+    }
+
+    /// When it expires by time (`None`: only by its flag, if any).
+    pub fn instant(&self) -> Option<Instant> {
+        self.at
+    }
+
     /// Also expires as soon as `flag` is set.
     pub fn cancelled_by(mut self, flag: Arc<AtomicBool>) -> Self {
         self.cancelled = Some(flag);

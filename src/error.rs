@@ -92,4 +92,8 @@ pub enum PlanError {
     /// Planning did not finish before its [`crate::deadline::Deadline`].
     #[error("planning did not finish before its deadline")]
     DeadlineExceeded,
+    /// The work would need more memory than the request's budget allows; the message says which
+    /// stage and how much.
+    #[error("{0}")]
+    LimitExceeded(String),
 }

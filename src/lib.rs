@@ -10,6 +10,7 @@
 //! clearance-weighted edge cost), λ2 = algebraic connectivity of a graph Laplacian.
 
 pub mod api;
+pub mod budget;
 pub mod cli;
 pub mod comparison;
 pub mod coordination;

@@ -54,6 +54,12 @@ pub fn validate_workspace(workspace: &Workspace, field: &FieldPath) -> Result<()
 /// numbers, polygon simplicity and area, bounds, unique ids, radii, speeds and parameter ranges.
 pub fn validate_scenario(scenario: &Scenario) -> Result<(), InvalidInput> {
     validate_workspace(&scenario.workspace, &FieldPath::root().key("workspace"))?;
+    validate_fleet(scenario)
+}
+
+/// [`validate_scenario`] without the workspace checks, for a workspace validated before (a
+/// registered map): robots, parameters and spacing.
+pub fn validate_fleet(scenario: &Scenario) -> Result<(), InvalidInput> {
     let bounds = &scenario.workspace.bounds;
     let robots = FieldPath::root().key("robots");
     if scenario.robots.is_empty() {

@@ -112,3 +112,59 @@ fn example_command_prints_the_committed_file() {
         std::fs::read_to_string(example("paper.json")).unwrap()
     );
 }
+
+/// A scenario of one star-shaped obstacle with `vertices` corners (radii 40 m and 30 m around
+/// (50, 50)) and one robot of radius 0.2 m.
+fn star_scenario(vertices: usize) -> String {
+    let corners: Vec<String> = (0..vertices)
+        .map(|i| {
+            let angle = std::f64::consts::TAU * i as f64 / vertices as f64;
+            let radius = if i % 2 == 0 { 40.0 } else { 30.0 };
+            format!(
+                "[{}, {}]",
+                50.0 + radius * angle.cos(),
+                50.0 + radius * angle.sin()
+            )
+        })
+        .collect();
+    format!(
+        r#"{{"workspace": {{"bounds": {{"min": [0, 0], "max": [100, 100]}},
+            "obstacles": [{{"id": "star", "vertices": [{}]}}]}},
+          "robots": [{{"id": "R1", "start": [2, 2], "goal": [98, 98], "radius": 0.2, "speed": 1.0}}]}}"#,
+        corners.join(", ")
+    )
+}
+
+#[test]
+fn the_service_limits_apply_on_the_command_line() {
+    let directory = tempfile::tempdir().unwrap();
+    let star = directory.path().join("star.json");
+    std::fs::write(&star, star_scenario(20_000)).unwrap();
+    let star = star.to_str().unwrap();
+
+    let output = fleetplan(&["plan", star, "--max-vertices", "1000"]);
+    let stderr = text(&output.stderr);
+    assert_eq!(output.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("workspace.obstacles") && stderr.contains("--max-vertices"),
+        "{stderr}"
+    );
+
+    let output = fleetplan(&["compare", star, "--max-file-bytes", "1000"]);
+    let stderr = text(&output.stderr);
+    assert_eq!(output.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("--max-file-bytes"), "{stderr}");
+
+    let output = fleetplan(&["plan", star, "--memory-mib", "1"]);
+    let stderr = text(&output.stderr);
+    assert_eq!(output.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("memory budget of 1 MiB"), "{stderr}");
+
+    let output = fleetplan(&["plan", &example("paper.json"), "--max-robots", "4"]);
+    let stderr = text(&output.stderr);
+    assert_eq!(output.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("robots: 5 robots exceed the limit of 4"),
+        "{stderr}"
+    );
+}

@@ -152,6 +152,12 @@ fn check_outcome(scenario: &Scenario) -> Result<(), TestCaseError> {
             (Ok(()), Err(PlanError::DeadlineExceeded)) => {
                 prop_assert!(false, "{algorithm:?}: planning without a deadline reports one")
             }
+            (Ok(()), Err(PlanError::LimitExceeded(message))) => {
+                prop_assert!(
+                    false,
+                    "{algorithm:?}: planning without a budget reports {message}"
+                )
+            }
             (Ok(()), Ok(result)) => {
                 prop_assert_eq!(result.algorithm, *algorithm);
                 prop_assert_eq!(result.robots.len(), scenario.robots.len());
@@ -874,7 +880,7 @@ fn base_scenario_is_valid_and_plans() {
 fn field_of(error: &PlanError) -> Option<String> {
     match error {
         PlanError::Invalid(invalid) => Some(invalid.field.to_string()),
-        PlanError::Geometry(_) | PlanError::DeadlineExceeded => None,
+        PlanError::Geometry(_) | PlanError::DeadlineExceeded | PlanError::LimitExceeded(_) => None,
     }
 }
 

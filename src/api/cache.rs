@@ -8,6 +8,7 @@ use std::time::Duration;
 
 use moka::sync::Cache;
 
+use crate::budget::{MemoryBudget, BYTES_PER_UNIT};
 use crate::deadline::{Deadline, NO_DEADLINE};
 use crate::error::PlanError;
 use crate::planner::{PreparedSpace, SpaceKey, SpaceSource};
@@ -15,7 +16,7 @@ use crate::scenario::Workspace;
 
 /// Estimated bytes per unit of [`PreparedSpace::weight`] (a ring point, a graph vertex or edge,
 /// with their index structures).
-pub const BYTES_PER_WEIGHT_UNIT: u64 = 64;
+pub const BYTES_PER_WEIGHT_UNIT: u64 = BYTES_PER_UNIT;
 
 /// Built spaces shared by every request.
 #[derive(Debug, Clone)]
@@ -50,14 +51,26 @@ impl GraphCache {
         self.source_until(map_hash, &NO_DEADLINE)
     }
 
-    /// A [`SpaceSource`] for one request on the map with hash `map_hash` whose visibility graph
-    /// builds give up with [`PlanError::DeadlineExceeded`] once `deadline` expires; a space whose
-    /// build was given up is not cached.
+    /// A [`SpaceSource`] for one request on the map with hash `map_hash` whose builds give up
+    /// with [`PlanError::DeadlineExceeded`] once `deadline` expires; a space whose build was given
+    /// up is not cached.
     pub fn source_until<'a>(&'a self, map_hash: &'a str, deadline: &'a Deadline) -> CachedSpaces<'a> {
+        self.source_within(map_hash, deadline, MemoryBudget::UNLIMITED)
+    }
+
+    /// [`source_until`](Self::source_until) whose builds also stop with
+    /// [`PlanError::LimitExceeded`] when they would not fit in `budget`.
+    pub fn source_within<'a>(
+        &'a self,
+        map_hash: &'a str,
+        deadline: &'a Deadline,
+        budget: MemoryBudget,
+    ) -> CachedSpaces<'a> {
         CachedSpaces {
             cache: self,
             map_hash,
             deadline,
+            budget,
             missed: AtomicBool::new(false),
         }
     }
@@ -83,6 +96,7 @@ pub struct CachedSpaces<'a> {
     cache: &'a GraphCache,
     map_hash: &'a str,
     deadline: &'a Deadline,
+    budget: MemoryBudget,
     missed: AtomicBool,
 }
 
@@ -105,7 +119,13 @@ impl SpaceSource for CachedSpaces<'_> {
         let space = loop {
             let outcome = self.cache.spaces.try_get_with(key.clone(), || {
                 built = true;
-                let space = PreparedSpace::build(workspace, inflation, arc_segments)?;
+                let space = PreparedSpace::build_within(
+                    workspace,
+                    inflation,
+                    arc_segments,
+                    self.deadline,
+                    self.budget,
+                )?;
                 space.visibility_graph_until(self.deadline)?;
                 Ok::<_, PlanError>(Arc::new(space))
             });

@@ -42,6 +42,11 @@ pub struct ServeConfig {
     /// Most obstacle vertices in one map.
     #[arg(long, env = "FLEETPLAN_MAX_VERTICES", default_value_t = 200_000)]
     pub max_vertices: usize,
+    /// Memory budget of one planning request's geometry (inflated obstacles, their union, the
+    /// visibility graph), MiB, estimated from point and edge counts; a request that would need
+    /// more is refused with 422 `limit-exceeded` instead of being computed.
+    #[arg(long, env = "FLEETPLAN_REQUEST_MEMORY_MIB", default_value_t = 256)]
+    pub request_memory_mib: u64,
     /// Memory budget of the graph cache (configuration spaces and visibility graphs), MiB.
     #[arg(long, env = "FLEETPLAN_CACHE_MIB", default_value_t = 512)]
     pub cache_mib: u64,
@@ -56,6 +61,21 @@ pub struct ServeConfig {
     /// milliseconds.
     #[arg(long, env = "FLEETPLAN_SHUTDOWN_DRAIN_MS", default_value_t = 5_000)]
     pub shutdown_drain_ms: u64,
+    /// A connection that began a request head and has not finished it after this long is closed
+    /// (slow or stalled clients), milliseconds.
+    #[arg(long, env = "FLEETPLAN_HEADER_READ_TIMEOUT_MS", default_value_t = 10_000)]
+    pub header_read_timeout_ms: u64,
+    /// A request body must arrive whole within this long after its head, else the request fails
+    /// (400) and its connection is closed, milliseconds.
+    #[arg(long, env = "FLEETPLAN_BODY_READ_TIMEOUT_MS", default_value_t = 30_000)]
+    pub body_read_timeout_ms: u64,
+    /// A connection with no request in flight and no byte read or written for this long is
+    /// closed (idle keep-alive), milliseconds.
+    #[arg(long, env = "FLEETPLAN_IDLE_TIMEOUT_MS", default_value_t = 60_000)]
+    pub idle_timeout_ms: u64,
+    /// Most connections open at once; further clients wait in the listen backlog until one closes.
+    #[arg(long, env = "FLEETPLAN_MAX_CONNECTIONS", default_value_t = 512)]
+    pub max_connections: usize,
     /// Log format.
     #[arg(long, env = "LOG_FORMAT", value_enum, default_value_t = LogFormat::Text)]
     pub log_format: LogFormat,
@@ -110,10 +130,15 @@ impl ServeConfig {
             body_limit_bytes: 10 * 1024 * 1024,
             max_robots: 500,
             max_vertices: 200_000,
+            request_memory_mib: 256,
             cache_mib: 512,
             cache_idle_seconds: None,
             max_maps: 1000,
             shutdown_drain_ms: 0,
+            header_read_timeout_ms: 10_000,
+            body_read_timeout_ms: 30_000,
+            idle_timeout_ms: 60_000,
+            max_connections: 512,
             log_format: LogFormat::Text,
             db: ":memory:".to_owned(),
             api_keys: None,

@@ -3,6 +3,7 @@
 //! concurrency and a deadline, caches graphs per map hash, and maps every error once to
 //! problem+json ([`problem`]).
 
+pub mod arrival;
 pub mod auth;
 pub mod cache;
 pub mod config;
@@ -13,6 +14,7 @@ pub mod problem;
 pub mod reservation_types;
 pub mod routes;
 pub mod schedule;
+pub mod server;
 pub mod state;
 
 use std::any::Any;
@@ -28,6 +30,7 @@ use axum::{middleware, Router};
 use tokio::net::TcpListener;
 use tower::ServiceBuilder;
 use tower_http::catch_panic::CatchPanicLayer;
+use tower_http::classify::ServerErrorsFailureClass;
 use tower_http::request_id::{MakeRequestUuid, PropagateRequestIdLayer, RequestId, SetRequestIdLayer};
 use tower_http::sensitive_headers::SetSensitiveRequestHeadersLayer;
 use tower_http::trace::TraceLayer;
@@ -62,10 +65,23 @@ pub fn app(state: AppState) -> Router {
                         .and_then(|id| id.header_value().to_str().ok())
                         .unwrap_or("-");
                     tracing::info_span!("request", method = %request.method(), uri = %request.uri(), request_id = %id)
-                }))
+                }).on_failure(log_failure))
                 .layer(CatchPanicLayer::custom(panic_response)),
         )
+        .layer(middleware::from_fn(arrival::stamp))
         .with_state(state)
+}
+
+/// A failed response in the logs: refusals (503: saturated, shutting down, not ready) are the
+/// service protecting itself and go to WARN; other server errors to ERROR.
+fn log_failure(class: ServerErrorsFailureClass, latency: Duration, _span: &tracing::Span) {
+    let latency_ms = latency.as_secs_f64() * 1e3;
+    match class {
+        ServerErrorsFailureClass::StatusCode(status) if status == StatusCode::SERVICE_UNAVAILABLE => {
+            tracing::warn!(status = status.as_u16(), latency_ms, "request refused");
+        }
+        other => tracing::error!(classification = %other, latency_ms, "response failed"),
+    }
 }
 
 async fn not_found() -> Response {
@@ -104,30 +120,39 @@ fn panic_response(panic: Box<dyn Any + Send + 'static>) -> Response {
 
 /// Serves `state` on `listener` until `shutdown` completes. From then on `/readyz` answers 503
 /// while everything else is served normally for `shutdown_drain_ms` of the configuration (time
-/// for load balancers to notice); then the server stops accepting, lets in-flight requests finish
-/// and returns. Ended reservations are pruned in the background meanwhile.
+/// for load balancers to notice); then the server stops accepting, closes idle connections, lets
+/// in-flight requests finish (for at most the largest deadline and one second more) and returns.
+/// Ended reservations are pruned in the background meanwhile. Connections get the configured
+/// header-read, body-read and idle timeouts and the connection limit ([`server`]).
 pub async fn run(
     listener: TcpListener,
     state: AppState,
     shutdown: impl Future<Output = ()> + Send + 'static,
 ) -> std::io::Result<()> {
     let flag = state.shutting_down.clone();
-    let drain = Duration::from_millis(state.config.shutdown_drain_ms);
+    let config = &state.config;
+    let drain = Duration::from_millis(config.shutdown_drain_ms);
+    let limits = server::ConnectionLimits {
+        header_read_timeout: Duration::from_millis(config.header_read_timeout_ms),
+        body_read_timeout: Duration::from_millis(config.body_read_timeout_ms),
+        idle_timeout: Duration::from_millis(config.idle_timeout_ms),
+        max_connections: config.max_connections,
+        shutdown_grace: Duration::from_millis(config.max_deadline_ms) + Duration::from_secs(1),
+    };
     let pruning = tokio::spawn(schedule::prune_periodically(state.clone()));
-    let served = axum::serve(listener, app(state))
-        .with_graceful_shutdown(async move {
-            shutdown.await;
-            flag.store(true, Ordering::Relaxed);
-            if !drain.is_zero() {
-                tracing::info!(
-                    drain_ms = drain.as_millis() as u64,
-                    "shutting down: not ready, still serving"
-                );
-                tokio::time::sleep(drain).await;
-            }
-            tracing::info!("shutting down: finishing in-flight requests");
-        })
-        .await;
+    let served = server::serve_connections(listener, app(state), limits, async move {
+        shutdown.await;
+        flag.store(true, Ordering::Relaxed);
+        if !drain.is_zero() {
+            tracing::info!(
+                drain_ms = drain.as_millis() as u64,
+                "shutting down: not ready, still serving"
+            );
+            tokio::time::sleep(drain).await;
+        }
+        tracing::info!("shutting down: finishing in-flight requests");
+    })
+    .await;
     pruning.abort();
     served
 }
@@ -137,14 +162,48 @@ pub async fn serve(config: ServeConfig) -> anyhow::Result<()> {
     init_tracing(config.log_format);
     let addr = config.addr;
     let state = AppState::new(config)?;
+    log_configuration(&state);
     let listener = TcpListener::bind(addr).await?;
     tracing::info!(addr = %listener.local_addr()?, "listening");
     run(listener, state, shutdown_signal()).await?;
     Ok(())
 }
 
+/// One start-up line with the effective configuration (never a key), and a warning when the
+/// reservation endpoints are open to anyone.
+pub fn log_configuration(state: &AppState) {
+    let config = &state.config;
+    let keys = state.keys.enabled();
+    tracing::info!(
+        db = %config.db,
+        planning_workers = config.planning_workers,
+        planning_queue = config.planning_queue,
+        default_deadline_ms = config.default_deadline_ms,
+        max_deadline_ms = config.max_deadline_ms,
+        body_limit_bytes = config.body_limit_bytes,
+        max_robots = config.max_robots,
+        max_vertices = config.max_vertices,
+        request_memory_mib = config.request_memory_mib,
+        cache_mib = config.cache_mib,
+        max_maps = config.max_maps,
+        max_connections = config.max_connections,
+        header_read_timeout_ms = config.header_read_timeout_ms,
+        body_read_timeout_ms = config.body_read_timeout_ms,
+        idle_timeout_ms = config.idle_timeout_ms,
+        shutdown_drain_ms = config.shutdown_drain_ms,
+        api_keys = if keys { "on" } else { "off" },
+        "configuration"
+    );
+    if !keys {
+        tracing::warn!(
+            "no API keys configured (FLEETPLAN_API_KEYS, FLEETPLAN_API_KEYS_FILE): map registration \
+             and every reservation endpoint are open to anyone who can reach the server"
+        );
+    }
+}
+
 /// Structured logs on standard error: text, or JSON lines with `LOG_FORMAT=json`; the level from
-/// `RUST_LOG` (default `info`).
+/// `RUST_LOG` (default `info`). Text has ANSI colours only when standard error is a terminal.
 pub fn init_tracing(format: config::LogFormat) {
     let filter = tracing_subscriber::EnvFilter::try_from_default_env()
         .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info"));
@@ -153,7 +212,9 @@ pub fn init_tracing(format: config::LogFormat) {
         .with_writer(std::io::stderr);
     let _ = match format {
         config::LogFormat::Json => builder.json().try_init(),
-        config::LogFormat::Text => builder.try_init(),
+        config::LogFormat::Text => builder
+            .with_ansi(std::io::IsTerminal::is_terminal(&std::io::stderr()))
+            .try_init(),
     };
 }
 

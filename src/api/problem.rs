@@ -112,6 +112,10 @@ impl From<PlanError> for ApiError {
             PlanError::Invalid(invalid) => ApiError::Invalid(invalid),
             PlanError::Geometry(message) => ApiError::Internal(message),
             PlanError::DeadlineExceeded => ApiError::DeadlineExceeded(0),
+            PlanError::LimitExceeded(message) => ApiError::OverLimit(InvalidInput::new(
+                crate::error::FieldPath::root().key("workspace"),
+                message,
+            )),
         }
     }
 }

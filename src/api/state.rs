@@ -3,7 +3,7 @@
 
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Arc;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use moka::sync::Cache;
 use tokio::sync::Semaphore;
@@ -14,6 +14,7 @@ use super::config::ServeConfig;
 use super::metrics::Metrics;
 use super::problem::ApiError;
 use super::schedule::{timed, MapLocks};
+use crate::budget::MemoryBudget;
 use crate::deadline::Deadline;
 use crate::scenario::Workspace;
 use crate::store::sqlite::SqliteStore;
@@ -89,13 +90,19 @@ impl AppState {
             .map_err(|error| ApiError::Internal(format!("store task failed: {error}")))?
     }
 
-    /// The deadline of a request asking for `requested_ms` (the default when `None`), capped by
-    /// the server maximum; with the milliseconds granted.
-    pub fn deadline(&self, requested_ms: Option<u64>) -> (Deadline, u64) {
+    /// The deadline of a request that arrived at `arrived` asking for `requested_ms` (the default
+    /// when `None`), capped by the server maximum; with the milliseconds granted. Counted from the
+    /// arrival, so reading the body and waiting in the planning queue use up the same budget.
+    pub fn deadline(&self, requested_ms: Option<u64>, arrived: Instant) -> (Deadline, u64) {
         let granted = requested_ms
             .unwrap_or(self.config.default_deadline_ms)
             .min(self.config.max_deadline_ms);
-        (Deadline::within(Duration::from_millis(granted)), granted)
+        (Deadline::after(arrived, Duration::from_millis(granted)), granted)
+    }
+
+    /// The memory budget of one planning request (`request_memory_mib`).
+    pub fn memory_budget(&self) -> MemoryBudget {
+        MemoryBudget::mib(self.config.request_memory_mib)
     }
 
     /// Runs a planning job on the pool ([`PlanningPool::run`]); a refusal (503) is counted in
@@ -106,7 +113,32 @@ impl AppState {
         granted_ms: u64,
         job: impl FnOnce(&Deadline) -> Result<T, ApiError> + Send + 'static,
     ) -> Result<T, ApiError> {
-        let outcome = self.planning.run(deadline, granted_ms, job).await;
+        self.count_refusal(self.planning.run(deadline, granted_ms, job).await)
+    }
+
+    /// [`run_planning`](Self::run_planning) for a job without side effects: when it is still
+    /// running [`ANSWER_GRACE`] after its deadline (a stage that cannot check the deadline), the
+    /// request is answered 504 at once and the job is left to end on its own, still holding its
+    /// worker.
+    pub async fn run_planning_answering_by_deadline<T: Send + 'static>(
+        &self,
+        deadline: Deadline,
+        granted_ms: u64,
+        job: impl FnOnce(&Deadline) -> Result<T, ApiError> + Send + 'static,
+    ) -> Result<T, ApiError> {
+        let answer_by = deadline.instant().and_then(|at| at.checked_add(ANSWER_GRACE));
+        let outcome = match answer_by {
+            Some(answer_by) => {
+                tokio::time::timeout_at(answer_by.into(), self.planning.run(deadline, granted_ms, job))
+                    .await
+                    .unwrap_or(Err(ApiError::DeadlineExceeded(granted_ms)))
+            }
+            None => self.planning.run(deadline, granted_ms, job).await,
+        };
+        self.count_refusal(outcome)
+    }
+
+    fn count_refusal<T>(&self, outcome: Result<T, ApiError>) -> Result<T, ApiError> {
         if matches!(outcome, Err(ApiError::Saturated(_))) {
             self.metrics.count_rejection();
         }
@@ -123,6 +155,10 @@ pub struct PlanningPool {
     capacity: usize,
 }
 
+/// How long after its deadline a side-effect-free job's request is answered 504 even when the job
+/// has not stopped yet ([`AppState::run_planning_answering_by_deadline`]).
+pub const ANSWER_GRACE: Duration = Duration::from_secs(1);
+
 /// Seconds a refused client is asked to wait (`Retry-After`).
 pub const RETRY_AFTER_SECONDS: u64 = 1;
 
@@ -136,9 +172,10 @@ impl PlanningPool {
         }
     }
 
-    /// Runs `job` on the blocking pool once a worker is free. The job gets a deadline of
-    /// `granted_ms` milliseconds (counted from admission) that it must check itself; if the client
-    /// goes away, the deadline's cancel flag is set so the job stops early.
+    /// Runs `job` on the blocking pool once a worker is free. Waiting for the worker ends with
+    /// [`ApiError::DeadlineExceeded`] (`granted_ms`) when `deadline` passes first; the job gets the
+    /// deadline and must check it itself; if the client goes away, the deadline's cancel flag is
+    /// set so the job stops early.
     pub async fn run<T: Send + 'static>(
         &self,
         deadline: Deadline,
@@ -146,12 +183,14 @@ impl PlanningPool {
         job: impl FnOnce(&Deadline) -> Result<T, ApiError> + Send + 'static,
     ) -> Result<T, ApiError> {
         let admission = Admission::take(self)?;
-        let permit = self
-            .running
-            .clone()
-            .acquire_owned()
-            .await
-            .map_err(|_| ApiError::ShuttingDown)?;
+        let acquire = self.running.clone().acquire_owned();
+        let permit = match deadline.instant() {
+            Some(at) => tokio::time::timeout_at(at.into(), acquire)
+                .await
+                .map_err(|_| ApiError::DeadlineExceeded(granted_ms))?,
+            None => acquire.await,
+        }
+        .map_err(|_| ApiError::ShuttingDown)?;
         let cancel = Arc::new(AtomicBool::new(false));
         let _cancel_on_drop = CancelOnDrop(cancel.clone());
         let deadline = deadline.cancelled_by(cancel);
@@ -229,5 +268,66 @@ mod tests {
         release.send(()).unwrap();
         assert_eq!(busy.await.unwrap(), Ok(()));
         assert_eq!(pool.run(Deadline::none(), 1000, |_| Ok(7)).await, Ok(7));
+    }
+
+    #[tokio::test]
+    async fn waiting_for_a_worker_uses_up_the_deadline() {
+        let pool = Arc::new(PlanningPool::new(1, 4));
+        let (release, wait) = std::sync::mpsc::channel::<()>();
+        let (started, running) = tokio::sync::oneshot::channel::<()>();
+        let busy = {
+            let pool = pool.clone();
+            tokio::spawn(async move {
+                pool.run(Deadline::none(), 1000, move |_| {
+                    started.send(()).ok();
+                    wait.recv().ok();
+                    Ok(())
+                })
+                .await
+            })
+        };
+        running.await.unwrap();
+        let queued = tokio::time::timeout(
+            Duration::from_secs(30),
+            pool.run(Deadline::within(Duration::from_millis(50)), 50, |_| Ok(())),
+        )
+        .await
+        .expect("the queued request answers while the worker is still busy");
+        assert_eq!(queued, Err(ApiError::DeadlineExceeded(50)));
+        assert!(!busy.is_finished(), "the worker was never freed");
+        release.send(()).unwrap();
+        assert_eq!(busy.await.unwrap(), Ok(()));
+    }
+
+    #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+    async fn a_job_that_ignores_its_deadline_is_answered_504_and_keeps_its_worker() {
+        let mut config = ServeConfig::for_tests();
+        config.planning_workers = 1;
+        let state = AppState::new(config).unwrap();
+        let (release, wait) = std::sync::mpsc::channel::<()>();
+        let (done, finished) = std::sync::mpsc::channel::<()>();
+        let answered = tokio::time::timeout(
+            Duration::from_secs(30),
+            state.run_planning_answering_by_deadline(
+                Deadline::within(Duration::from_millis(20)),
+                20,
+                move |_| {
+                    wait.recv().ok();
+                    done.send(()).ok();
+                    Ok(())
+                },
+            ),
+        )
+        .await
+        .expect("answered without waiting for the job");
+        assert_eq!(answered, Err(ApiError::DeadlineExceeded(20)));
+        assert!(finished.try_recv().is_err(), "the job is still running");
+        assert_eq!(
+            state.planning.running.available_permits(),
+            0,
+            "and holds its worker"
+        );
+        release.send(()).unwrap();
+        finished.recv().unwrap();
     }
 }

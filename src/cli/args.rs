@@ -57,6 +57,8 @@ pub struct PlanArgs {
     /// Draw the map, the inflated obstacles and the planned paths into this SVG file.
     #[arg(long, value_name = "FILE")]
     pub svg: Option<PathBuf>,
+    #[command(flatten)]
+    pub limits: InputLimits,
 }
 
 /// Options of `fleetplan compare`.
@@ -75,6 +77,27 @@ pub struct CompareArgs {
     /// Draw the three plans side by side (MRPP, CA, OCA) into this SVG file.
     #[arg(long, value_name = "FILE")]
     pub svg: Option<PathBuf>,
+    #[command(flatten)]
+    pub limits: InputLimits,
+}
+
+/// Size limits of `plan` and `compare`: the service's, with its defaults, so that a scenario
+/// the service would refuse is refused here too instead of exhausting the machine.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Args)]
+pub struct InputLimits {
+    /// Largest scenario file, bytes (the service's `--body-limit-bytes`).
+    #[arg(long, value_name = "BYTES", default_value_t = 10 * 1024 * 1024)]
+    pub max_file_bytes: u64,
+    /// Most robots (the service's `--max-robots`).
+    #[arg(long, value_name = "N", default_value_t = 500)]
+    pub max_robots: usize,
+    /// Most obstacle vertices (the service's `--max-vertices`).
+    #[arg(long, value_name = "N", default_value_t = 200_000)]
+    pub max_vertices: usize,
+    /// Memory budget of the geometry (inflated obstacles, their union, visibility graphs), MiB
+    /// (the service's `--request-memory-mib`).
+    #[arg(long, value_name = "MIB", default_value_t = 256)]
+    pub memory_mib: u64,
 }
 
 /// Options of `fleetplan example`.

@@ -15,19 +15,24 @@ pub mod table;
 
 use std::io::Write;
 use std::path::Path;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use anyhow::Context;
 use clap::ValueEnum;
 
-pub use args::{Cli, Command, CompareArgs, ExampleArgs, ExampleName, OutputFormat, PlanArgs, WarehouseSize};
+pub use args::{
+    Cli, Command, CompareArgs, ExampleArgs, ExampleName, InputLimits, OutputFormat, PlanArgs, WarehouseSize,
+};
 
-use crate::comparison::compare;
-use crate::error::{InvalidInput, PlanError};
-use crate::planner::plan;
+use crate::budget::MemoryBudget;
+use crate::comparison::compare_validated;
+use crate::deadline::Deadline;
+use crate::error::{FieldPath, InvalidInput, PlanError};
+use crate::planner::{plan_with, RequestSpaces};
 use crate::render;
 use crate::sample_maps::{paper_scenario, warehouse_scenario};
 use crate::scenario::Scenario;
+use crate::validate::validate_scenario;
 
 /// Exit status for invalid input, as clap uses for usage errors.
 const EXIT_INVALID_INPUT: u8 = 2;
@@ -46,19 +51,26 @@ pub fn run(cli: &Cli, stdout: &mut dyn Write) -> anyhow::Result<()> {
 }
 
 /// Runs the service on a multi-threaded tokio runtime whose blocking pool holds the planning
-/// workers, until SIGTERM or ctrl-c.
+/// workers, until SIGTERM or ctrl-c. Blocking work still running when the server has stopped
+/// (a job past its deadline) gets one more second, then the process exits without it.
 fn run_serve(config: &crate::api::ServeConfig) -> anyhow::Result<()> {
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .enable_all()
         .max_blocking_threads(config.planning_workers.max(1) + 4)
         .build()?;
-    runtime.block_on(crate::api::serve(config.clone()))
+    let served = runtime.block_on(crate::api::serve(config.clone()));
+    runtime.shutdown_timeout(std::time::Duration::from_secs(1));
+    served
 }
 
-/// The process exit status for a failed command: 2 when the input was invalid, 1 otherwise.
+/// The process exit status for a failed command: 2 when the input was invalid or over a limit, 1
+/// otherwise.
 pub fn exit_code(error: &anyhow::Error) -> u8 {
     let invalid = error.downcast_ref::<InvalidInput>().is_some()
-        || matches!(error.downcast_ref::<PlanError>(), Some(PlanError::Invalid(_)));
+        || matches!(
+            error.downcast_ref::<PlanError>(),
+            Some(PlanError::Invalid(_) | PlanError::LimitExceeded(_))
+        );
     if invalid {
         EXIT_INVALID_INPUT
     } else {
@@ -77,7 +89,10 @@ pub fn example_scenario(name: ExampleName, size: WarehouseSize) -> Scenario {
 fn run_plan(args: &PlanArgs, stdout: &mut dyn Write) -> anyhow::Result<()> {
     let started = Instant::now();
     let (mut scenario, source) = match (&args.scenario, args.example) {
-        (Some(path), _) => (read_scenario(path)?, path.display().to_string()),
+        (Some(path), _) => (
+            read_scenario_within(path, &args.limits)?,
+            path.display().to_string(),
+        ),
         (None, Some(name)) => (
             example_scenario(name, WarehouseSize::DEFAULT),
             format!("built-in example {}", example_label(name)),
@@ -91,9 +106,14 @@ fn run_plan(args: &PlanArgs, stdout: &mut dyn Write) -> anyhow::Result<()> {
         scenario.parameters.search = search;
     }
 
-    let result = plan(&scenario)
-        .map_err(planning_error)
-        .with_context(|| source.clone())?;
+    check_limits(&scenario, &args.limits).with_context(|| source.clone())?;
+    let spaces = RequestSpaces::within(MemoryBudget::mib(args.limits.memory_mib));
+    let result = {
+        let _progress = Progress::start(format!("planning {source}"));
+        plan_with(&scenario, &spaces)
+    }
+    .map_err(planning_error)
+    .with_context(|| source.clone())?;
 
     let output = Output {
         source: &source,
@@ -118,10 +138,17 @@ fn run_plan(args: &PlanArgs, stdout: &mut dyn Write) -> anyhow::Result<()> {
 fn run_compare(args: &CompareArgs, stdout: &mut dyn Write) -> anyhow::Result<()> {
     let started = Instant::now();
     let source = args.scenario.display().to_string();
-    let scenario = read_scenario(&args.scenario)?;
-    let comparison = compare(&scenario)
-        .map_err(planning_error)
-        .with_context(|| source.clone())?;
+    let scenario = read_scenario_within(&args.scenario, &args.limits)?;
+    check_limits(&scenario, &args.limits).with_context(|| source.clone())?;
+    let spaces = RequestSpaces::within(MemoryBudget::mib(args.limits.memory_mib));
+    let comparison = {
+        let _progress = Progress::start(format!("comparing the planners on {source}"));
+        validate_scenario(&scenario)
+            .map_err(PlanError::from)
+            .and_then(|()| compare_validated(&scenario, &spaces, &Deadline::none()))
+    }
+    .map_err(planning_error)
+    .with_context(|| source.clone())?;
 
     let output = Output {
         source: &source,
@@ -213,6 +240,101 @@ pub fn read_scenario(path: &Path) -> anyhow::Result<Scenario> {
     input::parse_scenario(&text).with_context(|| path.display().to_string())
 }
 
+/// [`read_scenario`] refusing, before reading, a file larger than `limits.max_file_bytes`.
+fn read_scenario_within(path: &Path, limits: &InputLimits) -> anyhow::Result<Scenario> {
+    let bytes = std::fs::metadata(path)
+        .with_context(|| format!("reading {}", path.display()))?
+        .len();
+    if bytes > limits.max_file_bytes {
+        return Err(anyhow::Error::new(InvalidInput::new(
+            FieldPath::root(),
+            format!(
+                "the file has {bytes} bytes, more than the limit of {} (--max-file-bytes)",
+                limits.max_file_bytes
+            ),
+        )))
+        .with_context(|| path.display().to_string());
+    }
+    read_scenario(path)
+}
+
+/// The service's robot and vertex limits, as invalid input naming the field.
+fn check_limits(scenario: &Scenario, limits: &InputLimits) -> Result<(), InvalidInput> {
+    let root = FieldPath::root();
+    if scenario.robots.len() > limits.max_robots {
+        return Err(InvalidInput::new(
+            root.key("robots"),
+            format!(
+                "{} robots exceed the limit of {} (--max-robots)",
+                scenario.robots.len(),
+                limits.max_robots
+            ),
+        ));
+    }
+    let vertices: usize = scenario
+        .workspace
+        .obstacles
+        .iter()
+        .map(|o| o.vertices.len())
+        .sum();
+    if vertices > limits.max_vertices {
+        return Err(InvalidInput::new(
+            root.key("workspace").key("obstacles"),
+            format!(
+                "{vertices} obstacle vertices exceed the limit of {} (--max-vertices)",
+                limits.max_vertices
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Seconds of work before the first progress line, and between two.
+const PROGRESS_FIRST: Duration = Duration::from_secs(2);
+const PROGRESS_EVERY: Duration = Duration::from_secs(5);
+
+/// A progress line on standard error while long work runs: nothing for the first
+/// [`PROGRESS_FIRST`], then `fleetplan: <what>: N s…` every [`PROGRESS_EVERY`] until dropped.
+struct Progress {
+    done: Option<std::sync::mpsc::Sender<()>>,
+    thread: Option<std::thread::JoinHandle<()>>,
+}
+
+impl Progress {
+    fn start(what: String) -> Self {
+        Self::start_with(what, PROGRESS_FIRST, PROGRESS_EVERY, Box::new(std::io::stderr()))
+    }
+
+    fn start_with(what: String, first: Duration, every: Duration, mut out: Box<dyn Write + Send>) -> Self {
+        let (done, finished) = std::sync::mpsc::channel::<()>();
+        let thread = std::thread::spawn(move || {
+            let started = Instant::now();
+            let mut wait = first;
+            while let Err(std::sync::mpsc::RecvTimeoutError::Timeout) = finished.recv_timeout(wait) {
+                let _ = writeln!(
+                    out,
+                    "fleetplan: {what}: still working after {:.0} s",
+                    started.elapsed().as_secs_f64()
+                );
+                wait = every;
+            }
+        });
+        Self {
+            done: Some(done),
+            thread: Some(thread),
+        }
+    }
+}
+
+impl Drop for Progress {
+    fn drop(&mut self) {
+        drop(self.done.take());
+        if let Some(thread) = self.thread.take() {
+            let _ = thread.join();
+        }
+    }
+}
+
 fn write_file(path: &Path, contents: &str) -> anyhow::Result<()> {
     std::fs::write(path, contents).with_context(|| format!("writing {}", path.display()))
 }
@@ -220,6 +342,61 @@ fn write_file(path: &Path, contents: &str) -> anyhow::Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A writer into a shared buffer.
+    #[derive(Clone, Default)]
+    struct Shared(std::sync::Arc<std::sync::Mutex<Vec<u8>>>);
+
+    impl Write for Shared {
+        fn write(&mut self, bytes: &[u8]) -> std::io::Result<usize> {
+            self.0.lock().unwrap().extend_from_slice(bytes);
+            Ok(bytes.len())
+        }
+
+        fn flush(&mut self) -> std::io::Result<()> {
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn long_work_gets_progress_lines_and_short_work_none() {
+        let long = Shared::default();
+        let progress = Progress::start_with(
+            "planning x.json".to_owned(),
+            Duration::from_millis(1),
+            Duration::from_millis(1),
+            Box::new(long.clone()),
+        );
+        while long
+            .0
+            .lock()
+            .unwrap()
+            .iter()
+            .filter(|&&byte| byte == b'\n')
+            .count()
+            < 2
+        {
+            std::thread::yield_now();
+        }
+        drop(progress);
+        let text = String::from_utf8(long.0.lock().unwrap().clone()).unwrap();
+        assert!(
+            text.starts_with("fleetplan: planning x.json: still working after"),
+            "{text}"
+        );
+
+        let short = Shared::default();
+        drop(Progress::start_with(
+            "planning y.json".to_owned(),
+            Duration::from_secs(3600),
+            Duration::from_secs(3600),
+            Box::new(short.clone()),
+        ));
+        assert!(
+            short.0.lock().unwrap().is_empty(),
+            "dropped before the first line"
+        );
+    }
 
     #[test]
     fn invalid_input_exits_with_two_even_behind_context() {

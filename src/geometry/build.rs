@@ -6,13 +6,19 @@ use std::ops::RangeInclusive;
 use super::cspace::ConfigurationSpace;
 use super::inflate::inflation_pieces;
 use super::polygon::Aabb;
-use super::union::{union_of_pieces, UnionGrid};
+use super::union::{union_of_pieces_until, UnionGrid};
 use super::Point;
+use crate::budget::MemoryBudget;
+use crate::deadline::{Deadline, NO_DEADLINE};
 use crate::error::{FieldPath, InvalidInput, PlanError};
 use crate::scenario::{Bounds, Workspace};
 
 /// Accepted numbers of segments per full circle for round joins.
 pub const ARC_SEGMENTS: RangeInclusive<u32> = 4..=1024;
+
+/// Obstacle vertices inflated between two deadline checks of
+/// [`ConfigurationSpace::build_within`].
+pub const VERTICES_PER_DEADLINE_CHECK: usize = 4096;
 
 /// Largest coordinate magnitude [`ConfigurationSpace::build`] accepts, metres. Validation limits
 /// scenarios to ±1e6 m; this wider limit only keeps `build` total on unvalidated input.
@@ -36,6 +42,26 @@ impl ConfigurationSpace {
     /// Errors: a negative or non-finite `inflation`, `arc_segments` outside [`ARC_SEGMENTS`], or a
     /// coordinate that is not finite or beyond [`MAX_BUILD_COORDINATE`].
     pub fn build(workspace: &Workspace, inflation: f64, arc_segments: u32) -> Result<Self, PlanError> {
+        Self::build_within(
+            workspace,
+            inflation,
+            arc_segments,
+            &NO_DEADLINE,
+            MemoryBudget::UNLIMITED,
+        )
+    }
+
+    /// [`build`](Self::build) that stops with [`PlanError::DeadlineExceeded`] once `deadline`
+    /// expires (checked every [`VERTICES_PER_DEADLINE_CHECK`] obstacle vertices while inflating and
+    /// between the union's engine calls) and with [`PlanError::LimitExceeded`] when the inflation
+    /// pieces or the partial unions would not fit in `budget`.
+    pub fn build_within(
+        workspace: &Workspace,
+        inflation: f64,
+        arc_segments: u32,
+        deadline: &Deadline,
+        budget: MemoryBudget,
+    ) -> Result<Self, PlanError> {
         if !(inflation.is_finite() && inflation >= 0.0) {
             return Err(PlanError::Geometry(format!(
                 "inflation must be a finite distance of at least 0 m, got {inflation}"
@@ -85,12 +111,25 @@ impl ConfigurationSpace {
         };
         let reach = window.expanded(2.0 * grown);
         let mut pieces = Vec::new();
+        let mut piece_points = 0;
+        let mut unchecked_vertices = 0;
         for obstacle in &workspace.obstacles {
+            unchecked_vertices += obstacle.vertices.len();
+            if unchecked_vertices >= VERTICES_PER_DEADLINE_CHECK {
+                unchecked_vertices = 0;
+                if deadline.is_expired() {
+                    return Err(PlanError::DeadlineExceeded);
+                }
+            }
             if Aabb::of_points(&obstacle.vertices).intersects(&reach) {
+                let before = pieces.len();
                 inflation_pieces(&obstacle.vertices, grown, arc_segments, &mut pieces);
+                piece_points += pieces[before..].iter().map(Vec::len).sum::<usize>();
+                budget.check(piece_points, "inflating the obstacles")?;
             }
         }
-        let rings = union_of_pieces(&pieces, &window, grid);
+        let room = budget.units().saturating_sub(piece_points);
+        let rings = union_of_pieces_until(&pieces, &window, grid, deadline, room)?;
         Ok(Self::from_rings(bounds, inflation, rings))
     }
 }

@@ -14,10 +14,13 @@ use i_overlay::core::overlay::{IntOverlayOptions, Overlay, ShapeType};
 use i_overlay::core::overlay_rule::OverlayRule;
 use i_overlay::core::solver::Solver;
 use i_overlay::i_float::int::point::IntPoint;
+use i_overlay::i_shape::int::shape::IntShape;
 
 use super::polygon::{all_collinear, clip_to_box, is_counter_clockwise, Aabb};
 use super::ring::Ring;
 use super::Point;
+use crate::deadline::{Deadline, NO_DEADLINE};
+use crate::error::PlanError;
 
 /// Bits of integer coordinate used: grid points with |i| ≤ 2⁵² are exact `f64` values.
 const MANTISSA_BITS: i32 = 52;
@@ -69,39 +72,152 @@ impl UnionGrid {
     }
 }
 
+/// Pieces' points unioned in one call of the engine; larger inputs are unioned in leaves of about
+/// this many points whose results are merged pairwise. Bounds the engine's working memory on
+/// heavily overlapping input (its intersections grow with the overlap within one call) and gives
+/// [`union_of_pieces_until`] a deadline check between calls.
+const LEAF_POINTS: usize = 8192;
+
 /// Union of the counter-clockwise `pieces`, restricted to the closed box `window`, as rings with
 /// the interior on the left: outer contours counter-clockwise, holes clockwise. Pieces are clipped
 /// to the window first, so geometry far outside costs nothing; every coordinate of the window must
 /// be at most the magnitude `grid` was made for. Rings with fewer than three points or no area are
 /// dropped.
 pub fn union_of_pieces(pieces: &[Vec<Point>], window: &Aabb, grid: UnionGrid) -> Vec<Ring> {
+    union_of_pieces_until(pieces, window, grid, &NO_DEADLINE, usize::MAX)
+        .expect("a union without deadline or point limit runs to completion")
+}
+
+/// [`union_of_pieces`] that stops with [`PlanError::DeadlineExceeded`] once `deadline` expires
+/// (checked between engine calls of at most about [`LEAF_POINTS`] input points) and with
+/// [`PlanError::LimitExceeded`] when the partial unions held at once would exceed `max_points`
+/// points.
+pub fn union_of_pieces_until(
+    pieces: &[Vec<Point>],
+    window: &Aabb,
+    grid: UnionGrid,
+    deadline: &Deadline,
+    max_points: usize,
+) -> Result<Vec<Ring>, PlanError> {
     if window.is_empty() {
-        return Vec::new();
+        return Ok(Vec::new());
     }
-    let capacity = pieces.iter().map(Vec::len).sum();
-    let mut overlay = Overlay::<i64>::new_custom(capacity, IntOverlayOptions::default(), Solver::default());
-    let mut contour: Vec<IntPoint<i64>> = Vec::new();
+    let mut merger = Merger {
+        deadline,
+        max_points,
+        held_points: 0,
+        levels: Vec::new(),
+    };
+    let mut leaf: Vec<Vec<IntPoint<i64>>> = Vec::new();
+    let mut leaf_points = 0;
     for piece in pieces {
         let aabb = Aabb::of_points(piece);
         if aabb.is_empty() || !aabb.intersects(window) {
             continue;
         }
-        contour.clear();
-        if window.contains_box(&aabb) {
-            contour.extend(piece.iter().map(|&point| grid.to_integer(point)));
+        let mut contour: Vec<IntPoint<i64>> = if window.contains_box(&aabb) {
+            piece.iter().map(|&point| grid.to_integer(point)).collect()
         } else {
-            let clipped = clip_to_box(piece, window);
-            contour.extend(clipped.iter().map(|&point| grid.to_integer(point)));
-        }
+            clip_to_box(piece, window)
+                .iter()
+                .map(|&point| grid.to_integer(point))
+                .collect()
+        };
         contour.dedup();
         while contour.len() > 1 && contour.first() == contour.last() {
             contour.pop();
         }
         if contour.len() >= 3 {
-            overlay.add_contour(&contour, ShapeType::Subject);
+            leaf_points += contour.len();
+            leaf.push(contour);
+        }
+        if leaf_points >= LEAF_POINTS {
+            merger.push_leaf(std::mem::take(&mut leaf))?;
+            leaf_points = 0;
         }
     }
-    let shapes = overlay.overlay(OverlayRule::Subject, FillRule::NonZero);
+    if !leaf.is_empty() {
+        merger.push_leaf(leaf)?;
+    }
+    let shapes = merger.finish()?;
+    Ok(rings_of(shapes, grid))
+}
+
+/// Partial unions by level, merged like a binary counter: at most one per level, so at most
+/// log₂(leaves) are held at once.
+struct Merger<'a> {
+    deadline: &'a Deadline,
+    max_points: usize,
+    held_points: usize,
+    levels: Vec<(u32, Vec<IntShape<i64>>)>,
+}
+
+impl Merger<'_> {
+    fn push_leaf(&mut self, contours: Vec<Vec<IntPoint<i64>>>) -> Result<(), PlanError> {
+        let shapes = self.union(contours.iter().map(Vec::as_slice))?;
+        self.hold(0, shapes)?;
+        while let [.., (a, _), (b, _)] = self.levels.as_slice() {
+            if a != b {
+                break;
+            }
+            let (level, second) = self.levels.pop().expect("two levels");
+            let (_, first) = self.levels.pop().expect("two levels");
+            self.held_points -= points_of(&first) + points_of(&second);
+            let merged = self.union(first.iter().chain(&second).flatten().map(Vec::as_slice))?;
+            self.hold(level + 1, merged)?;
+        }
+        Ok(())
+    }
+
+    fn finish(mut self) -> Result<Vec<IntShape<i64>>, PlanError> {
+        while self.levels.len() > 1 {
+            let (_, second) = self.levels.pop().expect("two levels");
+            let (level, first) = self.levels.pop().expect("two levels");
+            self.held_points -= points_of(&first) + points_of(&second);
+            let merged = self.union(first.iter().chain(&second).flatten().map(Vec::as_slice))?;
+            self.hold(level + 1, merged)?;
+        }
+        Ok(self.levels.pop().map(|(_, shapes)| shapes).unwrap_or_default())
+    }
+
+    fn hold(&mut self, level: u32, shapes: Vec<IntShape<i64>>) -> Result<(), PlanError> {
+        self.held_points += points_of(&shapes);
+        if self.held_points > self.max_points {
+            return Err(PlanError::LimitExceeded(format!(
+                "the union of the inflated obstacles grew past {} points, more than this \
+                 request's memory budget allows",
+                self.max_points
+            )));
+        }
+        self.levels.push((level, shapes));
+        Ok(())
+    }
+
+    /// One engine call: the non-zero union of `contours` (outer contours counter-clockwise and
+    /// holes clockwise, as the engine writes them, so earlier results can be fed back).
+    fn union<'c>(
+        &self,
+        contours: impl Iterator<Item = &'c [IntPoint<i64>]> + Clone,
+    ) -> Result<Vec<IntShape<i64>>, PlanError> {
+        if self.deadline.is_expired() {
+            return Err(PlanError::DeadlineExceeded);
+        }
+        let capacity = contours.clone().map(<[_]>::len).sum();
+        let mut overlay =
+            Overlay::<i64>::new_custom(capacity, IntOverlayOptions::default(), Solver::default());
+        for contour in contours {
+            overlay.add_contour(contour, ShapeType::Subject);
+        }
+        Ok(overlay.overlay(OverlayRule::Subject, FillRule::NonZero))
+    }
+}
+
+fn points_of(shapes: &[IntShape<i64>]) -> usize {
+    shapes.iter().flatten().map(Vec::len).sum()
+}
+
+/// The engine's shapes as rings, back on the metre grid.
+fn rings_of(shapes: Vec<IntShape<i64>>, grid: UnionGrid) -> Vec<Ring> {
     let mut rings = Vec::new();
     for shape in shapes {
         for (position, integer_contour) in shape.into_iter().enumerate() {

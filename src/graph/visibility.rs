@@ -30,7 +30,9 @@ use query::QueryGraph;
 use triangulation::{FreeSpaceTriangulation, Location, NONE};
 
 use super::{Roadmap, SpatialGraph};
+use crate::budget::MemoryBudget;
 use crate::deadline::{Deadline, NO_DEADLINE};
+use crate::error::PlanError;
 use crate::geometry::{distance, ConfigurationSpace, Point};
 use crate::result::GraphSize;
 use crate::scenario::Search;
@@ -38,6 +40,20 @@ use crate::scenario::Search;
 /// Corners expanded between two deadline checks of [`VisibilityGraph::build_until`]: one
 /// expansion costs microseconds, a check (reading the clock) tens of nanoseconds.
 pub const CORNERS_PER_DEADLINE_CHECK: usize = 64;
+
+/// Budget units per ring point charged for the free-space triangulation and the sight map (its
+/// vertices, faces and per-vertex tables) before they are built.
+const TRIANGULATION_UNITS_PER_POINT: usize = 4;
+
+/// [`PlanError::LimitExceeded`] once the edges found exceed the budget's room for them.
+fn check_edges(edges: usize, max_edges: usize) -> Result<(), PlanError> {
+    if edges <= max_edges {
+        return Ok(());
+    }
+    Err(PlanError::LimitExceeded(format!(
+        "the visibility graph grew past {max_edges} edges, more than this request's memory budget allows"
+    )))
+}
 
 /// A path through the visibility graph between two free points.
 #[derive(Debug, Clone, PartialEq)]
@@ -174,22 +190,39 @@ impl VisibilityGraph {
     /// every [`CORNERS_PER_DEADLINE_CHECK`] corners of the expansion (every row of the pairwise
     /// fallback).
     pub fn build_until(cspace: &ConfigurationSpace, deadline: &Deadline) -> Option<Self> {
+        Self::build_within(cspace, deadline, MemoryBudget::UNLIMITED).ok()
+    }
+
+    /// [`build_until`](Self::build_until) that also stops with [`PlanError::LimitExceeded`] when
+    /// the triangulation (estimated from the rings' points before it is built) or the edges found
+    /// so far would not fit in `budget`; [`PlanError::DeadlineExceeded`] once `deadline` expires.
+    pub fn build_within(
+        cspace: &ConfigurationSpace,
+        deadline: &Deadline,
+        budget: MemoryBudget,
+    ) -> Result<Self, PlanError> {
         if deadline.is_expired() {
-            return None;
+            return Err(PlanError::DeadlineExceeded);
         }
+        let ring_points: usize = cspace.rings().iter().map(|ring| ring.len()).sum();
+        let base = ring_points
+            .saturating_add(4)
+            .saturating_mul(TRIANGULATION_UNITS_PER_POINT);
+        budget.check(base, "the visibility graph's triangulation")?;
+        let max_edges = budget.units().saturating_sub(base);
         let Some(triangulation) = FreeSpaceTriangulation::build(cspace) else {
-            return Self::build_naive_from(cspace, CornerSet::new(cspace, &[]), deadline);
+            return Self::build_naive_from(cspace, CornerSet::new(cspace, &[]), deadline, max_edges);
         };
         if deadline.is_expired() {
-            return None;
+            return Err(PlanError::DeadlineExceeded);
         }
         let corners = CornerSet::new(cspace, &triangulation.convex_obstacle_wedges());
         match SightMap::new(cspace, &corners, triangulation) {
             Some(sight) => {
-                let edges = sight.bitangent_edges(&corners, deadline)?;
-                Some(Self::assemble(corners, &edges, Some(sight)))
+                let edges = sight.bitangent_edges(&corners, deadline, max_edges)?;
+                Ok(Self::assemble(corners, &edges, Some(sight)))
             }
-            None => Self::build_naive_from(cspace, corners, deadline),
+            None => Self::build_naive_from(cspace, corners, deadline, max_edges),
         }
     }
 
@@ -200,20 +233,27 @@ impl VisibilityGraph {
         let meeting_wedges = FreeSpaceTriangulation::build(cspace)
             .map(|triangulation| triangulation.convex_obstacle_wedges())
             .unwrap_or_default();
-        Self::build_naive_from(cspace, CornerSet::new(cspace, &meeting_wedges), &NO_DEADLINE)
-            .expect("a build without deadline runs to completion")
+        Self::build_naive_from(
+            cspace,
+            CornerSet::new(cspace, &meeting_wedges),
+            &NO_DEADLINE,
+            usize::MAX,
+        )
+        .expect("a build without deadline or edge limit runs to completion")
     }
 
     fn build_naive_from(
         cspace: &ConfigurationSpace,
         corners: CornerSet,
         deadline: &Deadline,
-    ) -> Option<Self> {
+        max_edges: usize,
+    ) -> Result<Self, PlanError> {
         let mut edges = Vec::new();
         for a in 0..corners.len() {
             if deadline.is_expired() {
-                return None;
+                return Err(PlanError::DeadlineExceeded);
             }
+            check_edges(edges.len(), max_edges)?;
             for b in a + 1..corners.len() {
                 let (pa, pb) = (corners.point(a), corners.point(b));
                 if corners.is_tangent(a, pb) && corners.is_tangent(b, pa) && cspace.segment_is_free(pa, pb) {
@@ -221,7 +261,7 @@ impl VisibilityGraph {
                 }
             }
         }
-        Some(Self::assemble(corners, &edges, None))
+        Ok(Self::assemble(corners, &edges, None))
     }
 
     fn assemble(corners: CornerSet, edges: &[(u32, u32)], sight: Option<SightMap>) -> Self {
@@ -447,12 +487,20 @@ impl SightMap {
 
     /// Bitangent edges between mutually visible corners, each once as (a, b) with a < b.
     /// `None` once `deadline` expires.
-    fn bitangent_edges(&self, corners: &CornerSet, deadline: &Deadline) -> Option<Vec<(u32, u32)>> {
+    fn bitangent_edges(
+        &self,
+        corners: &CornerSet,
+        deadline: &Deadline,
+        max_edges: usize,
+    ) -> Result<Vec<(u32, u32)>, PlanError> {
         let mut expansion = Expansion::new(&self.triangulation, &self.stops);
         let mut edges = Vec::new();
         for (corner, &vertex) in self.vertex_of.iter().enumerate() {
-            if corner % CORNERS_PER_DEADLINE_CHECK == 0 && deadline.is_expired() {
-                return None;
+            if corner % CORNERS_PER_DEADLINE_CHECK == 0 {
+                if deadline.is_expired() {
+                    return Err(PlanError::DeadlineExceeded);
+                }
+                check_edges(edges.len(), max_edges)?;
             }
             let apex = corners.point(corner);
             let location = Location {
@@ -472,7 +520,8 @@ impl SightMap {
                 }
             });
         }
-        Some(edges)
+        check_edges(edges.len(), max_edges)?;
+        Ok(edges)
     }
 
     /// Corners seen from `point` along lines tangent at the corner, with distances; a corner at

@@ -6,6 +6,7 @@ use std::collections::HashMap;
 use std::sync::{Arc, Mutex, OnceLock};
 use std::time::{Duration, Instant};
 
+use crate::budget::MemoryBudget;
 use crate::deadline::{Deadline, NO_DEADLINE};
 use crate::error::PlanError;
 use crate::geometry::ConfigurationSpace;
@@ -22,6 +23,8 @@ pub struct PreparedSpace {
     /// Held while the visibility graph is built, so concurrent callers wait for one build rather
     /// than each starting their own; a build cut short by its deadline leaves `visibility` empty.
     building: Mutex<()>,
+    /// Memory budget of the visibility graph build.
+    budget: MemoryBudget,
 }
 
 impl PreparedSpace {
@@ -33,19 +36,40 @@ impl PreparedSpace {
             cspace_build_time: Duration::ZERO,
             visibility: OnceLock::new(),
             building: Mutex::new(()),
+            budget: MemoryBudget::UNLIMITED,
         }
     }
 
     /// Builds the configuration space of `workspace` for a disc of radius `inflation` metres, with
     /// round joins approximated by `arc_segments` segments per full circle.
     pub fn build(workspace: &Workspace, inflation: f64, arc_segments: u32) -> Result<Self, PlanError> {
+        Self::build_within(
+            workspace,
+            inflation,
+            arc_segments,
+            &NO_DEADLINE,
+            MemoryBudget::UNLIMITED,
+        )
+    }
+
+    /// [`build`](Self::build) under `deadline` and `budget`
+    /// ([`ConfigurationSpace::build_within`]); the visibility graph, built later, is held to the
+    /// same `budget`.
+    pub fn build_within(
+        workspace: &Workspace,
+        inflation: f64,
+        arc_segments: u32,
+        deadline: &Deadline,
+        budget: MemoryBudget,
+    ) -> Result<Self, PlanError> {
         let started = Instant::now();
-        let cspace = ConfigurationSpace::build(workspace, inflation, arc_segments)?;
+        let cspace = ConfigurationSpace::build_within(workspace, inflation, arc_segments, deadline, budget)?;
         Ok(Self {
             cspace,
             cspace_build_time: started.elapsed(),
             visibility: OnceLock::new(),
             building: Mutex::new(()),
+            budget,
         })
     }
 
@@ -72,8 +96,9 @@ impl PreparedSpace {
     }
 
     /// [`visibility_graph_timed`](Self::visibility_graph_timed) that gives up with
-    /// [`PlanError::DeadlineExceeded`] once `deadline` expires. A build given up is not kept: the
-    /// next call builds again. A caller waiting for another caller's build waits for it to end.
+    /// [`PlanError::DeadlineExceeded`] once `deadline` expires, or with
+    /// [`PlanError::LimitExceeded`] when the graph outgrows the space's memory budget. A build given
+    /// up is not kept: the next call builds again. A caller waiting for another caller's build waits for it to end.
     pub fn visibility_graph_until(
         &self,
         deadline: &Deadline,
@@ -89,8 +114,7 @@ impl PreparedSpace {
             return Ok((graph, Duration::ZERO));
         }
         let started = Instant::now();
-        let graph =
-            VisibilityGraph::build_until(&self.cspace, deadline).ok_or(PlanError::DeadlineExceeded)?;
+        let graph = VisibilityGraph::build_within(&self.cspace, deadline, self.budget)?;
         let spent = started.elapsed();
         let (graph, _) = self.visibility.get_or_init(|| (graph, spent));
         Ok((graph, spent))
@@ -159,11 +183,22 @@ pub trait SpaceSource {
 #[derive(Debug, Default)]
 pub struct RequestSpaces {
     spaces: Mutex<HashMap<SpaceKey, Arc<PreparedSpace>>>,
+    /// Memory budget of each space built.
+    budget: MemoryBudget,
 }
 
 impl RequestSpaces {
     pub fn new() -> Self {
         Self::default()
+    }
+
+    /// A source whose spaces are each built within `budget`
+    /// ([`PreparedSpace::build_within`]).
+    pub fn within(budget: MemoryBudget) -> Self {
+        Self {
+            spaces: Mutex::default(),
+            budget,
+        }
     }
 
     /// Number of distinct spaces built so far.
@@ -194,7 +229,13 @@ impl SpaceSource for RequestSpaces {
         if let Some(space) = spaces.get(&key) {
             return Ok(Arc::clone(space));
         }
-        let space = Arc::new(PreparedSpace::build(workspace, key.inflation(), arc_segments)?);
+        let space = Arc::new(PreparedSpace::build_within(
+            workspace,
+            key.inflation(),
+            arc_segments,
+            &NO_DEADLINE,
+            self.budget,
+        )?);
         spaces.insert(key, Arc::clone(&space));
         Ok(space)
     }

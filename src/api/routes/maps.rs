@@ -11,6 +11,7 @@ use serde::{Deserialize, Serialize};
 use utoipa::{IntoParams, ToSchema};
 
 use super::plan::{check_vertex_limit, on_cached_spaces, CacheOutcome};
+use crate::api::arrival::Arrival;
 use crate::api::auth::Caller;
 use crate::api::extract::JsonBody;
 use crate::api::problem::{ApiError, Problem};
@@ -87,7 +88,9 @@ fn summary(map_id: String, workspace: &Workspace) -> MapSummary {
 /// Register a map.
 ///
 /// Validates the workspace and keeps it under its content hash. Registering the same map again
-/// returns the same id (200); a new one answers 201 with a `Location` header.
+/// returns the same id (200); a new one answers 201 with a `Location` header. Validation and
+/// hashing run on the planning pool under the default deadline, so they can be refused (503)
+/// or cut short (504) like planning.
 #[utoipa::path(
     post,
     path = "/v1/maps",
@@ -101,16 +104,28 @@ fn summary(map_id: String, workspace: &Workspace) -> MapSummary {
         (status = 413, description = "Body too large", body = Problem, content_type = "application/problem+json"),
         (status = 415, description = "Body is not JSON", body = Problem, content_type = "application/problem+json"),
         (status = 422, description = "Invalid workspace or over a server limit", body = Problem, content_type = "application/problem+json"),
+        (status = 503, description = "Saturated (see Retry-After)", body = Problem, content_type = "application/problem+json"),
+        (status = 504, description = "Deadline exceeded while the map was validated", body = Problem, content_type = "application/problem+json"),
     )
 )]
 pub async fn register_map(
     State(state): State<AppState>,
+    Arrival(arrived): Arrival,
     _caller: Caller,
     JsonBody(workspace): JsonBody<Workspace>,
 ) -> Result<Response, ApiError> {
     check_vertex_limit(&state, &workspace, &FieldPath::root())?;
-    validate_workspace(&workspace, &FieldPath::root()).map_err(ApiError::Invalid)?;
-    let map_id = map_hash(&workspace);
+    let (deadline, granted) = state.deadline(None, arrived);
+    let (workspace, map_id) = state
+        .run_planning_answering_by_deadline(deadline, granted, move |deadline| {
+            validate_workspace(&workspace, &FieldPath::root()).map_err(ApiError::Invalid)?;
+            if deadline.is_expired() {
+                return Err(ApiError::DeadlineExceeded(granted));
+            }
+            let map_id = map_hash(&workspace);
+            Ok((workspace, map_id))
+        })
+        .await?;
     let body = summary(map_id.clone(), &workspace);
     let workspace = Arc::new(workspace);
     let (id, stored) = (map_id.clone(), workspace.clone());
@@ -179,6 +194,7 @@ pub async fn get_map(
 )]
 pub async fn get_graph(
     State(state): State<AppState>,
+    Arrival(arrived): Arrival,
     Path(map_id): Path<String>,
     query: Result<Query<GraphQuery>, axum::extract::rejection::QueryRejection>,
 ) -> Result<Json<MapGraph>, ApiError> {
@@ -210,19 +226,26 @@ pub async fn get_graph(
         )));
     }
     let arc_segments = query.arc_segments;
-    let ((vertices, edges), cache, _) = on_cached_spaces(&state, &map_id, None, move |spaces, deadline| {
-        let space = spaces.prepared_space(&workspace, inflation, arc_segments)?;
-        let (graph, _) = space.visibility_graph_until(deadline)?;
-        let edges: Vec<[usize; 2]> = graph.edges().map(|(a, b)| [a, b]).collect();
-        Ok((graph.corners().to_vec(), edges))
-    })
+    let planned = on_cached_spaces(
+        &state,
+        None,
+        arrived,
+        move || Ok((workspace, map_id)),
+        move |workspace, spaces, deadline| {
+            let space = spaces.prepared_space(&workspace, inflation, arc_segments)?;
+            let (graph, _) = space.visibility_graph_until(deadline)?;
+            let edges: Vec<[usize; 2]> = graph.edges().map(|(a, b)| [a, b]).collect();
+            Ok((graph.corners().to_vec(), edges))
+        },
+    )
     .await?;
+    let (vertices, edges) = planned.value;
     Ok(Json(MapGraph {
-        map_id,
+        map_id: planned.map_hash,
         inflation,
         arc_segments,
         vertices,
         edges,
-        cache,
+        cache: planned.cache,
     }))
 }

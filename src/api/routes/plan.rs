@@ -8,6 +8,7 @@ use axum::Json;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
+use crate::api::arrival::Arrival;
 use crate::api::extract::JsonBody;
 use crate::api::problem::{ApiError, Problem};
 use crate::api::state::AppState;
@@ -18,7 +19,7 @@ use crate::map_hash::map_hash;
 use crate::planner::{plan_validated_until, SpaceSource};
 use crate::result::PlanResult;
 use crate::scenario::{Algorithm, Parameters, Robot, Scenario, Workspace};
-use crate::validate::validate_scenario;
+use crate::validate::{validate_fleet, validate_scenario};
 
 /// A planning request: the scenario document with its workspace inline (`workspace`) or
 /// registered (`map_id`), and an optional deadline.
@@ -88,14 +89,16 @@ pub struct CompareResponse {
     pub cache: CacheOutcome,
 }
 
-/// A request resolved into a validated scenario.
+/// A request checked against the server limits; validated (and its map hashed) later, on the
+/// planning pool, by [`validated`].
 struct Resolved {
     scenario: Scenario,
-    map_hash: String,
+    /// The id of the registered map it names (validated when registered); `None` when inline.
+    map_id: Option<String>,
     deadline_ms: Option<u64>,
 }
 
-/// Finds the workspace, applies the server limits and validates.
+/// Finds the workspace and applies the server limits (cheap checks, on the async workers).
 async fn resolve(state: &AppState, request: PlanRequest) -> Result<Resolved, ApiError> {
     let PlanRequest {
         workspace,
@@ -119,9 +122,10 @@ async fn resolve(state: &AppState, request: PlanRequest) -> Result<Resolved, Api
                 "a workspace or the map_id of a registered map is required",
             )))
         }
-        (Some(workspace), None) => workspace,
-        (None, Some(id)) => Arc::unwrap_or_clone(state.workspace(&id).await?),
+        (Some(workspace), None) => (workspace, None),
+        (None, Some(id)) => (Arc::unwrap_or_clone(state.workspace(&id).await?), Some(id)),
     };
+    let (workspace, map_id) = workspace;
     let config = &state.config;
     if robots.len() > config.max_robots {
         return Err(ApiError::OverLimit(InvalidInput::new(
@@ -140,12 +144,28 @@ async fn resolve(state: &AppState, request: PlanRequest) -> Result<Resolved, Api
         algorithm,
         parameters,
     };
-    validate_scenario(&scenario).map_err(ApiError::Invalid)?;
     Ok(Resolved {
-        map_hash: map_hash(&scenario.workspace),
         scenario,
+        map_id,
         deadline_ms,
     })
+}
+
+/// Validates what was not validated before (a registered map's workspace was, at registration)
+/// and names the map: its id, or the hash of the inline workspace. CPU work that grows with the
+/// map, so it runs on the planning pool.
+fn validated(scenario: Scenario, map_id: Option<String>) -> Result<(Scenario, String), ApiError> {
+    match map_id {
+        Some(id) => {
+            validate_fleet(&scenario).map_err(ApiError::Invalid)?;
+            Ok((scenario, id))
+        }
+        None => {
+            validate_scenario(&scenario).map_err(ApiError::Invalid)?;
+            let hash = map_hash(&scenario.workspace);
+            Ok((scenario, hash))
+        }
+    }
 }
 
 /// 422 when the workspace has more obstacle vertices than the server accepts.
@@ -205,30 +225,41 @@ fn cache_outcome(missed: bool) -> CacheOutcome {
 )]
 pub async fn plan(
     State(state): State<AppState>,
+    Arrival(arrived): Arrival,
     JsonBody(request): JsonBody<PlanRequest>,
 ) -> Result<Json<PlanResponse>, ApiError> {
     let Resolved {
         scenario,
-        map_hash,
+        map_id,
         deadline_ms,
     } = resolve(&state, request).await?;
-    let span = tracing::info_span!(
+    let planned = on_cached_spaces(
+        &state,
+        deadline_ms,
+        arrived,
+        move || validated(scenario, map_id),
+        |scenario, spaces, deadline| {
+            let result = plan_validated_until(&scenario, spaces, deadline)?;
+            Ok((result, scenario.robots.len()))
+        },
+    )
+    .await?;
+    let Planned {
+        value: (result, robots),
+        map_hash,
+        cache,
+        seconds,
+    } = planned;
+    state.metrics.observe_planning(result.algorithm.name(), seconds);
+    tracing::info_span!(
         "plan",
         map_hash = %map_hash,
-        algorithm = scenario.algorithm.name(),
-        robots = scenario.robots.len(),
-        planning_ms = tracing::field::Empty,
-        cache = tracing::field::Empty,
-    );
-    let (result, cache, seconds) =
-        on_cached_spaces(&state, &map_hash, deadline_ms, move |spaces, deadline| {
-            plan_validated_until(&scenario, spaces, deadline)
-        })
-        .await?;
-    state.metrics.observe_planning(result.algorithm.name(), seconds);
-    span.record("planning_ms", seconds * 1e3);
-    span.record("cache", cache.name());
-    span.in_scope(|| tracing::info!("planned"));
+        algorithm = result.algorithm.name(),
+        robots,
+        planning_ms = seconds * 1e3,
+        cache = cache.name(),
+    )
+    .in_scope(|| tracing::info!("planned"));
     Ok(Json(PlanResponse {
         result,
         map_hash,
@@ -259,45 +290,67 @@ pub async fn plan(
 )]
 pub async fn compare(
     State(state): State<AppState>,
+    Arrival(arrived): Arrival,
     JsonBody(request): JsonBody<PlanRequest>,
 ) -> Result<Json<CompareResponse>, ApiError> {
     let Resolved {
         scenario,
-        map_hash,
+        map_id,
         deadline_ms,
     } = resolve(&state, request).await?;
-    let (comparison, cache, _) = on_cached_spaces(&state, &map_hash, deadline_ms, move |spaces, deadline| {
-        compare_validated(&scenario, spaces, deadline)
-    })
+    let planned = on_cached_spaces(
+        &state,
+        deadline_ms,
+        arrived,
+        move || validated(scenario, map_id),
+        |scenario, spaces, deadline| compare_validated(&scenario, spaces, deadline),
+    )
     .await?;
     Ok(Json(CompareResponse {
-        comparison,
-        map_hash,
-        cache,
+        comparison: planned.value,
+        map_hash: planned.map_hash,
+        cache: planned.cache,
     }))
 }
 
-/// Runs `job` on the planning pool with the map's cached spaces under the request's deadline;
-/// returns what it computed, whether the cache missed, and the seconds it took.
-pub(crate) async fn on_cached_spaces<T: Send + 'static>(
+/// What [`on_cached_spaces`] computed, on which map, whether the cache missed, and the seconds
+/// the job took.
+pub(crate) struct Planned<T> {
+    pub value: T,
+    pub map_hash: String,
+    pub cache: CacheOutcome,
+    pub seconds: f64,
+}
+
+/// Runs `prepare` (validation, hashing: what grows with the input) and then `job` on the planning
+/// pool, under the request's deadline (counted from `arrived`) and memory budget, with the cached
+/// spaces of the map `prepare` names.
+pub(crate) async fn on_cached_spaces<P: Send + 'static, T: Send + 'static>(
     state: &AppState,
-    map_hash: &str,
     deadline_ms: Option<u64>,
-    job: impl FnOnce(&dyn SpaceSource, &Deadline) -> Result<T, PlanError> + Send + 'static,
-) -> Result<(T, CacheOutcome, f64), ApiError> {
-    let (deadline, granted) = state.deadline(deadline_ms);
+    arrived: Instant,
+    prepare: impl FnOnce() -> Result<(P, String), ApiError> + Send + 'static,
+    job: impl FnOnce(P, &dyn SpaceSource, &Deadline) -> Result<T, PlanError> + Send + 'static,
+) -> Result<Planned<T>, ApiError> {
+    let (deadline, granted) = state.deadline(deadline_ms, arrived);
     let job_state = state.clone();
-    let hash = map_hash.to_owned();
+    let budget = state.memory_budget();
     state
-        .run_planning(deadline, granted, move |deadline| {
+        .run_planning_answering_by_deadline(deadline, granted, move |deadline| {
+            let (input, map_hash) = prepare()?;
+            if deadline.is_expired() {
+                return Err(ApiError::DeadlineExceeded(granted));
+            }
             let started = Instant::now();
-            let spaces = job_state.graphs.source_until(&hash, deadline);
-            let value = job(&spaces, deadline).map_err(|error| planning_error(error, granted))?;
-            Ok((
+            let spaces = job_state.graphs.source_within(&map_hash, deadline, budget);
+            let value = job(input, &spaces, deadline).map_err(|error| planning_error(error, granted))?;
+            let cache = cache_outcome(spaces.missed());
+            Ok(Planned {
                 value,
-                cache_outcome(spaces.missed()),
-                started.elapsed().as_secs_f64(),
-            ))
+                cache,
+                seconds: started.elapsed().as_secs_f64(),
+                map_hash,
+            })
         })
         .await
 }

@@ -6,6 +6,7 @@ use axum::http::{header, HeaderMap, HeaderValue, StatusCode};
 use axum::response::{IntoResponse, Response};
 use axum::Json;
 
+use crate::api::arrival::Arrival;
 use crate::api::auth::Caller;
 use crate::api::extract::JsonBody;
 use crate::api::problem::{ApiError, Problem};
@@ -104,6 +105,7 @@ fn idempotency_key(headers: &HeaderMap) -> Result<Option<String>, ApiError> {
 )]
 pub async fn create_reservation(
     State(state): State<AppState>,
+    Arrival(arrived): Arrival,
     Path(map_id): Path<String>,
     caller: Caller,
     headers: HeaderMap,
@@ -175,16 +177,20 @@ pub async fn create_reservation(
         max_active: config.max_reservations_per_map,
         idempotency_not_before,
     };
-    let (deadline, granted) = state.deadline(request.deadline_ms);
-    let waiting = std::time::Duration::from_millis(granted);
-    let guard = tokio::time::timeout(waiting, state.map_locks.lock(&map_id))
-        .await
-        .map_err(|_| ApiError::DeadlineExceeded(granted))?;
+    let (deadline, granted) = state.deadline(request.deadline_ms, arrived);
+    let locked = state.map_locks.lock(&map_id);
+    let guard = match deadline.instant() {
+        Some(at) => tokio::time::timeout_at(at.into(), locked)
+            .await
+            .map_err(|_| ApiError::DeadlineExceeded(granted))?,
+        None => locked.await,
+    };
     let job_state = state.clone();
+    let budget = state.memory_budget();
     let outcome = state
         .run_planning(deadline, granted, move |deadline| {
             let _serialised = guard;
-            let spaces = job_state.graphs.source_until(&map_id, deadline);
+            let spaces = job_state.graphs.source_within(&map_id, deadline, budget);
             let store = job_state.store.as_ref();
             book(
                 store,
