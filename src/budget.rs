@@ -39,7 +39,7 @@ impl MemoryBudget {
 
     /// [`PlanError::LimitExceeded`] naming `stage` when `units` do not fit.
     pub fn check(&self, units: usize, stage: &str) -> Result<(), PlanError> {
-        if units <= self.units() {
+        if *self == Self::UNLIMITED || units <= self.units() {
             return Ok(());
         }
         Err(PlanError::LimitExceeded(format!(
