@@ -420,8 +420,20 @@ async fn the_start_up_line_says_the_configuration_and_refusals_are_warnings() {
     let (status, _) = status_and_body(open.client.get(open.url("/healthz"))).await;
     assert_eq!(status, 200);
     open.terminate();
-    let (status, _) = status_and_body(open.client.get(open.url("/readyz"))).await;
-    assert_eq!(status, 503, "not ready while draining");
+    // The signal arrives asynchronously: ready until it is handled, then 503 while draining.
+    let asked = Instant::now();
+    loop {
+        let (status, _) = status_and_body(open.client.get(open.url("/readyz"))).await;
+        if status == 503 {
+            break;
+        }
+        assert_eq!(status, 200);
+        assert!(
+            asked.elapsed() < Duration::from_secs(20),
+            "never became not ready"
+        );
+        tokio::time::sleep(Duration::from_millis(20)).await;
+    }
     tokio::time::sleep(Duration::from_millis(200)).await;
     let log = open.log_text();
     assert!(!log.contains('\u{1b}'), "no ANSI colours into a pipe:\n{log}");
