@@ -820,6 +820,22 @@ async fn bodies_in_array_form_and_out_of_range_values_are_refused() {
         problem.assert_problem(422, "/problems/validation")["pointer"],
         "/deadline_ms"
     );
+    // One beyond the schema's int64: refused, not silently lowered.
+    let huge_deadline = plan_body(
+        &paper_scenario(),
+        json!({ "deadline_ms": 9_223_372_036_854_775_808_u64 }),
+    );
+    let problem = server.post_json(PLAN, PLAN, &huge_deadline).await;
+    assert_eq!(
+        problem.assert_problem(422, "/problems/validation")["pointer"],
+        "/deadline_ms"
+    );
+    let largest = plan_body(
+        &paper_scenario(),
+        json!({ "deadline_ms": 9_223_372_036_854_775_807_u64 }),
+    );
+    let reply = server.post_json(PLAN, PLAN, &largest).await;
+    assert_eq!(reply.status, 200, "{}", reply.text);
     let one = plan_body(&paper_scenario(), json!({ "deadline_ms": 1 }));
     let reply = server.post_json(PLAN, PLAN, &one).await;
     assert!(reply.status == 200 || reply.status == 504, "{}", reply.text);
