@@ -72,10 +72,17 @@ pub mod integer {
 /// OpenAPI schema (`Point`) of a point of a request: `[x, y]`, metres, each coordinate within
 /// ±[`MAX_COORDINATE`].
 ///
-/// Ids and names carry the pattern of what validation accepts: at least one character that is
-/// not white space in Rust's sense (`char::is_whitespace`, spelled out so every regex engine
-/// agrees).
+/// Ids and names carry the pattern of what validation accepts ([`is_valid_name`]): no control
+/// character and at least one that is not white space in Rust's sense (`char::is_whitespace`),
+/// spelled out so every regex engine agrees.
 pub struct PointSchema;
+
+/// Whether `name` may be an id or name (robot, obstacle, fleet): it has a character that is not
+/// white space and no control character (`char::is_control`: U+0000-U+001F, U+007F-U+009F),
+/// which would forge lines in logs, tables and SVG text.
+pub fn is_valid_name(name: &str) -> bool {
+    !name.trim().is_empty() && !name.chars().any(char::is_control)
+}
 
 impl utoipa::PartialSchema for PointSchema {
     fn schema() -> RefOr<Schema> {
@@ -180,7 +187,7 @@ pub struct Obstacle {
     /// Unique among the workspace's obstacles; not blank.
     #[schema(
         min_length = 1,
-        pattern = "[^\\t\\n\\u000b\\f\\r \\u0085\\u00a0\\u1680\\u2000-\\u200a\\u2028\\u2029\\u202f\\u205f\\u3000]"
+        pattern = "^[^\\u0000-\\u001f\\u007f-\\u009f]*[^\\u0000-\\u0020\\u007f-\\u00a0\\u1680\\u2000-\\u200a\\u2028\\u2029\\u202f\\u205f\\u3000][^\\u0000-\\u001f\\u007f-\\u009f]*$"
     )]
     pub id: String,
     /// At least 3 distinct vertices, non-zero area, no self-intersection.
@@ -207,7 +214,7 @@ pub struct Robot {
     #[schema(
         min_length = 1,
         max_length = 200,
-        pattern = "[^\\t\\n\\u000b\\f\\r \\u0085\\u00a0\\u1680\\u2000-\\u200a\\u2028\\u2029\\u202f\\u205f\\u3000]"
+        pattern = "^[^\\u0000-\\u001f\\u007f-\\u009f]*[^\\u0000-\\u0020\\u007f-\\u00a0\\u1680\\u2000-\\u200a\\u2028\\u2029\\u202f\\u205f\\u3000][^\\u0000-\\u001f\\u007f-\\u009f]*$"
     )]
     pub id: String,
     /// Inside the workspace bounds (closed) and free of the inflated obstacles.

@@ -177,6 +177,12 @@ fn validate_id<'a>(
     if id.trim().is_empty() {
         return Err(InvalidInput::new(field.clone(), "id must not be empty"));
     }
+    if !crate::scenario::is_valid_name(id) {
+        return Err(InvalidInput::new(
+            field.clone(),
+            "id must not contain control characters",
+        ));
+    }
     if let Some(&earlier) = seen.get(id) {
         return Err(InvalidInput::new(
             field.clone(),

@@ -160,6 +160,11 @@ fn ids_and_names_must_have_a_visible_character_as_validation_requires() {
         ("", false),
         (" ", false),
         ("\u{3000}\t\u{85}", false),
+        ("\u{a0}x\u{3000}", true),
+        ("a\u{0}b", false),
+        ("R1\u{1b}[31m", false),
+        ("x\u{9f}", false),
+        ("line\nbreak", false),
     ] {
         assert_eq!(
             obstacle.is_valid(&json!({"id": id, "vertices": square})),

@@ -1531,6 +1531,12 @@ async fn query_and_header_errors_name_the_parameter() {
         reply.assert_problem(422, "/problems/validation")["pointer"],
         "/deadline_ms"
     );
+    let control = reservation_body("al\u{7}pha", robot("R1", [0.4, 0.4], [9.5, 8.5], 0.2), json!({}));
+    let reply = reserve(&server, &map_id, &control, None, None).await;
+    assert_eq!(
+        reply.assert_problem(422, "/problems/validation")["pointer"],
+        "/fleet"
+    );
     let as_array = server
         .send(
             Some(RESERVATIONS),

@@ -33,10 +33,12 @@ fn invalid(field: FieldPath, message: impl Into<String>) -> ApiError {
 }
 
 fn check_name(value: &str, field: FieldPath) -> Result<(), ApiError> {
-    if value.trim().is_empty() || value.chars().count() > MAX_NAME {
+    if !crate::scenario::is_valid_name(value) || value.chars().count() > MAX_NAME {
         return Err(invalid(
             field,
-            format!("must be a non-empty name of at most {MAX_NAME} characters"),
+            format!(
+                "must be a name of 1 to {MAX_NAME} characters, not all white space, without control characters"
+            ),
         ));
     }
     Ok(())
