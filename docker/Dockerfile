@@ -6,12 +6,21 @@
 
 FROM rust:1.95-bookworm AS build
 WORKDIR /src
+# The dependencies first, from the manifests alone, with empty stand-ins for our own targets: this
+# layer stays cached across source changes and only a change of Cargo.toml or Cargo.lock rebuilds it.
 COPY Cargo.toml Cargo.lock ./
+RUN mkdir -p src benches \
+    && echo 'fn main() {}' > src/main.rs \
+    && touch src/lib.rs \
+    && for bench in coordination visibility central fleet; do echo 'fn main() {}' > "benches/$bench.rs"; done \
+    && cargo build --release --locked --bin fleetplan \
+    && rm -rf src benches
 COPY src ./src
 COPY assets ./assets
 COPY benches ./benches
 COPY examples ./examples
-RUN cargo build --release --locked --bin fleetplan
+# Newer than the stand-ins' build, so cargo rebuilds our crate (and only it).
+RUN touch src/lib.rs src/main.rs && cargo build --release --locked --bin fleetplan
 
 FROM debian:bookworm-slim
 RUN apt-get update \
