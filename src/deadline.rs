@@ -40,6 +40,19 @@ impl Deadline {
         self
     }
 
+    /// This deadline, expiring no later than `budget` from now (same cancellation flag).
+    pub fn capped(&self, budget: Duration) -> Self {
+        let cap = Instant::now().checked_add(budget);
+        let at = match (self.at, cap) {
+            (Some(at), Some(cap)) => Some(at.min(cap)),
+            (at, cap) => at.or(cap),
+        };
+        Self {
+            at,
+            cancelled: self.cancelled.clone(),
+        }
+    }
+
     /// Has the deadline passed or the flag been set?
     pub fn is_expired(&self) -> bool {
         self.at.is_some_and(|at| Instant::now() >= at)
@@ -64,5 +77,11 @@ mod tests {
         assert!(!deadline.is_expired());
         flag.store(true, Ordering::Relaxed);
         assert!(deadline.is_expired());
+        assert!(
+            deadline.capped(Duration::from_secs(3600)).is_expired(),
+            "the flag is kept"
+        );
+        assert!(Deadline::none().capped(Duration::ZERO).is_expired());
+        assert!(!Deadline::none().capped(Duration::from_secs(3600)).is_expired());
     }
 }

@@ -110,8 +110,41 @@ pub struct Summary {
     /// count at their starts); `null` with fewer than two robots.
     pub min_separation: Option<f64>,
     /// Robot pairs whose gap falls below `separation_margin`, each at its closest approach. Empty
-    /// for `reservations` (up to rounding); measured, not prevented, for `penalty` and `none`.
+    /// for `reservations` and `ccbs` (up to rounding); measured, not prevented, for `penalty` and
+    /// `none`.
     pub conflicts: Vec<Conflict>,
+    /// What the coordination mode optimised: `sum_of_arrival_times` for `ccbs`.
+    #[serde(default)]
+    pub objective: Objective,
+    /// `ccbs` only: what the conflict-based search did (also when it failed); `null` otherwise.
+    #[serde(default)]
+    pub ccbs: Option<CcbsSummary>,
+}
+
+/// What a coordination mode optimises.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, utoipa::ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum Objective {
+    /// `reservations`: each robot's earliest arrival given the robots planned before it.
+    #[default]
+    SequentialEarliestArrival,
+    /// `ccbs`: the sum of all robots' arrival times, over the whole fleet at once.
+    SumOfArrivalTimes,
+    /// `penalty` and `none`: each robot's own shortest (penalised) path, not coordinated in time.
+    IndividualShortestPaths,
+}
+
+/// Statistics of a continuous-time conflict-based search.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
+pub struct CcbsSummary {
+    /// High-level nodes expanded (constraint sets whose plans were checked for conflicts).
+    pub expansions: usize,
+    /// High-level nodes generated, the root included.
+    pub generated: usize,
+    /// Single-robot space-time (SIPP) searches run.
+    pub low_level_searches: usize,
+    /// Wall-clock time of the search, milliseconds.
+    pub time_ms: f64,
 }
 
 /// λ2 of the communication graph at one instant.

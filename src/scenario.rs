@@ -290,6 +290,10 @@ pub enum Coordination {
     Penalty,
     /// Independent shortest paths; conflicts are measured and reported.
     None,
+    /// Continuous-time conflict-based search (CCBS) on the same roadmaps (with side steps and
+    /// wait points in pockets beside the routes): minimises the sum of arrival times, separation
+    /// guaranteed; within `ccbs_time_limit_ms`, else every robot is `failed`.
+    Ccbs,
 }
 
 /// Order in which the robots of a fleet are planned.
@@ -386,6 +390,11 @@ pub struct Parameters {
     #[schema(minimum = 1, maximum = 10000000)]
     #[serde(deserialize_with = "integer::deserialize")]
     pub max_expansions: u32,
+    /// CCBS: wall-clock budget of the conflict-based search, milliseconds, 1–60,000 (also bounded
+    /// by the request deadline). Default 200.
+    #[schema(minimum = 1, maximum = 60000)]
+    #[serde(deserialize_with = "integer::deserialize")]
+    pub ccbs_time_limit_ms: u32,
 }
 
 impl Default for Parameters {
@@ -408,6 +417,7 @@ impl Default for Parameters {
             lambda2_history: Lambda2HistoryMode::Sampled,
             penalty_weight: 1.0,
             max_expansions: 1_000_000,
+            ccbs_time_limit_ms: 200,
         }
     }
 }

@@ -26,6 +26,8 @@ pub const MIN_LAMBDA2_STEP: f64 = 1e-3;
 pub const MAX_RESTARTS: u32 = 1000;
 /// Largest accepted `max_expansions`.
 pub const MAX_EXPANSIONS: u32 = 10_000_000;
+/// Largest accepted `ccbs_time_limit_ms` (one minute).
+pub const MAX_CCBS_TIME_LIMIT_MS: u32 = 60_000;
 /// Largest accepted `max_refinement_rounds`.
 pub const MAX_REFINEMENT_ROUNDS: u32 = 64;
 /// Slowest accepted robot speed, metres per second (1 mm/s): slower robots would take years
@@ -80,7 +82,10 @@ pub fn validate_scenario(scenario: &Scenario) -> Result<(), InvalidInput> {
         validate_robot(robot, bounds, &field)?;
     }
     validate_parameters(&scenario.parameters, &FieldPath::root().key("parameters"))?;
-    if scenario.parameters.coordination == Coordination::Reservations {
+    if matches!(
+        scenario.parameters.coordination,
+        Coordination::Reservations | Coordination::Ccbs
+    ) {
         validate_spacing(scenario, &robots)?;
     }
     Ok(())
@@ -105,7 +110,7 @@ fn validate_spacing(scenario: &Scenario, robots: &FieldPath) -> Result<(), Inval
                         robots.index(j).key(key),
                         format!(
                             "{} is {} m from the {key} {} of robots[{i}] ({}), closer than their \
-                             radii plus separation_margin ({} m): with reservations both \
+                             radii plus separation_margin ({} m): with reservations or ccbs both \
                              robots cannot stand there",
                             format_point(place(&fleet[j])),
                             Number(gap),
@@ -397,6 +402,15 @@ fn validate_coordination(parameters: &Parameters, field: &FieldPath) -> Result<(
             ),
         ));
     }
+    if !(1..=MAX_CCBS_TIME_LIMIT_MS).contains(&parameters.ccbs_time_limit_ms) {
+        return Err(InvalidInput::new(
+            field.key("ccbs_time_limit_ms"),
+            format!(
+                "must be between 1 and {MAX_CCBS_TIME_LIMIT_MS} ms, got {}",
+                parameters.ccbs_time_limit_ms
+            ),
+        ));
+    }
     Ok(())
 }
 
@@ -583,7 +597,7 @@ mod tests {
 
     #[test]
     fn parameters_out_of_range_are_rejected() {
-        let cases: [ParameterCase; 16] = [
+        let cases: [ParameterCase; 18] = [
             (|p| p.safety_distance = -1.0, "parameters.safety_distance: "),
             (|p| p.clearance = 0.0, "parameters.clearance: "),
             (|p| p.alpha = -1.0, "parameters.alpha: "),
@@ -619,6 +633,14 @@ mod tests {
             (
                 |p| p.max_expansions = 0,
                 "parameters.max_expansions: must be between 1",
+            ),
+            (
+                |p| p.ccbs_time_limit_ms = 0,
+                "parameters.ccbs_time_limit_ms: must be between 1 and 60000 ms, got 0",
+            ),
+            (
+                |p| p.ccbs_time_limit_ms = 60_001,
+                "parameters.ccbs_time_limit_ms: must be between 1 and 60000 ms, got 60001",
             ),
             (|p| p.lambda2_step = f64::NAN, "parameters.lambda2_step: "),
         ];

@@ -95,6 +95,7 @@ pub fn coordination_name(coordination: Coordination) -> &'static str {
         Coordination::Reservations => "reservations",
         Coordination::Penalty => "penalty",
         Coordination::None => "none",
+        Coordination::Ccbs => "ccbs",
     }
 }
 

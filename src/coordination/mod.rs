@@ -1,6 +1,7 @@
 //! Multi-robot coordination in continuous time: timed motions, exact closest approach between
 //! robots, and the algebraic connectivity λ2 of the team's communication graph. Pure, no I/O.
 
+pub mod ccbs;
 pub mod connectivity;
 pub mod history;
 pub mod motion;

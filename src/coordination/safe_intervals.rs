@@ -465,6 +465,55 @@ impl ReservationIndex {
     }
 }
 
+/// Times (≥ 0) at which a disc standing at `point` is closer than `reach` metres to a disc moving
+/// linearly from `other_from` at `t0` to `other_to` at `t1` seconds (`t1` may be infinite for a
+/// disc parked at `other_from == other_to` from `t0` on), in closed form (the roots of the
+/// squared distance's quadratic); `None` when it never is.
+pub fn unsafe_times_against(
+    point: Point,
+    other_from: Point,
+    other_to: Point,
+    t0: f64,
+    t1: f64,
+    reach: f64,
+) -> Option<Interval> {
+    let piece = Piece {
+        t0,
+        t1,
+        from: other_from,
+        to: other_to,
+    };
+    let (start, end) = standing_conflict(&piece, point, reach)?;
+    (end >= 0.0).then(|| Interval {
+        start: start.max(0.0),
+        end,
+    })
+}
+
+/// Departure times (≥ 0, widened by 1e-6 s) at which traversing `from` → `to` in `duration`
+/// seconds comes within `reach` metres of a disc moving linearly from `other_from` at `t0` to
+/// `other_to` at `t1` seconds (`t1` may be infinite for a parked disc), in closed form; `None`
+/// when no departure does. The conflicting departures of one linear piece form one interval.
+#[allow(clippy::too_many_arguments)]
+pub fn unsafe_departures_against(
+    from: Point,
+    to: Point,
+    duration: f64,
+    other_from: Point,
+    other_to: Point,
+    t0: f64,
+    t1: f64,
+    reach: f64,
+) -> Option<Interval> {
+    let piece = Piece {
+        t0,
+        t1,
+        from: other_from,
+        to: other_to,
+    };
+    departure_conflict(&piece, from, to, duration, reach)
+}
+
 /// Minimum over the common time window of (squared distance − reach²) when departing at `depart`,
 /// or `None` when the traversal and the piece do not overlap in time.
 fn window_gap(piece: &Piece, from: Point, to: Point, duration: f64, reach: f64, depart: f64) -> Option<f64> {

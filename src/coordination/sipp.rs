@@ -12,7 +12,7 @@ use std::cmp::{Ordering, Reverse};
 use std::collections::{BinaryHeap, HashMap};
 
 use super::motion::{Motion, TimedPoint};
-use super::safe_intervals::{earliest_free_time, Interval, MovingDisc, ReservationIndex};
+use super::safe_intervals::{complement, earliest_free_time, merge, Interval, MovingDisc, ReservationIndex};
 use crate::deadline::Deadline;
 use crate::geometry::distance;
 use crate::graph::SpatialGraph;
@@ -154,6 +154,34 @@ pub fn plan_earliest_arrival_indexed(
     reserved: &ReservationIndex,
     to_goal: &[f64],
 ) -> Result<TimedPlan, SippFailure> {
+    plan_earliest_arrival_constrained(query, reserved, to_goal, &Forbidden::default())
+}
+
+/// Times one robot may not use, beyond the reservations: the constraints of a conflict-based
+/// search ([`crate::coordination::ccbs`]), honoured the way reservations are.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Forbidden {
+    /// Per vertex, times (seconds) at which the robot may not be there (neither arrive nor wait).
+    pub vertices: HashMap<usize, Vec<Interval>>,
+    /// Per directed edge (from, to), departure times (seconds) at which it may not start along it.
+    pub departures: HashMap<(usize, usize), Vec<Interval>>,
+}
+
+impl Forbidden {
+    /// Nothing forbidden.
+    pub fn is_empty(&self) -> bool {
+        self.vertices.is_empty() && self.departures.is_empty()
+    }
+}
+
+/// [`plan_earliest_arrival_indexed`] that also keeps out of the `forbidden` vertex times and edge
+/// departures: they are merged into the vertices' unsafe times and the edges' blocked departures.
+pub fn plan_earliest_arrival_constrained(
+    query: &SippQuery<'_>,
+    reserved: &ReservationIndex,
+    to_goal: &[f64],
+    forbidden: &Forbidden,
+) -> Result<TimedPlan, SippFailure> {
     let roadmap = query.roadmap;
     if !to_goal[query.start].is_finite() {
         return Err(SippFailure::NoConflictFreePath);
@@ -162,7 +190,15 @@ pub fn plan_earliest_arrival_indexed(
     let mut intervals_of = |vertex: usize| -> Vec<Interval> {
         intervals
             .entry(vertex)
-            .or_insert_with(|| reserved.safe_intervals_at(roadmap.point(vertex), query.radius, query.margin))
+            .or_insert_with(|| {
+                let mut unsafe_times =
+                    reserved.unsafe_times_at(roadmap.point(vertex), query.radius, query.margin);
+                if let Some(extra) = forbidden.vertices.get(&vertex) {
+                    unsafe_times.extend_from_slice(extra);
+                    unsafe_times = merge(unsafe_times);
+                }
+                complement(&unsafe_times)
+            })
             .clone()
     };
     let start_interval = intervals_of(query.start)
@@ -227,7 +263,12 @@ pub fn plan_earliest_arrival_indexed(
                 continue;
             }
             let blocked = blocked_edges.entry((current.vertex, next)).or_insert_with(|| {
-                reserved.unsafe_departures(from, to, duration, query.radius, query.margin)
+                let mut blocked = reserved.unsafe_departures(from, to, duration, query.radius, query.margin);
+                if let Some(extra) = forbidden.departures.get(&(current.vertex, next)) {
+                    blocked.extend_from_slice(extra);
+                    blocked = merge(blocked);
+                }
+                blocked
             });
             for interval in next_intervals {
                 let earliest = current.arrival.max(interval.start - duration);

@@ -9,8 +9,10 @@
 //! each robot's arrival time on that roadmap, so a CA/OCA robot may leave its single-robot path
 //! for another route of the same reduced graph when that one arrives earlier.
 
+use super::ccbs_lane::{ccbs_lane, Lane};
 use super::central::{path_is_free, GOAL, START};
 use super::{PreparedScenario, Route};
+use crate::coordination::ccbs::{plan_ccbs, CcbsError, CcbsSettings, CcbsStats};
 use crate::coordination::motion::Motion;
 use crate::coordination::prioritized::{
     plan_fleet_among, FleetMember, FleetSettings, SequencePolicy, WiderRoadmap,
@@ -71,6 +73,8 @@ pub struct FleetRun {
     /// Robot indices in planning order.
     pub sequence: Vec<usize>,
     pub restarts: usize,
+    /// `ccbs` only: what the conflict-based search did.
+    pub ccbs: Option<CcbsStats>,
 }
 
 impl FleetRun {
@@ -80,6 +84,7 @@ impl FleetRun {
             robots: vec![Coordinated::Independent; robots],
             sequence: (0..robots).collect(),
             restarts: 0,
+            ccbs: None,
         }
     }
 }
@@ -456,6 +461,92 @@ pub fn reserve(
             .map(|member| member_of[member])
             .collect(),
         restarts: outcome.restarts,
+        ccbs: None,
+    })
+}
+
+/// Most high-level expansions of one CCBS run (the time limit usually stops it first).
+pub const CCBS_MAX_EXPANSIONS: usize = 1_000_000;
+
+/// Plans the fleet with continuous-time conflict-based search ([`plan_ccbs`]), minimising the
+/// sum of arrival times: every robot with a roadmap on the lane of its route with side steps and
+/// wait points ([`ccbs_lane`]); robots without one stand at their starts throughout and are
+/// avoided. When the
+/// search fails (time limit, expansion limit, no solution) every robot it planned is `failed`
+/// with the reason; the request deadline gives [`PlanError::DeadlineExceeded`].
+pub fn ccbs(
+    scenario: &Scenario,
+    prepared: &PreparedScenario,
+    routes: &[Route],
+    roadmaps: &[Option<RobotRoadmap<'_>>],
+    deadline: &Deadline,
+) -> Result<FleetRun, PlanError> {
+    let largest_radius = scenario
+        .robots
+        .iter()
+        .map(|robot| robot.radius)
+        .fold(0.0, f64::max);
+    let parameters = &scenario.parameters;
+    let margin = parameters.separation_margin;
+    let lanes: Vec<Option<Lane>> = roadmaps
+        .iter()
+        .zip(routes)
+        .zip(scenario.robots.iter().zip(&prepared.robots))
+        .map(|((roadmap, route), (robot, spaces))| {
+            roadmap.as_ref()?;
+            let path = route.waypoints.as_deref()?;
+            let spacing = SIDE_STEP_SLACK * (robot.radius + largest_radius + margin);
+            Some(ccbs_lane(path, spaces.robot.cspace(), spacing))
+        })
+        .collect();
+    let mut member_of = Vec::new();
+    let mut members = Vec::new();
+    let mut parked = Vec::new();
+    for (index, (robot, lane)) in scenario.robots.iter().zip(&lanes).enumerate() {
+        match lane {
+            Some(lane) => {
+                member_of.push(index);
+                members.push(FleetMember {
+                    id: &robot.id,
+                    roadmap: &lane.roadmap,
+                    start: lane.start,
+                    goal: lane.goal,
+                    radius: robot.radius,
+                    speed: robot.speed,
+                    departure: robot.departure,
+                });
+            }
+            None => parked.push(MovingDisc::for_ever(Motion::parked(robot.start), robot.radius)),
+        }
+    }
+    let settings = CcbsSettings {
+        separation_margin: margin,
+        time_limit: std::time::Duration::from_millis(u64::from(parameters.ccbs_time_limit_ms)),
+        max_expansions: CCBS_MAX_EXPANSIONS,
+        sipp_max_expansions: parameters.max_expansions as usize,
+    };
+    let outcome = plan_ccbs(&members, &parked, &settings, deadline);
+    if outcome
+        .failures
+        .iter()
+        .any(|&(_, failure)| failure == CcbsError::DeadlineExceeded)
+    {
+        return Err(PlanError::DeadlineExceeded);
+    }
+    let mut robots = vec![Coordinated::Independent; scenario.robots.len()];
+    for (member, plan) in outcome.plans.into_iter().enumerate() {
+        if let Some(plan) = plan {
+            robots[member_of[member]] = Coordinated::Timed(plan);
+        }
+    }
+    for (member, failure) in outcome.failures {
+        robots[member_of[member]] = Coordinated::Failed(format!("ccbs: {failure}"));
+    }
+    Ok(FleetRun {
+        robots,
+        sequence: member_of,
+        restarts: 0,
+        ccbs: Some(outcome.stats),
     })
 }
 

@@ -10,6 +10,7 @@
 //! coordination.
 
 pub mod baseline;
+pub mod ccbs_lane;
 pub mod central;
 pub mod fleet;
 pub mod mrpp;
@@ -31,7 +32,7 @@ pub use report::Route;
 
 use crate::deadline::{Deadline, NO_DEADLINE};
 use crate::error::PlanError;
-use crate::result::{PlanResult, RobotPlan, Timings};
+use crate::result::{CcbsSummary, Objective, PlanResult, RobotPlan, Timings};
 use crate::scenario::{Algorithm, Coordination, Parameters, Robot, Scenario};
 use crate::validate::validate_scenario;
 
@@ -75,7 +76,7 @@ pub fn plan_validated_until(
     let prepared = prepare_until(scenario, spaces, deadline)?;
     let coordination = scenario.parameters.coordination;
     let edges = match coordination {
-        Coordination::Reservations | Coordination::Penalty => EdgeEvaluation::All,
+        Coordination::Reservations | Coordination::Penalty | Coordination::Ccbs => EdgeEvaluation::All,
         Coordination::None => EdgeEvaluation::Lazy,
     };
     let mut graph_build = prepared.graph_build;
@@ -94,16 +95,18 @@ pub fn plan_validated_until(
     let started = Instant::now();
     let run = match coordination {
         Coordination::None => fleet::FleetRun::independent(routes.len()),
-        Coordination::Reservations | Coordination::Penalty => {
+        Coordination::Reservations | Coordination::Penalty | Coordination::Ccbs => {
             let roadmaps: Vec<Option<fleet::RobotRoadmap>> = routes
                 .iter()
                 .enumerate()
                 .map(|(index, route)| fleet::robot_roadmap(scenario, &prepared, index, route))
                 .collect();
-            if coordination == Coordination::Reservations {
-                fleet::reserve(scenario, &prepared, &routes, &roadmaps, deadline)?
-            } else {
-                penalty::penalise(scenario, &roadmaps, deadline)?
+            match coordination {
+                Coordination::Reservations => {
+                    fleet::reserve(scenario, &prepared, &routes, &roadmaps, deadline)?
+                }
+                Coordination::Ccbs => fleet::ccbs(scenario, &prepared, &routes, &roadmaps, deadline)?,
+                _ => penalty::penalise(scenario, &roadmaps, deadline)?,
             }
         }
     };
@@ -123,7 +126,18 @@ pub fn plan_validated_until(
         })
         .collect();
     let team = team::team_report(&scenario.robots, &robots, &scenario.parameters);
-    let summary = report::summary(&robots, &run, &team);
+    let mut summary = report::summary(&robots, &run, &team);
+    summary.objective = match coordination {
+        Coordination::Reservations => Objective::SequentialEarliestArrival,
+        Coordination::Ccbs => Objective::SumOfArrivalTimes,
+        Coordination::Penalty | Coordination::None => Objective::IndividualShortestPaths,
+    };
+    summary.ccbs = run.ccbs.map(|stats| CcbsSummary {
+        expansions: stats.expansions,
+        generated: stats.generated,
+        low_level_searches: stats.low_level_searches,
+        time_ms: milliseconds(stats.elapsed),
+    });
     let coordination_time = started.elapsed();
     Ok(PlanResult {
         algorithm: scenario.algorithm,

@@ -8,7 +8,7 @@ use super::central::ReducedGraph;
 use super::fleet::{Coordinated, FleetRun};
 use super::team::TeamReport;
 use crate::geometry::{distance, ConfigurationSpace, Point};
-use crate::result::{GraphSize, RobotPlan, RobotStatus, Summary, TrajectoryPoint};
+use crate::result::{GraphSize, Objective, RobotPlan, RobotStatus, Summary, TrajectoryPoint};
 use crate::scenario::Robot;
 
 /// What a single-robot planner found.
@@ -218,6 +218,8 @@ pub fn summary(plans: &[RobotPlan], run: &FleetRun, team: &TeamReport) -> Summar
         restarts: u32::try_from(run.restarts).unwrap_or(u32::MAX),
         min_separation: team.min_separation,
         conflicts: team.conflicts.clone(),
+        objective: Objective::default(),
+        ccbs: None,
     }
 }
 
