@@ -95,7 +95,7 @@ fn plan_and_check(scenario: &Scenario) -> PlanResult {
 #[test]
 fn the_issues_corridor_with_a_pocket_is_solved_by_every_algorithm_in_both_orders() {
     for algorithm in Algorithm::ALL {
-        for radius in [0.2, 0.35] {
+        for radius in [0.2, 0.3, 0.35] {
             let east = robot("a", (0.5, 2.5), (9.5, 2.5), radius);
             let west = robot("b", (9.5, 2.5), (0.5, 2.5), radius);
             for robots in [vec![east.clone(), west.clone()], vec![west, east]] {
@@ -200,5 +200,22 @@ fn an_impossible_time_limit_fails_the_robots_with_the_reason() {
             let reason = entry.reason.as_deref().unwrap_or_default();
             assert!(reason.starts_with("ccbs: "), "{reason}");
         }
+    }
+}
+
+#[test]
+fn debug_lane() {
+    use fleetplan::geometry::ConfigurationSpace;
+    for radius in [0.3, 0.32] {
+        let robots = vec![robot("a", (0.5, 2.5), (9.5, 2.5), radius)];
+        let scenario = corridor_with_pocket(robots, Algorithm::Mrpp);
+        let cspace = ConfigurationSpace::build(&scenario.workspace, radius, 32).unwrap();
+        let spacing = 1.1 * (2.0 * radius + 0.05);
+        let lane = fleetplan::planner::ccbs_lane::ccbs_lane(&[pt(0.5, 2.5), pt(9.5, 2.5)], &cspace, spacing);
+        println!("r {radius}: {:?}", lane.roadmap.points());
+        for (a, b, w) in lane.roadmap.edges() {
+            print!("({a},{b},{w:.3}) ");
+        }
+        println!();
     }
 }

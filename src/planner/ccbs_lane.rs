@@ -14,7 +14,12 @@
 //!   straight out to either side among [`DEPTHS`] × spacing (at least one spacing: far enough from
 //!   the lane for a passing robot); each run of consecutive probes with one is an opening (a
 //!   pocket narrower than the station spacing, a dead end, a side aisle), and its middle probe
-//!   becomes a station of the chain with the wait point joined to it.
+//!   becomes a vertex of the chain with wait points one, two and three spacings out (as far as
+//!   free, and the deepest) joined to it. Side-step stations closer than a spacing to it are
+//!   dropped: a robot waiting at one would stand in the way of one pulling in (and vertices
+//!   closer than the separation multiply the conflicts the search must resolve: in the issue's
+//!   corridor with radius 0.3, stations 0.64 m either side of the pocket made CCBS exceed
+//!   145,000 expansions; without them it needs 55).
 //!
 //! The visibility graph alone does not suffice in the corridor: its only vertices near
 //! the pocket are the entrance corners, about a radius below the lane, too close for a robot
@@ -29,6 +34,9 @@ pub const PROBE_STEP: f64 = 0.1;
 const MAX_PROBES: usize = 400;
 /// Depths of wait points tried, deepest first, in multiples of the spacing.
 const DEPTHS: [f64; 5] = [3.0, 2.5, 2.0, 1.5, 1.0];
+/// Wait points between the chain and the deepest one, in multiples of the spacing: a robot pulls
+/// in only as far as it must.
+const WAIT_LEVELS: [f64; 3] = [1.0, 2.0, 3.0];
 /// Side-step levels, in multiples of the spacing.
 const SIDE_STEP_LEVELS: [f64; 2] = [1.0, 2.0];
 /// Most side-step stations per route segment.
@@ -42,7 +50,7 @@ pub struct Lane {
     pub start: usize,
     /// Vertex of the route's last point.
     pub goal: usize,
-    /// Wait points added.
+    /// Openings found (each with one to four wait points).
     pub wait_points: usize,
 }
 
@@ -51,7 +59,8 @@ pub struct Lane {
 enum Stop {
     /// Side steps here.
     Station,
-    /// A wait point at this offset (metres) from the chain.
+    /// Wait points straight out along this offset (metres) from the chain: at one, two and three
+    /// spacings ([`WAIT_LEVELS`]) as far as free, and at the offset itself (the deepest).
     Wait(Vector),
 }
 
@@ -85,9 +94,18 @@ pub fn ccbs_lane(path: &[Point], cspace: &ConfigurationSpace, spacing: f64) -> L
             continue;
         }
         let normal = Vector::new(-along.y, along.x) / length;
-        let mut stops = stations(length, spacing);
         let openings = openings(cspace, from, along, normal, spacing);
         wait_points += openings.len();
+        let mut stops = stations(length, spacing);
+        // A station closer than a spacing to an opening would hold a robot in the way of one
+        // pulling in there: the opening's vertex serves as the station instead.
+        stops.retain(|&(fraction, _)| {
+            fraction == 0.0
+                || fraction == 1.0
+                || openings
+                    .iter()
+                    .all(|&(at, _)| (at - fraction).abs() * length >= spacing)
+        });
         stops.extend(openings);
         stops.sort_by(|a, b| a.0.total_cmp(&b.0));
         let mut chain = lane_end;
@@ -110,11 +128,7 @@ pub fn ccbs_lane(path: &[Point], cspace: &ConfigurationSpace, spacing: f64) -> L
                     let sides = side_steps(&mut roadmap, cspace, chain, normal, spacing, previous_sides);
                     previous_sides = Some(sides);
                 }
-                Stop::Wait(offset) => {
-                    let here = roadmap.point(chain);
-                    let wait = roadmap.add_vertex(here + offset);
-                    roadmap.add_edge(chain, wait, offset.norm());
-                }
+                Stop::Wait(offset) => add_wait_points(&mut roadmap, chain, offset, spacing),
             }
         }
         if at_fraction < 1.0 {
@@ -129,6 +143,29 @@ pub fn ccbs_lane(path: &[Point], cspace: &ConfigurationSpace, spacing: f64) -> L
         start: 0,
         goal: lane_end,
         wait_points,
+    }
+}
+
+/// Wait points from chain vertex `at` straight out to `at + offset`: at each of [`WAIT_LEVELS`]
+/// × `spacing` short of the offset's length and at its end, each joined to the one before.
+fn add_wait_points(roadmap: &mut Roadmap, at: usize, offset: Vector, spacing: f64) {
+    let deepest = offset.norm();
+    if deepest == 0.0 {
+        return;
+    }
+    let direction = offset / deepest;
+    let here = roadmap.point(at);
+    let mut inner = at;
+    let depths = WAIT_LEVELS
+        .iter()
+        .map(|multiple| multiple * spacing)
+        .filter(|&depth| depth < deepest - 1e-9)
+        .chain([deepest]);
+    for depth in depths {
+        let point = here + direction * depth;
+        let vertex = roadmap.add_vertex(point);
+        roadmap.add_edge(inner, vertex, distance(roadmap.point(inner), point));
+        inner = vertex;
     }
 }
 
@@ -281,13 +318,17 @@ mod tests {
         let spacing = 1.1 * (0.3 + 0.3 + 0.05);
         let lane = ccbs_lane(&[Point::new(0.5, 2.5), Point::new(9.5, 2.5)], &cspace, spacing);
         assert_eq!(lane.wait_points, 1, "{:?}", lane.roadmap.points());
-        let deep = lane
+        // One spacing down (as shallow as lets another pass), two, and the deepest (three).
+        let mut in_pocket: Vec<f64> = lane
             .roadmap
             .points()
             .iter()
             .filter(|p| p.y < 2.5 - spacing + 1e-9 && (p.x - 5.0).abs() < 0.2)
-            .count();
-        assert_eq!(deep, 1);
+            .map(|p| 2.5 - p.y)
+            .collect();
+        in_pocket.sort_by(f64::total_cmp);
+        assert_eq!(in_pocket.len(), 3, "{in_pocket:?}");
+        assert!((in_pocket[0] - spacing).abs() < 1e-9 && (in_pocket[2] - 3.0 * spacing).abs() < 1e-9);
         assert_eq!(lane.roadmap.point(lane.goal), Point::new(9.5, 2.5));
         assert_eq!(lane.roadmap.point(lane.start), Point::new(0.5, 2.5));
     }
