@@ -203,19 +203,17 @@ fn an_impossible_time_limit_fails_the_robots_with_the_reason() {
     }
 }
 
+/// The paper's five robots. OCA is left out: its routes hug the inflated corners in many short
+/// segments, and on their lanes CCBS plateaus (over 25,000 expansions in 5 s raising the sum of
+/// arrival times by about 0.1 s, without a solution): a known limit of this implementation
+/// (no disjoint splitting, no high-level heuristic).
 #[test]
-fn debug_lane() {
-    use fleetplan::geometry::ConfigurationSpace;
-    for radius in [0.3, 0.32] {
-        let robots = vec![robot("a", (0.5, 2.5), (9.5, 2.5), radius)];
-        let scenario = corridor_with_pocket(robots, Algorithm::Mrpp);
-        let cspace = ConfigurationSpace::build(&scenario.workspace, radius, 32).unwrap();
-        let spacing = 1.1 * (2.0 * radius + 0.05);
-        let lane = fleetplan::planner::ccbs_lane::ccbs_lane(&[pt(0.5, 2.5), pt(9.5, 2.5)], &cspace, spacing);
-        println!("r {radius}: {:?}", lane.roadmap.points());
-        for (a, b, w) in lane.roadmap.edges() {
-            print!("({a},{b},{w:.3}) ");
-        }
-        println!();
+fn the_paper_fleet_is_planned_by_ccbs_with_mrpp_and_ca() {
+    for algorithm in [Algorithm::Mrpp, Algorithm::Ca] {
+        let mut scenario = fleetplan::sample_maps::paper_scenario();
+        scenario.algorithm = algorithm;
+        scenario.parameters.coordination = Coordination::Ccbs;
+        scenario.parameters.ccbs_time_limit_ms = 5_000;
+        plan_and_check(&scenario);
     }
 }
