@@ -344,6 +344,7 @@ mod tests {
             fallback: false,
             candidate_waypoints: vec![],
             reason: None,
+            solver: None,
         }
     }
 

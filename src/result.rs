@@ -71,6 +71,21 @@ pub struct RobotPlan {
     /// Why the robot is unreachable, when it is.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub reason: Option<String>,
+    /// `reservations` and `ccbs`: which coordination solver placed this planned robot
+    /// (`prioritized`, or `ccbs` also when `reservations` fell back to it for the robots that
+    /// prioritized planning could not place); omitted otherwise.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub solver: Option<Solver>,
+}
+
+/// The coordination solver that placed a robot.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, utoipa::ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum Solver {
+    /// Sequential space-time reservations (prioritized planning).
+    Prioritized,
+    /// Continuous-time conflict-based search.
+    Ccbs,
 }
 
 /// Two robots closer than their radii plus the separation margin.
@@ -116,7 +131,8 @@ pub struct Summary {
     /// What the coordination mode optimised: `sum_of_arrival_times` for `ccbs`.
     #[serde(default)]
     pub objective: Objective,
-    /// `ccbs` only: what the conflict-based search did (also when it failed); `null` otherwise.
+    /// `ccbs`, or `reservations` when it fell back to CCBS for robots prioritized planning could
+    /// not place: what the conflict-based search did (also when it failed); `null` otherwise.
     #[serde(default)]
     pub ccbs: Option<CcbsSummary>,
 }
@@ -145,6 +161,9 @@ pub struct CcbsSummary {
     pub low_level_searches: usize,
     /// Wall-clock time of the search, milliseconds.
     pub time_ms: f64,
+    /// Robots the search planned together (for `reservations`: the robots prioritized planning
+    /// could not place and those whose plans come near their routes; 0 when it did not run).
+    pub group_size: usize,
 }
 
 /// λ2 of the communication graph at one instant.

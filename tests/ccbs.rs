@@ -10,7 +10,7 @@ mod fleet_check;
 use common::pt;
 use fleet_check::{check_result, GAP_TOLERANCE};
 use fleetplan::planner::plan;
-use fleetplan::result::{Objective, PlanResult, RobotStatus};
+use fleetplan::result::{Objective, PlanResult, RobotStatus, Solver};
 use fleetplan::scenario::{
     Algorithm, Bounds, Coordination, Obstacle, Parameters, Robot, Scenario, Workspace,
 };
@@ -113,21 +113,38 @@ fn the_issues_corridor_with_a_pocket_is_solved_by_every_algorithm_in_both_orders
     }
 }
 
+/// With the default `reservations`, prioritized planning fails both robots (the issue's
+/// observation) and the service falls back to CCBS for them: both are placed by `ccbs`.
 #[test]
-fn prioritized_planning_fails_where_ccbs_succeeds() {
+fn reservations_fall_back_to_ccbs_where_prioritized_planning_fails() {
     let robots = vec![
         robot("a", (0.5, 2.5), (9.5, 2.5), 0.3),
         robot("b", (9.5, 2.5), (0.5, 2.5), 0.3),
     ];
     let mut scenario = corridor_with_pocket(robots, Algorithm::Mrpp);
-    plan_and_check(&scenario);
     scenario.parameters.coordination = Coordination::Reservations;
     let result = plan(&scenario).unwrap();
-    assert!(
-        result.summary.failed > 0,
-        "the issue's observation: prioritized planning gives up here ({:?})",
-        result.summary
-    );
+    check_result(&scenario, &result).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(result.summary.planned, 2, "{:?}", result.robots);
+    for entry in &result.robots {
+        assert_eq!(entry.solver, Some(Solver::Ccbs), "{}", entry.id);
+    }
+    let stats = result.summary.ccbs.expect("the fallback ran");
+    assert_eq!(stats.group_size, 2);
+    assert_eq!(result.summary.objective, Objective::SequentialEarliestArrival);
+}
+
+/// Where prioritized planning succeeds, the fallback does not run.
+#[test]
+fn reservations_without_failures_do_not_run_ccbs() {
+    let scenario = small_crossing(Coordination::Reservations);
+    let result = plan(&scenario).unwrap();
+    assert_eq!(result.summary.failed, 0);
+    assert!(result.summary.ccbs.is_none());
+    assert!(result
+        .robots
+        .iter()
+        .all(|entry| entry.solver == Some(Solver::Prioritized)));
 }
 
 #[test]

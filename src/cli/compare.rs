@@ -227,6 +227,7 @@ mod tests {
             fallback: false,
             candidate_waypoints: vec![],
             reason: None,
+            solver: None,
         }
     }
 

@@ -182,6 +182,7 @@ mod tests {
             fallback: !planned,
             candidate_waypoints: vec![],
             reason: (!planned).then(|| "goal enclosed by obstacles".to_owned()),
+            solver: None,
         }
     }
 

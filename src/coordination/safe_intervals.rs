@@ -245,7 +245,7 @@ pub fn unsafe_departures(
 
 /// Distance between the segments [a, b] and [c, d], metres (0 when they cross). A traveller on
 /// [a, b] and a piece on [c, d] never come closer than this, at any times.
-fn segment_distance(a: Point, b: Point, c: Point, d: Point) -> f64 {
+pub fn segment_distance(a: Point, b: Point, c: Point, d: Point) -> f64 {
     let cross = |o: Point, p: Point, q: Point| (p - o).perp(&(q - o));
     let (abc, abd, cda, cdb) = (cross(a, b, c), cross(a, b, d), cross(c, d, a), cross(c, d, b));
     if abc * abd < 0.0 && cda * cdb < 0.0 {

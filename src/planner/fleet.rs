@@ -17,7 +17,7 @@ use crate::coordination::motion::Motion;
 use crate::coordination::prioritized::{
     plan_fleet_among, FleetMember, FleetSettings, SequencePolicy, WiderRoadmap,
 };
-use crate::coordination::safe_intervals::MovingDisc;
+use crate::coordination::safe_intervals::{segment_distance, MovingDisc};
 use crate::coordination::sipp::{SippFailure, TimedPlan};
 use crate::deadline::Deadline;
 use crate::error::PlanError;
@@ -73,8 +73,12 @@ pub struct FleetRun {
     /// Robot indices in planning order.
     pub sequence: Vec<usize>,
     pub restarts: usize,
-    /// `ccbs` only: what the conflict-based search did.
+    /// `ccbs`, or the CCBS fallback of reservations: what the conflict-based search did.
     pub ccbs: Option<CcbsStats>,
+    /// Robots planned together by CCBS (0 when it did not run).
+    pub ccbs_group_size: usize,
+    /// Robot indices whose plan CCBS made.
+    pub placed_by_ccbs: Vec<usize>,
 }
 
 impl FleetRun {
@@ -85,6 +89,8 @@ impl FleetRun {
             sequence: (0..robots).collect(),
             restarts: 0,
             ccbs: None,
+            ccbs_group_size: 0,
+            placed_by_ccbs: Vec::new(),
         }
     }
 }
@@ -444,6 +450,25 @@ pub fn reserve(
     {
         return Err(PlanError::DeadlineExceeded);
     }
+    let mut outcome = outcome;
+    let mut sequence: Vec<usize> = outcome.sequence.iter().map(|&member| member_of[member]).collect();
+    let mut fallback = None;
+    if !outcome.failures.is_empty() {
+        let group = ccbs_group(scenario, routes, &member_of, &members, &outcome);
+        let run = ccbs_fallback(
+            scenario, prepared, routes, &member_of, &group, &outcome, &parked, deadline,
+        )?;
+        if let Some(placed) = &run.placed {
+            for (&member, plan) in group.iter().zip(placed) {
+                if outcome.plans[member].is_none() {
+                    sequence.push(member_of[member]);
+                }
+                outcome.plans[member] = Some(plan.clone());
+            }
+            outcome.failures.clear();
+        }
+        fallback = Some((run, group));
+    }
     let mut robots = vec![Coordinated::Independent; scenario.robots.len()];
     for (member, plan) in outcome.plans.into_iter().enumerate() {
         if let Some(plan) = plan {
@@ -453,16 +478,153 @@ pub fn reserve(
     for (member, failure) in outcome.failures {
         robots[member_of[member]] = Coordinated::Failed(failure_reason(failure));
     }
+    let placed_by_ccbs = match &fallback {
+        Some((run, group)) if run.placed.is_some() => group.iter().map(|&member| member_of[member]).collect(),
+        _ => Vec::new(),
+    };
     Ok(FleetRun {
         robots,
-        sequence: outcome
-            .sequence
-            .into_iter()
-            .map(|member| member_of[member])
-            .collect(),
+        sequence,
         restarts: outcome.restarts,
-        ccbs: None,
+        ccbs: fallback.as_ref().map(|(run, _)| run.stats),
+        ccbs_group_size: fallback.as_ref().map_or(0, |(_, group)| group.len()),
+        placed_by_ccbs,
     })
+}
+
+/// The members CCBS plans together when prioritized planning failed some: the failed ones and
+/// every planned member whose path comes within separation distance (both radii and the margin)
+/// of a failed member's route, in member order.
+fn ccbs_group(
+    scenario: &Scenario,
+    routes: &[Route],
+    member_of: &[usize],
+    members: &[FleetMember<'_>],
+    outcome: &crate::coordination::prioritized::FleetOutcome,
+) -> Vec<usize> {
+    let margin = scenario.parameters.separation_margin;
+    let route_of = |member: usize| routes[member_of[member]].waypoints.as_deref().unwrap_or(&[]);
+    let failed: Vec<usize> = outcome.failures.iter().map(|&(member, _)| member).collect();
+    (0..members.len())
+        .filter(|member| {
+            if failed.contains(member) {
+                return true;
+            }
+            let Some(plan) = &outcome.plans[*member] else {
+                return false;
+            };
+            let path: Vec<Point> = plan.motion.points().iter().map(|p| p.point).collect();
+            failed.iter().any(|&other| {
+                let reach = members[*member].radius + members[other].radius + margin;
+                polyline_distance(&path, route_of(other)) < reach
+            })
+        })
+        .collect()
+}
+
+/// Smallest distance between two polylines, metres (∞ when one is empty).
+fn polyline_distance(a: &[Point], b: &[Point]) -> f64 {
+    let segments = |line: &[Point]| -> Vec<(Point, Point)> {
+        match line {
+            [] => Vec::new(),
+            [only] => vec![(*only, *only)],
+            _ => line.windows(2).map(|pair| (pair[0], pair[1])).collect(),
+        }
+    };
+    let (a, b) = (segments(a), segments(b));
+    a.iter()
+        .flat_map(|&(p, q)| b.iter().map(move |&(r, s)| segment_distance(p, q, r, s)))
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// What the CCBS fallback of reservations did: the group's plans (in group order) when it placed
+/// them all, and its statistics.
+struct Fallback {
+    placed: Option<Vec<TimedPlan>>,
+    stats: CcbsStats,
+}
+
+/// CCBS for `group` (member indices) on their lanes, holding the plans of the other planned
+/// members and the `parked` bodies fixed; within `ccbs_time_limit_ms` and the deadline.
+#[allow(clippy::too_many_arguments)]
+fn ccbs_fallback(
+    scenario: &Scenario,
+    prepared: &PreparedScenario,
+    routes: &[Route],
+    member_of: &[usize],
+    group: &[usize],
+    outcome: &crate::coordination::prioritized::FleetOutcome,
+    parked: &[MovingDisc],
+    deadline: &Deadline,
+) -> Result<Fallback, PlanError> {
+    let parameters = &scenario.parameters;
+    let margin = parameters.separation_margin;
+    let largest_radius = scenario
+        .robots
+        .iter()
+        .map(|robot| robot.radius)
+        .fold(0.0, f64::max);
+    let mut fixed = parked.to_vec();
+    for (member, plan) in outcome.plans.iter().enumerate() {
+        if let (Some(plan), false) = (plan, group.contains(&member)) {
+            let radius = scenario.robots[member_of[member]].radius;
+            fixed.push(MovingDisc::for_ever(plan.motion.clone(), radius));
+        }
+    }
+    let lanes: Vec<Lane> = group
+        .iter()
+        .map(|&member| {
+            let index = member_of[member];
+            let robot = &scenario.robots[index];
+            let path = routes[index].waypoints.as_deref().unwrap_or(&[]);
+            let spacing = SIDE_STEP_SLACK * (robot.radius + largest_radius + margin);
+            ccbs_lane(path, prepared.robots[index].robot.cspace(), spacing)
+        })
+        .collect();
+    let members: Vec<FleetMember<'_>> = group
+        .iter()
+        .zip(&lanes)
+        .map(|(&member, lane)| {
+            let robot = &scenario.robots[member_of[member]];
+            FleetMember {
+                id: &robot.id,
+                roadmap: &lane.roadmap,
+                start: lane.start,
+                goal: lane.goal,
+                radius: robot.radius,
+                speed: robot.speed,
+                departure: robot.departure,
+            }
+        })
+        .collect();
+    let outcome = plan_ccbs(&members, &fixed, &ccbs_settings(scenario), deadline);
+    if outcome
+        .failures
+        .iter()
+        .any(|&(_, failure)| failure == CcbsError::DeadlineExceeded)
+    {
+        return Err(PlanError::DeadlineExceeded);
+    }
+    let placed = outcome
+        .failures
+        .is_empty()
+        .then(|| outcome.plans.into_iter().collect::<Option<Vec<TimedPlan>>>())
+        .flatten();
+    Ok(Fallback {
+        placed,
+        stats: outcome.stats,
+    })
+}
+
+/// CCBS settings from the scenario's parameters.
+fn ccbs_settings(scenario: &Scenario) -> CcbsSettings {
+    let parameters = &scenario.parameters;
+    CcbsSettings {
+        separation_margin: parameters.separation_margin,
+        time_limit: std::time::Duration::from_millis(u64::from(parameters.ccbs_time_limit_ms)),
+        max_expansions: CCBS_MAX_EXPANSIONS,
+        sipp_max_expansions: parameters.max_expansions as usize,
+    }
 }
 
 /// Most high-level expansions of one CCBS run (the time limit usually stops it first).
@@ -519,13 +681,7 @@ pub fn ccbs(
             None => parked.push(MovingDisc::for_ever(Motion::parked(robot.start), robot.radius)),
         }
     }
-    let settings = CcbsSettings {
-        separation_margin: margin,
-        time_limit: std::time::Duration::from_millis(u64::from(parameters.ccbs_time_limit_ms)),
-        max_expansions: CCBS_MAX_EXPANSIONS,
-        sipp_max_expansions: parameters.max_expansions as usize,
-    };
-    let outcome = plan_ccbs(&members, &parked, &settings, deadline);
+    let outcome = plan_ccbs(&members, &parked, &ccbs_settings(scenario), deadline);
     if outcome
         .failures
         .iter()
@@ -542,11 +698,19 @@ pub fn ccbs(
     for (member, failure) in outcome.failures {
         robots[member_of[member]] = Coordinated::Failed(format!("ccbs: {failure}"));
     }
+    let placed_by_ccbs = robots
+        .iter()
+        .enumerate()
+        .filter(|(_, robot)| matches!(robot, Coordinated::Timed(_)))
+        .map(|(index, _)| index)
+        .collect();
     Ok(FleetRun {
         robots,
+        ccbs_group_size: member_of.len(),
         sequence: member_of,
         restarts: 0,
         ccbs: Some(outcome.stats),
+        placed_by_ccbs,
     })
 }
 

@@ -32,7 +32,7 @@ pub use report::Route;
 
 use crate::deadline::{Deadline, NO_DEADLINE};
 use crate::error::PlanError;
-use crate::result::{CcbsSummary, Objective, PlanResult, RobotPlan, Timings};
+use crate::result::{CcbsSummary, Objective, PlanResult, RobotPlan, RobotStatus, Solver, Timings};
 use crate::scenario::{Algorithm, Coordination, Parameters, Robot, Scenario};
 use crate::validate::validate_scenario;
 
@@ -125,6 +125,18 @@ pub fn plan_validated_until(
             )
         })
         .collect();
+    let mut robots = robots;
+    if matches!(coordination, Coordination::Reservations | Coordination::Ccbs) {
+        for (index, plan) in robots.iter_mut().enumerate() {
+            if plan.status == RobotStatus::Planned {
+                plan.solver = Some(if run.placed_by_ccbs.contains(&index) {
+                    Solver::Ccbs
+                } else {
+                    Solver::Prioritized
+                });
+            }
+        }
+    }
     let team = team::team_report(&scenario.robots, &robots, &scenario.parameters);
     let mut summary = report::summary(&robots, &run, &team);
     summary.objective = match coordination {
@@ -137,6 +149,7 @@ pub fn plan_validated_until(
         generated: stats.generated,
         low_level_searches: stats.low_level_searches,
         time_ms: milliseconds(stats.elapsed),
+        group_size: run.ccbs_group_size,
     });
     let coordination_time = started.elapsed();
     Ok(PlanResult {

@@ -113,6 +113,7 @@ pub fn robot_plan(robot: &Robot, route: Route, original: &ConfigurationSpace) ->
                 fallback,
                 candidate_waypoints,
                 reason: None,
+                solver: None,
             }
         }
         None => RobotPlan {
@@ -134,6 +135,7 @@ pub fn robot_plan(robot: &Robot, route: Route, original: &ConfigurationSpace) ->
                  different free regions of the configuration space",
                 robot.radius
             )),
+            solver: None,
         },
     }
 }

@@ -148,6 +148,7 @@ mod tests {
             fallback: false,
             candidate_waypoints: Vec::new(),
             reason: None,
+            solver: None,
         }
     }
 

@@ -542,6 +542,7 @@ mod tests {
                     fallback: false,
                     candidate_waypoints: vec![p(5.0, 5.0), p(5.5, 5.0)],
                     reason: None,
+                    solver: None,
                 }
             })
             .collect();
