@@ -79,6 +79,9 @@ fn plan_and_check(scenario: &Scenario) -> PlanResult {
         assert!(gap.gap >= margin - GAP_TOLERANCE, "{gap:?}");
     }
     assert_eq!(result.summary.objective, Objective::SumOfArrivalTimes);
+    for entry in &result.robots {
+        assert_eq!(entry.solver, Some(Solver::Ccbs), "{}", entry.id);
+    }
     let stats = result.summary.ccbs.expect("ccbs statistics");
     println!(
         "{:?}: {} expansions, {} generated, {} SIPP searches, {:.1} ms; sum of arrivals {:.3} s",
