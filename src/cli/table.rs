@@ -95,6 +95,7 @@ pub fn coordination_name(coordination: Coordination) -> &'static str {
         Coordination::Reservations => "reservations",
         Coordination::Penalty => "penalty",
         Coordination::None => "none",
+        Coordination::Ccbs => "ccbs",
     }
 }
 
@@ -181,6 +182,7 @@ mod tests {
             fallback: !planned,
             candidate_waypoints: vec![],
             reason: (!planned).then(|| "goal enclosed by obstacles".to_owned()),
+            solver: None,
         }
     }
 

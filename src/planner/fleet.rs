@@ -9,13 +9,15 @@
 //! each robot's arrival time on that roadmap, so a CA/OCA robot may leave its single-robot path
 //! for another route of the same reduced graph when that one arrives earlier.
 
+use super::ccbs_lane::{ccbs_lane, Lane};
 use super::central::{path_is_free, GOAL, START};
 use super::{PreparedScenario, Route};
+use crate::coordination::ccbs::{plan_ccbs, CcbsError, CcbsSettings, CcbsStats};
 use crate::coordination::motion::Motion;
 use crate::coordination::prioritized::{
     plan_fleet_among, FleetMember, FleetSettings, SequencePolicy, WiderRoadmap,
 };
-use crate::coordination::safe_intervals::MovingDisc;
+use crate::coordination::safe_intervals::{segment_distance, MovingDisc};
 use crate::coordination::sipp::{SippFailure, TimedPlan};
 use crate::deadline::Deadline;
 use crate::error::PlanError;
@@ -71,6 +73,12 @@ pub struct FleetRun {
     /// Robot indices in planning order.
     pub sequence: Vec<usize>,
     pub restarts: usize,
+    /// `ccbs`, or the CCBS fallback of reservations: what the conflict-based search did.
+    pub ccbs: Option<CcbsStats>,
+    /// Robots planned together by CCBS (0 when it did not run).
+    pub ccbs_group_size: usize,
+    /// Robot indices whose plan CCBS made.
+    pub placed_by_ccbs: Vec<usize>,
 }
 
 impl FleetRun {
@@ -80,6 +88,9 @@ impl FleetRun {
             robots: vec![Coordinated::Independent; robots],
             sequence: (0..robots).collect(),
             restarts: 0,
+            ccbs: None,
+            ccbs_group_size: 0,
+            placed_by_ccbs: Vec::new(),
         }
     }
 }
@@ -439,6 +450,25 @@ pub fn reserve(
     {
         return Err(PlanError::DeadlineExceeded);
     }
+    let mut outcome = outcome;
+    let mut sequence: Vec<usize> = outcome.sequence.iter().map(|&member| member_of[member]).collect();
+    let mut fallback = None;
+    if !outcome.failures.is_empty() {
+        let group = ccbs_group(scenario, routes, &member_of, &members, &outcome);
+        let run = ccbs_fallback(
+            scenario, prepared, routes, &member_of, &group, &outcome, &parked, deadline,
+        )?;
+        if let Some(placed) = &run.placed {
+            for (&member, plan) in group.iter().zip(placed) {
+                if outcome.plans[member].is_none() {
+                    sequence.push(member_of[member]);
+                }
+                outcome.plans[member] = Some(plan.clone());
+            }
+            outcome.failures.clear();
+        }
+        fallback = Some((run, group));
+    }
     let mut robots = vec![Coordinated::Independent; scenario.robots.len()];
     for (member, plan) in outcome.plans.into_iter().enumerate() {
         if let Some(plan) = plan {
@@ -448,14 +478,239 @@ pub fn reserve(
     for (member, failure) in outcome.failures {
         robots[member_of[member]] = Coordinated::Failed(failure_reason(failure));
     }
+    let placed_by_ccbs = match &fallback {
+        Some((run, group)) if run.placed.is_some() => group.iter().map(|&member| member_of[member]).collect(),
+        _ => Vec::new(),
+    };
     Ok(FleetRun {
         robots,
-        sequence: outcome
-            .sequence
-            .into_iter()
-            .map(|member| member_of[member])
-            .collect(),
+        sequence,
         restarts: outcome.restarts,
+        ccbs: fallback.as_ref().map(|(run, _)| run.stats),
+        ccbs_group_size: fallback.as_ref().map_or(0, |(_, group)| group.len()),
+        placed_by_ccbs,
+    })
+}
+
+/// The members CCBS plans together when prioritized planning failed some: the failed ones and
+/// every planned member whose path comes within separation distance (both radii and the margin)
+/// of a failed member's route, in member order.
+fn ccbs_group(
+    scenario: &Scenario,
+    routes: &[Route],
+    member_of: &[usize],
+    members: &[FleetMember<'_>],
+    outcome: &crate::coordination::prioritized::FleetOutcome,
+) -> Vec<usize> {
+    let margin = scenario.parameters.separation_margin;
+    let route_of = |member: usize| routes[member_of[member]].waypoints.as_deref().unwrap_or(&[]);
+    let failed: Vec<usize> = outcome.failures.iter().map(|&(member, _)| member).collect();
+    (0..members.len())
+        .filter(|member| {
+            if failed.contains(member) {
+                return true;
+            }
+            let Some(plan) = &outcome.plans[*member] else {
+                return false;
+            };
+            let path: Vec<Point> = plan.motion.points().iter().map(|p| p.point).collect();
+            failed.iter().any(|&other| {
+                let reach = members[*member].radius + members[other].radius + margin;
+                polyline_distance(&path, route_of(other)) < reach
+            })
+        })
+        .collect()
+}
+
+/// Smallest distance between two polylines, metres (∞ when one is empty).
+fn polyline_distance(a: &[Point], b: &[Point]) -> f64 {
+    let segments = |line: &[Point]| -> Vec<(Point, Point)> {
+        match line {
+            [] => Vec::new(),
+            [only] => vec![(*only, *only)],
+            _ => line.windows(2).map(|pair| (pair[0], pair[1])).collect(),
+        }
+    };
+    let (a, b) = (segments(a), segments(b));
+    a.iter()
+        .flat_map(|&(p, q)| b.iter().map(move |&(r, s)| segment_distance(p, q, r, s)))
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// What the CCBS fallback of reservations did: the group's plans (in group order) when it placed
+/// them all, and its statistics.
+struct Fallback {
+    placed: Option<Vec<TimedPlan>>,
+    stats: CcbsStats,
+}
+
+/// CCBS for `group` (member indices) on their lanes, holding the plans of the other planned
+/// members and the `parked` bodies fixed; within `ccbs_time_limit_ms` and the deadline.
+#[allow(clippy::too_many_arguments)]
+fn ccbs_fallback(
+    scenario: &Scenario,
+    prepared: &PreparedScenario,
+    routes: &[Route],
+    member_of: &[usize],
+    group: &[usize],
+    outcome: &crate::coordination::prioritized::FleetOutcome,
+    parked: &[MovingDisc],
+    deadline: &Deadline,
+) -> Result<Fallback, PlanError> {
+    let parameters = &scenario.parameters;
+    let margin = parameters.separation_margin;
+    let largest_radius = scenario
+        .robots
+        .iter()
+        .map(|robot| robot.radius)
+        .fold(0.0, f64::max);
+    let mut fixed = parked.to_vec();
+    for (member, plan) in outcome.plans.iter().enumerate() {
+        if let (Some(plan), false) = (plan, group.contains(&member)) {
+            let radius = scenario.robots[member_of[member]].radius;
+            fixed.push(MovingDisc::for_ever(plan.motion.clone(), radius));
+        }
+    }
+    let lanes: Vec<Lane> = group
+        .iter()
+        .map(|&member| {
+            let index = member_of[member];
+            let robot = &scenario.robots[index];
+            let path = routes[index].waypoints.as_deref().unwrap_or(&[]);
+            let spacing = SIDE_STEP_SLACK * (robot.radius + largest_radius + margin);
+            ccbs_lane(path, prepared.robots[index].robot.cspace(), spacing)
+        })
+        .collect();
+    let members: Vec<FleetMember<'_>> = group
+        .iter()
+        .zip(&lanes)
+        .map(|(&member, lane)| {
+            let robot = &scenario.robots[member_of[member]];
+            FleetMember {
+                id: &robot.id,
+                roadmap: &lane.roadmap,
+                start: lane.start,
+                goal: lane.goal,
+                radius: robot.radius,
+                speed: robot.speed,
+                departure: robot.departure,
+            }
+        })
+        .collect();
+    let outcome = plan_ccbs(&members, &fixed, &ccbs_settings(scenario), deadline);
+    if outcome
+        .failures
+        .iter()
+        .any(|&(_, failure)| failure == CcbsError::DeadlineExceeded)
+    {
+        return Err(PlanError::DeadlineExceeded);
+    }
+    let placed = outcome
+        .failures
+        .is_empty()
+        .then(|| outcome.plans.into_iter().collect::<Option<Vec<TimedPlan>>>())
+        .flatten();
+    Ok(Fallback {
+        placed,
+        stats: outcome.stats,
+    })
+}
+
+/// CCBS settings from the scenario's parameters.
+fn ccbs_settings(scenario: &Scenario) -> CcbsSettings {
+    let parameters = &scenario.parameters;
+    CcbsSettings {
+        separation_margin: parameters.separation_margin,
+        time_limit: std::time::Duration::from_millis(u64::from(parameters.ccbs_time_limit_ms)),
+        max_expansions: CCBS_MAX_EXPANSIONS,
+        sipp_max_expansions: parameters.max_expansions as usize,
+    }
+}
+
+/// Most high-level expansions of one CCBS run (the time limit usually stops it first).
+pub const CCBS_MAX_EXPANSIONS: usize = 1_000_000;
+
+/// Plans the fleet with continuous-time conflict-based search ([`plan_ccbs`]), minimising the
+/// sum of arrival times: every robot with a roadmap on the lane of its route with side steps and
+/// wait points ([`ccbs_lane`]); robots without one stand at their starts throughout and are
+/// avoided. When the
+/// search fails (time limit, expansion limit, no solution) every robot it planned is `failed`
+/// with the reason; the request deadline gives [`PlanError::DeadlineExceeded`].
+pub fn ccbs(
+    scenario: &Scenario,
+    prepared: &PreparedScenario,
+    routes: &[Route],
+    roadmaps: &[Option<RobotRoadmap<'_>>],
+    deadline: &Deadline,
+) -> Result<FleetRun, PlanError> {
+    let largest_radius = scenario
+        .robots
+        .iter()
+        .map(|robot| robot.radius)
+        .fold(0.0, f64::max);
+    let parameters = &scenario.parameters;
+    let margin = parameters.separation_margin;
+    let lanes: Vec<Option<Lane>> = roadmaps
+        .iter()
+        .zip(routes)
+        .zip(scenario.robots.iter().zip(&prepared.robots))
+        .map(|((roadmap, route), (robot, spaces))| {
+            roadmap.as_ref()?;
+            let path = route.waypoints.as_deref()?;
+            let spacing = SIDE_STEP_SLACK * (robot.radius + largest_radius + margin);
+            Some(ccbs_lane(path, spaces.robot.cspace(), spacing))
+        })
+        .collect();
+    let mut member_of = Vec::new();
+    let mut members = Vec::new();
+    let mut parked = Vec::new();
+    for (index, (robot, lane)) in scenario.robots.iter().zip(&lanes).enumerate() {
+        match lane {
+            Some(lane) => {
+                member_of.push(index);
+                members.push(FleetMember {
+                    id: &robot.id,
+                    roadmap: &lane.roadmap,
+                    start: lane.start,
+                    goal: lane.goal,
+                    radius: robot.radius,
+                    speed: robot.speed,
+                    departure: robot.departure,
+                });
+            }
+            None => parked.push(MovingDisc::for_ever(Motion::parked(robot.start), robot.radius)),
+        }
+    }
+    let outcome = plan_ccbs(&members, &parked, &ccbs_settings(scenario), deadline);
+    if outcome
+        .failures
+        .iter()
+        .any(|&(_, failure)| failure == CcbsError::DeadlineExceeded)
+    {
+        return Err(PlanError::DeadlineExceeded);
+    }
+    let mut robots = vec![Coordinated::Independent; scenario.robots.len()];
+    for (member, plan) in outcome.plans.into_iter().enumerate() {
+        if let Some(plan) = plan {
+            robots[member_of[member]] = Coordinated::Timed(plan);
+        }
+    }
+    for (member, failure) in outcome.failures {
+        robots[member_of[member]] = Coordinated::Failed(format!("ccbs: {failure}"));
+    }
+    let placed_by_ccbs = robots
+        .iter()
+        .enumerate()
+        .filter(|(_, robot)| matches!(robot, Coordinated::Timed(_)))
+        .map(|(index, _)| index)
+        .collect();
+    Ok(FleetRun {
+        robots,
+        ccbs_group_size: member_of.len(),
+        sequence: member_of,
+        restarts: 0,
+        ccbs: Some(outcome.stats),
+        placed_by_ccbs,
     })
 }
 
