@@ -72,7 +72,7 @@ pub fn ccbs_lane(path: &[Point], cspace: &ConfigurationSpace, spacing: f64) -> L
     let mut roadmap = Roadmap::new(vec![first]);
     let mut lane_end = 0;
     let mut wait_points = 0;
-    if path.len() == 1 {
+    if path.len() == 1 && cspace.point_is_free(first) {
         for direction in [
             Vector::new(1.0, 0.0),
             Vector::new(0.0, 1.0),
@@ -189,6 +189,11 @@ fn side_steps(
     previous: Option<[[Option<usize>; 2]; 2]>,
 ) -> [[Option<usize>; 2]; 2] {
     let mut sides = [[None; 2]; 2];
+    // A route point inside `cspace`'s obstacles (an OCA start within the safety distance) gets
+    // none: the free-segment test needs a free end point.
+    if !cspace.point_is_free(roadmap.point(at)) {
+        return sides;
+    }
     for (side_index, side) in [1.0, -1.0].into_iter().enumerate() {
         let mut inner = at;
         for (level, multiple) in SIDE_STEP_LEVELS.iter().enumerate() {
@@ -248,6 +253,9 @@ fn deepest_free(
     direction: Vector,
     spacing: f64,
 ) -> Option<f64> {
+    if !cspace.point_is_free(on_route) {
+        return None;
+    }
     DEPTHS.iter().map(|multiple| multiple * spacing).find(|&depth| {
         let point = on_route + direction * depth;
         cspace.point_is_free(point) && cspace.segment_is_free(on_route, point)

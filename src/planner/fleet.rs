@@ -79,6 +79,10 @@ pub struct FleetRun {
     pub ccbs_group_size: usize,
     /// Robot indices whose plan CCBS made.
     pub placed_by_ccbs: Vec<usize>,
+    /// Robot indices whose waits had to be placed in the radius space: OCA robots for which CCBS
+    /// found no plan with side steps and wait points in the safety space, so the safety distance
+    /// was given up while coordinating (reported as `fallback`).
+    pub safety_given_up: Vec<usize>,
 }
 
 impl FleetRun {
@@ -91,6 +95,7 @@ impl FleetRun {
             ccbs: None,
             ccbs_group_size: 0,
             placed_by_ccbs: Vec::new(),
+            safety_given_up: Vec::new(),
         }
     }
 }
@@ -184,8 +189,14 @@ pub fn with_side_steps<'g>(
     let Some(vertices) = path_vertices(graph, roadmap.start, path) else {
         return extended;
     };
+    // An OCA route may start or end inside the safety space's obstacles (within the safety
+    // distance): no side steps from there, as the free-segment test needs a free end point.
+    let path_free = path_is_free(cspace, path);
     if vertices.len() == 1 {
         let at = vertices[0];
+        if !path_free && !cspace.point_is_free(graph.point(at)) {
+            return extended;
+        }
         let directions = [(1.0, 0.0), (0.0, 1.0), (-1.0, 0.0), (0.0, -1.0)];
         for (dx, dy) in directions {
             let point = graph.point(at) + Vector::new(dx, dy) * spacing;
@@ -215,7 +226,11 @@ pub fn with_side_steps<'g>(
                 _ => extended.add_vertex(from + along * (station as f64 / stations as f64)),
             };
             let mut sides = [[None; 2]; 2];
+            let station_free = path_free || cspace.point_is_free(extended.point(on_path));
             for (side_index, side) in [1.0, -1.0].into_iter().enumerate() {
+                if !station_free {
+                    break;
+                }
                 let mut inner = on_path;
                 for (level, &multiple) in SIDE_STEP_LEVELS.iter().enumerate() {
                     let point = extended.point(on_path) + normal * (side * multiple * spacing);
@@ -422,7 +437,7 @@ pub fn reserve(
             Some(CoordinationRoadmaps::new(
                 roadmap,
                 path,
-                spaces.robot.cspace(),
+                spaces.coordination_space(route),
                 spacing,
             ))
         })
@@ -488,6 +503,9 @@ pub fn reserve(
         restarts: outcome.restarts,
         ccbs: fallback.as_ref().map(|(run, _)| run.stats),
         ccbs_group_size: fallback.as_ref().map_or(0, |(_, group)| group.len()),
+        safety_given_up: fallback
+            .as_ref()
+            .map_or_else(Vec::new, |(run, _)| run.safety_given_up.clone()),
         placed_by_ccbs,
     })
 }
@@ -542,6 +560,8 @@ fn polyline_distance(a: &[Point], b: &[Point]) -> f64 {
 struct Fallback {
     placed: Option<Vec<TimedPlan>>,
     stats: CcbsStats,
+    /// Robot indices placed on lanes in their radius space (see [`FleetRun::safety_given_up`]).
+    safety_given_up: Vec<usize>,
 }
 
 /// CCBS for `group` (member indices) on their lanes, holding the plans of the other planned
@@ -571,49 +591,116 @@ fn ccbs_fallback(
             fixed.push(MovingDisc::for_ever(plan.motion.clone(), radius));
         }
     }
-    let lanes: Vec<Lane> = group
-        .iter()
-        .map(|&member| {
-            let index = member_of[member];
-            let robot = &scenario.robots[index];
-            let path = routes[index].waypoints.as_deref().unwrap_or(&[]);
-            let spacing = SIDE_STEP_SLACK * (robot.radius + largest_radius + margin);
-            ccbs_lane(path, prepared.robots[index].robot.cspace(), spacing)
-        })
-        .collect();
-    let members: Vec<FleetMember<'_>> = group
-        .iter()
-        .zip(&lanes)
-        .map(|(&member, lane)| {
-            let robot = &scenario.robots[member_of[member]];
-            FleetMember {
-                id: &robot.id,
-                roadmap: &lane.roadmap,
-                start: lane.start,
-                goal: lane.goal,
-                radius: robot.radius,
-                speed: robot.speed,
-                departure: robot.departure,
-            }
-        })
-        .collect();
-    let outcome = plan_ccbs(&members, &fixed, &ccbs_settings(scenario), deadline);
-    if outcome
-        .failures
-        .iter()
-        .any(|&(_, failure)| failure == CcbsError::DeadlineExceeded)
-    {
-        return Err(PlanError::DeadlineExceeded);
-    }
+    let indices: Vec<usize> = group.iter().map(|&member| member_of[member]).collect();
+    let lanes_in = |keep_safety: bool| -> Vec<Lane> {
+        indices
+            .iter()
+            .map(|&index| {
+                let robot = &scenario.robots[index];
+                let path = routes[index].waypoints.as_deref().unwrap_or(&[]);
+                let spacing = SIDE_STEP_SLACK * (robot.radius + largest_radius + margin);
+                ccbs_lane(path, lane_space(prepared, routes, index, keep_safety), spacing)
+            })
+            .collect()
+    };
+    let solve = |lanes: &[Lane]| {
+        let members: Vec<FleetMember<'_>> = indices
+            .iter()
+            .zip(lanes)
+            .map(|(&index, lane)| lane_member(&scenario.robots[index], lane))
+            .collect();
+        plan_ccbs(&members, &fixed, &ccbs_settings(scenario), deadline)
+    };
+    let (outcome, safety_given_up) = solve_keeping_safety(prepared, routes, &indices, lanes_in, solve)?;
     let placed = outcome
         .failures
         .is_empty()
         .then(|| outcome.plans.into_iter().collect::<Option<Vec<TimedPlan>>>())
         .flatten();
     Ok(Fallback {
+        safety_given_up: if placed.is_some() {
+            safety_given_up
+        } else {
+            Vec::new()
+        },
         placed,
         stats: outcome.stats,
     })
+}
+
+/// The space robot `index`'s lane is built in: its coordination space
+/// ([`super::RobotSpaces::coordination_space`]) when `keep_safety`, else its radius space.
+fn lane_space<'p>(
+    prepared: &'p PreparedScenario,
+    routes: &[Route],
+    index: usize,
+    keep_safety: bool,
+) -> &'p ConfigurationSpace {
+    let spaces = &prepared.robots[index];
+    if keep_safety {
+        spaces.coordination_space(&routes[index])
+    } else {
+        spaces.robot.cspace()
+    }
+}
+
+/// A CCBS member on its lane.
+fn lane_member<'a>(robot: &'a Robot, lane: &'a Lane) -> FleetMember<'a> {
+    FleetMember {
+        id: &robot.id,
+        roadmap: &lane.roadmap,
+        start: lane.start,
+        goal: lane.goal,
+        radius: robot.radius,
+        speed: robot.speed,
+        departure: robot.departure,
+    }
+}
+
+/// Runs `solve` on the lanes of `indices` built in their coordination spaces and, when that
+/// fails and some lane kept an OCA safety distance, once more on lanes in the radius spaces
+/// (a second `ccbs_time_limit_ms`, still within the request deadline). Returns the outcome used
+/// and the robot indices whose safety distance was given up (empty unless the second run placed
+/// every robot).
+fn solve_keeping_safety(
+    prepared: &PreparedScenario,
+    routes: &[Route],
+    indices: &[usize],
+    lanes_in: impl Fn(bool) -> Vec<Lane>,
+    solve: impl Fn(&[Lane]) -> crate::coordination::ccbs::CcbsOutcome,
+) -> Result<(crate::coordination::ccbs::CcbsOutcome, Vec<usize>), PlanError> {
+    let expired = |outcome: &crate::coordination::ccbs::CcbsOutcome| {
+        outcome
+            .failures
+            .iter()
+            .any(|&(_, failure)| failure == CcbsError::DeadlineExceeded)
+    };
+    let outcome = solve(&lanes_in(true));
+    if expired(&outcome) {
+        return Err(PlanError::DeadlineExceeded);
+    }
+    let kept_safety: Vec<usize> = indices
+        .iter()
+        .copied()
+        .filter(|&index| {
+            !std::ptr::eq(
+                lane_space(prepared, routes, index, true),
+                lane_space(prepared, routes, index, false),
+            )
+        })
+        .collect();
+    if outcome.failures.is_empty() || kept_safety.is_empty() {
+        return Ok((outcome, Vec::new()));
+    }
+    let retried = solve(&lanes_in(false));
+    if expired(&retried) {
+        return Err(PlanError::DeadlineExceeded);
+    }
+    if retried.failures.is_empty() {
+        Ok((retried, kept_safety))
+    } else {
+        Ok((outcome, Vec::new()))
+    }
 }
 
 /// CCBS settings from the scenario's parameters.
@@ -650,45 +737,39 @@ pub fn ccbs(
         .fold(0.0, f64::max);
     let parameters = &scenario.parameters;
     let margin = parameters.separation_margin;
-    let lanes: Vec<Option<Lane>> = roadmaps
-        .iter()
-        .zip(routes)
-        .zip(scenario.robots.iter().zip(&prepared.robots))
-        .map(|((roadmap, route), (robot, spaces))| {
-            roadmap.as_ref()?;
-            let path = route.waypoints.as_deref()?;
-            let spacing = SIDE_STEP_SLACK * (robot.radius + largest_radius + margin);
-            Some(ccbs_lane(path, spaces.robot.cspace(), spacing))
-        })
-        .collect();
     let mut member_of = Vec::new();
-    let mut members = Vec::new();
     let mut parked = Vec::new();
-    for (index, (robot, lane)) in scenario.robots.iter().zip(&lanes).enumerate() {
-        match lane {
-            Some(lane) => {
-                member_of.push(index);
-                members.push(FleetMember {
-                    id: &robot.id,
-                    roadmap: &lane.roadmap,
-                    start: lane.start,
-                    goal: lane.goal,
-                    radius: robot.radius,
-                    speed: robot.speed,
-                    departure: robot.departure,
-                });
-            }
-            None => parked.push(MovingDisc::for_ever(Motion::parked(robot.start), robot.radius)),
+    for (index, (robot, (roadmap, route))) in scenario
+        .robots
+        .iter()
+        .zip(roadmaps.iter().zip(routes))
+        .enumerate()
+    {
+        match (roadmap, route.waypoints.as_deref()) {
+            (Some(_), Some(_)) => member_of.push(index),
+            _ => parked.push(MovingDisc::for_ever(Motion::parked(robot.start), robot.radius)),
         }
     }
-    let outcome = plan_ccbs(&members, &parked, &ccbs_settings(scenario), deadline);
-    if outcome
-        .failures
-        .iter()
-        .any(|&(_, failure)| failure == CcbsError::DeadlineExceeded)
-    {
-        return Err(PlanError::DeadlineExceeded);
-    }
+    let lanes_in = |keep_safety: bool| -> Vec<Lane> {
+        member_of
+            .iter()
+            .map(|&index| {
+                let robot = &scenario.robots[index];
+                let path = routes[index].waypoints.as_deref().unwrap_or(&[]);
+                let spacing = SIDE_STEP_SLACK * (robot.radius + largest_radius + margin);
+                ccbs_lane(path, lane_space(prepared, routes, index, keep_safety), spacing)
+            })
+            .collect()
+    };
+    let solve = |lanes: &[Lane]| {
+        let members: Vec<FleetMember<'_>> = member_of
+            .iter()
+            .zip(lanes)
+            .map(|(&index, lane)| lane_member(&scenario.robots[index], lane))
+            .collect();
+        plan_ccbs(&members, &parked, &ccbs_settings(scenario), deadline)
+    };
+    let (outcome, safety_given_up) = solve_keeping_safety(prepared, routes, &member_of, lanes_in, solve)?;
     let mut robots = vec![Coordinated::Independent; scenario.robots.len()];
     for (member, plan) in outcome.plans.into_iter().enumerate() {
         if let Some(plan) = plan {
@@ -711,6 +792,7 @@ pub fn ccbs(
         restarts: 0,
         ccbs: Some(outcome.stats),
         placed_by_ccbs,
+        safety_given_up,
     })
 }
 

@@ -45,6 +45,21 @@ pub struct RobotSpaces {
     pub safety: Option<Arc<PreparedSpace>>,
 }
 
+impl RobotSpaces {
+    /// The space a coordinated robot's side steps and wait points are placed in: for OCA the
+    /// safety space (radius + safety distance), so that waiting aside keeps the distance OCA's
+    /// route keeps, unless the route fell back to the radius space and is not free in the safety
+    /// space (its `fallback` says so); the robot's space otherwise.
+    pub fn coordination_space(&self, route: &Route) -> &crate::geometry::ConfigurationSpace {
+        match (&self.safety, route.waypoints.as_deref()) {
+            (Some(safety), Some(path)) if !route.fallback || central::path_is_free(safety.cspace(), path) => {
+                safety.cspace()
+            }
+            _ => self.robot.cspace(),
+        }
+    }
+}
+
 /// Plans every robot of `scenario` alone, building each configuration space once.
 pub fn plan(scenario: &Scenario) -> Result<PlanResult, PlanError> {
     plan_with(scenario, &RequestSpaces::new())
@@ -126,6 +141,14 @@ pub fn plan_validated_until(
         })
         .collect();
     let mut robots = robots;
+    for &index in &run.safety_given_up {
+        if let Some(plan) = robots
+            .get_mut(index)
+            .filter(|plan| plan.status == RobotStatus::Planned)
+        {
+            plan.fallback = true;
+        }
+    }
     if matches!(coordination, Coordination::Reservations | Coordination::Ccbs) {
         for (index, plan) in robots.iter_mut().enumerate() {
             if plan.status == RobotStatus::Planned {
