@@ -246,19 +246,102 @@ pub const MAX_WAREHOUSE_RACKS: usize = 50_000;
 /// goals at distinct aisle places (2 m or more apart).
 pub fn warehouse_robot_capacity(columns: usize, rows: usize) -> usize {
     let (width, height) = floor_size(columns, rows);
-    let ring_capacity = |inset: f64| {
+    let outer = outer_ring_capacity(width, height);
+    let ring = ring_capacity(width, height);
+    let small = aisle_places(columns, rows, width, height, false).len().min(outer);
+    let clear = aisle_places(columns, rows, width, height, true).len();
+    // Beyond the outer ring: n goals and the n − ring starts past both rings share the places
+    // clear of the rings.
+    let large = if clear <= ring { clear } else { (clear + ring) / 2 };
+    if large > outer {
+        large
+    } else {
+        small
+    }
+}
+
+/// Start slots the outer wall ring holds, [`START_SPACING`] apart.
+fn outer_ring_capacity(width: f64, height: f64) -> usize {
+    (2.0 * (width + height - 4.0 * START_INSET) / START_SPACING)
+        .floor()
+        .max(1.0) as usize
+}
+
+/// Distance, metres, from `point` to the nearer start ring (the rectangles `START_INSET` and
+/// `INNER_START_INSET` inside the walls).
+fn distance_to_rings(point: Point, width: f64, height: f64) -> f64 {
+    [START_INSET, INNER_START_INSET]
+        .into_iter()
+        .map(|inset| {
+            let (x0, y0, x1, y1) = (inset, inset, width - inset, height - inset);
+            let outside = (x0 - point.x)
+                .max(0.0)
+                .max(point.x - x1)
+                .hypot((y0 - point.y).max(0.0).max(point.y - y1));
+            if outside > 0.0 {
+                outside
+            } else {
+                (point.x - x0)
+                    .min(x1 - point.x)
+                    .min(point.y - y0)
+                    .min(y1 - point.y)
+            }
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// Start slots both wall rings hold with neighbours [`START_SPACING`] apart along them.
+fn ring_capacity(width: f64, height: f64) -> usize {
+    let ring = |inset: f64| {
         (2.0 * (width + height - 4.0 * inset) / START_SPACING)
             .floor()
             .max(0.0) as usize
     };
-    let starts = ring_capacity(START_INSET) + ring_capacity(INNER_START_INSET);
-    let mut goals = std::collections::HashSet::new();
-    (0..starts)
-        .take_while(|&i| {
-            let goal = goal_slot(i, columns, rows, width, height);
-            goals.insert((goal.x.to_bits(), goal.y.to_bits()))
-        })
-        .count()
+    ring(START_INSET) + ring(INNER_START_INSET)
+}
+
+/// Every distinct aisle place of the floor (the middle of one aisle segment, per (aisle, rack
+/// level) pair), in the order goals take them: first the spread sequence of [`goal_slot`] until
+/// it repeats, then the remaining places in a stride order that spreads them over the floor.
+/// Starts beyond the wall rings take places from the end of this list.
+///
+/// With `clear_of_rings`, places closer than a metre to a start ring (the aisle beyond the last
+/// rack column runs along the inner ring) are left out: fleets larger than the outer ring use both
+/// rings and aisle starts.
+fn aisle_places(columns: usize, rows: usize, width: f64, height: f64, clear_of_rings: bool) -> Vec<Point> {
+    let (columns, rows) = (columns.max(1), rows.max(1));
+    let total = columns * rows;
+    let mut seen = std::collections::HashSet::new();
+    let mut places = Vec::new();
+    for i in 0..total {
+        let place = goal_slot(i, columns, rows, width, height);
+        if !seen.insert((place.x.to_bits(), place.y.to_bits())) {
+            break;
+        }
+        places.push(place);
+    }
+    if clear_of_rings {
+        places.retain(|&place| distance_to_rings(place, width, height) >= 1.0);
+    }
+    // A stride coprime with `total` visits every (aisle, level) pair once.
+    let gcd = |mut a: usize, mut b: usize| {
+        while b != 0 {
+            (a, b) = (b, a % b);
+        }
+        a
+    };
+    let stride = (total * 3 / 8..=total)
+        .find(|&stride| stride > 0 && gcd(stride, total) == 1)
+        .unwrap_or(1);
+    for k in 0..total {
+        let slot = k * stride % total;
+        let place = aisle_place(slot % columns, slot / columns, width, height);
+        let clear = !clear_of_rings || distance_to_rings(place, width, height) >= 1.0;
+        if seen.insert((place.x.to_bits(), place.y.to_bits())) && clear {
+            places.push(place);
+        }
+    }
+    places
 }
 
 /// Width and height of the floor of a `columns` × `rows` warehouse, metres.
@@ -274,6 +357,11 @@ fn floor_size(columns: usize, rows: usize) -> (f64, f64) {
 fn goal_slot(i: usize, columns: usize, rows: usize, width: f64, height: f64) -> Point {
     let aisle = (i * 7 + 3) % columns.max(1);
     let level = (i * 5 + 1) % rows.max(1);
+    aisle_place(aisle, level, width, height)
+}
+
+/// The middle of the segment of aisle `aisle` beside rack level `level`.
+fn aisle_place(aisle: usize, level: usize, width: f64, height: f64) -> Point {
     let goal_x = MARGIN + aisle as f64 * PITCH.0 + RACK.0 + (PITCH.0 - RACK.0) / 2.0;
     let goal_y = (MARGIN + level as f64 * PITCH.1 + RACK.1 / 2.0).min(height - 1.0);
     pt(goal_x.min(width - 1.0), goal_y)
@@ -282,20 +370,26 @@ fn goal_slot(i: usize, columns: usize, rows: usize, width: f64, height: f64) -> 
 /// A warehouse scenario with `columns` × `rows` racks and `robots` robots (radius 0.3 m, 1.5 m/s)
 /// that travel from start slots spread along the wall margins into aisles spread over the floor.
 /// Starts are pairwise at least 1 m apart (see [`start_slots`]); goals are the middles of
-/// distinct aisle segments (one per (aisle, rack level) pair) while there are fewer robots than
-/// the repeat period of the aisle and level sequences (100 for 25 × 20, 200 for 50 × 40).
+/// distinct aisle segments (one per (aisle, rack level) pair, [`aisle_places`]). Robots beyond
+/// what the wall rings hold start in aisle places no goal takes, so up to
+/// [`warehouse_robot_capacity`] robots have separated starts and goals.
 pub fn warehouse_scenario(columns: usize, rows: usize, robots: usize) -> Scenario {
     let workspace = warehouse_workspace(columns, rows);
     let width = workspace.bounds.max.x;
     let height = workspace.bounds.max.y;
-    let starts = start_slots(width, height, robots);
+    let beyond_outer_ring = robots > outer_ring_capacity(width, height);
+    let places = aisle_places(columns, rows, width, height, beyond_outer_ring);
+    let on_rings = robots.min(ring_capacity(width, height));
+    let mut starts = start_slots(width, height, on_rings);
+    let spare = places.len().saturating_sub(robots);
+    starts.extend(places.iter().rev().take((robots - on_rings).min(spare)).copied());
     let robots = starts
         .into_iter()
         .enumerate()
         .map(|(i, start)| Robot {
             id: format!("AMR-{:02}", i + 1),
             start,
-            goal: goal_slot(i, columns, rows, width, height),
+            goal: places[i % places.len()],
             radius: 0.3,
             speed: 1.5,
             departure: 0.0,
@@ -391,10 +485,13 @@ mod tests {
 
     #[test]
     fn a_warehouse_filled_to_its_capacity_keeps_starts_and_goals_apart() {
-        assert_eq!(
-            warehouse_robot_capacity(25, 20),
-            100,
-            "the aisle sequence repeats after 100"
+        let (width, height) = floor_size(50, 40);
+        let ring = ring_capacity(width, height);
+        assert!(ring < 2000);
+        let capacity = warehouse_robot_capacity(50, 40);
+        assert!(
+            (1000..=(2000 + ring) / 2).contains(&capacity),
+            "2,000 aisle places shared by goals and the starts beyond the rings: {capacity}"
         );
         for (columns, rows) in [(3, 2), (1, 1), (25, 20), (50, 40), (7, 5)] {
             let capacity = warehouse_robot_capacity(columns, rows);
@@ -404,10 +501,29 @@ mod tests {
             let goals: Vec<Point> = scenario.robots.iter().map(|r| r.goal).collect();
             assert!(min_pairwise_distance(&starts) >= 1.0, "{columns}x{rows}: starts");
             assert!(min_pairwise_distance(&goals) >= 1.0, "{columns}x{rows}: goals");
+            let both: Vec<Point> = starts.iter().chain(&goals).copied().collect();
+            assert!(
+                min_pairwise_distance(&both) >= 0.9,
+                "{columns}x{rows}: starts and goals"
+            );
         }
-        let over = warehouse_scenario(25, 20, 101);
-        let goals: Vec<Point> = over.robots.iter().map(|r| r.goal).collect();
-        assert_eq!(min_pairwise_distance(&goals), 0.0, "robot 101 repeats a goal");
+        let capacity = warehouse_robot_capacity(25, 20);
+        let over = warehouse_scenario(25, 20, capacity + 1);
+        let places: Vec<Point> = over.robots.iter().flat_map(|r| [r.start, r.goal]).collect();
+        assert!(
+            over.robots.len() <= capacity || min_pairwise_distance(&places) < 0.9,
+            "one robot more than the capacity has no separated places"
+        );
+    }
+
+    #[test]
+    fn fleets_within_the_wall_rings_keep_their_first_goals() {
+        // The first goals follow the spread aisle sequence, so existing examples stay the same.
+        let (width, height) = floor_size(50, 40);
+        let scenario = warehouse_scenario(50, 40, 200);
+        for (i, robot) in scenario.robots.iter().enumerate() {
+            assert_eq!(robot.goal, goal_slot(i, 50, 40, width, height), "robot {i}");
+        }
     }
 
     #[test]

@@ -124,7 +124,7 @@ fn example_warehouse_refuses_what_it_cannot_place_naming_the_option() {
             &["example", "warehouse", "--robots", "100000"],
             "--robots 100000: a 25 × 20 warehouse",
         ),
-        (&["example", "warehouse", "--robots", "101"], "at most 100 robots"),
+        (&["example", "warehouse", "--robots", "406"], "at most 405 robots"),
         (
             &["example", "warehouse", "--columns", "1000000"],
             "--columns: 1000000 × 20 racks exceed",
@@ -157,7 +157,7 @@ fn example_warehouse_refuses_what_it_cannot_place_naming_the_option() {
         "100",
     ]);
     assert_eq!(output.status.code(), Some(2), "{}", text(&output.stderr));
-    let output = fleetplan(&["example", "warehouse", "--robots", "100"]);
+    let output = fleetplan(&["example", "warehouse", "--robots", "405"]);
     assert!(output.status.success(), "{}", text(&output.stderr));
 }
 
