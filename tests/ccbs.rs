@@ -4,11 +4,18 @@
 //! cannot solve, a robot whose goal is another's start, and CCBS's sum of arrival times against
 //! prioritized planning's on a small fleet.
 
+mod ccbs_oracle;
 mod common;
 mod fleet_check;
 
+use ccbs_oracle::{oracle, OracleLimits, OracleRobot};
 use common::pt;
-use fleet_check::{check_result, GAP_TOLERANCE};
+use fleet_check::{check_result, exact_approach, GAP_TOLERANCE};
+use fleetplan::coordination::ccbs::{plan_ccbs, CcbsSettings};
+use fleetplan::coordination::prioritized::{plan_fleet, FleetMember, FleetSettings, SequencePolicy};
+use fleetplan::deadline::NO_DEADLINE;
+use fleetplan::geometry::distance;
+use fleetplan::graph::Roadmap;
 use fleetplan::planner::plan;
 use fleetplan::result::{Objective, PlanResult, RobotStatus, Solver};
 use fleetplan::scenario::{
@@ -236,4 +243,314 @@ fn the_paper_fleet_is_planned_by_ccbs_with_mrpp_and_ca() {
         scenario.parameters.ccbs_time_limit_ms = 5_000;
         plan_and_check(&scenario);
     }
+}
+
+/// A one-lane loop: a 5 m × 5 m room with a 3 m × 3 m block in the middle, so the ring around it
+/// is 1 m wide (one robot of radius 0.3 wide: no side steps, no pockets).
+fn one_lane_loop(robots: Vec<Robot>) -> Scenario {
+    Scenario {
+        workspace: Workspace {
+            bounds: Bounds {
+                min: pt(0.0, 0.0),
+                max: pt(5.0, 5.0),
+            },
+            obstacles: vec![rectangle("block", 1.0, 1.0, 4.0, 4.0)],
+        },
+        robots,
+        algorithm: Algorithm::Mrpp,
+        parameters: Parameters {
+            coordination: Coordination::Ccbs,
+            separation_margin: 0.05,
+            ..Parameters::default()
+        },
+    }
+}
+
+/// The point `s` metres counter-clockwise along the ring's centre line (a 4 m × 4 m square from
+/// (0.5, 0.5)).
+fn on_ring(s: f64) -> (f64, f64) {
+    let s = s.rem_euclid(16.0);
+    match s {
+        s if s < 4.0 => (0.5 + s, 0.5),
+        s if s < 8.0 => (4.5, 0.5 + (s - 4.0)),
+        s if s < 12.0 => (4.5 - (s - 8.0), 4.5),
+        s => (0.5, 4.5 - (s - 12.0)),
+    }
+}
+
+/// Three robots a third of the ring apart, each driving to the next one's start (counter-clockwise
+/// is the shorter way for everyone): every goal is occupied by a robot that must leave first, and
+/// nobody can pass anybody.
+#[test]
+fn three_robots_rotate_places_around_a_block_in_a_one_lane_loop() {
+    let s = [1.0, 1.0 + 16.0 / 3.0, 1.0 + 32.0 / 3.0];
+    let robots = (0..3)
+        .map(|k| robot(&format!("r{k}"), on_ring(s[k]), on_ring(s[(k + 1) % 3]), 0.3))
+        .collect();
+    let scenario = one_lane_loop(robots);
+    let result = plan_and_check(&scenario);
+    // Nobody can go the long way round past the others: each arrives in about its own 5.3 m
+    // (plus what it waits for the one ahead to leave).
+    for entry in &result.robots {
+        let arrival = entry.arrival_time.expect("planned");
+        assert!(arrival < 10.0, "{}: {arrival}", entry.id);
+    }
+}
+
+/// A plus-shaped junction of one-lane corridors (1 m wide arms, 4 m long, around the square
+/// x, y in 4–5 of a 9 m × 9 m map) with one pocket (1 m wide, 2 m deep) below the west arm at
+/// x 2–3.
+fn plus_junction(robots: Vec<Robot>) -> Scenario {
+    Scenario {
+        workspace: Workspace {
+            bounds: Bounds {
+                min: pt(0.0, 0.0),
+                max: pt(9.0, 9.0),
+            },
+            obstacles: vec![
+                rectangle("sw-west", 0.0, 0.0, 2.0, 4.0),
+                rectangle("sw-south", 2.0, 0.0, 3.0, 2.0),
+                rectangle("sw-east", 3.0, 0.0, 4.0, 4.0),
+                rectangle("se", 5.0, 0.0, 9.0, 4.0),
+                rectangle("nw", 0.0, 5.0, 4.0, 9.0),
+                rectangle("ne", 5.0, 5.0, 9.0, 9.0),
+            ],
+        },
+        robots,
+        algorithm: Algorithm::Mrpp,
+        parameters: Parameters {
+            coordination: Coordination::Ccbs,
+            separation_margin: 0.05,
+            ..Parameters::default()
+        },
+    }
+}
+
+/// Four robots at the ends of the arms, each driving to the opposite end: two head-on swaps
+/// through one junction. West and east can only pass with one of them in the pocket; north and
+/// south only with one of them stepping into a side arm at the junction.
+#[test]
+#[ignore = "CCBS exceeds its time limit: no solution within 10 s in a debug build (no disjoint splitting, no high-level heuristic); measured in docs/benchmarks.md"]
+fn four_robots_cross_a_plus_shaped_junction_of_one_lane_corridors_with_one_pocket() {
+    let robots = vec![
+        robot("west", (0.5, 4.5), (8.5, 4.5), 0.3),
+        robot("east", (8.5, 4.5), (0.5, 4.5), 0.3),
+        robot("south", (4.5, 0.5), (4.5, 8.5), 0.3),
+        robot("north", (4.5, 8.5), (4.5, 0.5), 0.3),
+    ];
+    let mut scenario = plus_junction(robots);
+    scenario.parameters.ccbs_time_limit_ms = 10_000;
+    let result = plan_and_check(&scenario);
+    let in_pocket = result
+        .robots
+        .iter()
+        .any(|p| p.trajectory.iter().any(|q| q.y < 4.0 && q.x < 3.5));
+    assert!(in_pocket, "west and east passed without the pocket");
+}
+
+// ---------------------------------------------------------------------------------------------
+// CCBS against the brute-force oracle of `ccbs_oracle/` on tiny hand-made roadmaps
+// ---------------------------------------------------------------------------------------------
+
+/// Roadmap with the given points and edges (weights are lengths).
+fn roadmap(points: &[(f64, f64)], edges: &[(usize, usize)]) -> Roadmap {
+    let mut roadmap = Roadmap::new(points.iter().map(|&(x, y)| pt(x, y)).collect());
+    for &(a, b) in edges {
+        let weight = distance(roadmap.point(a), roadmap.point(b));
+        roadmap.add_edge(a, b, weight);
+    }
+    roadmap
+}
+
+/// A corridor along y = 0 from x = 0 to 10 with a pocket vertex 2 m off its middle.
+fn pocket_roadmap() -> Roadmap {
+    roadmap(
+        &[(0.0, 0.0), (5.0, 0.0), (10.0, 0.0), (5.0, 2.0)],
+        &[(0, 1), (1, 2), (1, 3)],
+    )
+}
+
+/// Two 10 m lanes crossing at right angles in their middles.
+fn crossing_roadmap() -> Roadmap {
+    roadmap(
+        &[(0.0, 0.0), (5.0, 0.0), (10.0, 0.0), (5.0, -5.0), (5.0, 5.0)],
+        &[(0, 1), (1, 2), (3, 1), (1, 4)],
+    )
+}
+
+const RADIUS: f64 = 0.4;
+const MARGIN: f64 = 0.1;
+/// The oracle's wait resolution, seconds.
+const STEP: f64 = 0.05;
+
+fn limits(max_edges: usize) -> OracleLimits {
+    OracleLimits {
+        step: STEP,
+        max_wait: 12.0,
+        max_edges,
+        margin: MARGIN,
+    }
+}
+
+fn oracle_robot(start: usize, goal: usize) -> OracleRobot {
+    OracleRobot {
+        start,
+        goal,
+        radius: RADIUS,
+        speed: 1.0,
+    }
+}
+
+fn members<'a>(roadmap: &'a Roadmap, pairs: &[(usize, usize)]) -> Vec<FleetMember<'a>> {
+    pairs
+        .iter()
+        .map(|&(start, goal)| FleetMember {
+            id: "r",
+            roadmap,
+            start,
+            goal,
+            radius: RADIUS,
+            speed: 1.0,
+            departure: 0.0,
+        })
+        .collect()
+}
+
+/// CCBS's sum of arrival times on `roadmap` (both robots placed, checked by the exact
+/// checker), and prioritized planning's when it places both.
+fn ccbs_and_prioritized(roadmap: &Roadmap, pairs: &[(usize, usize)]) -> (f64, Option<f64>) {
+    let fleet = members(roadmap, pairs);
+    let settings = CcbsSettings {
+        separation_margin: MARGIN,
+        time_limit: std::time::Duration::from_secs(10),
+        max_expansions: 100_000,
+        sipp_max_expansions: 100_000,
+    };
+    let outcome = plan_ccbs(&fleet, &[], &settings, &NO_DEADLINE);
+    assert!(outcome.failures.is_empty(), "{:?}", outcome.failures);
+    let plans: Vec<_> = outcome.plans.iter().map(|p| p.as_ref().unwrap()).collect();
+    let tracks: Vec<fleet_check::Track> = plans
+        .iter()
+        .map(|plan| {
+            let points: Vec<_> = plan.motion.points().iter().map(|p| (p.t, p.point)).collect();
+            fleet_check::Track {
+                start: points[0].1,
+                points,
+            }
+        })
+        .collect();
+    let approach = exact_approach(&tracks[0], &tracks[1]);
+    assert!(
+        approach.distance >= 2.0 * RADIUS + MARGIN - GAP_TOLERANCE,
+        "{approach:?}"
+    );
+    for (plan, &(_, goal)) in plans.iter().zip(pairs) {
+        assert_eq!(*plan.vertices.last().unwrap(), goal);
+    }
+    let ccbs: f64 = plans.iter().map(|plan| plan.arrival_time).sum();
+    let prioritized = plan_fleet(
+        &fleet,
+        &FleetSettings {
+            separation_margin: MARGIN,
+            max_restarts: 8,
+            sequence: SequencePolicy::Given,
+            communication_range: 10.0,
+            lambda2_step: 0.5,
+            max_expansions: 100_000,
+        },
+    );
+    let prioritized = prioritized.failures.is_empty().then(|| {
+        prioritized
+            .plans
+            .iter()
+            .flatten()
+            .map(|plan| plan.arrival_time)
+            .sum()
+    });
+    (ccbs, prioritized)
+}
+
+/// The oracle's optimum, checked end to end with the fleet checker.
+fn checked_oracle(roadmap: &Roadmap, robots: [OracleRobot; 2], max_edges: usize) -> Option<f64> {
+    let solution = oracle(roadmap, robots, &limits(max_edges))?;
+    let approach = exact_approach(&solution.tracks[0], &solution.tracks[1]);
+    assert!(
+        approach.distance >= 2.0 * RADIUS + MARGIN - 1e-9,
+        "oracle schedule not separated: {approach:?} {solution:?}"
+    );
+    for (track, robot) in solution.tracks.iter().zip(&robots) {
+        assert_eq!(track.points.last().unwrap().1, roadmap.point(robot.goal));
+    }
+    let arrivals: f64 = solution.tracks.iter().map(|track| track.end_time()).sum();
+    assert!(
+        (arrivals - solution.sum).abs() < 1e-9,
+        "{arrivals} vs {}",
+        solution.sum
+    );
+    println!(
+        "oracle: sum {:.4} s, walks {:?}, {} joint states expanded",
+        solution.sum, solution.walks, solution.expanded
+    );
+    Some(solution.sum)
+}
+
+/// The oracle itself is right where the optimum is known in closed form: two robots crossing at
+/// right angles at equal speeds arrive at the crossing together; the cheapest fix delays one by
+/// d with d / √2 = 2r + margin (closest approach of the two straight motions), so the
+/// continuous optimum is 20 + 0.9·√2 = 21.2728 s and the oracle's (waits in 0.05 s) 21.30 s.
+#[test]
+fn the_oracle_finds_the_closed_form_optimum_of_a_right_angle_crossing() {
+    let roadmap = crossing_roadmap();
+    let sum = checked_oracle(&roadmap, [oracle_robot(0, 2), oracle_robot(3, 4)], 4).unwrap();
+    assert!((sum - 21.30).abs() < 1e-9, "{sum}");
+}
+
+/// Without the pocket (walks of two edges: straight through) the head-on swap has no separated
+/// schedule: the oracle's separation check rejects every one.
+#[test]
+fn the_oracle_finds_no_head_on_swap_without_the_pocket() {
+    let roadmap = pocket_roadmap();
+    assert!(checked_oracle(&roadmap, [oracle_robot(0, 2), oracle_robot(2, 0)], 2).is_none());
+}
+
+/// CCBS's sum of arrival times is at most the oracle's plus its resolution (the oracle covers
+/// walks of up to `max_edges` edges with waits in multiples of 0.05 s only, see `ccbs_oracle/`),
+/// and never worse than prioritized planning's where that places both robots; the oracle is at
+/// most one step above CCBS (every case needs one wait, rounded up). On the crossing CCBS
+/// cannot beat the closed-form continuous optimum either.
+#[test]
+fn ccbs_is_within_the_oracles_resolution_on_tiny_instances() {
+    let pocket = pocket_roadmap();
+    let crossing = crossing_roadmap();
+    let cases: [(&str, &Roadmap, [(usize, usize); 2], usize); 4] = [
+        ("crossing", &crossing, [(0, 2), (3, 4)], 4),
+        ("crossing, one turns", &crossing, [(0, 4), (3, 2)], 4),
+        ("head-on swap with a pocket", &pocket, [(0, 2), (2, 0)], 4),
+        ("goal in the other's way", &pocket, [(0, 2), (2, 1)], 4),
+    ];
+    for (name, roadmap, pairs, max_edges) in cases {
+        let robots = pairs.map(|(start, goal)| oracle_robot(start, goal));
+        let best = checked_oracle(roadmap, robots, max_edges)
+            .unwrap_or_else(|| panic!("{name}: no oracle schedule"));
+        let (ccbs, prioritized) = ccbs_and_prioritized(roadmap, &pairs);
+        println!("{name}: ccbs {ccbs:.4} s, oracle {best:.4} s, prioritized {prioritized:?}");
+        assert!(
+            ccbs <= best + STEP,
+            "{name}: ccbs {ccbs} > oracle {best} + {STEP}"
+        );
+        // And the other way: every case needs one wait, which the oracle rounds up to a
+        // multiple of its step, so it cannot be worse than CCBS by more than one step.
+        assert!(
+            best <= ccbs + STEP,
+            "{name}: oracle {best} > ccbs {ccbs} + {STEP}"
+        );
+        if let Some(prioritized) = prioritized {
+            assert!(
+                ccbs <= prioritized + 1e-6,
+                "{name}: ccbs {ccbs} > prioritized {prioritized}"
+            );
+        }
+    }
+    let (ccbs, _) = ccbs_and_prioritized(&crossing, &[(0, 2), (3, 4)]);
+    assert!(ccbs >= 20.0 + 0.9 * 2f64.sqrt() - 1e-6, "{ccbs}");
 }
