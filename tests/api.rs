@@ -890,3 +890,41 @@ async fn only_short_safe_request_ids_are_kept() {
         );
     }
 }
+
+/// `POST /v1/compare` with `coordination: "ccbs"` (issue 12 item 7): the issue's corridor, both
+/// robots placed by CCBS in all three runs, objective the sum of arrival times.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn compare_accepts_ccbs_coordination() {
+    let server = Server::start(config(|_| {})).await;
+    let rectangle = |id: &str, x0: f64, x1: f64| json!({"id": id, "vertices": [[x0, 0.0], [x1, 0.0], [x1, 2.0], [x0, 2.0]]});
+    let body = json!({
+        "workspace": {
+            "bounds": {"min": [0.0, 0.0], "max": [10.0, 3.0]},
+            "obstacles": [rectangle("left", 0.0, 4.5), rectangle("right", 5.5, 10.0)]
+        },
+        "robots": [
+            {"id": "a", "start": [0.5, 2.5], "goal": [9.5, 2.5], "radius": 0.3, "speed": 1.0},
+            {"id": "b", "start": [9.5, 2.5], "goal": [0.5, 2.5], "radius": 0.3, "speed": 1.0}
+        ],
+        "algorithm": "mrpp",
+        "parameters": {"coordination": "ccbs", "separation_margin": 0.05}
+    });
+    let compared = server.post_json(COMPARE, COMPARE, &body).await;
+    assert_eq!(compared.status, 200, "{}", compared.text);
+    assert_eq!(compared.json["coordination"], "ccbs");
+    for algorithm in ["mrpp", "ca", "oca"] {
+        let result = &compared.json["results"][algorithm];
+        assert_eq!(
+            result["summary"]["objective"], "sum_of_arrival_times",
+            "{algorithm}"
+        );
+        assert_eq!(compared.json["planned"][algorithm], 2, "{algorithm}");
+        assert!(
+            result["summary"]["ccbs"]["expansions"].as_u64().unwrap() >= 1,
+            "{algorithm}"
+        );
+        for robot in result["robots"].as_array().unwrap() {
+            assert_eq!(robot["solver"], "ccbs", "{algorithm}");
+        }
+    }
+}

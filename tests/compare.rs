@@ -3,6 +3,8 @@
 use std::path::PathBuf;
 
 mod binary;
+mod common;
+mod fleet_check;
 
 use binary::{fleetplan, text};
 use fleetplan::cli::input::parse_scenario;
@@ -121,4 +123,93 @@ fn invalid_scenario_exits_with_two_and_names_the_field() {
     assert_eq!(output.status.code(), Some(2), "{stderr}");
     assert_eq!(stderr.matches("robots[0].radius").count(), 1, "{stderr}");
     assert_eq!(stderr.trim_end().lines().count(), 1, "{stderr}");
+}
+
+/// The issue 12 corridor (1 m wide, a pocket below its middle) with two robots swapping ends, as
+/// a scenario file with `coordination: "ccbs"`.
+fn ccbs_corridor() -> Scenario {
+    let json = serde_json::json!({
+        "workspace": {
+            "bounds": {"min": [0.0, 0.0], "max": [10.0, 3.0]},
+            "obstacles": [
+                {"id": "left", "vertices": [[0.0, 0.0], [4.5, 0.0], [4.5, 2.0], [0.0, 2.0]]},
+                {"id": "right", "vertices": [[5.5, 0.0], [10.0, 0.0], [10.0, 2.0], [5.5, 2.0]]}
+            ]
+        },
+        "robots": [
+            {"id": "a", "start": [0.5, 2.5], "goal": [9.5, 2.5], "radius": 0.3, "speed": 1.0},
+            {"id": "b", "start": [9.5, 2.5], "goal": [0.5, 2.5], "radius": 0.3, "speed": 1.0}
+        ],
+        "algorithm": "mrpp",
+        "parameters": {"coordination": "ccbs", "separation_margin": 0.05}
+    });
+    parse_scenario(&json.to_string()).unwrap()
+}
+
+/// `fleetplan compare` with `coordination: "ccbs"` (issue 12 item 7): all three planners place
+/// both robots with CCBS, the runs check out independently, and the table shows the mode, the sum
+/// of arrival times, the robots CCBS placed and its expansions.
+#[test]
+fn compares_with_ccbs_coordination_and_shows_it() {
+    let directory = tempfile::tempdir().unwrap();
+    let scenario_path = directory.path().join("corridor.json");
+    let scenario = ccbs_corridor();
+    std::fs::write(&scenario_path, serde_json::to_string(&scenario).unwrap()).unwrap();
+    let out = directory.path().join("compare.json");
+    let output = fleetplan(&[
+        "compare",
+        scenario_path.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let stdout = text(&output.stdout);
+    assert!(
+        output.status.success(),
+        "stdout: {stdout}\nstderr: {}",
+        text(&output.stderr)
+    );
+    assert!(stdout.contains("coordination: ccbs;"), "{stdout}");
+    let row = |label: &str| {
+        stdout
+            .lines()
+            .find(|line| line.starts_with(label))
+            .unwrap_or_else(|| panic!("no {label} row in\n{stdout}"))
+            .split_whitespace()
+            .skip(label.split_whitespace().count())
+            .map(str::to_owned)
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(row("placed by ccbs"), ["2", "2", "2"], "{stdout}");
+    assert_eq!(row("planned"), ["2", "2", "2"], "{stdout}");
+    let comparison: Comparison = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    assert_eq!(comparison.coordination, fleetplan::scenario::Coordination::Ccbs);
+    let sums = row("sum of arrivals s");
+    let expansions = row("ccbs expansions");
+    for (k, algorithm) in Algorithm::ALL.into_iter().enumerate() {
+        let result = comparison.results.get(algorithm);
+        let scenario = Scenario {
+            algorithm,
+            ..scenario.clone()
+        };
+        fleet_check::check_result(&scenario, result).unwrap_or_else(|e| panic!("{algorithm:?}: {e}"));
+        assert_eq!(
+            result.summary.objective,
+            fleetplan::result::Objective::SumOfArrivalTimes
+        );
+        assert_eq!(sums[k], format!("{:.3}", result.summary.sum_of_arrival_times));
+        let stats = result.summary.ccbs.expect("ccbs ran");
+        assert_eq!(expansions[k], stats.expansions.to_string());
+        for robot in &result.robots {
+            assert_eq!(robot.solver, Some(fleetplan::result::Solver::Ccbs));
+        }
+    }
+}
+
+/// Without CCBS in any run the table has no CCBS rows.
+#[test]
+fn the_paper_comparison_has_no_ccbs_rows() {
+    let output = fleetplan(&["compare", paper_path().to_str().unwrap()]);
+    let stdout = text(&output.stdout);
+    assert!(output.status.success());
+    assert!(!stdout.contains("placed by ccbs"), "{stdout}");
 }

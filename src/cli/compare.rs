@@ -2,7 +2,7 @@
 //! aligned table per measure, a column per planner.
 
 use crate::comparison::{Comparison, ComputationTime, PerAlgorithm, PercentDifferences, RobotComparison};
-use crate::result::{GraphSize, RobotStatus};
+use crate::result::{CcbsSummary, GraphSize, RobotStatus, Solver};
 use crate::scenario::Algorithm;
 
 use super::table::coordination_name;
@@ -129,7 +129,45 @@ fn fleet_section(comparison: &Comparison) -> String {
             comparison.min_lambda2.map(|lambda2| optional(*lambda2)),
         ),
     ];
+    let mut rows = rows;
+    rows.extend(ccbs_rows(comparison));
     aligned(&rows)
+}
+
+/// When conflict-based search ran in any of the runs (`coordination: "ccbs"`, or the CCBS fallback
+/// of `reservations`): the sum of arrival times, how many robots it placed (`solver: "ccbs"`),
+/// and its expansions and time ("-" for a run where it did not run).
+fn ccbs_rows(comparison: &Comparison) -> Vec<Vec<String>> {
+    let results = &comparison.results;
+    if results
+        .values()
+        .iter()
+        .all(|result| result.summary.ccbs.is_none())
+    {
+        return Vec::new();
+    }
+    let ccbs = |cell: fn(&CcbsSummary) -> String| {
+        results.map(|result| result.summary.ccbs.as_ref().map_or_else(|| "-".to_owned(), cell))
+    };
+    vec![
+        planner_row(
+            "sum of arrivals s",
+            results.map(|result| format!("{:.3}", result.summary.sum_of_arrival_times)),
+        ),
+        planner_row(
+            "placed by ccbs",
+            results.map(|result| {
+                let placed = result
+                    .robots
+                    .iter()
+                    .filter(|robot| robot.solver == Some(Solver::Ccbs))
+                    .count();
+                placed.to_string()
+            }),
+        ),
+        planner_row("ccbs expansions", ccbs(|stats| stats.expansions.to_string())),
+        planner_row("ccbs time ms", ccbs(|stats| format!("{:.3}", stats.time_ms))),
+    ]
 }
 
 fn timing_section(comparison: &Comparison, wall_ms: f64) -> String {
