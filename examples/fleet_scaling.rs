@@ -10,7 +10,7 @@ use std::time::Instant;
 
 use fleetplan::geometry::Point;
 use fleetplan::planner::{plan_with, RequestSpaces};
-use fleetplan::result::{PlanResult, RobotStatus};
+use fleetplan::result::{PlanResult, RobotStatus, Solver};
 use fleetplan::sample_maps::{paper_scenario, warehouse_scenario};
 use fleetplan::scenario::{Algorithm, Scenario};
 
@@ -122,6 +122,9 @@ struct Row {
     /// Fastest whole plan of the repetitions, seconds.
     best: f64,
     coordination_ms: f64,
+    /// Robots placed by the CCBS fallback of `reservations` (`solver: "ccbs"`), when it ran, and
+    /// its time, ms.
+    ccbs: Option<(usize, f64)>,
 }
 
 fn measure(scenario: &Scenario, repetitions: usize) -> Row {
@@ -140,6 +143,14 @@ fn measure(scenario: &Scenario, repetitions: usize) -> Row {
         conflicts: conflicts(scenario, &result),
         best,
         coordination_ms: result.timings_ms.coordination,
+        ccbs: result.summary.ccbs.as_ref().map(|stats| {
+            let placed = result
+                .robots
+                .iter()
+                .filter(|robot| robot.solver == Some(Solver::Ccbs))
+                .count();
+            (placed, stats.time_ms)
+        }),
     }
 }
 
@@ -152,13 +163,17 @@ fn with_algorithm(scenario: Scenario, algorithm: Algorithm) -> Scenario {
 
 fn print_row(name: &str, algorithm: Algorithm, robots: usize, row: &Row) {
     println!(
-        "| {name} | {} | {robots} | {} | {} | {} | {:.3} ms | {:.3} ms |",
+        "| {name} | {} | {robots} | {} | {} | {} | {:.3} ms | {:.3} ms | {} |",
         algorithm.name(),
         row.planned,
         row.failed,
         row.conflicts,
         row.best * 1e3,
-        row.coordination_ms
+        row.coordination_ms,
+        row.ccbs.map_or_else(
+            || "not needed".to_owned(),
+            |(placed, ms)| format!("placed {placed}, {ms:.1} ms")
+        )
     );
 }
 
@@ -180,9 +195,9 @@ fn main() {
         return;
     }
     println!(
-        "| scenario | algorithm | robots | planned | failed | conflicts | whole plan (best) | coordination |"
+        "| scenario | algorithm | robots | planned | failed | conflicts | whole plan (best) | coordination | ccbs fallback |"
     );
-    println!("|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|");
     let rows: Vec<(&str, Scenario, usize)> = vec![
         ("paper", paper_scenario(), 50),
         ("500 racks", warehouse_scenario(25, 20, 50), 3),

@@ -330,7 +330,7 @@ fn plus_junction(robots: Vec<Robot>) -> Scenario {
 /// through one junction. West and east can only pass with one of them in the pocket; north and
 /// south only with one of them stepping into a side arm at the junction.
 #[test]
-#[ignore = "CCBS exceeds its time limit: no solution within 10 s in a debug build (no disjoint splitting, no high-level heuristic); measured in docs/benchmarks.md"]
+#[ignore = "CCBS finds no plan within 10 s (test profile, opt-level 2); at the default 200 ms in release it stops after 5,270 expansions (no disjoint splitting, no high-level heuristic; docs/benchmarks.md)"]
 fn four_robots_cross_a_plus_shaped_junction_of_one_lane_corridors_with_one_pocket() {
     let robots = vec![
         robot("west", (0.5, 4.5), (8.5, 4.5), 0.3),
@@ -633,10 +633,12 @@ fn corridor_scenario(corridor: &Corridor, coordination: Coordination) -> Scenari
 /// Number of family members drawn (deterministic seed).
 const FAMILY_CASES: usize = 20;
 
-/// The default `ccbs_time_limit_ms` (200) in a release build; ten times that in a debug build,
-/// which runs CCBS about ten times slower (`examples/ccbs_bench.rs` measures release), so that the
-/// test asks for the same search effort and does not depend on the load of the machine.
-const FAMILY_TIME_LIMIT_MS: u32 = if cfg!(debug_assertions) { 2_000 } else { 200 };
+/// CCBS time limit per member in the tests: five times the default `ccbs_time_limit_ms` (200),
+/// as headroom for a loaded shared machine (the test profile is optimised, opt-level 2, about as
+/// fast as release). `examples/ccbs_bench.rs` measures the family at exactly the default in a
+/// release build (docs/benchmarks.md, "CCBS (issue 12)"): equal radii 19 of 20, independent radii
+/// 8 of 20.
+const FAMILY_TIME_LIMIT_MS: u32 = 1_000;
 
 /// How a family run went: members solved by `ccbs`, members tried, members skipped because
 /// prioritized planning solved them.
@@ -650,7 +652,7 @@ struct FamilyRun {
 /// prioritized planning fails (with the default `reservations` the CCBS fallback runs, which it
 /// does only for robots prioritized planning could not place; members it solves, when a side step
 /// of its reservation roadmap happens to fall into the pocket, are skipped and counted). Each is
-/// planned with `ccbs` and the default limit ([`FAMILY_TIME_LIMIT_MS`]) and checked independently; `equal_radii`
+/// planned with `ccbs` within [`FAMILY_TIME_LIMIT_MS`] and checked independently; `equal_radii`
 /// gives robot `b` robot `a`'s radius.
 fn run_family(equal_radii: bool) -> FamilyRun {
     use proptest::strategy::{Strategy, ValueTree};
@@ -707,7 +709,7 @@ fn run_family(equal_radii: bool) -> FamilyRun {
 
 /// Issue 12 item 4's family: radii 0.2–0.35 drawn independently. CCBS must solve ≥ 95 %.
 #[test]
-#[ignore = "fails: CCBS solves 8 of 20 (debug build, 2 s each; unchanged from 200 ms). With \
+#[ignore = "fails: CCBS solves 8 of 20 (1 s each; 8 of 20 also at 200 ms and at 2 s). With \
             unequal radii the head-on conflicts on the lanes' long chain edges are resolved in \
             steps of about 0.11 s (each constraint is against one action of the other robot), so \
             the tree grows exponentially before the pocket detour becomes cheapest: over 120,000 \
