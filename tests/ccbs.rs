@@ -295,6 +295,14 @@ fn three_robots_rotate_places_around_a_block_in_a_one_lane_loop() {
         let arrival = entry.arrival_time.expect("planned");
         assert!(arrival < 10.0, "{}: {arrival}", entry.id);
     }
+    // Departing together, the root plans are already separated (0 expansions). With r1 leaving
+    // only at t = 6 s, r0 (due at r1's start at about 5.3 s) must hold back: conflicts to resolve.
+    let mut late = scenario.clone();
+    late.robots[1].departure = 6.0;
+    let result = plan_and_check(&late);
+    assert!(result.summary.ccbs.unwrap().expansions >= 1);
+    let r0 = result.robots[0].arrival_time.unwrap();
+    assert!(r0 > 6.0, "r0 arrives at {r0}, before r1 left its goal");
 }
 
 /// A plus-shaped junction of one-lane corridors (1 m wide arms, 4 m long, around the square
