@@ -530,7 +530,8 @@ fn the_oracle_finds_no_head_on_swap_without_the_pocket() {
 fn ccbs_is_within_the_oracles_resolution_on_tiny_instances() {
     let pocket = pocket_roadmap();
     let crossing = crossing_roadmap();
-    let cases: [(&str, &Roadmap, [(usize, usize); 2], usize); 4] = [
+    type Case<'r> = (&'static str, &'r Roadmap, [(usize, usize); 2], usize);
+    let cases: [Case<'_>; 4] = [
         ("crossing", &crossing, [(0, 2), (3, 4)], 4),
         ("crossing, one turns", &crossing, [(0, 4), (3, 2)], 4),
         ("head-on swap with a pocket", &pocket, [(0, 2), (2, 0)], 4),
