@@ -356,6 +356,7 @@ impl Search<'_, '_> {
             margin: self.settings.separation_margin,
             reserved: &self.parked,
             max_expansions: self.settings.sipp_max_expansions,
+            heuristic_weight: 1.0,
             deadline: &self.limit,
         };
         match plan_earliest_arrival_constrained(&query, &self.index, &self.to_goal[robot], &forbidden) {

@@ -3,6 +3,7 @@
 
 pub mod ccbs;
 pub mod connectivity;
+pub mod detour;
 pub mod history;
 pub mod motion;
 pub mod prioritized;

@@ -10,9 +10,10 @@
 //! still arrives as early as a new one would), and a candidate's λ2 score stops being evaluated
 //! once it can no longer beat the best so far.
 
-use std::cell::{Cell, OnceCell};
+use std::cell::{Cell, OnceCell, RefCell};
 
 use super::connectivity::{component_count, connectivity};
+use super::detour::{path_is_clear, region_around, static_detour, ParkedDiscs};
 use super::history::sample_times;
 use super::motion::{closest_approach, Motion};
 use super::safe_intervals::ReservationIndex;
@@ -143,6 +144,8 @@ struct FleetPlanner<'m, 'a> {
     to_goal: Vec<OnceCell<Vec<f64>>>,
     /// The same on each member's wider roadmap.
     wider_to_goal: Vec<OnceCell<Vec<f64>>>,
+    /// Each member's last static detour on its wider roadmap ([`Self::plan_around_parked`]).
+    detours: RefCell<Vec<Option<Vec<usize>>>>,
     /// Where λ2 scoring last found the team split, seconds (see [`team_min_lambda2`]).
     split_hint: Cell<Option<f64>>,
     /// Keep λ2 candidates' plans between steps while they stay conflict-free (off only to
@@ -160,13 +163,16 @@ impl<'m, 'a> FleetPlanner<'m, 'a> {
             wider: &[],
             to_goal: members.iter().map(|_| OnceCell::new()).collect(),
             wider_to_goal: members.iter().map(|_| OnceCell::new()).collect(),
+            detours: RefCell::new(vec![None; members.len()]),
             split_hint: Cell::new(None),
             keep_candidate_plans: true,
         }
     }
 
-    /// Earliest-arrival plan of `member` against `reserved`, on its own roadmap or, when that
-    /// has no conflict-free plan, on its wider roadmap.
+    /// Plan of `member` against `reserved`: the earliest arrival on its own roadmap or, when that
+    /// has no conflict-free plan, on its wider roadmap: first the earliest arrival in the region
+    /// of a static detour around the robots parked for ever ([`Self::plan_around_parked`]), then
+    /// on the whole of it by weighted A* ([`WHOLE_ROADMAP_WEIGHT`]).
     fn plan(&self, member: usize, reserved: &Reserved) -> Result<TimedPlan, SippFailure> {
         let fleet_member = &self.members[member];
         let own = WiderRoadmap {
@@ -174,12 +180,72 @@ impl<'m, 'a> FleetPlanner<'m, 'a> {
             start: fleet_member.start,
             goal: fleet_member.goal,
         };
-        let planned = self.plan_on(member, &own, &self.to_goal[member], reserved);
-        match (&planned, self.wider.get(member).copied().flatten()) {
-            (Err(SippFailure::NoConflictFreePath | SippFailure::ExpansionLimit), Some(wider)) => {
-                self.plan_on(member, &wider, &self.wider_to_goal[member], reserved)
+        let planned = self.plan_on(member, &own, &self.to_goal[member], reserved, 1.0);
+        let (Err(SippFailure::NoConflictFreePath | SippFailure::ExpansionLimit), Some(wider)) =
+            (&planned, self.wider.get(member).copied().flatten())
+        else {
+            return planned;
+        };
+        if !reserved.parked.is_empty() {
+            if let Some(planned) = self.plan_around_parked(member, &wider, reserved) {
+                return planned;
             }
-            _ => planned,
+        }
+        self.plan_on(
+            member,
+            &wider,
+            &self.wider_to_goal[member],
+            reserved,
+            WHOLE_ROADMAP_WEIGHT,
+        )
+    }
+
+    /// The plan of `member` in the region of its static detour around the robots parked for
+    /// ever on `wider` ([`region_around`]), or `None` when there is no such detour or no plan in
+    /// its region. The detour is kept between calls while the discs parked since leave it clear.
+    fn plan_around_parked(
+        &self,
+        member: usize,
+        wider: &WiderRoadmap<'_>,
+        reserved: &Reserved,
+    ) -> Option<Result<TimedPlan, SippFailure>> {
+        let fleet_member = &self.members[member];
+        let (radius, margin) = (fleet_member.radius, self.settings.separation_margin);
+        let mut detours = self.detours.borrow_mut();
+        let kept = detours[member]
+            .take()
+            .filter(|path| path_is_clear(wider.roadmap, path, radius, margin, &reserved.parked));
+        let path = match kept {
+            Some(path) => path,
+            None => static_detour(
+                wider.roadmap,
+                wider.start,
+                wider.goal,
+                radius,
+                margin,
+                &reserved.parked,
+            )?,
+        };
+        let reach = 2.0 * radius + margin;
+        let region = region_around(
+            wider.roadmap,
+            &path,
+            radius,
+            margin,
+            &reserved.parked,
+            DETOUR_NEIGHBOURHOOD * reach,
+            DETOUR_ENDS * reach,
+        );
+        detours[member] = Some(path);
+        drop(detours);
+        let narrowed = WiderRoadmap {
+            roadmap: &region,
+            ..*wider
+        };
+        let planned = self.plan_on(member, &narrowed, &OnceCell::new(), reserved, 1.0);
+        match planned {
+            Err(SippFailure::NoConflictFreePath | SippFailure::ExpansionLimit) => None,
+            planned => Some(planned),
         }
     }
 
@@ -189,6 +255,7 @@ impl<'m, 'a> FleetPlanner<'m, 'a> {
         roadmap: &WiderRoadmap<'_>,
         to_goal: &OnceCell<Vec<f64>>,
         reserved: &Reserved,
+        heuristic_weight: f64,
     ) -> Result<TimedPlan, SippFailure> {
         let fleet_member = &self.members[member];
         let to_goal = to_goal.get_or_init(|| distances_to(roadmap.roadmap, roadmap.goal));
@@ -203,6 +270,7 @@ impl<'m, 'a> FleetPlanner<'m, 'a> {
                 margin: self.settings.separation_margin,
                 reserved: &reserved.discs,
                 max_expansions: self.settings.max_expansions,
+                heuristic_weight,
                 deadline: self.deadline,
             },
             &reserved.index,
@@ -446,10 +514,23 @@ fn plan_in_order(
     }
 }
 
-/// The motions reserved so far, with their index for the space-time searches.
+/// How far from a static detour's vertices its region reaches, in reaches (two radii and the
+/// margin): corners and side steps within it are where a robot on the detour can make way.
+const DETOUR_NEIGHBOURHOOD: f64 = 4.0;
+/// Radius of the balls around a detour's ends that its region takes in, in reaches.
+const DETOUR_ENDS: f64 = 8.0;
+/// Heuristic weight of the search on a member's whole wider roadmap, the last resort: the
+/// exact search floods tens of thousands of states when the robot must wait long (see
+/// [`SippQuery::heuristic_weight`]); the plan arrives at most this factor later than the
+/// earliest arrival there.
+const WHOLE_ROADMAP_WEIGHT: f64 = 1.5;
+
+/// The motions reserved so far, with their index for the space-time searches and the places
+/// where they stay for ever.
 struct Reserved {
     discs: Vec<MovingDisc>,
     index: ReservationIndex,
+    parked: ParkedDiscs,
 }
 
 impl Reserved {
@@ -458,11 +539,18 @@ impl Reserved {
         Self {
             discs: Vec::new(),
             index: ReservationIndex::with_reach(reach),
+            parked: ParkedDiscs::with_reach(reach),
         }
     }
 
     fn push(&mut self, disc: MovingDisc) {
         self.index.push(&disc);
+        if disc.until == f64::INFINITY {
+            let end = disc.motion.points().last().map(|point| point.point);
+            if let Some(end) = end {
+                self.parked.push(end, disc.radius);
+            }
+        }
         self.discs.push(disc);
     }
 }

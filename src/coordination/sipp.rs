@@ -39,6 +39,11 @@ pub struct SippQuery<'a> {
     pub reserved: &'a [MovingDisc],
     /// Upper bound on state expansions (guards against pathological inputs).
     pub max_expansions: usize,
+    /// Weight on the heuristic, ≥ 1: 1 finds the earliest arrival; w > 1 is weighted A*, whose
+    /// plan arrives at most w times as late as the earliest and which expands far fewer states
+    /// when the robot has to wait long or detour (the exact search expands every state whose
+    /// arrival plus remaining distance is below the earliest arrival).
+    pub heuristic_weight: f64,
     /// The search gives up when this expires (checked every [`DEADLINE_CHECK_INTERVAL`] expansions).
     pub deadline: &'a Deadline,
 }
@@ -205,6 +210,14 @@ pub fn plan_earliest_arrival_constrained(
         .into_iter()
         .find(|interval| interval.start <= 0.0 && interval.end >= query.departure)
         .ok_or(SippFailure::StartOccupied)?;
+    // A goal taken for good (no safe interval lasting for ever) can only end in an exhausted
+    // search; saying so at once spares flooding the roadmap.
+    if !intervals_of(query.goal)
+        .iter()
+        .any(|interval| interval.end == f64::INFINITY)
+    {
+        return Err(SippFailure::NoConflictFreePath);
+    }
 
     let mut states = vec![State {
         vertex: query.start,
@@ -216,7 +229,7 @@ pub fn plan_earliest_arrival_constrained(
     state_index.insert((query.start, start_interval.start.to_bits()), 0);
     let mut closed = vec![false];
     let mut heap = BinaryHeap::new();
-    let heuristic = |vertex: usize| to_goal[vertex] / query.speed;
+    let heuristic = |vertex: usize| query.heuristic_weight.max(1.0) * to_goal[vertex] / query.speed;
     heap.push(Entry {
         estimate: query.departure + heuristic(query.start),
         arrival: query.departure,
@@ -391,6 +404,7 @@ mod tests {
             margin: 0.1,
             reserved,
             max_expansions: 10_000,
+            heuristic_weight: 1.0,
             deadline: &NO_DEADLINE,
         }
     }
@@ -448,5 +462,59 @@ mod tests {
         let mut late = query(&roadmap, 0, 2, &reserved);
         late.departure = 5.0;
         assert_eq!(plan_earliest_arrival(&late), Err(SippFailure::StartOccupied));
+    }
+
+    /// A 6 × 6 grid roadmap 1 m apart.
+    fn grid() -> Roadmap {
+        let mut roadmap = Roadmap::new((0..36).map(|i| p((i % 6) as f64, (i / 6) as f64)).collect());
+        for i in 0..36 {
+            if i % 6 < 5 {
+                roadmap.add_edge(i, i + 1, 1.0);
+            }
+            if i < 30 {
+                roadmap.add_edge(i, i + 6, 1.0);
+            }
+        }
+        roadmap
+    }
+
+    #[test]
+    fn weighted_plans_keep_clear_and_arrive_within_the_weight() {
+        let roadmap = grid();
+        // Robots planned one after another corner to corner and across, each against the others.
+        let trips = [(0, 35), (35, 0), (5, 30), (30, 5), (2, 33), (12, 17), (20, 15)];
+        let mut reserved: Vec<MovingDisc> = Vec::new();
+        for (start, goal) in trips {
+            let mut exact = query(&roadmap, start, goal, &reserved);
+            exact.radius = 0.3;
+            let best = plan_earliest_arrival(&exact).expect("an exact plan");
+            for weight in [1.5, 3.0] {
+                let weighted = plan_earliest_arrival(&SippQuery {
+                    heuristic_weight: weight,
+                    ..exact
+                })
+                .expect("a weighted plan");
+                assert!(weighted.arrival_time >= best.arrival_time - 1e-9);
+                assert!(weighted.arrival_time <= weight * best.arrival_time + 1e-9);
+                for other in &reserved {
+                    let gap = closest_approach(&weighted.motion, &other.motion).distance;
+                    assert!(gap >= 0.3 + other.radius + 0.1 - 1e-9, "{gap}");
+                }
+            }
+            reserved.push(MovingDisc::for_ever(best.motion, 0.3));
+        }
+    }
+
+    #[test]
+    fn a_goal_taken_for_good_fails_without_a_search() {
+        let roadmap = grid();
+        let parked = [MovingDisc::for_ever(Motion::parked(p(5.0, 5.0)), 0.3)];
+        let mut blocked = query(&roadmap, 0, 35, &parked);
+        blocked.max_expansions = 0;
+        // With no expansion allowed, only the up-front check can tell the goal is taken.
+        assert_eq!(
+            plan_earliest_arrival(&blocked),
+            Err(SippFailure::NoConflictFreePath)
+        );
     }
 }
