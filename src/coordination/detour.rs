@@ -10,8 +10,8 @@
 //! in it is checked against every reservation like any other, so safety never depends on the
 //! static test (plain floating point, a choice of where to look).
 
+use rustc_hash::FxHashMap;
 use std::cell::RefCell;
-use std::collections::HashMap;
 
 use super::safe_intervals::{segment_distance, PLANNING_SLACK};
 use crate::geometry::{distance, Point};
@@ -24,7 +24,7 @@ pub struct ParkedDiscs {
     discs: Vec<(Point, f64)>,
     /// Side of a square cell, metres.
     cell_size: f64,
-    cells: HashMap<(i64, i64), Vec<u32>>,
+    cells: FxHashMap<(i64, i64), Vec<u32>>,
     /// Largest radius, metres.
     largest_radius: f64,
 }
@@ -35,7 +35,7 @@ impl ParkedDiscs {
         Self {
             discs: Vec::new(),
             cell_size: (2.0 * reach).max(0.5),
-            cells: HashMap::new(),
+            cells: FxHashMap::default(),
             largest_radius: 0.0,
         }
     }

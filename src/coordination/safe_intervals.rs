@@ -10,7 +10,7 @@
 //! [`ReservationIndex`] buckets the reserved pieces in a grid so that a query only looks at the
 //! pieces that can come within reach of it.
 
-use std::collections::HashMap;
+use rustc_hash::FxHashMap;
 
 use nalgebra::Vector2;
 
@@ -294,7 +294,7 @@ pub struct ReservationIndex {
     /// Side of a square cell, metres; cell (i, j) covers [i·side, (i+1)·side) × [j·side, (j+1)·side).
     cell_size: f64,
     /// Pieces whose bounding box overlaps each non-empty cell.
-    cells: HashMap<(i64, i64), Vec<u32>>,
+    cells: FxHashMap<(i64, i64), Vec<u32>>,
     /// Largest reserved radius, metres.
     largest_radius: f64,
 }
@@ -320,7 +320,7 @@ impl ReservationIndex {
         Self {
             pieces: Vec::new(),
             cell_size: (4.0 * reach).max(0.5),
-            cells: HashMap::new(),
+            cells: FxHashMap::default(),
             largest_radius: 0.0,
         }
     }

@@ -11,6 +11,8 @@
 use std::cmp::{Ordering, Reverse};
 use std::collections::{BinaryHeap, HashMap};
 
+use rustc_hash::FxHashMap;
+
 use super::motion::{Motion, TimedPoint};
 use super::safe_intervals::{complement, earliest_free_time, merge, Interval, MovingDisc, ReservationIndex};
 use crate::deadline::Deadline;
@@ -191,7 +193,7 @@ pub fn plan_earliest_arrival_constrained(
     if !to_goal[query.start].is_finite() {
         return Err(SippFailure::NoConflictFreePath);
     }
-    let mut intervals: HashMap<usize, Vec<Interval>> = HashMap::new();
+    let mut intervals: FxHashMap<usize, Vec<Interval>> = FxHashMap::default();
     let mut intervals_of = |vertex: usize| -> Vec<Interval> {
         intervals
             .entry(vertex)
@@ -225,7 +227,7 @@ pub fn plan_earliest_arrival_constrained(
         arrival: query.departure,
         parent: None,
     }];
-    let mut state_index: HashMap<(usize, u64), usize> = HashMap::new();
+    let mut state_index: FxHashMap<(usize, u64), usize> = FxHashMap::default();
     state_index.insert((query.start, start_interval.start.to_bits()), 0);
     let mut closed = vec![false];
     let mut heap = BinaryHeap::new();
@@ -235,7 +237,7 @@ pub fn plan_earliest_arrival_constrained(
         arrival: query.departure,
         state: 0,
     });
-    let mut blocked_edges: HashMap<(usize, usize), Vec<Interval>> = HashMap::new();
+    let mut blocked_edges: FxHashMap<(usize, usize), Vec<Interval>> = FxHashMap::default();
     let mut expansions = 0usize;
     let mut neighbours = Vec::new();
 
