@@ -141,7 +141,8 @@ pub struct Summary {
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum Objective {
-    /// `reservations`: each robot's earliest arrival given the robots planned before it.
+    /// `reservations`: each robot's earliest arrival given the robots planned before it, on its
+    /// corridor or detour region (on its whole roadmap within a factor 1.5, see the README).
     #[default]
     SequentialEarliestArrival,
     /// `ccbs`: the sum of all robots' arrival times, over the whole fleet at once.
