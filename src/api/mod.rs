@@ -41,7 +41,7 @@ pub use state::AppState;
 
 use problem::{problem_response, ApiError, Problem};
 
-/// The whole application: API routes, documentation, and the layers (request ids, tracing,
+/// The whole application: API routes, documentation, the browser workbench, and the layers (request ids, tracing,
 /// panic catching, body limit, metrics).
 pub fn app(state: AppState) -> Router {
     let (api, _) = openapi::api_router().split_for_parts();
@@ -50,6 +50,7 @@ pub fn app(state: AppState) -> Router {
         .route("/docs", get(routes::docs::index))
         .route("/docs/swagger-ui-bundle.js", get(routes::docs::bundle))
         .route("/docs/swagger-ui.css", get(routes::docs::stylesheet))
+        .merge(routes::workbench::router())
         .fallback(not_found)
         .method_not_allowed_fallback(method_not_allowed)
         .layer(middleware::from_fn_with_state(state.clone(), metrics::track_requests))

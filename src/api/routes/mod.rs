@@ -6,3 +6,4 @@ pub mod health;
 pub mod maps;
 pub mod plan;
 pub mod reservations;
+pub mod workbench;

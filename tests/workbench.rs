@@ -1,0 +1,230 @@
+//! The browser workbench served by `fleetplan serve`: the page at `/` and `/workbench`, every file
+//! it references (and every module those import) served with its content type, the embedded
+//! example scenarios valid and plannable, and the pages outside the API document and the API key.
+//! JavaScript syntax is checked with `node --check` when Node happens to be installed; nothing
+//! here runs the page in a browser.
+
+#[allow(dead_code)] // shared with tests/api.rs, which uses all of it
+mod api_support;
+
+use std::collections::{BTreeSet, VecDeque};
+use std::process::Command;
+
+use api_support::{committed_openapi, config, plan_body, Reply, Server};
+use fleetplan::api::routes::workbench::ASSETS;
+use fleetplan::Scenario;
+use serde_json::{json, Value};
+
+const PAGES: [&str; 2] = ["/", "/workbench"];
+
+async fn fetch(server: &Server, path: &str) -> Reply {
+    server.send(None, server.client.get(server.url(path))).await
+}
+
+/// The content type a file at `path` must be served with, by its extension.
+fn expected_content_type(path: &str) -> &'static str {
+    match path.rsplit_once('.').map(|(_, extension)| extension) {
+        Some("js") => "text/javascript",
+        Some("css") => "text/css",
+        Some("json") => "application/json",
+        _ => "text/html",
+    }
+}
+
+#[track_caller]
+fn assert_served(reply: &Reply, path: &str) {
+    assert_eq!(reply.status, 200, "{path}: status; body: {}", reply.text);
+    let essence = reply.content_type().split(';').next().unwrap_or("").trim();
+    assert_eq!(essence, expected_content_type(path), "{path}: content type");
+    assert!(!reply.text.is_empty(), "{path}: empty body");
+}
+
+/// The values of the attributes `names` (`src="…"`) in `html`, in order.
+fn attribute_values(html: &str, names: &[&str]) -> Vec<String> {
+    let mut values = Vec::new();
+    for name in names {
+        let needle = format!("{name}=\"");
+        let mut rest = html;
+        while let Some(at) = rest.find(&needle) {
+            let after = &rest[at + needle.len()..];
+            let end = after.find('"').expect("a closed attribute value");
+            values.push(after[..end].to_owned());
+            rest = &after[end..];
+        }
+    }
+    values
+}
+
+/// The relative module specifiers (`'./x.js'`) that `source` imports, statically or dynamically.
+fn relative_imports(source: &str) -> Vec<String> {
+    let mut specifiers = Vec::new();
+    for marker in [
+        "from '",
+        "from \"",
+        "import('",
+        "import(\"",
+        "import '",
+        "import \"",
+    ] {
+        let mut rest = source;
+        while let Some(at) = rest.find(marker) {
+            let after = &rest[at + marker.len()..];
+            let quote = marker.chars().last().unwrap();
+            let end = after.find(quote).expect("a closed specifier");
+            let specifier = &after[..end];
+            if specifier.starts_with("./") || specifier.starts_with("../") {
+                specifiers.push(specifier.to_owned());
+            }
+            rest = &after[end..];
+        }
+    }
+    specifiers
+}
+
+/// `specifier` resolved against the module at `base` (both absolute paths of the server).
+fn resolve(base: &str, specifier: &str) -> String {
+    let mut segments: Vec<&str> = base.split('/').collect();
+    segments.pop();
+    for part in specifier.split('/') {
+        match part {
+            "." => {}
+            ".." => {
+                segments.pop();
+            }
+            other => segments.push(other),
+        }
+    }
+    segments.join("/")
+}
+
+#[tokio::test]
+async fn the_page_is_served_at_the_root_and_at_workbench() {
+    let server = Server::start(config(|_| {})).await;
+    for page in PAGES {
+        let reply = fetch(&server, page).await;
+        assert_eq!(reply.status, 200, "{page}");
+        assert_eq!(reply.content_type(), "text/html; charset=utf-8", "{page}");
+        assert!(
+            reply
+                .text
+                .contains(r#"<script type="module" src="/workbench/app.js"></script>"#),
+            "{page}: no app script tag"
+        );
+    }
+}
+
+#[tokio::test]
+async fn every_file_the_page_references_and_every_module_import_is_served() {
+    let server = Server::start(config(|_| {})).await;
+    let html = fetch(&server, "/workbench").await.text;
+    let referenced = attribute_values(&html, &["src", "href", "data-example"]);
+    for expected in [
+        "/workbench/app.js",
+        "/workbench/style.css",
+        "/workbench/examples/paper.json",
+    ] {
+        assert!(
+            referenced.iter().any(|path| path == expected),
+            "{expected} is not referenced"
+        );
+    }
+    let mut seen = BTreeSet::new();
+    let mut queue: VecDeque<String> = referenced.into_iter().collect();
+    while let Some(path) = queue.pop_front() {
+        assert!(
+            path.starts_with('/'),
+            "{path}: only the service's own files may be referenced"
+        );
+        if !seen.insert(path.clone()) {
+            continue;
+        }
+        let reply = fetch(&server, &path).await;
+        assert_served(&reply, &path);
+        if path.ends_with(".js") {
+            for specifier in relative_imports(&reply.text) {
+                queue.push_back(resolve(&path, &specifier));
+            }
+        }
+    }
+    let modules = seen.iter().filter(|path| path.ends_with(".js")).count();
+    let embedded = ASSETS.iter().filter(|asset| asset.path.ends_with(".js")).count();
+    assert_eq!(modules, embedded, "modules reached from the page: {seen:?}");
+}
+
+#[tokio::test]
+async fn every_embedded_asset_is_served_with_its_content_type() {
+    let server = Server::start(config(|_| {})).await;
+    for asset in ASSETS {
+        let reply = fetch(&server, asset.path).await;
+        assert_served(&reply, asset.path);
+        assert_eq!(reply.text.as_bytes(), asset.body, "{}", asset.path);
+    }
+}
+
+#[tokio::test]
+async fn the_embedded_examples_are_scenarios_that_plan() {
+    let server = Server::start(config(|_| {})).await;
+    let examples: Vec<_> = ASSETS
+        .iter()
+        .filter(|asset| asset.path.starts_with("/workbench/examples/"))
+        .collect();
+    assert_eq!(examples.len(), 2);
+    for example in examples {
+        let scenario: Scenario = serde_json::from_slice(example.body)
+            .unwrap_or_else(|error| panic!("{}: not a scenario: {error}", example.path));
+        let reply = server
+            .post_json("/v1/plan", "/v1/plan", &plan_body(&scenario, json!({})))
+            .await;
+        assert_eq!(reply.status, 200, "{}: {}", example.path, reply.text);
+        let planned = reply.json["summary"]["planned"].as_u64().unwrap() as usize;
+        assert_eq!(planned, scenario.robots.len(), "{}", example.path);
+    }
+}
+
+#[tokio::test]
+async fn the_workbench_needs_no_api_key_and_is_not_an_api_operation() {
+    let server = Server::start(config(|config| {
+        config.api_keys = Some("alpha:key-alpha".to_owned());
+    }))
+    .await;
+    for page in PAGES {
+        assert_eq!(
+            fetch(&server, page).await.status,
+            200,
+            "{page} with API keys configured"
+        );
+    }
+    // Like the Swagger UI at /docs, the pages and their files are not in the OpenAPI document.
+    let document: Value = serde_json::from_str(committed_openapi()).unwrap();
+    let paths = document["paths"].as_object().unwrap();
+    for path in PAGES.iter().copied().chain(ASSETS.iter().map(|asset| asset.path)) {
+        assert!(!paths.contains_key(path), "{path} is in openapi/openapi.json");
+    }
+    assert!(
+        !paths.contains_key("/docs"),
+        "the precedent changed: /docs is documented"
+    );
+}
+
+/// `node --check` on every module, only where Node is installed (it is not a dependency).
+#[test]
+fn the_modules_parse_when_node_is_installed() {
+    if Command::new("node").arg("--version").output().is_err() {
+        eprintln!("node is not installed: the JavaScript syntax check is skipped");
+        return;
+    }
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/workbench");
+    for asset in ASSETS.iter().filter(|asset| asset.path.ends_with(".js")) {
+        let file = format!("{dir}/{}", asset.path.trim_start_matches("/workbench/"));
+        let output = Command::new("node")
+            .args(["--input-type=module", "--check"])
+            .stdin(std::fs::File::open(&file).unwrap())
+            .output()
+            .unwrap();
+        assert!(
+            output.status.success(),
+            "{file}: {}",
+            String::from_utf8_lossy(&output.stderr)
+        );
+    }
+}
