@@ -11,7 +11,7 @@ use std::collections::{BTreeSet, VecDeque};
 use std::process::Command;
 
 use api_support::{committed_openapi, config, plan_body, Reply, Server};
-use fleetplan::api::routes::workbench::ASSETS;
+use fleetplan::api::routes::workbench::{ASSETS, INDEX};
 use fleetplan::Scenario;
 use serde_json::{json, Value};
 
@@ -204,6 +204,32 @@ async fn the_workbench_needs_no_api_key_and_is_not_an_api_operation() {
         !paths.contains_key("/docs"),
         "the precedent changed: /docs is documented"
     );
+}
+
+/// Every element the modules look up by id (`$('plan')`, `getElementById`) is in the page.
+#[test]
+fn every_element_the_modules_look_up_is_in_the_page() {
+    let page = std::str::from_utf8(INDEX.body).unwrap();
+    let mut looked_up = 0;
+    for asset in ASSETS.iter().filter(|asset| asset.path.ends_with(".js")) {
+        let source = std::str::from_utf8(asset.body).unwrap();
+        for marker in ["$('", "getElementById('"] {
+            let mut rest = source;
+            while let Some(at) = rest.find(marker) {
+                let after = &rest[at + marker.len()..];
+                let end = after.find('\'').unwrap();
+                let id = &after[..end];
+                assert!(
+                    page.contains(&format!("id=\"{id}\"")),
+                    "{}: no element with id {id} in index.html",
+                    asset.path
+                );
+                looked_up += 1;
+                rest = &after[end..];
+            }
+        }
+    }
+    assert!(looked_up > 10, "the id scan found only {looked_up} look-ups");
 }
 
 /// `node --check` on every module, only where Node is installed (it is not a dependency).

@@ -90,7 +90,7 @@ map.onViewChange(() => {
   requestAnimationFrame(() => {
     redrawPending = false;
     editor.drawMap();
-    if (shown) drawPaths(map, shown.result, shown.colours);
+    if (shown) drawPaths(map, shown.result, shown.colours, editor.highlightRobot);
     playback.draw();
   });
 });
@@ -217,7 +217,7 @@ async function request(path) {
 function show(result) {
   clearResult();
   shown = { result, colours: colours() };
-  drawPaths(map, result, shown.colours);
+  drawPaths(map, result, shown.colours, editor.highlightRobot);
   $('summary').replaceChildren(summaryList(result));
   renderRobotTable();
   playback.load(result, store.scenario.robots, shown.colours, parameter('communication_range', 5));
@@ -229,8 +229,8 @@ function renderRobotTable() {
     robotTable(shown.result, shown.colours, editor.highlightRobot, (id) => {
       editor.highlightRobot = id;
       renderRobotTable();
-      editor.render();
-      for (const path of map.layers.paths.children) path.classList.toggle('chosen', path.dataset.robot === id);
+      editor.drawMap();
+      drawPaths(map, shown.result, shown.colours, id);
     }),
   );
 }
@@ -269,6 +269,7 @@ async function loadParameters() {
     parameterSpecs = describeParameters(document);
     $('algorithm').replaceChildren(...enumValues(document, 'Algorithm').map((a) => el('option', { value: a }, a.toUpperCase())));
   } catch (error) {
+    $('algorithm').replaceChildren(...['mrpp', 'ca', 'oca'].map((a) => el('option', { value: a }, a.toUpperCase())));
     $('parameters').replaceChildren(el('p', { class: 'error' }, `Could not read /openapi.json: ${error.message}`));
   }
   renderPlanningPanel();

@@ -96,7 +96,7 @@ export class Lambda2Chart {
       svg('text', { class: 'minimum-label', x: WIDTH - PAD.right - 4, y: this.y(lambdaMin) - 4, 'text-anchor': 'end' }, `lambda_min = ${lambdaMin}`),
       svg('path', { class: 'lambda2', d: line }),
       svg('text', { x: 6, y: PAD.top + 4 }, 'λ2'),
-      svg('text', { x: WIDTH - PAD.right, y: HEIGHT - 8, 'text-anchor': 'end' }, 's'),
+      svg('text', { x: WIDTH - PAD.right, y: HEIGHT - PAD.bottom - 4, 'text-anchor': 'end' }, 't (s)'),
       this.cursor,
     );
     this.element.replaceChildren(...nodes);

@@ -5,15 +5,15 @@ import { el, fmt, svg } from './dom.js';
 
 const CORNER_PX = 2.5;
 
-/** Each planned robot's path in its colour, with its corners. */
-export function drawPaths(map, result, colours) {
+/** Each planned robot's path in its colour, with its corners; robot `chosen`'s stands out. */
+export function drawPaths(map, result, colours, chosen) {
   const nodes = [];
   for (const plan of result.robots) {
     if (plan.waypoints.length < 2) continue;
     const colour = colours.get(plan.id);
     const d = `M${plan.waypoints.map((p) => `${p[0]} ${p[1]}`).join('L')}`;
     const corners = plan.waypoints.map((p) => svg('circle', { class: 'corner', cx: p[0], cy: p[1], r: map.px(CORNER_PX), fill: colour }));
-    nodes.push(svg('g', { class: 'plan-path', 'data-robot': plan.id }, svg('path', { d, stroke: colour }), ...corners));
+    nodes.push(svg('g', { class: plan.id === chosen ? 'plan-path chosen' : 'plan-path' }, svg('path', { d, stroke: colour }), ...corners));
   }
   map.draw('paths', ...nodes);
 }

@@ -26,7 +26,7 @@ const CSS: &str = "text/css; charset=utf-8";
 const JSON: &str = "application/json";
 
 /// The page itself, served at `/` and `/workbench`.
-const INDEX: Asset = Asset {
+pub const INDEX: Asset = Asset {
     path: "/workbench",
     content_type: HTML,
     body: include_bytes!("../../../assets/workbench/index.html"),
