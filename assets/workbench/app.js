@@ -57,13 +57,14 @@ function renderPlanningPanel() {
       const parameters = store.scenario.parameters;
       if (value === undefined) delete parameters[name];
       else parameters[name] = value;
-      clearResult();
+      invalidate();
     });
   }
 }
 
 function clearResult() {
   shown = null;
+  map.element.classList.remove('has-result');
   editor.highlightRobot = null;
   map.draw('paths');
   playback.clear();
@@ -72,8 +73,15 @@ function clearResult() {
   $('robots').replaceChildren();
 }
 
-store.onChange((reason) => {
+/** The scenario changed: what was planned or reported for the old one no longer applies. */
+function invalidate() {
   if (shown) clearResult();
+  $('comparison').replaceChildren();
+  setStatus('');
+}
+
+store.onChange((reason) => {
+  invalidate();
   if (reason !== 'drag') editor.highlight = null;
   if (reason === 'load' || reason === 'history') {
     if (editor.selection) editor.selection = null;
@@ -90,7 +98,7 @@ map.onViewChange(() => {
   requestAnimationFrame(() => {
     redrawPending = false;
     editor.drawMap();
-    if (shown) drawPaths(map, shown.result, shown.colours, editor.highlightRobot);
+    if (shown) drawShownPaths();
     playback.draw();
   });
 });
@@ -123,6 +131,16 @@ for (const button of document.querySelectorAll('[data-example]')) {
     }
   });
 }
+$('map-form').addEventListener('submit', async (event) => {
+  event.preventDefault();
+  const id = $('map-id').value.trim();
+  try {
+    const registered = await getJson(`/v1/maps/${encodeURIComponent(id)}`);
+    open({ ...store.scenario, workspace: registered.workspace }, `the workspace of map ${id} (the robots are kept)`);
+  } catch (error) {
+    setStatus(error instanceof ApiProblem ? error.summary() : `Cannot reach the server: ${error.message}`, 'error');
+  }
+});
 $('new-scenario').addEventListener('click', () => open(emptyScenario(), 'a new, empty workspace'));
 $('file').addEventListener('change', (event) => {
   const [file] = event.target.files;
@@ -217,12 +235,22 @@ async function request(path) {
 function show(result) {
   clearResult();
   shown = { result, colours: colours() };
-  drawPaths(map, result, shown.colours, editor.highlightRobot);
+  map.element.classList.add('has-result');
+  drawShownPaths();
   $('summary').replaceChildren(summaryList(result));
   renderRobotTable();
   playback.load(result, store.scenario.robots, shown.colours, parameter('communication_range', 5));
   chart.show(result, playback.end, parameter('lambda_min', 0.5));
 }
+
+function drawShownPaths() {
+  drawPaths(map, shown.result, shown.colours, editor.highlightRobot, $('candidates').checked);
+}
+
+$('candidates').addEventListener('change', () => {
+  map.element.classList.toggle('show-baselines', $('candidates').checked);
+  if (shown) drawShownPaths();
+});
 
 function renderRobotTable() {
   $('robots').replaceChildren(
@@ -230,14 +258,14 @@ function renderRobotTable() {
       editor.highlightRobot = id;
       renderRobotTable();
       editor.drawMap();
-      drawPaths(map, shown.result, shown.colours, id);
+      drawShownPaths();
     }),
   );
 }
 
 $('algorithm').addEventListener('change', () => {
   store.scenario.algorithm = $('algorithm').value;
-  clearResult();
+  invalidate();
 });
 $('plan').addEventListener('click', async () => {
   $('comparison').replaceChildren();

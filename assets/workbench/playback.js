@@ -1,5 +1,6 @@
 // Playback of a plan's timed trajectories: robots as discs of their true radius at time t,
-// waiting robots marked, communication links within range, and a short trail.
+// waiting robots marked, communication links within range, a short trail, and the relay
+// suggested while the communication graph is split.
 
 import { svg } from './dom.js';
 
@@ -7,16 +8,16 @@ const TRAIL_SECONDS = 3;
 const MAX_LINKS = 5000;
 
 /**
- * The index of the trajectory segment holding `t`: the last point with `point.t <= t`
- * (-1 before the first point).
+ * In `points` sorted by time (a trajectory, a λ2 history), the index of the last one with
+ * `point.t <= t`: the start of the segment holding `t` (-1 before the first point).
  */
-function segmentAt(trajectory, t) {
+function segmentAt(points, t) {
   let low = 0;
-  let high = trajectory.length - 1;
-  if (high < 0 || t < trajectory[0].t) return -1;
+  let high = points.length - 1;
+  if (high < 0 || t < points[0].t) return -1;
   while (low < high) {
     const middle = (low + high + 1) >> 1;
-    if (trajectory[middle].t <= t) low = middle;
+    if (points[middle].t <= t) low = middle;
     else high = middle - 1;
   }
   return low;
@@ -92,8 +93,11 @@ export class Playback {
         trail: svg('path', { class: 'trail', stroke: colours.get(plan.id) }),
         disc: svg('circle', { class: 'disc', fill: colours.get(plan.id) }),
       }));
+    this.history = result.lambda2_history;
+    this.relays = result.relay_suggestions;
     this.links = svg('path', { class: 'links' });
-    this.map.draw('playback', this.links, ...this.robots.map((r) => r.trail), ...this.robots.map((r) => r.disc));
+    this.relay = svg('path', { class: 'relay' });
+    this.map.draw('playback', this.links, this.relay, ...this.robots.map((r) => r.trail), ...this.robots.map((r) => r.disc));
     this.end = Math.max(result.summary.makespan, ...this.robots.map((r) => r.trajectory[r.trajectory.length - 1].t));
     this.controls.slider.max = String(this.end);
     this.controls.slider.step = String(Math.max(this.end / 1000, 0.001));
@@ -173,5 +177,19 @@ export class Playback {
       }
     }
     this.links.setAttribute('d', links.join(''));
+    this.relay.setAttribute('d', this.relayPath(positions));
+  }
+
+  /**
+   * The link of the relay suggestion for the split going on at the current time (the latest
+   * suggestion at or before it, while the last λ2 sample says the graph has several components).
+   */
+  relayPath(positions) {
+    const sample = this.history[segmentAt(this.history, this.t)];
+    if (!sample || sample.components < 2) return '';
+    const suggestion = this.relays.findLast((relay) => relay.t <= this.t);
+    if (!suggestion) return '';
+    const [a, b] = suggestion.robots.map((id) => positions[this.robots.findIndex((robot) => robot.id === id)]);
+    return a && b ? `M${a[0]} ${a[1]}L${b[0]} ${b[1]}` : '';
   }
 }

@@ -4,11 +4,21 @@
 import { el, fmt, svg } from './dom.js';
 
 const CORNER_PX = 2.5;
+const CANDIDATE_PX = 3;
 
-/** Each planned robot's path in its colour, with its corners; robot `chosen`'s stands out. */
-export function drawPaths(map, result, colours, chosen) {
+/**
+ * Each planned robot's path in its colour, with its corners; robot `chosen`'s stands out. With
+ * `candidates`, also the CA/OCA candidate waypoints (small squares).
+ */
+export function drawPaths(map, result, colours, chosen, candidates) {
   const nodes = [];
+  const half = map.px(CANDIDATE_PX);
   for (const plan of result.robots) {
+    if (candidates) {
+      for (const [x, y] of plan.candidate_waypoints) {
+        nodes.push(svg('rect', { class: 'candidate', x: x - half, y: y - half, width: 2 * half, height: 2 * half, stroke: colours.get(plan.id) }));
+      }
+    }
     if (plan.waypoints.length < 2) continue;
     const colour = colours.get(plan.id);
     const d = `M${plan.waypoints.map((p) => `${p[0]} ${p[1]}`).join('L')}`;
