@@ -33,9 +33,9 @@ export async function postJson(path, body) {
   return answer(response);
 }
 
-/** GETs the JSON document at `path`. */
-export async function getJson(path) {
-  return answer(await fetch(path, { headers: { Accept: 'application/json' } }));
+/** GETs the JSON document at `path`, with extra request `headers`. */
+export async function getJson(path, headers = {}) {
+  return answer(await fetch(path, { headers: { Accept: 'application/json', ...headers } }));
 }
 
 async function answer(response) {

@@ -9,6 +9,7 @@ import { MapView } from './map.js';
 import { ScenarioStore, emptyScenario, parseScenario, scenarioText } from './model.js';
 import { describeParameters, enumValues, renderParameters } from './params.js';
 import { Playback } from './playback.js';
+import { ReservationsView, apiKey } from './reservations.js';
 import { comparisonTables, drawPaths, robotTable, summaryList } from './results.js';
 
 const $ = (id) => document.getElementById(id);
@@ -25,6 +26,10 @@ const editor = new Editor(map, store, $('inspector'));
 const playback = new Playback(map, { play: $('play'), speed: $('speed'), slider: $('time'), time: $('time-label') });
 const chart = new Lambda2Chart($('lambda2'), (t) => playback.seek(t));
 playback.onTime((t) => chart.moveCursor(t));
+const reservations = new ReservationsView(map, $('reservations'), (message, kind) => {
+  setStatus(message, kind);
+  $('stop-watching').hidden = true;
+});
 
 /** The parameters of the plan request body, from the OpenAPI document. */
 let parameterSpecs = [];
@@ -87,7 +92,11 @@ store.onChange((reason) => {
     if (editor.selection) editor.selection = null;
     renderPlanningPanel();
   }
-  if (reason === 'load') map.fit(store.scenario.workspace.bounds);
+  if (reason === 'load') {
+    map.fit(store.scenario.workspace.bounds);
+    reservations.stop();
+    $('stop-watching').hidden = true;
+  }
   render();
 });
 
@@ -131,6 +140,8 @@ for (const button of document.querySelectorAll('[data-example]')) {
     }
   });
 }
+$('api-key').value = apiKey.get();
+$('api-key').addEventListener('change', () => apiKey.set($('api-key').value));
 $('map-form').addEventListener('submit', async (event) => {
   event.preventDefault();
   const id = $('map-id').value.trim();
@@ -139,7 +150,16 @@ $('map-form').addEventListener('submit', async (event) => {
     open({ ...store.scenario, workspace: registered.workspace }, `the workspace of map ${id} (the robots are kept)`);
   } catch (error) {
     setStatus(error instanceof ApiProblem ? error.summary() : `Cannot reach the server: ${error.message}`, 'error');
+    return;
   }
+  if (event.submitter?.value === 'watch') {
+    reservations.start(id);
+    $('stop-watching').hidden = false;
+  }
+});
+$('stop-watching').addEventListener('click', () => {
+  reservations.stop();
+  $('stop-watching').hidden = true;
 });
 $('new-scenario').addEventListener('click', () => open(emptyScenario(), 'a new, empty workspace'));
 $('file').addEventListener('change', (event) => {

@@ -55,6 +55,7 @@ pub const ASSETS: &[Asset] = &[
     asset!("playback.js", JAVASCRIPT),
     asset!("chart.js", JAVASCRIPT),
     asset!("dom.js", JAVASCRIPT),
+    asset!("reservations.js", JAVASCRIPT),
     Asset {
         path: "/workbench/examples/paper.json",
         content_type: JSON,
