@@ -27,6 +27,7 @@ fn expected_content_type(path: &str) -> &'static str {
         Some("js") => "text/javascript",
         Some("css") => "text/css",
         Some("json") => "application/json",
+        Some("svg") => "image/svg+xml",
         _ => "text/html",
     }
 }

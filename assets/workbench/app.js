@@ -33,7 +33,7 @@ const reservations = new ReservationsView(map, $('reservations'), (message, kind
 
 /** The parameters of the plan request body, from the OpenAPI document. */
 let parameterSpecs = [];
-/** The plan on display, with the scenario's colours and the parameters it was planned with. */
+/** The plan on display (`result`) and each robot id's colour (`colours`). */
 let shown = null;
 
 function colours() {
@@ -59,10 +59,10 @@ function renderPlanningPanel() {
   $('algorithm').value = store.scenario.algorithm ?? 'mrpp';
   if (parameterSpecs.length > 0) {
     renderParameters($('parameters'), parameterSpecs, store.scenario.parameters, (name, value) => {
-      const parameters = store.scenario.parameters;
-      if (value === undefined) delete parameters[name];
-      else parameters[name] = value;
-      invalidate();
+      store.edit(({ parameters }) => {
+        if (value === undefined) delete parameters[name];
+        else parameters[name] = value;
+      });
     });
   }
 }
@@ -73,7 +73,7 @@ function clearResult() {
   editor.highlightRobot = null;
   map.draw('paths');
   playback.clear();
-  chart.clear('Plan a fleet of two or more robots to see λ2(t).');
+  chart.clear();
   $('summary').replaceChildren();
   $('robots').replaceChildren();
 }
@@ -89,7 +89,7 @@ store.onChange((reason) => {
   invalidate();
   if (reason !== 'drag') editor.highlight = null;
   if (reason === 'load' || reason === 'history') {
-    if (editor.selection) editor.selection = null;
+    editor.selection = null;
     renderPlanningPanel();
   }
   if (reason === 'load') {
@@ -276,6 +276,7 @@ function renderRobotTable() {
   $('robots').replaceChildren(
     robotTable(shown.result, shown.colours, editor.highlightRobot, (id) => {
       editor.highlightRobot = id;
+      playback.choose(id);
       renderRobotTable();
       editor.drawMap();
       drawShownPaths();
@@ -284,8 +285,8 @@ function renderRobotTable() {
 }
 
 $('algorithm').addEventListener('change', () => {
-  store.scenario.algorithm = $('algorithm').value;
-  invalidate();
+  const algorithm = $('algorithm').value;
+  store.edit((scenario) => (scenario.algorithm = algorithm));
 });
 $('plan').addEventListener('click', async () => {
   $('comparison').replaceChildren();

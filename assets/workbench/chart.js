@@ -6,6 +6,7 @@ import { svg } from './dom.js';
 const WIDTH = 800;
 const HEIGHT = 170;
 const PAD = { left: 44, right: 12, top: 12, bottom: 26 };
+const NO_PLAN = 'Plan a fleet of two or more robots to see λ2(t).';
 
 /** About `count` round tick values covering [0, max]. */
 function ticks(max, count) {
@@ -37,7 +38,7 @@ export class Lambda2Chart {
       element.addEventListener('pointermove', move);
       element.addEventListener('pointerup', up);
     });
-    this.clear('Plan a fleet of two or more robots to see λ2(t).');
+    this.clear();
   }
 
   x(t) {
@@ -55,7 +56,7 @@ export class Lambda2Chart {
     this.seek(((x - PAD.left) / (WIDTH - PAD.left - PAD.right)) * this.end);
   }
 
-  clear(message) {
+  clear(message = NO_PLAN) {
     this.end = 0;
     this.element.replaceChildren(svg('text', { class: 'empty', x: WIDTH / 2, y: HEIGHT / 2, 'text-anchor': 'middle' }, message));
   }

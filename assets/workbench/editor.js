@@ -115,7 +115,8 @@ export class Editor {
     }
     if (typing) return false;
     if (key === 'Enter' && this.tool === 'polygon') this.closePolygon();
-    else if (key === 'Escape') this.draft.length > 0 ? this.setTool(this.tool) : this.select(null);
+    else if (key === 'Escape' && this.draft.length > 0) this.setTool(this.tool);
+    else if (key === 'Escape') this.select(null);
     else if ((key === 'Delete' || key === 'Backspace') && this.selection) this.deleteSelection();
     else if (!mod && key === 'v') this.setTool('select');
     else if (!mod && key === 'p') this.setTool('polygon');

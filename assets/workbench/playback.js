@@ -106,6 +106,11 @@ export class Playback {
     this.seek(0);
   }
 
+  /** Marks robot `id`'s disc (none: null). */
+  choose(id) {
+    for (const robot of this.robots) robot.disc.classList.toggle('chosen', robot.id === id);
+  }
+
   clear() {
     this.pause();
     this.robots = [];

@@ -24,6 +24,7 @@ const HTML: &str = "text/html; charset=utf-8";
 const JAVASCRIPT: &str = "text/javascript; charset=utf-8";
 const CSS: &str = "text/css; charset=utf-8";
 const JSON: &str = "application/json";
+const SVG: &str = "image/svg+xml";
 
 /// The page itself, served at `/` and `/workbench`.
 pub const INDEX: Asset = Asset {
@@ -45,6 +46,7 @@ macro_rules! asset {
 /// Every file of the workbench but the page, and the examples it loads.
 pub const ASSETS: &[Asset] = &[
     asset!("style.css", CSS),
+    asset!("favicon.svg", SVG),
     asset!("app.js", JAVASCRIPT),
     asset!("api.js", JAVASCRIPT),
     asset!("model.js", JAVASCRIPT),
