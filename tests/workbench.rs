@@ -207,6 +207,21 @@ async fn the_workbench_needs_no_api_key_and_is_not_an_api_operation() {
     );
 }
 
+/// The page loads nothing from elsewhere: no absolute URL in any file but the SVG namespace.
+#[test]
+fn nothing_is_fetched_from_another_origin() {
+    for asset in ASSETS.iter().chain([&INDEX]) {
+        let text = std::str::from_utf8(asset.body).unwrap();
+        let external: Vec<&str> = text
+            .match_indices("http")
+            .map(|(at, _)| &text[at..text.len().min(at + 40)])
+            .filter(|url| url.starts_with("http://") || url.starts_with("https://"))
+            .filter(|url| !url.starts_with("http://www.w3.org/2000/svg"))
+            .collect();
+        assert!(external.is_empty(), "{}: {external:?}", asset.path);
+    }
+}
+
 /// Every element the modules look up by id (`$('plan')`, `getElementById`) is in the page.
 #[test]
 fn every_element_the_modules_look_up_is_in_the_page() {

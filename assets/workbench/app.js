@@ -10,7 +10,7 @@ import { ScenarioStore, emptyScenario, parseScenario, scenarioText } from './mod
 import { describeParameters, enumValues, renderParameters } from './params.js';
 import { Playback } from './playback.js';
 import { ReservationsView, apiKey } from './reservations.js';
-import { comparisonTables, drawPaths, robotTable, summaryList } from './results.js';
+import { comparisonMaps, comparisonTables, drawPaths, robotTable, summaryList } from './results.js';
 
 const $ = (id) => document.getElementById(id);
 
@@ -308,7 +308,8 @@ $('compare').addEventListener('click', async () => {
     'Show on the map:',
     ['mrpp', 'ca', 'oca'].map((algorithm) => el('button', { type: 'button', onclick: () => pick(algorithm) }, algorithm.toUpperCase())),
   );
-  $('comparison').replaceChildren(selector, comparisonTables(comparison));
+  const drawings = comparisonMaps(store.scenario.workspace, comparison, colours(), pick);
+  $('comparison').replaceChildren(comparisonTables(comparison, drawings, selector));
   pick(store.scenario.algorithm ?? 'mrpp');
 });
 

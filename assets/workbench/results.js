@@ -2,6 +2,7 @@
 // `/v1/compare`.
 
 import { el, fmt, svg } from './dom.js';
+import { polygonPath } from './map.js';
 
 const CORNER_PX = 2.5;
 const CANDIDATE_PX = 3;
@@ -83,8 +84,11 @@ function perAlgorithm(name, values, digits) {
   return el('tr', {}, el('th', {}, name), ALGORITHMS.map((a) => el('td', { class: 'number' }, typeof values[a] === 'number' ? fmt(values[a], digits) : String(values[a] ?? '–'))));
 }
 
-/** The comparison's fleet table, percentage differences, per-robot table and timings. */
-export function comparisonTables(comparison) {
+/**
+ * The comparison's fleet table, percentage differences, per-robot table and timings, under its
+ * heading and the nodes `above` (the drawings).
+ */
+export function comparisonTables(comparison, ...above) {
   const c = comparison;
   const fleet = table(
     ['', 'MRPP', 'CA', 'OCA'],
@@ -127,9 +131,40 @@ export function comparisonTables(comparison) {
     'div',
     { class: 'comparison' },
     el('h3', {}, `Comparison (coordination ${c.coordination}; shared build ${fmt(c.shared_build_ms, 1)} ms)`),
+    above,
     fleet,
     differences,
     el('h4', {}, 'Per robot'),
     el('div', { class: 'scroll' }, robots),
   );
+}
+
+/**
+ * The three plans of a comparison side by side, each a small drawing of the workspace (y up)
+ * with that algorithm's paths; clicking one calls `pick(algorithm)`.
+ */
+export function comparisonMaps(workspace, comparison, colours, pick) {
+  const { min, max } = workspace.bounds;
+  const width = max[0] - min[0];
+  const height = max[1] - min[1];
+  const figures = ALGORITHMS.map((algorithm) => {
+    const result = comparison.results[algorithm];
+    const paths = result.robots
+      .filter((plan) => plan.waypoints.length >= 2)
+      .map((plan) => svg('path', { class: 'path', d: `M${plan.waypoints.map((p) => `${p[0]} ${p[1]}`).join('L')}`, stroke: colours.get(plan.id) }));
+    const drawing = svg(
+      'svg',
+      { viewBox: `${min[0]} ${-max[1]} ${width} ${height}`, role: 'img', 'aria-label': `${algorithm} paths` },
+      svg(
+        'g',
+        { transform: 'scale(1 -1)' },
+        svg('rect', { class: 'bounds', x: min[0], y: min[1], width, height }),
+        workspace.obstacles.map((obstacle) => svg('path', { class: 'obstacle', d: polygonPath(obstacle.vertices) })),
+        paths,
+      ),
+    );
+    const caption = `${algorithm.toUpperCase()}: ${fmt(comparison.total_length[algorithm])} m in total, makespan ${fmt(comparison.makespan[algorithm])} s`;
+    return el('figure', { onclick: () => pick(algorithm), title: 'Show this plan on the map' }, drawing, el('figcaption', {}, caption));
+  });
+  return el('div', { class: 'compare-maps' }, figures);
 }
