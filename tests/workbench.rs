@@ -248,11 +248,129 @@ fn every_element_the_modules_look_up_is_in_the_page() {
     assert!(looked_up > 10, "the id scan found only {looked_up} look-ups");
 }
 
+/// Whether `node` can be run; tests that need it say so and pass without it.
+fn node_installed() -> bool {
+    let installed = Command::new("node").arg("--version").output().is_ok();
+    if !installed {
+        eprintln!("node is not installed: this JavaScript check is skipped");
+    }
+    installed
+}
+
+/// Runs `script` as an ES module with node in `assets/workbench` (so `./playback.js` imports
+/// resolve) and returns what it prints, parsed as JSON.
+fn run_module(script: &str) -> Value {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/workbench");
+    let output = Command::new("node")
+        .current_dir(dir)
+        .args(["--input-type=module", "-e", script])
+        .output()
+        .unwrap();
+    assert!(
+        output.status.success(),
+        "node: {}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    serde_json::from_slice(&output.stdout).expect("the script prints JSON")
+}
+
+/// The position at `t` by the result format's definition, computed here independently.
+fn position_at(trajectory: &[Value], t: f64) -> [f64; 2] {
+    let point = |p: &Value| [p["x"].as_f64().unwrap(), p["y"].as_f64().unwrap()];
+    let time = |p: &Value| p["t"].as_f64().unwrap();
+    if t <= time(&trajectory[0]) {
+        return point(&trajectory[0]);
+    }
+    for pair in trajectory.windows(2) {
+        let (a, b) = (&pair[0], &pair[1]);
+        if t >= time(a) && t < time(b) {
+            let f = (t - time(a)) / (time(b) - time(a));
+            let (pa, pb) = (point(a), point(b));
+            return [pa[0] + f * (pb[0] - pa[0]), pa[1] + f * (pb[1] - pa[1])];
+        }
+    }
+    point(trajectory.last().unwrap())
+}
+
+/// The playback module places each robot where the server's trajectory has it at t (before
+/// departure at its start, between timed points linearly, after arrival at its goal), and the
+/// problem pointers the server sends name the obstacle or robot that the page highlights.
+#[tokio::test]
+async fn the_page_logic_follows_the_server_documents_when_node_is_installed() {
+    if !node_installed() {
+        return;
+    }
+    let server = Server::start(config(|_| {})).await;
+    let paper: Value = serde_json::from_slice(
+        ASSETS
+            .iter()
+            .find(|a| a.path.ends_with("paper.json"))
+            .unwrap()
+            .body,
+    )
+    .unwrap();
+    let result = server.post_json("/v1/plan", "/v1/plan", &paper).await;
+    assert_eq!(result.status, 200, "{}", result.text);
+    let makespan = result.json["summary"]["makespan"].as_f64().unwrap();
+    let times: Vec<f64> = (0..=60)
+        .map(|i| -1.0 + (makespan + 2.0) * f64::from(i) / 60.0)
+        .collect();
+    let robots = result.json["robots"].as_array().unwrap();
+    let file = tempfile::NamedTempFile::new().unwrap();
+    std::fs::write(
+        file.path(),
+        json!({ "robots": robots, "times": times }).to_string(),
+    )
+    .unwrap();
+    let script = format!(
+        "import {{ readFileSync }} from 'node:fs';
+         import {{ positionAt }} from './playback.js';
+         const {{ robots, times }} = JSON.parse(readFileSync({path:?}, 'utf8'));
+         console.log(JSON.stringify(robots.map((r) => times.map((t) => positionAt(r.trajectory, t)))));",
+        path = file.path().to_str().unwrap()
+    );
+    let positions = run_module(&script);
+    for (robot, computed) in robots.iter().zip(positions.as_array().unwrap()) {
+        let trajectory = robot["trajectory"].as_array().unwrap();
+        for (&t, at) in times.iter().zip(computed.as_array().unwrap()) {
+            let expected = position_at(trajectory, t);
+            let got = [at[0].as_f64().unwrap(), at[1].as_f64().unwrap()];
+            let error = (expected[0] - got[0]).hypot(expected[1] - got[1]);
+            assert!(
+                error < 1e-9,
+                "{} at t = {t}: page {got:?}, trajectory {expected:?}",
+                robot["id"]
+            );
+        }
+    }
+
+    let mut invalid = paper.clone();
+    invalid["workspace"]["obstacles"][2]["vertices"] =
+        json!([[6.0, 0.6], [7.0, 1.0], [6.0, 1.0], [7.0, 0.6]]);
+    let mut slow = paper.clone();
+    slow["robots"][3]["speed"] = json!(-1.0);
+    let mut pointers = Vec::new();
+    for body in [invalid, slow] {
+        let reply = server.post_json("/v1/plan", "/v1/plan", &body).await;
+        reply.assert_problem(422, "/problems/validation");
+        pointers.push(reply.json["pointer"].clone());
+    }
+    pointers.push(json!("/workspace/bounds/min"));
+    let script = format!(
+        "import {{ pointerTarget }} from './api.js';
+         console.log(JSON.stringify({pointers}.map(pointerTarget)));",
+        pointers = Value::Array(pointers)
+    );
+    assert_eq!(
+        run_module(&script),
+        json!([{ "kind": "obstacle", "index": 2 }, { "kind": "robot", "index": 3 }, null])
+    );
+}
+
 /// `node --check` on every module, only where Node is installed (it is not a dependency).
 #[test]
 fn the_modules_parse_when_node_is_installed() {
-    if Command::new("node").arg("--version").output().is_err() {
-        eprintln!("node is not installed: the JavaScript syntax check is skipped");
+    if !node_installed() {
         return;
     }
     let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/workbench");
