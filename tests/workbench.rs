@@ -257,21 +257,33 @@ fn node_installed() -> bool {
     installed
 }
 
-/// Runs `script` as an ES module with node in `assets/workbench` (so `./playback.js` imports
-/// resolve) and returns what it prints, parsed as JSON.
-fn run_module(script: &str) -> Value {
-    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/workbench");
-    let output = Command::new("node")
-        .current_dir(dir)
-        .args(["--input-type=module", "-e", script])
-        .output()
-        .unwrap();
+/// The folder of the workbench's files.
+const ASSET_DIR: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/workbench");
+
+/// Runs `node --input-type=module` with `args` (and `stdin`) in [`ASSET_DIR`]; its standard output.
+#[track_caller]
+fn node(args: &[&str], stdin: Option<std::fs::File>, what: &str) -> Vec<u8> {
+    let mut command = Command::new("node");
+    command
+        .current_dir(ASSET_DIR)
+        .arg("--input-type=module")
+        .args(args);
+    if let Some(file) = stdin {
+        command.stdin(file);
+    }
+    let output = command.output().unwrap();
     assert!(
         output.status.success(),
-        "node: {}",
+        "{what}: {}",
         String::from_utf8_lossy(&output.stderr)
     );
-    serde_json::from_slice(&output.stdout).expect("the script prints JSON")
+    output.stdout
+}
+
+/// Runs `script` as an ES module (so `./playback.js` imports resolve) and returns what it
+/// prints, parsed as JSON.
+fn run_module(script: &str) -> Value {
+    serde_json::from_slice(&node(&["-e", script], None, "node")).expect("the script prints JSON")
 }
 
 /// The position at `t` by the result format's definition, computed here independently.
@@ -373,18 +385,8 @@ fn the_modules_parse_when_node_is_installed() {
     if !node_installed() {
         return;
     }
-    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/workbench");
     for asset in ASSETS.iter().filter(|asset| asset.path.ends_with(".js")) {
-        let file = format!("{dir}/{}", asset.path.trim_start_matches("/workbench/"));
-        let output = Command::new("node")
-            .args(["--input-type=module", "--check"])
-            .stdin(std::fs::File::open(&file).unwrap())
-            .output()
-            .unwrap();
-        assert!(
-            output.status.success(),
-            "{file}: {}",
-            String::from_utf8_lossy(&output.stderr)
-        );
+        let file = format!("{ASSET_DIR}/{}", asset.path.trim_start_matches("/workbench/"));
+        node(&["--check"], Some(std::fs::File::open(&file).unwrap()), &file);
     }
 }
