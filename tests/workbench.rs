@@ -15,7 +15,8 @@ use fleetplan::api::routes::workbench::{ASSETS, INDEX};
 use fleetplan::Scenario;
 use serde_json::{json, Value};
 
-const PAGES: [&str; 2] = ["/", "/workbench"];
+/// Where the page must answer.
+const PAGES: [&str; 3] = ["/", "/workbench", "/workbench/"];
 
 async fn fetch(server: &Server, path: &str) -> Reply {
     server.send(None, server.client.get(server.url(path))).await

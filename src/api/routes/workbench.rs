@@ -1,4 +1,4 @@
-//! The browser workbench (`/`, `/workbench`): plain ES modules and CSS embedded in the binary
+//! The browser workbench (`/`, `/workbench`, `/workbench/`): plain ES modules and CSS embedded in the binary
 //! (assets/workbench) and the example scenarios (examples/*.json), each served at its own path
 //! with its content type. Nothing is fetched from the network; the page talks only to the public
 //! API. Like the Swagger UI at `/docs`, these pages are not API operations and are not in the
@@ -26,7 +26,7 @@ const CSS: &str = "text/css; charset=utf-8";
 const JSON: &str = "application/json";
 const SVG: &str = "image/svg+xml";
 
-/// The page itself, served at `/` and `/workbench`.
+/// The page itself, served at `/`, `/workbench` and `/workbench/`.
 pub const INDEX: Asset = Asset {
     path: "/workbench",
     content_type: HTML,
@@ -70,11 +70,14 @@ pub const ASSETS: &[Asset] = &[
     },
 ];
 
-/// The workbench's routes: the page at `/` and `/workbench`, each asset at its path.
+/// Where the page is served.
+pub const PAGE_PATHS: [&str; 3] = ["/", "/workbench", "/workbench/"];
+
+/// The workbench's routes: the page at each of [`PAGE_PATHS`], each asset at its path.
 pub fn router() -> Router<AppState> {
-    let router = Router::new()
-        .route("/", get(|| serve(INDEX)))
-        .route(INDEX.path, get(|| serve(INDEX)));
+    let router = PAGE_PATHS.iter().fold(Router::new(), |router, &path| {
+        router.route(path, get(|| serve(INDEX)))
+    });
     ASSETS.iter().fold(router, |router, &asset| {
         router.route(asset.path, get(move || serve(asset)))
     })
