@@ -85,7 +85,11 @@ function invalidate() {
   setStatus('');
 }
 
+/** Counts the scenario's changes, so an answer for an older scenario is not shown as this one's. */
+let revision = 0;
+
 store.onChange((reason) => {
+  revision += 1;
   invalidate();
   if (reason !== 'drag') editor.highlight = null;
   if (reason === 'load' || reason === 'history') {
@@ -229,14 +233,22 @@ function busy(on) {
   $('compare').disabled = on;
 }
 
-/** Sends the scenario to `path`; returns the answer, or null after showing the problem. */
+/**
+ * Sends the scenario to `path`; returns the answer, or null after showing the problem (or when
+ * the scenario changed meanwhile).
+ */
 async function request(path) {
   busy(true);
   setStatus('');
   editor.highlight = null;
+  const sent = revision;
   try {
-    return await postJson(path, store.scenario);
+    const answer = await postJson(path, store.scenario);
+    if (sent === revision) return answer;
+    setStatus('The scenario changed while the server was planning; plan again.', 'error');
+    return null;
   } catch (error) {
+    if (sent !== revision) return null;
     if (error instanceof ApiProblem) {
       editor.highlight = pointerTarget(error.pointer);
       const where = editor.highlight ? ` (${editor.highlight.kind} ${editor.highlight.index + 1} is highlighted on the map)` : '';
