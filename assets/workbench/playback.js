@@ -62,6 +62,8 @@ export class Playback {
     this.map = map;
     this.controls = controls;
     this.robots = [];
+    this.history = [];
+    this.relays = [];
     this.range = 0;
     this.t = 0;
     this.end = 0;
@@ -157,8 +159,16 @@ export class Playback {
   seek(t) {
     this.t = Math.min(Math.max(t, 0), this.end);
     this.controls.slider.value = String(this.t);
-    this.controls.time.textContent = `t = ${this.t.toFixed(2)} s / ${this.end.toFixed(2)} s`;
     this.draw();
+    const waiting = this.robots.filter((robot) => isWaiting(robot.trajectory, this.t)).length;
+    const sample = this.lambda2Sample();
+    this.controls.time.textContent = [
+      `t = ${this.t.toFixed(2)} s / ${this.end.toFixed(2)} s`,
+      `${waiting} waiting`,
+      sample ? `λ2 = ${sample.lambda2.toFixed(3)} (${sample.components} component${sample.components === 1 ? '' : 's'})` : '',
+    ]
+      .filter(Boolean)
+      .join(' · ');
     for (const listener of this.timeListeners) listener(this.t);
   }
 
@@ -185,12 +195,17 @@ export class Playback {
     this.relay.setAttribute('d', this.relayPath(positions));
   }
 
+  /** The λ2 history's latest sample at or before the current time (undefined before it). */
+  lambda2Sample() {
+    return this.history[segmentAt(this.history, this.t)];
+  }
+
   /**
    * The link of the relay suggestion for the split going on at the current time (the latest
    * suggestion at or before it, while the last λ2 sample says the graph has several components).
    */
   relayPath(positions) {
-    const sample = this.history[segmentAt(this.history, this.t)];
+    const sample = this.lambda2Sample();
     if (!sample || sample.components < 2) return '';
     const suggestion = this.relays.findLast((relay) => relay.t <= this.t);
     if (!suggestion) return '';
