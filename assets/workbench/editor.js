@@ -196,9 +196,10 @@ export class Editor {
   drawMap() {
     const { workspace, robots } = this.store.scenario;
     const { min, max } = workspace.bounds;
-    const nodes = [
-      svg('rect', { class: 'bounds', x: min[0], y: min[1], width: max[0] - min[0], height: max[1] - min[1] }),
-    ];
+    const frame = { x: min[0], y: min[1], width: max[0] - min[0], height: max[1] - min[1] };
+    // The white floor lies under the grid and the paths; the outline is drawn with the obstacles.
+    this.map.draw('floor', svg('rect', { class: 'floor', ...frame }));
+    const nodes = [svg('rect', { class: 'bounds', ...frame })];
     workspace.obstacles.forEach((obstacle, index) => {
       const selected = this.selection?.kind === 'obstacle' && this.selection.index === index;
       const classes = ['obstacle', selected && 'selected', this.isBlamed('obstacle', index) && 'blamed'];

@@ -3,7 +3,7 @@
 
 import { svg } from './dom.js';
 
-const LAYERS = ['grid', 'paths', 'scenario', 'reservations', 'playback', 'draft'];
+const LAYERS = ['floor', 'grid', 'paths', 'scenario', 'reservations', 'playback', 'draft'];
 const CLICK_SLOP_PX = 4;
 const MIN_SCALE = 1e-3;
 const MAX_SCALE = 1e5;
