@@ -100,13 +100,6 @@ pub struct Restricted<'a> {
     allowed: Vec<bool>,
 }
 
-impl Restricted<'_> {
-    /// Number of allowed vertices.
-    pub fn allowed_count(&self) -> usize {
-        self.allowed.iter().filter(|&&allowed| allowed).count()
-    }
-}
-
 impl SpatialGraph for Restricted<'_> {
     fn vertex_count(&self) -> usize {
         self.roadmap.vertex_count()
