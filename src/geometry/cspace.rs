@@ -8,7 +8,9 @@
 use std::ops::ControlFlow;
 
 use super::pinch;
-use super::predicates::{on_open_segment, orient, segments_cross_properly, segments_intersect, Orientation};
+use super::predicates::{
+    on_closed_segment, on_open_segment, orient, segments_cross_properly, segments_intersect, Orientation,
+};
 use super::ring::Ring;
 use super::spatial::EdgeGrid;
 use super::{distance, Point};
@@ -136,6 +138,42 @@ impl ConfigurationSpace {
                 }
             })
             .is_continue()
+    }
+
+    /// Is the step from the free point `p` to `q` free: the segment [p, q] and its end `q`
+    /// ([`Self::segment_is_free`] and [`Self::point_is_free`] of `q`)? When the segment touches
+    /// obstacle edges at most at `p` and leaves none of them into an interior, (p, q] lies in one
+    /// free face, and when `q` is on an edge it is on the boundary, which is free: then no ray
+    /// needs casting (the common cases: short steps into open floor, also from a point on a
+    /// boundary, and steps along a boundary). `p` must be free. Exact.
+    pub fn step_is_free(&self, p: Point, q: Point) -> bool {
+        if !self.in_bounds(q) {
+            return false;
+        }
+        let Some(index) = self.index_for(p, q) else {
+            return self.segment_is_free_by_scan(p, q) && self.point_is_free_by_scan(q);
+        };
+        let (mut touched, mut ends_on_boundary) = (false, false);
+        let blocked = index
+            .visit_edges_near_segment(p, q, 0.0, |edge| {
+                let ring = &self.rings[edge.ring as usize];
+                let (a, b) = (ring.point(edge.edge as usize), ring.next(edge.edge as usize));
+                if !segments_intersect(p, q, a, b) {
+                    return ControlFlow::Continue(());
+                }
+                let only_at_p = on_closed_segment(a, b, p) && orient(a, b, q) != Orientation::Collinear;
+                touched |= !only_at_p;
+                ends_on_boundary |= on_closed_segment(a, b, q);
+                if edge_blocks_segment(ring, edge.edge as usize, p, q)
+                    && !self.blocked_only_at_a_pinch(edge.ring as usize, edge.edge as usize, p, q)
+                {
+                    ControlFlow::Break(())
+                } else {
+                    ControlFlow::Continue(())
+                }
+            })
+            .is_break();
+        !blocked && (!touched || ends_on_boundary || self.point_is_free(q))
     }
 
     /// When one ring's edge or corner calls [p, q] blocked without a proper crossing, is the
@@ -556,8 +594,38 @@ mod tests {
                     cspace.clearance_by_scan(a, b),
                     "{a:?} {b:?}"
                 );
+                if cspace.point_is_free_by_scan(a) {
+                    assert_eq!(
+                        cspace.step_is_free(a, b),
+                        cspace.segment_is_free_by_scan(a, b) && cspace.point_is_free_by_scan(b),
+                        "{a:?} {b:?}"
+                    );
+                }
             }
         }
+    }
+
+    #[test]
+    fn a_step_is_free_only_when_its_segment_and_its_end_are() {
+        let cspace = space(vec![Ring::rectangle(4.0, 4.0, 6.0, 6.0)]);
+        assert!(cspace.step_is_free(p(1.0, 1.0), p(2.0, 2.0)));
+        assert!(!cspace.step_is_free(p(1.0, 5.0), p(5.0, 5.0)), "ends inside");
+        assert!(!cspace.step_is_free(p(1.0, 5.0), p(9.0, 5.0)), "crosses");
+        assert!(
+            cspace.step_is_free(p(1.0, 5.0), p(4.0, 5.0)),
+            "ends on the boundary"
+        );
+        assert!(
+            cspace.step_is_free(p(4.0, 5.0), p(1.0, 5.0)),
+            "leaves the boundary"
+        );
+        assert!(
+            !cspace.step_is_free(p(4.0, 5.0), p(4.5, 5.0)),
+            "enters from the boundary"
+        );
+        assert!(cspace.step_is_free(p(3.0, 3.0), p(4.0, 4.0)), "ends on a corner");
+        assert!(!cspace.step_is_free(p(3.0, 3.0), p(5.0, 5.0)), "through a corner");
+        assert!(!cspace.step_is_free(p(1.0, 1.0), p(1e9, 1.0)), "out of bounds");
     }
 
     #[test]

@@ -196,10 +196,10 @@ impl<'a> FallbackPaths<'a> {
 
 /// Are all corners and segments of the polyline free in `space`?
 pub fn path_is_free(space: &ConfigurationSpace, waypoints: &[Point]) -> bool {
-    waypoints.iter().all(|&point| space.point_is_free(point))
+    waypoints.first().is_none_or(|&first| space.point_is_free(first))
         && waypoints
             .windows(2)
-            .all(|pair| space.segment_is_free(pair[0], pair[1]))
+            .all(|pair| space.step_is_free(pair[0], pair[1]))
 }
 
 #[cfg(test)]

@@ -200,9 +200,7 @@ pub fn with_side_steps<'g>(
         let directions = [(1.0, 0.0), (0.0, 1.0), (-1.0, 0.0), (0.0, -1.0)];
         for (dx, dy) in directions {
             let point = graph.point(at) + Vector::new(dx, dy) * spacing;
-            // The cheap local segment test first: it rejects most side steps into racks; a
-            // point it lets through is still tested, as the test presumes free end points.
-            if cspace.segment_is_free(graph.point(at), point) && cspace.point_is_free(point) {
+            if cspace.step_is_free(graph.point(at), point) {
                 let side = extended.add_vertex(point);
                 extended.add_edge(at, side, spacing);
             }
@@ -235,7 +233,7 @@ pub fn with_side_steps<'g>(
                 for (level, &multiple) in SIDE_STEP_LEVELS.iter().enumerate() {
                     let point = extended.point(on_path) + normal * (side * multiple * spacing);
                     let inner_point = extended.point(inner);
-                    if !cspace.segment_is_free(inner_point, point) || !cspace.point_is_free(point) {
+                    if !cspace.step_is_free(inner_point, point) {
                         break;
                     }
                     let vertex = extended.add_vertex(point);
