@@ -146,6 +146,8 @@ struct FleetPlanner<'m, 'a> {
     wider_to_goal: Vec<OnceCell<Vec<f64>>>,
     /// Each member's last static detour on its wider roadmap ([`Self::plan_around_parked`]).
     detours: RefCell<Vec<Option<Vec<usize>>>>,
+    /// Every member parked at its start, for the λ2 of teams whose members are not all planned.
+    at_start: Vec<Motion>,
     /// Where λ2 scoring last found the team split, seconds (see [`team_min_lambda2`]).
     split_hint: Cell<Option<f64>>,
     /// Keep λ2 candidates' plans between steps while they stay conflict-free (off only to
@@ -164,6 +166,7 @@ impl<'m, 'a> FleetPlanner<'m, 'a> {
             to_goal: members.iter().map(|_| OnceCell::new()).collect(),
             wider_to_goal: members.iter().map(|_| OnceCell::new()).collect(),
             detours: RefCell::new(vec![None; members.len()]),
+            at_start: members.iter().map(parked_at_start).collect(),
             split_hint: Cell::new(None),
             keep_candidate_plans: true,
         }
@@ -285,6 +288,8 @@ impl<'m, 'a> FleetPlanner<'m, 'a> {
 /// checked for a split (a graph search, no eigen-decomposition) and only a team connected at every
 /// sample has its λ2 computed.
 ///
+/// `at_start` holds every member parked at its start (for those not planned yet).
+///
 /// `base_times` are the [`sample_times`] of the team without `candidate`'s plan (every member
 /// but those planned parked); the candidate's own sample times are merged into them, which is
 /// [`sample_times`] of the whole team without sorting it again for every candidate.
@@ -292,7 +297,7 @@ impl<'m, 'a> FleetPlanner<'m, 'a> {
 /// `split_hint` is the last time at which a team was found split; it is tried first (one team
 /// split there is usually split there with any other candidate too), and updated.
 fn team_min_lambda2(
-    members: &[FleetMember<'_>],
+    at_start: &[Motion],
     motions: &[Option<Motion>],
     candidate: &Motion,
     base_times: &[f64],
@@ -300,13 +305,11 @@ fn team_min_lambda2(
     bar: f64,
     split_hint: &Cell<Option<f64>>,
 ) -> f64 {
-    let parked: Vec<Motion> = members.iter().map(parked_at_start).collect();
     let all: Vec<&Motion> = motions
         .iter()
-        .zip(&parked)
+        .zip(at_start)
         .map(|(motion, parked)| motion.as_ref().unwrap_or(parked))
         .collect();
-    let times = merge_sorted(base_times, &sample_times(&[candidate], settings.lambda2_step));
     let mut positions = Vec::with_capacity(all.len());
     if let Some(t) = split_hint.get() {
         positions.extend(all.iter().map(|motion| motion.position(t)));
@@ -314,12 +317,14 @@ fn team_min_lambda2(
             return 0.0;
         }
     }
+    let own_times = sample_times(&[candidate], settings.lambda2_step);
+    let times = || merged(base_times, &own_times);
     let mut cursors: Vec<_> = all.iter().map(|motion| motion.cursor()).collect();
     let mut place = |t: f64, positions: &mut Vec<Point>| {
         positions.clear();
         positions.extend(cursors.iter_mut().map(|cursor| cursor.position(t)));
     };
-    for &t in &times {
+    for t in times() {
         place(t, &mut positions);
         if is_split(&positions, settings.communication_range) {
             split_hint.set(Some(t));
@@ -332,7 +337,7 @@ fn team_min_lambda2(
         positions.extend(cursors.iter_mut().map(|cursor| cursor.position(t)));
     };
     let mut minimum = f64::INFINITY;
-    for &t in &times {
+    for t in times() {
         place(t, &mut positions);
         minimum = minimum.min(connectivity(&positions, settings.communication_range).lambda2);
         if minimum < bar - 1e-12 {
@@ -348,9 +353,15 @@ fn team_min_lambda2(
 
 /// The union of two sorted, duplicate-free lists of times, sorted and duplicate-free.
 fn merge_sorted(a: &[f64], b: &[f64]) -> Vec<f64> {
-    let mut merged = Vec::with_capacity(a.len() + b.len());
+    let mut union = Vec::with_capacity(a.len() + b.len());
+    union.extend(merged(a, b));
+    union
+}
+
+/// The times of [`merge_sorted`], in order, without collecting them.
+fn merged<'t>(a: &'t [f64], b: &'t [f64]) -> impl Iterator<Item = f64> + 't {
     let (mut i, mut j) = (0, 0);
-    while i < a.len() || j < b.len() {
+    std::iter::from_fn(move || {
         let next = match (a.get(i), b.get(j)) {
             (Some(&x), Some(&y)) if x <= y => {
                 i += 1;
@@ -365,11 +376,10 @@ fn merge_sorted(a: &[f64], b: &[f64]) -> Vec<f64> {
                 i += 1;
                 x
             }
-            (None, None) => unreachable!("the loop runs while one list has times left"),
+            (None, None) => return None,
         };
-        merged.push(next);
-    }
-    merged
+        Some(next)
+    })
 }
 
 /// Is the communication graph of robots at `positions` (links up to `range` metres, as in
@@ -380,10 +390,13 @@ fn is_split(positions: &[Point], range: f64) -> bool {
 
 /// Plans every member in sequence against the reservations of those before it.
 ///
-/// A robot that still fails once the restarts are used up is given up: it stays parked at its
-/// start for the whole plan, so planning starts over with it reserved there from the beginning
-/// (robots planned before it in an attempt might otherwise drive through it). Every attempt
-/// either uses a restart or gives up one more robot, so this ends.
+/// When robots fail, planning restarts with all of them moved to the front, in the order they
+/// failed (one restart for the lot: a large fleet re-planned once per failing robot would take
+/// minutes). A robot that fails although it was planned first, and every robot that fails once
+/// the restarts are used up, is given up: it stays parked at its start for the whole plan, so
+/// planning starts over with it reserved there from the beginning (robots planned before it in
+/// an attempt might otherwise drive through it). Every attempt either uses a restart or gives up
+/// at least one more robot, so this ends.
 pub fn plan_fleet(members: &[FleetMember<'_>], settings: &FleetSettings) -> FleetOutcome {
     plan_fleet_with(&FleetPlanner::new(members, settings))
 }
@@ -425,13 +438,17 @@ fn plan_fleet_with(planner: &FleetPlanner<'_, '_>) -> FleetOutcome {
             attempt.failures.extend(given_up);
             return FleetOutcome { restarts, ..attempt };
         }
-        if restarts < planner.settings.max_restarts && front.first().is_none_or(|&m| m != member) {
-            front.retain(|&m| m != member);
-            front.insert(0, member);
+        if front.first() == Some(&member) {
+            front.remove(0);
+            given_up.push((member, failure));
+        } else if restarts < planner.settings.max_restarts {
+            let failed: Vec<usize> = attempt.failures.iter().map(|&(m, _)| m).collect();
+            front.retain(|m| !failed.contains(m));
+            front.splice(0..0, failed);
             restarts += 1;
         } else {
-            front.retain(|&m| m != member);
-            given_up.push((member, failure));
+            front.retain(|&m| !attempt.failures.iter().any(|&(failed, _)| failed == m));
+            given_up.extend(attempt.failures);
         }
     }
 }
@@ -477,6 +494,10 @@ fn plan_in_order(
         }),
     }
     let mut candidates = CandidatePlans::new(n, planner.keep_candidate_plans);
+    let mut team_times = sample_times(
+        &planner.at_start.iter().collect::<Vec<_>>(),
+        settings.lambda2_step,
+    );
     let mut queue: Vec<usize> = front.to_vec();
     loop {
         let (member, planned) = if let Some(member) = queue.first().copied() {
@@ -485,7 +506,14 @@ fn plan_in_order(
         } else if remaining.is_empty() {
             break;
         } else if settings.sequence == SequencePolicy::Lambda2 {
-            pick_by_lambda2(planner, &mut candidates, &reserved, &motions, &mut remaining)
+            pick_by_lambda2(
+                planner,
+                &mut candidates,
+                &reserved,
+                &motions,
+                &team_times,
+                &mut remaining,
+            )
         } else {
             let member = remaining.remove(0);
             (member, planner.plan(member, &reserved))
@@ -500,6 +528,7 @@ fn plan_in_order(
         reserved.push(disc);
         match planned {
             Ok(plan) => {
+                team_times = merge_sorted(&team_times, &sample_times(&[&plan.motion], settings.lambda2_step));
                 motions[member] = Some(plan.motion.clone());
                 plans[member] = Some(plan);
             }
@@ -635,11 +664,15 @@ pub const LAMBDA2_WINDOW: usize = 16;
 /// When every robot departs at t ≥ 0 and the team at its starts is already split, every plan
 /// scores λ2 = 0 at t = 0, so the pick is the first candidate by the tie rule that can be planned:
 /// candidates are then planned in that order until one succeeds.
+///
+/// `team_times` are the [`sample_times`] of the team as planned so far (the members not planned
+/// parked at their starts).
 fn pick_by_lambda2(
     planner: &FleetPlanner<'_, '_>,
     candidates: &mut CandidatePlans,
     reserved: &Reserved,
     motions: &[Option<Motion>],
+    team_times: &[f64],
     remaining: &mut Vec<usize>,
 ) -> (usize, Result<TimedPlan, SippFailure>) {
     let (members, settings) = (planner.members, planner.settings);
@@ -672,13 +705,6 @@ fn pick_by_lambda2(
     window.sort_by(|&a, &b| tie_order(members, a, b));
     window.truncate(LAMBDA2_WINDOW);
     let mut best: Option<(usize, f64, Result<TimedPlan, SippFailure>)> = None;
-    let parked: Vec<Motion> = members.iter().map(parked_at_start).collect();
-    let team: Vec<&Motion> = motions
-        .iter()
-        .zip(&parked)
-        .map(|(motion, parked)| motion.as_ref().unwrap_or(parked))
-        .collect();
-    let base_times = sample_times(&team, settings.lambda2_step);
     let mut trial = motions.to_vec();
     for member in window {
         let planned = candidates.plan(planner, member, reserved);
@@ -687,10 +713,10 @@ fn pick_by_lambda2(
             Ok(plan) => {
                 trial[member] = Some(plan.motion.clone());
                 let score = team_min_lambda2(
-                    members,
+                    &planner.at_start,
                     &trial,
                     &plan.motion,
-                    &base_times,
+                    team_times,
                     settings,
                     bar,
                     &planner.split_hint,

@@ -452,11 +452,30 @@ impl ReservationIndex {
         radius: f64,
         margin: f64,
     ) -> Vec<Interval> {
+        self.unsafe_departures_after(from, to, duration, radius, margin, f64::NEG_INFINITY)
+    }
+
+    /// [`Self::unsafe_departures`] as far as departures at `earliest` seconds or later go: the
+    /// intervals that end before `earliest` may be missing. Pieces over before then cannot meet
+    /// such a departure and are skipped before any distance is computed (a space-time search
+    /// only asks about departures after its state's arrival).
+    pub fn unsafe_departures_after(
+        &self,
+        from: Point,
+        to: Point,
+        duration: f64,
+        radius: f64,
+        margin: f64,
+        earliest: f64,
+    ) -> Vec<Interval> {
         let mut intervals = Vec::new();
         let grow = radius + self.largest_radius + margin + PLANNING_SLACK;
         self.for_each_near(from, to, grow, |reserved| {
             let reach = radius + reserved.radius + margin + PLANNING_SLACK;
             let piece = &reserved.piece;
+            if piece.t1 + DEPARTURE_SLACK < earliest {
+                return;
+            }
             if !piece.far_from(from, to, reach) && segment_distance(from, to, piece.from, piece.to) < reach {
                 intervals.extend(departure_conflict(piece, from, to, duration, reach));
             }
@@ -889,6 +908,31 @@ mod tests {
             proptest::prop_assert_eq!(
                 index.unsafe_departures(from, to, duration, radius, margin),
                 unsafe_departures(from, to, duration, radius, &reserved, margin)
+            );
+        }
+
+        #[test]
+        fn departures_after_a_time_agree_with_all_departures_from_then_on(
+            reserved in reserved_discs(),
+            from in (-9.0..9.0f64, -9.0..9.0f64),
+            to in (-9.0..9.0f64, -9.0..9.0f64),
+            speed in 0.5..2.0f64,
+            radius in 0.1..0.6f64,
+            earliest in 0.0..40.0f64,
+        ) {
+            let index = ReservationIndex::new(&reserved);
+            let (from, to) = (p(from.0, from.1), p(to.0, to.1));
+            let duration = distance(from, to) / speed;
+            let from_then_on = |intervals: Vec<Interval>| -> Vec<Interval> {
+                intervals
+                    .into_iter()
+                    .filter(|interval| interval.end >= earliest)
+                    .map(|interval| Interval { start: interval.start.max(earliest), ..interval })
+                    .collect()
+            };
+            proptest::prop_assert_eq!(
+                from_then_on(index.unsafe_departures_after(from, to, duration, radius, 0.1, earliest)),
+                from_then_on(index.unsafe_departures(from, to, duration, radius, 0.1))
             );
         }
     }

@@ -237,7 +237,8 @@ pub fn plan_earliest_arrival_constrained(
         arrival: query.departure,
         state: 0,
     });
-    let mut blocked_edges: FxHashMap<(usize, usize), Vec<Interval>> = FxHashMap::default();
+    // Per edge, the departure time from which its blocked departures are complete, and those.
+    let mut blocked_edges: FxHashMap<(usize, usize), (f64, Vec<Interval>)> = FxHashMap::default();
     let mut expansions = 0usize;
     let mut neighbours = Vec::new();
 
@@ -277,14 +278,25 @@ pub fn plan_earliest_arrival_constrained(
             if !improvable {
                 continue;
             }
-            let blocked = blocked_edges.entry((current.vertex, next)).or_insert_with(|| {
-                let mut blocked = reserved.unsafe_departures(from, to, duration, query.radius, query.margin);
+            let known = blocked_edges
+                .entry((current.vertex, next))
+                .or_insert((f64::INFINITY, Vec::new()));
+            if known.0 > current.arrival {
+                let mut blocked = reserved.unsafe_departures_after(
+                    from,
+                    to,
+                    duration,
+                    query.radius,
+                    query.margin,
+                    current.arrival,
+                );
                 if let Some(extra) = forbidden.departures.get(&(current.vertex, next)) {
                     blocked.extend_from_slice(extra);
                     blocked = merge(blocked);
                 }
-                blocked
-            });
+                *known = (current.arrival, blocked);
+            }
+            let blocked = &known.1;
             for interval in next_intervals {
                 let earliest = current.arrival.max(interval.start - duration);
                 let latest = current.interval.end.min(interval.end - duration);
