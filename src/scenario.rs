@@ -278,9 +278,11 @@ impl Algorithm {
 #[serde(rename_all = "lowercase")]
 pub enum Search {
     /// Dijkstra's algorithm (the paper's choice).
-    #[default]
     Dijkstra,
-    /// A* with the Euclidean distance to the goal as heuristic (same lengths, fewer expansions).
+    /// A* (the default): on the visibility graph with landmark (ALT) bounds prepared with the
+    /// cached graph, elsewhere with the Euclidean distance to the goal. Same lengths as Dijkstra,
+    /// far fewer expansions (about 4x faster per query on the 2,000-rack warehouse).
+    #[default]
     Astar,
 }
 
@@ -355,7 +357,7 @@ pub struct Parameters {
     #[schema(minimum = 4, maximum = 1024)]
     #[serde(deserialize_with = "integer::deserialize")]
     pub arc_segments: u32,
-    /// Graph search on the roadmap. Default `dijkstra`.
+    /// Graph search on the roadmap. Default `astar` (same lengths as `dijkstra`, the paper's choice).
     pub search: Search,
     /// CA/OCA completion: maximum rounds of adding waypoints for obstacles that block candidate
     /// edges before falling back to the visibility graph, 0–64. Default 8.
@@ -368,7 +370,7 @@ pub struct Parameters {
     /// Default 0.1.
     #[schema(minimum = 0.0, maximum = 1e6)]
     pub separation_margin: f64,
-    /// Reservations: how many times planning restarts with a robot that could not be planned
+    /// Reservations: how many times planning restarts with the robots that could not be planned
     /// moved to the front, 0–1000. Default 8.
     #[schema(minimum = 0, maximum = 1000)]
     #[serde(deserialize_with = "integer::deserialize")]
@@ -412,7 +414,7 @@ impl Default for Parameters {
             alpha: 1.0,
             beta: 0.1,
             arc_segments: 32,
-            search: Search::Dijkstra,
+            search: Search::Astar,
             max_refinement_rounds: 8,
             coordination: Coordination::Reservations,
             separation_margin: 0.1,
