@@ -2,7 +2,7 @@
 //! it references (and every module those import) served with its content type, the embedded
 //! example scenarios valid and plannable, and the pages outside the API document and the API key.
 //! JavaScript syntax is checked with `node --check` when Node happens to be installed; nothing
-//! here runs the page in a browser.
+//! here runs the page in a browser (`tests/browser.rs` does).
 
 #[allow(dead_code)] // shared with tests/api.rs, which uses all of it
 mod api_support;

@@ -93,7 +93,7 @@ export class Playback {
         trajectory: plan.trajectory,
         radius: radius.get(plan.id) ?? 0,
         trail: svg('path', { class: 'trail', stroke: colours.get(plan.id) }),
-        disc: svg('circle', { class: 'disc', fill: colours.get(plan.id) }),
+        disc: svg('circle', { class: 'disc', fill: colours.get(plan.id), 'data-robot': plan.id }),
       }));
     this.history = result.lambda2_history;
     this.relays = result.relay_suggestions;

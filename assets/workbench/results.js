@@ -24,7 +24,7 @@ export function drawPaths(map, result, colours, chosen, candidates) {
     const colour = colours.get(plan.id);
     const d = `M${plan.waypoints.map((p) => `${p[0]} ${p[1]}`).join('L')}`;
     const corners = plan.waypoints.map((p) => svg('circle', { class: 'corner', cx: p[0], cy: p[1], r: map.px(CORNER_PX), fill: colour }));
-    nodes.push(svg('g', { class: plan.id === chosen ? 'plan-path chosen' : 'plan-path' }, svg('path', { d, stroke: colour }), ...corners));
+    nodes.push(svg('g', { class: plan.id === chosen ? 'plan-path chosen' : 'plan-path', 'data-robot': plan.id }, svg('path', { d, stroke: colour }), ...corners));
   }
   map.draw('paths', ...nodes);
 }
