@@ -9,7 +9,7 @@
 
 mod common;
 
-use std::io::{BufRead, BufReader};
+use std::io::{BufRead, BufReader, Write};
 use std::net::TcpListener;
 use std::os::unix::process::CommandExt;
 use std::path::{Path, PathBuf};
@@ -18,7 +18,9 @@ use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
 use common::{pt, segment_polygon_distance, Region};
-use fantoccini::actions::{InputSource, KeyAction, KeyActions, MouseActions, PointerAction, MOUSE_BUTTON_LEFT};
+use fantoccini::actions::{
+    InputSource, KeyAction, KeyActions, MouseActions, PointerAction, MOUSE_BUTTON_LEFT,
+};
 use fantoccini::wd::Capabilities;
 use fantoccini::{Client, ClientBuilder, Locator};
 use fleetplan::geometry::Point;
@@ -56,7 +58,10 @@ fn browser_binaries() -> Option<(PathBuf, PathBuf)> {
         .map(|(name, _)| name)
         .collect();
     if std::env::var(SKIP_VARIABLE).is_ok_and(|value| value == "1") {
-        eprintln!(
+        // Straight to standard error: the test harness hides what `eprintln!` prints in a
+        // passing test, and a skip must be seen.
+        let _ = writeln!(
+            std::io::stderr(),
             "SKIPPED: browser test not run ({} not on PATH, {SKIP_VARIABLE}=1)",
             missing.join(" and ")
         );
@@ -71,7 +76,11 @@ fn browser_binaries() -> Option<(PathBuf, PathBuf)> {
 
 /// A free port of 127.0.0.1 (free when this returns; chromedriver takes it right after).
 fn free_port() -> u16 {
-    TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port()
+    TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port()
 }
 
 /// A child process in its own process group, killed with its whole group when dropped (so a
@@ -118,15 +127,19 @@ fn start_server() -> (Group, String) {
     });
     let mut seen = Vec::new();
     loop {
-        let line = received.recv_timeout(Duration::from_secs(30)).unwrap_or_else(|error| {
-            panic!(
-                "no \"listening\" line within 30 s ({error}); standard error so far:\n{}",
-                seen.join("\n")
-            )
-        });
+        let line = received
+            .recv_timeout(Duration::from_secs(30))
+            .unwrap_or_else(|error| {
+                panic!(
+                    "no \"listening\" line within 30 s ({error}); standard error so far:\n{}",
+                    seen.join("\n")
+                )
+            });
         if let Ok(entry) = serde_json::from_str::<Value>(&line) {
             if entry["fields"]["message"] == "listening" {
-                let addr = entry["fields"]["addr"].as_str().expect("the listening line names addr");
+                let addr = entry["fields"]["addr"]
+                    .as_str()
+                    .expect("the listening line names addr");
                 return (group, format!("http://{addr}"));
             }
         }
@@ -221,9 +234,15 @@ impl Page {
             _profile: profile,
             _server: server,
         };
-        page.client.goto(&format!("{}/workbench", page.base)).await.unwrap();
-        page.wait_until("document.querySelector('#status').textContent.startsWith('Opened the paper example')", "the start-up load")
-            .await;
+        page.client
+            .goto(&format!("{}/workbench", page.base))
+            .await
+            .unwrap();
+        page.wait_until(
+            "document.querySelector('#status').textContent.startsWith('Opened the paper example')",
+            "the start-up load",
+        )
+        .await;
         Some(page)
     }
 
@@ -269,9 +288,17 @@ impl Page {
     /// A real mouse click at the viewport point `at` (CSS pixels).
     async fn click_at(&self, at: [f64; 2]) {
         let mouse = MouseActions::new("mouse".to_owned())
-            .then(PointerAction::MoveTo { duration: None, x: at[0].round(), y: at[1].round() })
-            .then(PointerAction::Down { button: MOUSE_BUTTON_LEFT })
-            .then(PointerAction::Up { button: MOUSE_BUTTON_LEFT });
+            .then(PointerAction::MoveTo {
+                duration: None,
+                x: at[0].round(),
+                y: at[1].round(),
+            })
+            .then(PointerAction::Down {
+                button: MOUSE_BUTTON_LEFT,
+            })
+            .then(PointerAction::Up {
+                button: MOUSE_BUTTON_LEFT,
+            });
         self.client.perform_actions(mouse).await.unwrap();
         self.client.release_actions().await.unwrap();
     }
@@ -294,14 +321,19 @@ impl Page {
 
     /// Clicks "Paper example", then Plan, and waits for the plan to be shown.
     async fn plan_paper_example(&self) {
-        self.click("[data-example='/workbench/examples/paper.json']").await;
-        self.wait_until("document.querySelector('#status').textContent.startsWith('Opened Paper example')", "loading the paper example")
+        self.click("[data-example='/workbench/examples/paper.json']")
             .await;
+        self.wait_until(
+            "document.querySelector('#status').textContent.startsWith('Opened Paper example')",
+            "loading the paper example",
+        )
+        .await;
         self.plan().await;
     }
 
     async fn plan(&self) {
-        self.run("document.querySelector('#status').replaceChildren();", Vec::new()).await;
+        self.run("document.querySelector('#status').replaceChildren();", Vec::new())
+            .await;
         self.click("#plan").await;
         self.wait_until(
             "document.querySelector('#status').textContent !== '' && !document.querySelector('#plan').disabled",
@@ -311,7 +343,11 @@ impl Page {
     }
 
     async fn status(&self) -> String {
-        self.eval("document.querySelector('#status').textContent").await.as_str().unwrap().to_owned()
+        self.eval("document.querySelector('#status').textContent")
+            .await
+            .as_str()
+            .unwrap()
+            .to_owned()
     }
 
     /// The browser's console entries of level SEVERE (errors, failed requests, uncaught
@@ -327,7 +363,9 @@ impl Page {
             .json()
             .await
             .unwrap();
-        let entries = reply["value"].as_array().unwrap_or_else(|| panic!("no browser log: {reply}"));
+        let entries = reply["value"]
+            .as_array()
+            .unwrap_or_else(|| panic!("no browser log: {reply}"));
         entries
             .iter()
             .filter(|entry| entry["level"] == "SEVERE")
@@ -337,7 +375,12 @@ impl Page {
 
     /// Checks that the console holds no error but those `expected` accepts, and closes the browser.
     async fn finish(self, expected: impl Fn(&str) -> bool) {
-        let errors: Vec<String> = self.console_errors().await.into_iter().filter(|e| !expected(e)).collect();
+        let errors: Vec<String> = self
+            .console_errors()
+            .await
+            .into_iter()
+            .filter(|e| !expected(e))
+            .collect();
         assert!(errors.is_empty(), "console errors:\n{}", errors.join("\n"));
         let Self { client, .. } = self;
         client.close().await.unwrap();
@@ -352,7 +395,13 @@ impl Page {
     /// The server's plan of `scenario` (the page sends the scenario as it is, so this is the
     /// answer the page received; `paths_match_the_plan` checks that).
     async fn plan_of(&self, scenario: &Value) -> Value {
-        let response = self.http.post(format!("{}/v1/plan", self.base)).json(scenario).send().await.unwrap();
+        let response = self
+            .http
+            .post(format!("{}/v1/plan", self.base))
+            .json(scenario)
+            .send()
+            .await
+            .unwrap();
         assert_eq!(response.status(), 200, "the plan request");
         response.json().await.unwrap()
     }
@@ -374,7 +423,12 @@ impl Page {
             .as_array()
             .unwrap()
             .iter()
-            .map(|pair| (pair[0].as_str().unwrap().to_owned(), path_points(pair[1].as_str().unwrap())))
+            .map(|pair| {
+                (
+                    pair[0].as_str().unwrap().to_owned(),
+                    path_points(pair[1].as_str().unwrap()),
+                )
+            })
             .collect()
     }
 }
@@ -394,17 +448,33 @@ fn to_screen(m: [f64; 6], p: [f64; 2]) -> [f64; 2] {
 }
 
 fn waypoints(plan: &Value) -> Vec<[f64; 2]> {
-    plan["waypoints"].as_array().unwrap().iter().map(|p| [p[0].as_f64().unwrap(), p[1].as_f64().unwrap()]).collect()
+    plan["waypoints"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| [p[0].as_f64().unwrap(), p[1].as_f64().unwrap()])
+        .collect()
 }
 
 fn robot_plan<'a>(plan: &'a Value, id: &str) -> &'a Value {
-    plan["robots"].as_array().unwrap().iter().find(|r| r["id"] == id).unwrap()
+    plan["robots"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|r| r["id"] == id)
+        .unwrap()
 }
 
 /// The position on `trajectory` (timed points `{t, x, y}`) at `t`: linear between points, the
 /// first before it starts, the last after it ends.
 fn position_at(trajectory: &[Value], t: f64) -> [f64; 2] {
-    let point = |p: &Value| (p["t"].as_f64().unwrap(), p["x"].as_f64().unwrap(), p["y"].as_f64().unwrap());
+    let point = |p: &Value| {
+        (
+            p["t"].as_f64().unwrap(),
+            p["x"].as_f64().unwrap(),
+            p["y"].as_f64().unwrap(),
+        )
+    };
     let (t0, x0, y0) = point(&trajectory[0]);
     if t <= t0 {
         return [x0, y0];
@@ -432,24 +502,39 @@ fn plan_end(plan: &Value) -> f64 {
 
 #[track_caller]
 fn assert_paths_match(drawn: &[(String, Vec<[f64; 2]>)], plan: &Value) {
-    let planned: Vec<&Value> = plan["robots"].as_array().unwrap().iter().filter(|r| r["waypoints"].as_array().unwrap().len() >= 2).collect();
+    let planned: Vec<&Value> = plan["robots"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|r| r["waypoints"].as_array().unwrap().len() >= 2)
+        .collect();
     assert_eq!(drawn.len(), planned.len(), "one drawn path per planned robot");
     for (id, points) in drawn {
         let expected = waypoints(robot_plan(plan, id));
         assert_eq!(points.len(), expected.len(), "{id}: drawn vertices");
         for (a, b) in points.iter().zip(&expected) {
-            assert!((a[0] - b[0]).abs() < 1e-9 && (a[1] - b[1]).abs() < 1e-9, "{id}: drawn {a:?}, planned {b:?}");
+            assert!(
+                (a[0] - b[0]).abs() < 1e-9 && (a[1] - b[1]).abs() < 1e-9,
+                "{id}: drawn {a:?}, planned {b:?}"
+            );
         }
     }
 }
 
 /// Clicks the time slider at `fraction` of its width; returns the time it then shows.
 async fn click_slider(page: &Page, fraction: f64) -> f64 {
-    page.run("document.querySelector('#time').scrollIntoView({ block: 'center' });", Vec::new()).await;
+    page.run(
+        "document.querySelector('#time').scrollIntoView({ block: 'center' });",
+        Vec::new(),
+    )
+    .await;
     let rect = page.eval("(() => { const r = document.querySelector('#time').getBoundingClientRect(); return [r.left, r.top, r.width, r.height]; })()").await;
     let [left, top, width, height]: [f64; 4] = std::array::from_fn(|i| rect[i].as_f64().unwrap());
     page.click_at([left + fraction * width, top + height / 2.0]).await;
-    page.eval("Number(document.querySelector('#time').value)").await.as_f64().unwrap()
+    page.eval("Number(document.querySelector('#time').value)")
+        .await
+        .as_f64()
+        .unwrap()
 }
 
 fn as_points(vertices: &[[f64; 2]]) -> Vec<Point> {
@@ -463,7 +548,9 @@ async fn draw_polygon(page: &Page, vertices: &[[f64; 2]], close_by_click: bool) 
     page.click("[data-tool='polygon']").await;
     page.run("window.scrollTo(0, 0);", Vec::new()).await;
     let matrix = page.world_matrix().await;
-    let before = page.eval("document.querySelectorAll('#map .layer-scenario path.obstacle').length").await;
+    let before = page
+        .eval("document.querySelectorAll('#map .layer-scenario path.obstacle').length")
+        .await;
     for vertex in vertices {
         page.click_at(to_screen(matrix, *vertex)).await;
     }
@@ -473,9 +560,14 @@ async fn draw_polygon(page: &Page, vertices: &[[f64; 2]], close_by_click: bool) 
         page.press('\u{E007}').await;
     }
     let count = before.as_u64().unwrap() + 1;
-    page.wait_until(&format!("document.querySelectorAll('#map .layer-scenario path.obstacle').length === {count}"), "the new obstacle")
+    page.wait_until(
+        &format!("document.querySelectorAll('#map .layer-scenario path.obstacle').length === {count}"),
+        "the new obstacle",
+    )
+    .await;
+    let d = page
+        .eval("[...document.querySelectorAll('#map .layer-scenario path.obstacle')].at(-1).getAttribute('d')")
         .await;
-    let d = page.eval("[...document.querySelectorAll('#map .layer-scenario path.obstacle')].at(-1).getAttribute('d')").await;
     let recorded = path_points(d.as_str().unwrap());
     assert_eq!(recorded.len(), vertices.len(), "the drawn obstacle's vertices");
     for (got, wanted) in recorded.iter().zip(vertices) {
@@ -488,7 +580,9 @@ async fn draw_polygon(page: &Page, vertices: &[[f64; 2]], close_by_click: bool) 
 #[tokio::test]
 async fn the_paper_example_plans_five_paths_and_fills_the_table() {
     let _turn = ONE_AT_A_TIME.lock().await;
-    let Some(mut page) = Page::open("plan").await else { return };
+    let Some(mut page) = Page::open("plan").await else {
+        return;
+    };
     page.screenshot("opened").await;
     page.plan_paper_example().await;
     page.screenshot("planned").await;
@@ -508,7 +602,11 @@ async fn the_paper_example_plans_five_paths_and_fills_the_table() {
         assert_eq!(row[0], robot["id"], "robot column");
         assert_eq!(row[1], "planned", "{row}");
         let length: f64 = row[2].as_str().unwrap().parse().unwrap();
-        assert!((length - robot["length"].as_f64().unwrap()).abs() < 0.01, "length column: {row}, planned {}", robot["length"]);
+        assert!(
+            (length - robot["length"].as_f64().unwrap()).abs() < 0.01,
+            "length column: {row}, planned {}",
+            robot["length"]
+        );
     }
     page.finish(|_| false).await;
 }
@@ -516,14 +614,19 @@ async fn the_paper_example_plans_five_paths_and_fills_the_table() {
 #[tokio::test]
 async fn each_robot_disc_is_at_its_trajectory_position_at_the_slider_time() {
     let _turn = ONE_AT_A_TIME.lock().await;
-    let Some(mut page) = Page::open("slider").await else { return };
+    let Some(mut page) = Page::open("slider").await else {
+        return;
+    };
     page.plan_paper_example().await;
     let scenario = page.paper_scenario().await;
     let plan = page.plan_of(&scenario).await;
     assert_paths_match(&page.drawn_paths().await, &plan);
     for (fraction, state) in [(0.3, "t-30-percent"), (0.65, "t-65-percent")] {
         let t = click_slider(&page, fraction).await;
-        assert!(t > 0.0 && t < plan_end(&plan), "the slider moved inside the plan: t = {t}");
+        assert!(
+            t > 0.0 && t < plan_end(&plan),
+            "the slider moved inside the plan: t = {t}"
+        );
         page.run("window.scrollTo(0, 0);", Vec::new()).await;
         page.screenshot(state).await;
         let matrix = page.world_matrix().await;
@@ -538,10 +641,18 @@ async fn each_robot_disc_is_at_its_trajectory_position_at_the_slider_time() {
             let expected = to_screen(matrix, position_at(trajectory, t));
             let shown = [disc[1].as_f64().unwrap(), disc[2].as_f64().unwrap()];
             let error = ((shown[0] - expected[0]).powi(2) + (shown[1] - expected[1]).powi(2)).sqrt();
-            assert!(error <= 1.0, "{id} at t = {t}: disc at {shown:?} px, trajectory at {expected:?} px");
+            assert!(
+                error <= 1.0,
+                "{id} at t = {t}: disc at {shown:?} px, trajectory at {expected:?} px"
+            );
         }
-        let label = page.eval("document.querySelector('#time-label').textContent").await;
-        assert!(label.as_str().unwrap().starts_with(&format!("t = {t:.2} s")), "time label {label}");
+        let label = page
+            .eval("document.querySelector('#time-label').textContent")
+            .await;
+        assert!(
+            label.as_str().unwrap().starts_with(&format!("t = {t:.2} s")),
+            "time label {label}"
+        );
     }
     page.finish(|_| false).await;
 }
@@ -549,7 +660,9 @@ async fn each_robot_disc_is_at_its_trajectory_position_at_the_slider_time() {
 #[tokio::test]
 async fn the_lambda2_cursor_follows_the_slider() {
     let _turn = ONE_AT_A_TIME.lock().await;
-    let Some(mut page) = Page::open("lambda2").await else { return };
+    let Some(mut page) = Page::open("lambda2").await else {
+        return;
+    };
     page.plan_paper_example().await;
     let plan = page.plan_of(&page.paper_scenario().await).await;
     let end = plan_end(&plan);
@@ -558,9 +671,16 @@ async fn the_lambda2_cursor_follows_the_slider() {
     let mut previous = f64::NEG_INFINITY;
     for fraction in [0.1, 0.5, 0.9] {
         let t = click_slider(&page, fraction).await;
-        let x = page.eval("Number(document.querySelector('#lambda2 line.cursor').getAttribute('x1'))").await.as_f64().unwrap();
+        let x = page
+            .eval("Number(document.querySelector('#lambda2 line.cursor').getAttribute('x1'))")
+            .await
+            .as_f64()
+            .unwrap();
         let expected = left + t / end * (right - left);
-        assert!((x - expected).abs() < 1e-6, "t = {t}: cursor at x = {x}, expected {expected}");
+        assert!(
+            (x - expected).abs() < 1e-6,
+            "t = {t}: cursor at x = {x}, expected {expected}"
+        );
         assert!(x > previous, "the cursor moves right with the slider");
         previous = x;
     }
@@ -571,7 +691,9 @@ async fn the_lambda2_cursor_follows_the_slider() {
 #[tokio::test]
 async fn an_obstacle_drawn_across_a_path_reroutes_it_clear_of_the_obstacle() {
     let _turn = ONE_AT_A_TIME.lock().await;
-    let Some(mut page) = Page::open("obstacle").await else { return };
+    let Some(mut page) = Page::open("obstacle").await else {
+        return;
+    };
     page.plan_paper_example().await;
     let scenario = page.paper_scenario().await;
     let plan = page.plan_of(&scenario).await;
@@ -589,7 +711,12 @@ async fn an_obstacle_drawn_across_a_path_reroutes_it_clear_of_the_obstacle() {
         .as_array()
         .unwrap()
         .iter()
-        .flat_map(|r| [serde_json::from_value(r["start"].clone()).unwrap(), serde_json::from_value(r["goal"].clone()).unwrap()])
+        .flat_map(|r| {
+            [
+                serde_json::from_value(r["start"].clone()).unwrap(),
+                serde_json::from_value(r["goal"].clone()).unwrap(),
+            ]
+        })
         .collect();
     let half = 0.25;
     let mut candidates: Vec<(f64, String, Vec<[f64; 2]>)> = Vec::new();
@@ -605,15 +732,23 @@ async fn an_obstacle_drawn_across_a_path_reroutes_it_clear_of_the_obstacle() {
                 .map(|(s, r)| [middle[0] + s * u[0] + r * v[0], middle[1] + s * u[1] + r * v[1]])
                 .collect();
             let room = obstacles.iter().all(|o| {
-                square.iter().zip(square.iter().cycle().skip(1)).all(|(p, q)| segment_polygon_distance(pt(p[0], p[1]), pt(q[0], q[1]), o) > 0.3)
-            }) && ends.iter().all(|e| ((e[0] - middle[0]).powi(2) + (e[1] - middle[1]).powi(2)).sqrt() > 1.0);
+                square
+                    .iter()
+                    .zip(square.iter().cycle().skip(1))
+                    .all(|(p, q)| segment_polygon_distance(pt(p[0], p[1]), pt(q[0], q[1]), o) > 0.3)
+            }) && ends
+                .iter()
+                .all(|e| ((e[0] - middle[0]).powi(2) + (e[1] - middle[1]).powi(2)).sqrt() > 1.0);
             if room {
                 candidates.push((length, robot["id"].as_str().unwrap().to_owned(), square));
             }
         }
     }
     candidates.sort_by(|a, b| b.0.total_cmp(&a.0));
-    let (_, blocked, square) = candidates.first().cloned().expect("a path segment with room for an obstacle");
+    let (_, blocked, square) = candidates
+        .first()
+        .cloned()
+        .expect("a path segment with room for an obstacle");
 
     let drawn = draw_polygon(&page, &square, true).await;
     page.screenshot("obstacle-drawn").await;
@@ -624,14 +759,27 @@ async fn an_obstacle_drawn_across_a_path_reroutes_it_clear_of_the_obstacle() {
     let new_obstacle = as_points(&drawn);
     let old_path = waypoints(robot_plan(&plan, &blocked));
     assert!(
-        Region::from_polygons(std::slice::from_ref(&new_obstacle)).path_is_free(&as_points(&old_path)).is_err(),
+        Region::from_polygons(std::slice::from_ref(&new_obstacle))
+            .path_is_free(&as_points(&old_path))
+            .is_err(),
         "the old path of {blocked} crosses the drawn obstacle"
     );
     let paths = page.drawn_paths().await;
     assert_eq!(paths.len(), 5, "five paths drawn after replanning");
-    let new_path = &paths.iter().find(|(id, _)| *id == blocked).expect("the blocked robot's path").1;
+    let new_path = &paths
+        .iter()
+        .find(|(id, _)| *id == blocked)
+        .expect("the blocked robot's path")
+        .1;
     assert_ne!(new_path, &old_path, "{blocked}'s path changed");
-    let radius = scenario["robots"].as_array().unwrap().iter().find(|r| r["id"] == blocked.as_str()).unwrap()["radius"].as_f64().unwrap();
+    let radius = scenario["robots"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|r| r["id"] == blocked.as_str())
+        .unwrap()["radius"]
+        .as_f64()
+        .unwrap();
     let points = as_points(new_path);
     Region::from_polygons(std::slice::from_ref(&new_obstacle))
         .path_is_free(&points)
@@ -640,14 +788,19 @@ async fn an_obstacle_drawn_across_a_path_reroutes_it_clear_of_the_obstacle() {
         .windows(2)
         .map(|s| segment_polygon_distance(s[0], s[1], &new_obstacle))
         .fold(f64::INFINITY, f64::min);
-    assert!(clearance >= radius - 1e-6, "{blocked}'s new path passes {clearance} m from the obstacle, under its radius {radius} m");
+    assert!(
+        clearance >= radius - 1e-6,
+        "{blocked}'s new path passes {clearance} m from the obstacle, under its radius {radius} m"
+    );
     page.finish(|_| false).await;
 }
 
 #[tokio::test]
 async fn an_invalid_polygon_is_highlighted_with_the_error() {
     let _turn = ONE_AT_A_TIME.lock().await;
-    let Some(mut page) = Page::open("invalid-polygon").await else { return };
+    let Some(mut page) = Page::open("invalid-polygon").await else {
+        return;
+    };
     page.plan_paper_example().await;
     // A bow tie (edges 0→1 and 2→3 cross) in free space between obstacles O6, O7 and O10.
     let bow_tie = [[5.2, 4.4], [5.6, 4.9], [5.6, 4.4], [5.2, 4.9]];
@@ -656,7 +809,10 @@ async fn an_invalid_polygon_is_highlighted_with_the_error() {
     page.screenshot("invalid-polygon-highlighted").await;
     let status = page.status().await;
     assert!(status.contains("self-intersects"), "status: {status}");
-    assert!(status.contains("obstacle 14 is highlighted on the map"), "status: {status}");
+    assert!(
+        status.contains("obstacle 14 is highlighted on the map"),
+        "status: {status}"
+    );
     let blamed = page
         .eval("[...document.querySelectorAll('#map .layer-scenario path.obstacle')].flatMap((p, i) => p.classList.contains('blamed') ? [i] : [])")
         .await;
@@ -664,29 +820,60 @@ async fn an_invalid_polygon_is_highlighted_with_the_error() {
     let colour = page
         .eval("getComputedStyle(document.querySelector('#map path.obstacle.blamed')).stroke !== getComputedStyle(document.querySelector('#map path.obstacle:not(.blamed)')).stroke")
         .await;
-    assert_eq!(colour, json!(true), "the highlighted obstacle is drawn differently");
-    assert_eq!(page.drawn_paths().await.len(), 0, "no paths for the refused scenario");
+    assert_eq!(
+        colour,
+        json!(true),
+        "the highlighted obstacle is drawn differently"
+    );
+    assert_eq!(
+        page.drawn_paths().await.len(),
+        0,
+        "no paths for the refused scenario"
+    );
     // The refused request is the one console error expected: Chromium logs a failed fetch.
-    page.finish(|error| error.contains("/v1/plan") && error.contains("422")).await;
+    page.finish(|error| error.contains("/v1/plan") && error.contains("422"))
+        .await;
 }
 
 #[tokio::test]
 async fn compare_shows_the_tables_and_the_three_drawings() {
     let _turn = ONE_AT_A_TIME.lock().await;
-    let Some(mut page) = Page::open("compare").await else { return };
-    page.click("[data-example='/workbench/examples/paper.json']").await;
-    page.wait_until("document.querySelector('#status').textContent.startsWith('Opened Paper example')", "loading the paper example")
+    let Some(mut page) = Page::open("compare").await else {
+        return;
+    };
+    page.click("[data-example='/workbench/examples/paper.json']")
         .await;
+    page.wait_until(
+        "document.querySelector('#status').textContent.startsWith('Opened Paper example')",
+        "loading the paper example",
+    )
+    .await;
     page.click("#compare").await;
-    page.wait_until("document.querySelector('#comparison table') !== null", "the comparison").await;
-    page.run("document.querySelector('#comparison').scrollIntoView();", Vec::new()).await;
+    page.wait_until(
+        "document.querySelector('#comparison table') !== null",
+        "the comparison",
+    )
+    .await;
+    page.run(
+        "document.querySelector('#comparison').scrollIntoView();",
+        Vec::new(),
+    )
+    .await;
     page.screenshot("compared").await;
     let tables = page
         .eval("[...document.querySelectorAll('#comparison table')].map((t) => [[...t.tHead.rows[0].cells].map((c) => c.textContent), t.tBodies[0].rows.length])")
         .await;
     let tables = tables.as_array().unwrap();
-    assert_eq!(tables.len(), 2, "the fleet table and the per-robot table: {tables:?}");
-    assert_eq!(tables[0][0], json!(["", "MRPP", "CA", "OCA"]), "fleet table header");
+    assert_eq!(
+        tables.len(),
+        2,
+        "the fleet table and the per-robot table: {tables:?}"
+    );
+    assert_eq!(
+        tables[0][0],
+        json!(["", "MRPP", "CA", "OCA"]),
+        "fleet table header"
+    );
     assert_eq!(tables[0][1], 10, "fleet table rows");
     assert_eq!(tables[1][1], 5, "per-robot table: one row per robot");
     let figures = page.eval("[...document.querySelectorAll('#comparison figure')].map((f) => f.querySelectorAll('path.path').length)").await;
