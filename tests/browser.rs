@@ -880,6 +880,27 @@ async fn compare_shows_the_tables_and_the_three_drawings() {
     assert_eq!(figures, json!([5, 5, 5]), "three drawings of five paths each");
     let status = page.status().await;
     assert_eq!(status, "Showing the OCA plan of the comparison.");
-    assert_eq!(page.drawn_paths().await.len(), 5, "the OCA plan on the map");
+    let response = page
+        .http
+        .post(format!("{}/v1/compare", page.base))
+        .json(&page.paper_scenario().await)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(response.status(), 200, "the compare request");
+    let comparison: Value = response.json().await.unwrap();
+    let first_row = page
+        .eval("[...document.querySelector('#comparison table').tBodies[0].rows[0].cells].map((c) => c.textContent)")
+        .await;
+    let expected: Vec<String> = ["mrpp", "ca", "oca"]
+        .iter()
+        .map(|a| format!("{:.2}", comparison["total_length"][a].as_f64().unwrap()))
+        .collect();
+    assert_eq!(
+        first_row,
+        json!(["total length (m)", expected[0], expected[1], expected[2]]),
+        "the fleet table's total lengths"
+    );
+    assert_paths_match(&page.drawn_paths().await, &comparison["results"]["oca"]);
     page.finish(|_| false).await;
 }
