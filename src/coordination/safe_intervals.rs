@@ -130,15 +130,21 @@ fn uncut_pieces(motion: &Motion) -> Vec<Piece> {
 
 /// Sorts and merges overlapping intervals.
 pub fn merge(mut intervals: Vec<Interval>) -> Vec<Interval> {
-    intervals.sort_by(|a, b| a.start.total_cmp(&b.start));
-    let mut merged: Vec<Interval> = Vec::with_capacity(intervals.len());
-    for interval in intervals {
-        match merged.last_mut() {
+    // Unstable is enough: intervals with equal starts merge into one whatever their order.
+    intervals.sort_unstable_by(|a, b| a.start.total_cmp(&b.start));
+    let mut kept: usize = 0;
+    for read in 0..intervals.len() {
+        let interval = intervals[read];
+        match kept.checked_sub(1).map(|last| &mut intervals[last]) {
             Some(last) if interval.start <= last.end => last.end = last.end.max(interval.end),
-            _ => merged.push(interval),
+            _ => {
+                intervals[kept] = interval;
+                kept += 1;
+            }
         }
     }
-    merged
+    intervals.truncate(kept);
+    intervals
 }
 
 /// The complement of merged `unsafe_times` within [0, ∞).
