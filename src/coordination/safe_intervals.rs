@@ -894,13 +894,14 @@ mod tests {
         #![proptest_config(proptest::prelude::ProptestConfig { cases: 256, ..Default::default() })]
 
         #[test]
-        fn the_index_finds_exactly_the_conflicts_of_the_full_scan(
+        fn the_index_finds_exactly_the_conflicts_of_the_full_scan_also_from_a_time_on(
             reserved in reserved_discs(),
             from in (-9.0..9.0f64, -9.0..9.0f64),
             to in (-9.0..9.0f64, -9.0..9.0f64),
             speed in 0.5..2.0f64,
             radius in 0.1..0.6f64,
             margin in 0.0..0.3f64,
+            earliest in 0.0..40.0f64,
         ) {
             let index = ReservationIndex::new(&reserved);
             let (from, to) = (p(from.0, from.1), p(to.0, to.1));
@@ -915,20 +916,6 @@ mod tests {
                 index.unsafe_departures(from, to, duration, radius, margin),
                 unsafe_departures(from, to, duration, radius, &reserved, margin)
             );
-        }
-
-        #[test]
-        fn departures_after_a_time_agree_with_all_departures_from_then_on(
-            reserved in reserved_discs(),
-            from in (-9.0..9.0f64, -9.0..9.0f64),
-            to in (-9.0..9.0f64, -9.0..9.0f64),
-            speed in 0.5..2.0f64,
-            radius in 0.1..0.6f64,
-            earliest in 0.0..40.0f64,
-        ) {
-            let index = ReservationIndex::new(&reserved);
-            let (from, to) = (p(from.0, from.1), p(to.0, to.1));
-            let duration = distance(from, to) / speed;
             let from_then_on = |intervals: Vec<Interval>| -> Vec<Interval> {
                 intervals
                     .into_iter()
@@ -937,8 +924,8 @@ mod tests {
                     .collect()
             };
             proptest::prop_assert_eq!(
-                from_then_on(index.unsafe_departures_after(from, to, duration, radius, 0.1, earliest)),
-                from_then_on(index.unsafe_departures(from, to, duration, radius, 0.1))
+                from_then_on(index.unsafe_departures_after(from, to, duration, radius, margin, earliest)),
+                from_then_on(index.unsafe_departures(from, to, duration, radius, margin))
             );
         }
     }
