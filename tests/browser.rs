@@ -7,6 +7,7 @@
 //! `FLEETPLAN_SKIP_BROWSER_TESTS=1` skips them instead, saying so. Each test writes screenshots
 //! of the states it checks to `target/browser-screenshots/<test>/`.
 
+mod binary;
 mod common;
 
 use std::io::{BufRead, BufReader, Write};
@@ -100,19 +101,10 @@ impl Drop for Group {
 /// Starts `fleetplan serve` on an ephemeral port with an in-memory database and returns it with
 /// its base URL, from its "listening" log line.
 fn start_server() -> (Group, String) {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_fleetplan"))
+    let mut child = binary::as_test_server(&mut Command::new(env!("CARGO_BIN_EXE_fleetplan")))
         .args(["serve", "--addr", "127.0.0.1:0", "--db", ":memory:"])
         .env("LOG_FORMAT", "json")
-        .env("RUST_LOG", "info")
-        .env_remove("FLEETPLAN_ADDR")
-        .env_remove("FLEETPLAN_DB")
-        .env_remove("FLEETPLAN_API_KEYS")
-        .env_remove("FLEETPLAN_API_KEYS_FILE")
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
         .process_group(0)
-        .stdin(Stdio::null())
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
         .spawn()
         .expect("fleetplan starts");
     let stderr = child.stderr.take().unwrap();

@@ -2,10 +2,12 @@
 //! is killed (SIGKILL on unix) while requests are in flight and restarted on the same database;
 //! every reservation it acknowledged must come back unchanged.
 
+mod binary;
+
 use std::collections::{BTreeMap, BTreeSet};
 use std::io::{BufRead, BufReader};
 use std::path::Path;
-use std::process::{Child, Command, Stdio};
+use std::process::{Child, Command};
 use std::sync::mpsc;
 use std::time::Duration;
 
@@ -23,19 +25,10 @@ impl Service {
     /// Starts the binary on an ephemeral port with the database `db` and waits (bounded) for its
     /// "listening" log line, which names the bound address.
     fn start(db: &Path) -> Self {
-        let mut child = Command::new(env!("CARGO_BIN_EXE_fleetplan"))
+        let mut child = binary::as_test_server(&mut Command::new(env!("CARGO_BIN_EXE_fleetplan")))
             .args(["serve", "--addr", "127.0.0.1:0", "--db"])
             .arg(db)
             .env("LOG_FORMAT", "json")
-            .env("RUST_LOG", "info")
-            .env_remove("FLEETPLAN_ADDR")
-            .env_remove("FLEETPLAN_DB")
-            .env_remove("FLEETPLAN_API_KEYS")
-            .env_remove("FLEETPLAN_API_KEYS_FILE")
-            .current_dir(env!("CARGO_MANIFEST_DIR"))
-            .stdin(Stdio::null())
-            .stdout(Stdio::null())
-            .stderr(Stdio::piped())
             .spawn()
             .expect("fleetplan starts");
         let stderr = child.stderr.take().unwrap();

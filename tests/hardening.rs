@@ -4,10 +4,11 @@
 
 #[allow(dead_code)]
 mod api_support;
+mod binary;
 
 use std::io::{BufRead, BufReader, Read, Write};
 use std::net::TcpStream;
-use std::process::{Child, Command, Stdio};
+use std::process::{Child, Command};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
@@ -61,21 +62,12 @@ impl Binary {
             "--shutdown-drain-ms 0"
         };
         let script = format!("{prefix} exec \"$0\" serve --addr 127.0.0.1:0 --db :memory: {drain} \"$@\"");
-        let mut child = Command::new("sh")
+        let mut child = binary::as_test_server(&mut Command::new("sh"))
             .arg("-c")
             .arg(script)
             .arg(env!("CARGO_BIN_EXE_fleetplan"))
             .args(arguments)
             .env("LOG_FORMAT", "text")
-            .env("RUST_LOG", "info")
-            .env_remove("FLEETPLAN_API_KEYS")
-            .env_remove("FLEETPLAN_API_KEYS_FILE")
-            .env_remove("FLEETPLAN_ADDR")
-            .env_remove("FLEETPLAN_DB")
-            .current_dir(env!("CARGO_MANIFEST_DIR"))
-            .stdin(Stdio::null())
-            .stdout(Stdio::null())
-            .stderr(Stdio::piped())
             .spawn()
             .expect("fleetplan starts");
         let stderr = child.stderr.take().unwrap();
