@@ -46,6 +46,30 @@ fn plans_the_paper_example_into_a_json_result_and_an_svg() {
     assert!(drawing.starts_with("<svg"));
     assert_eq!(drawing.matches("<polyline class=\"path\"").count(), 5);
     assert!(drawing.contains("class=\"inflated-obstacles\""));
+    assert!(
+        !drawing.contains("class=\"candidate\""),
+        "candidates are off by default"
+    );
+    for robot in &result.robots {
+        let entry = format!(
+            ">{} · arrival {:.1} s · wait {:.1} s",
+            robot.id,
+            robot.arrival_time.unwrap(),
+            robot.wait_time.unwrap()
+        );
+        assert!(drawing.contains(&entry), "legend entry {entry}");
+    }
+
+    let output = fleetplan(&[
+        "plan",
+        &example("paper.json"),
+        "--svg",
+        svg.to_str().unwrap(),
+        "--candidates",
+    ]);
+    assert!(output.status.success(), "{}", text(&output.stderr));
+    let drawing = std::fs::read_to_string(&svg).unwrap();
+    assert!(drawing.contains("<circle class=\"candidate\""));
 }
 
 #[test]

@@ -57,6 +57,9 @@ pub struct PlanArgs {
     /// Draw the map, the inflated obstacles and the planned paths into this SVG file.
     #[arg(long, value_name = "FILE")]
     pub svg: Option<PathBuf>,
+    /// CA/OCA: also mark the candidate detour waypoints in the `--svg` drawing.
+    #[arg(long, requires = "svg")]
+    pub candidates: bool,
     #[command(flatten)]
     pub limits: InputLimits,
 }
@@ -77,6 +80,9 @@ pub struct CompareArgs {
     /// Draw the three plans side by side (MRPP, CA, OCA) into this SVG file.
     #[arg(long, value_name = "FILE")]
     pub svg: Option<PathBuf>,
+    /// Also mark the CA and OCA candidate detour waypoints in the `--svg` drawing.
+    #[arg(long, requires = "svg")]
+    pub candidates: bool,
     #[command(flatten)]
     pub limits: InputLimits,
 }

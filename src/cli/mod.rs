@@ -134,9 +134,11 @@ fn run_plan(args: &PlanArgs, stdout: &mut dyn Write) -> anyhow::Result<()> {
         &result,
         "result",
         || {
-            let inflated = render::inflated_obstacles(&scenario, result.algorithm)
-                .context("computing the inflated obstacles for the drawing")?;
-            Ok(render::plan_svg(&scenario, &result, &inflated))
+            let options = render::DrawOptions {
+                candidates: args.candidates,
+            };
+            render::plan_drawing(&scenario, &result, &options)
+                .context("computing the inflated obstacles for the drawing")
         },
         |wall_ms| table::plan_report(&result, wall_ms),
         stdout,
@@ -169,9 +171,11 @@ fn run_compare(args: &CompareArgs, stdout: &mut dyn Write) -> anyhow::Result<()>
         &comparison,
         "comparison",
         || {
-            let inflated = render::compare::inflated_obstacles_per_algorithm(&scenario)
-                .context("computing the inflated obstacles for the drawing")?;
-            Ok(render::compare::comparison_svg(&scenario, &comparison, &inflated))
+            let options = render::DrawOptions {
+                candidates: args.candidates,
+            };
+            render::compare::comparison_drawing(&scenario, &comparison, &options)
+                .context("computing the inflated obstacles for the drawing")
         },
         |wall_ms| compare::compare_report(&comparison, wall_ms),
         stdout,

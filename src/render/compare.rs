@@ -1,10 +1,11 @@
 //! SVG drawing of a comparison: the MRPP, CA and OCA plans of one scenario side by side, each a
-//! [`plan_svg`] drawing nested as a panel in one parent `<svg>`, under a title naming the planner
-//! and its average path length.
+//! plan drawing nested as a panel in one parent `<svg>`, headed by one title naming the planner,
+//! its average path length and makespan.
 
 use std::fmt::Write;
 
-use super::{inflated_obstacles, plan_svg};
+use super::svg::plan_svg_titled;
+use super::{inflated_obstacles, DrawOptions};
 use crate::comparison::{Comparison, PerAlgorithm};
 use crate::error::PlanError;
 use crate::geometry::ConfigurationSpace;
@@ -12,8 +13,6 @@ use crate::scenario::{Algorithm, Scenario};
 
 /// Gap between neighbouring panels and around them, pixels.
 const GAP_PX: f64 = 16.0;
-/// Height of the strip above the panels holding their titles, pixels.
-const TITLE_PX: f64 = 32.0;
 
 /// Draws the three plans of `comparison`, made for `scenario`, side by side as one standalone SVG
 /// document. `inflated` are each algorithm's configuration spaces to outline dashed (see
@@ -22,14 +21,17 @@ pub fn comparison_svg(
     scenario: &Scenario,
     comparison: &Comparison,
     inflated: &PerAlgorithm<Vec<ConfigurationSpace>>,
+    options: &DrawOptions,
 ) -> String {
     let panels: Vec<(Algorithm, String)> = Algorithm::ALL
         .into_iter()
         .map(|algorithm| {
-            let drawing = plan_svg(
+            let drawing = plan_svg_titled(
                 scenario,
                 comparison.results.get(algorithm),
                 inflated.get(algorithm),
+                options,
+                &panel_title(comparison, algorithm),
             );
             (algorithm, drawing)
         })
@@ -39,7 +41,7 @@ pub fn comparison_svg(
         .map(|(_, drawing)| drawing_size(drawing).unwrap_or_default())
         .collect();
     let width = GAP_PX + sizes.iter().map(|(width, _)| width + GAP_PX).sum::<f64>();
-    let height = TITLE_PX + sizes.iter().map(|(_, height)| *height).fold(0.0, f64::max) + GAP_PX;
+    let height = GAP_PX + sizes.iter().map(|(_, height)| *height).fold(0.0, f64::max) + GAP_PX;
 
     let mut svg = String::new();
     let _ = writeln!(
@@ -57,18 +59,23 @@ pub fn comparison_svg(
     );
     let mut left = GAP_PX;
     for ((algorithm, drawing), (panel_width, _)) in panels.iter().zip(&sizes) {
-        let title = panel_title(comparison, *algorithm);
-        let _ = writeln!(
-            svg,
-            r#"<text class="panel-title" x="{}" y="{}" font-size="16" font-weight="bold">{title}</text>"#,
-            number(left),
-            number(TITLE_PX - 10.0),
-        );
-        svg.push_str(&nested(drawing, *algorithm, left, TITLE_PX));
+        svg.push_str(&nested(drawing, *algorithm, left, GAP_PX));
         left += panel_width + GAP_PX;
     }
     svg.push_str("</svg>\n");
     svg
+}
+
+/// The drawing of `comparison`, made for `scenario`, with each algorithm's inflated obstacles:
+/// what `fleetplan compare --svg` writes and `POST /v1/compare` answers for
+/// `Accept: image/svg+xml`.
+pub fn comparison_drawing(
+    scenario: &Scenario,
+    comparison: &Comparison,
+    options: &DrawOptions,
+) -> Result<String, PlanError> {
+    let inflated = inflated_obstacles_per_algorithm(scenario)?;
+    Ok(comparison_svg(scenario, comparison, &inflated, options))
 }
 
 /// [`inflated_obstacles`] of each algorithm, for [`comparison_svg`].
@@ -82,7 +89,7 @@ pub fn inflated_obstacles_per_algorithm(
     })
 }
 
-/// The title above `algorithm`'s panel: its name, average path length and makespan.
+/// The heading of `algorithm`'s panel: its name, average path length and makespan.
 fn panel_title(comparison: &Comparison, algorithm: Algorithm) -> String {
     format!(
         "{} · average length {:.2} m · makespan {:.2} s",
@@ -133,30 +140,38 @@ mod tests {
     use crate::sample_maps::paper_scenario;
 
     #[test]
-    fn three_panels_side_by_side_with_titles() {
+    fn three_panels_side_by_side_with_one_title_each() {
         let scenario = paper_scenario();
         let results = PerAlgorithm::from_fn(|algorithm| PlanResult {
             algorithm,
             ..PlanResult::default()
         });
         let comparison = comparison_of(&scenario, results, 0.0);
-        let svg = comparison_svg(&scenario, &comparison, &PerAlgorithm::default());
+        let options = DrawOptions::default();
+        let svg = comparison_svg(&scenario, &comparison, &PerAlgorithm::default(), &options);
         assert!(svg.starts_with("<svg xmlns"));
         assert_eq!(svg.matches("<svg class=\"panel\"").count(), 3);
-        assert_eq!(svg.matches("class=\"panel-title\"").count(), 3);
+        assert_eq!(
+            svg.matches("<text class=\"heading\"").count(),
+            3,
+            "one visible title per panel"
+        );
         assert!(svg.contains("data-algorithm=\"oca\""));
         assert!(svg.contains(">CA · average length 0.00 m · makespan 0.00 s</text>"));
+        assert!(
+            !svg.contains("robots planned"),
+            "the plan drawing's own title is replaced"
+        );
         assert_eq!(svg.matches("</svg>").count(), 4);
 
-        let panel_width = drawing_size(&plan_svg(&scenario, &comparison.results.mrpp, &[]))
-            .unwrap()
-            .0;
+        let panel = super::super::plan_svg(&scenario, &comparison.results.mrpp, &[], &options);
+        let panel_width = drawing_size(&panel).unwrap().0;
         let (width, _) = drawing_size(&svg).unwrap();
         assert!((width - (3.0 * panel_width + 4.0 * GAP_PX)).abs() < 0.02);
         let second_panel = format!(
             "x=\"{}\" y=\"{}\"",
             number(2.0 * GAP_PX + panel_width),
-            number(TITLE_PX)
+            number(GAP_PX)
         );
         assert!(svg.contains(&second_panel), "{second_panel}");
     }

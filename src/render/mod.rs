@@ -7,7 +7,27 @@ pub use svg::plan_svg;
 
 use crate::error::PlanError;
 use crate::geometry::ConfigurationSpace;
+use crate::result::PlanResult;
 use crate::scenario::{Algorithm, Scenario};
+
+/// What a drawing shows beyond the map, the paths and the legend.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct DrawOptions {
+    /// CA/OCA: mark the candidate detour waypoints the planner considered (off by default: on
+    /// busy maps they hide the paths).
+    pub candidates: bool,
+}
+
+/// The drawing of `result`, planned for `scenario`, with its inflated obstacles: what
+/// `fleetplan plan --svg` writes and `POST /v1/plan` answers for `Accept: image/svg+xml`.
+pub fn plan_drawing(
+    scenario: &Scenario,
+    result: &PlanResult,
+    options: &DrawOptions,
+) -> Result<String, PlanError> {
+    let inflated = inflated_obstacles(scenario, result.algorithm)?;
+    Ok(plan_svg(scenario, result, &inflated, options))
+}
 
 /// The distances, metres, by which the planner inflates the obstacles for `algorithm`: each
 /// robot's radius, plus the safety distance for OCA. Sorted, without duplicates.

@@ -1,9 +1,11 @@
 //! SVG drawing of a plan: bounds, obstacles, inflated (configuration-space) obstacles, each robot's
-//! path in its own colour with start and goal markers, and for CA/OCA the central baselines and
-//! the candidate detour waypoints. World y points up; the drawing flips it for SVG's y-down.
+//! path in its own colour with start and goal markers, for CA/OCA the central baselines (and, when
+//! asked, the candidate detour waypoints), and a legend with each robot's arrival and wait. World
+//! y points up; the drawing flips it for SVG's y-down.
 
 use std::fmt::Write;
 
+use super::DrawOptions;
 use crate::geometry::{ConfigurationSpace, Point};
 use crate::result::{PlanResult, RobotPlan, RobotStatus};
 use crate::scenario::{Algorithm, Bounds, Robot, Scenario};
@@ -13,10 +15,17 @@ const MAP_SIZE_PX: f64 = 900.0;
 /// Narrowest drawing, pixels, so that the legend fits beside narrow maps.
 const MIN_WIDTH_PX: f64 = 700.0;
 const MARGIN_PX: f64 = 16.0;
-/// Height of the title strip above the map, pixels.
+/// Height of the title band above the map, pixels: the heading's, and no label's.
 const HEADER_PX: f64 = 30.0;
-/// Height of the legend strip below the map, pixels.
+/// Height of the legend strip below the map without its robot rows, pixels.
 const LEGEND_PX: f64 = 56.0;
+/// Height of one row of robots in the legend, pixels.
+const LEGEND_ROW_PX: f64 = 16.0;
+/// Robots listed in the legend at most (beyond, one line counts the others; every path's tooltip
+/// still gives its robot's arrival and wait).
+const LEGEND_ROBOT_LIMIT: usize = 60;
+/// Space above the baseline of a 12 px bold label, pixels.
+const LABEL_ASCENT_PX: f64 = 10.0;
 /// Obstacle ids are written on maps with at most this many obstacles (beyond, they clutter).
 const OBSTACLE_LABEL_LIMIT: usize = 60;
 /// Smallest drawn start/goal marker radius, pixels, for point robots and large maps.
@@ -31,6 +40,10 @@ const OBSTACLE_STROKE: &str = "#6b6b6b";
 const INFLATED_STROKE: &str = "#3d3d3d";
 const INFLATED_DASH: &str = "6 4";
 const BASELINE_DASH: &str = "1.5 3.5";
+/// Dash of the path of a robot that fell back to radius-only clearance.
+const FALLBACK_DASH: &str = "7 4";
+/// Legend caption of such a robot: its path may pass inside the safety outline.
+const FALLBACK_NOTE: &str = "fell back to radius-only clearance";
 
 /// Distinct colours for the first robots; later ones step around the hue circle.
 const PALETTE: [&str; 9] = [
@@ -40,8 +53,25 @@ const PALETTE: [&str; 9] = [
 /// Draws `result`, planned for `scenario`, as a standalone SVG document. `inflated` are the
 /// configuration spaces to outline dashed (see [`super::inflated_obstacles`]); pass none to
 /// leave them out. Robots of the result are matched to the scenario's by id.
-pub fn plan_svg(scenario: &Scenario, result: &PlanResult, inflated: &[ConfigurationSpace]) -> String {
-    let frame = Frame::new(scenario.workspace.bounds);
+pub fn plan_svg(
+    scenario: &Scenario,
+    result: &PlanResult,
+    inflated: &[ConfigurationSpace],
+    options: &DrawOptions,
+) -> String {
+    plan_svg_titled(scenario, result, inflated, options, &title_text(result))
+}
+
+/// [`plan_svg`] with `title` as its heading (the comparison names its panels itself).
+pub(super) fn plan_svg_titled(
+    scenario: &Scenario,
+    result: &PlanResult,
+    inflated: &[ConfigurationSpace],
+    options: &DrawOptions,
+    title: &str,
+) -> String {
+    let entries: Vec<LegendEntry> = result.robots.iter().map(LegendEntry::of).collect();
+    let frame = Frame::new(scenario.workspace.bounds, &entries);
     let mut svg = String::new();
     let (width, height) = (frame.width(), frame.height());
     let _ = writeln!(
@@ -50,8 +80,7 @@ pub fn plan_svg(scenario: &Scenario, result: &PlanResult, inflated: &[Configurat
         w = number(width),
         h = number(height),
     );
-    let title = title_text(result);
-    let _ = writeln!(svg, "<title>{}</title>", escape(&title));
+    let _ = writeln!(svg, "<title>{}</title>", escape(title));
     let _ = writeln!(
         svg,
         r#"<rect class="background" x="0" y="0" width="{}" height="{}" fill="white"/>"#,
@@ -63,14 +92,14 @@ pub fn plan_svg(scenario: &Scenario, result: &PlanResult, inflated: &[Configurat
         r#"<text class="heading" x="{}" y="{}" font-size="14" font-weight="bold">{}</text>"#,
         number(MARGIN_PX),
         number(HEADER_PX - 10.0),
-        escape(&title)
+        escape(title)
     );
     draw_bounds(&mut svg, &frame);
     draw_obstacles(&mut svg, &frame, scenario);
     draw_inflated(&mut svg, &frame, inflated);
     let central = matches!(result.algorithm, Algorithm::Ca | Algorithm::Oca);
     if central {
-        draw_baselines(&mut svg, &frame, scenario, result);
+        draw_baselines(&mut svg, &frame, scenario, result, options.candidates);
     }
     for (index, plan) in result.robots.iter().enumerate() {
         let robot = scenario
@@ -80,7 +109,8 @@ pub fn plan_svg(scenario: &Scenario, result: &PlanResult, inflated: &[Configurat
             .or_else(|| scenario.robots.get(index));
         draw_robot(&mut svg, &frame, plan, robot, &robot_colour(index));
     }
-    draw_legend(&mut svg, &frame, central, inflated);
+    let candidates = central && options.candidates;
+    draw_legend(&mut svg, &frame, central, candidates, inflated, &entries);
     svg.push_str("</svg>\n");
     svg
 }
@@ -108,17 +138,32 @@ struct Frame {
     bounds: Bounds,
     /// Pixels per metre.
     scale: f64,
+    /// Robots per row of the legend.
+    legend_columns: usize,
+    /// Rows of robots in the legend (the last may count the robots not listed).
+    legend_rows: usize,
 }
 
 impl Frame {
-    fn new(bounds: Bounds) -> Self {
+    fn new(bounds: Bounds, entries: &[LegendEntry]) -> Self {
         let extent = (bounds.max.x - bounds.min.x).max(bounds.max.y - bounds.min.y);
         let scale = if extent.is_finite() && extent > 0.0 {
             MAP_SIZE_PX / extent
         } else {
             1.0
         };
-        Self { bounds, scale }
+        let mut frame = Self {
+            bounds,
+            scale,
+            legend_columns: 1,
+            legend_rows: 0,
+        };
+        let listed = entries.len().min(LEGEND_ROBOT_LIMIT);
+        let usable = frame.width() - 2.0 * MARGIN_PX;
+        frame.legend_columns = ((usable / legend_column_width(entries)).floor() as usize).max(1);
+        frame.legend_rows =
+            listed.div_ceil(frame.legend_columns) + usize::from(entries.len() > LEGEND_ROBOT_LIMIT);
+        frame
     }
 
     fn x(&self, x: f64) -> f64 {
@@ -146,7 +191,12 @@ impl Frame {
     }
 
     fn height(&self) -> f64 {
-        HEADER_PX + self.map_height() + LEGEND_PX
+        HEADER_PX + self.map_height() + LEGEND_PX + self.legend_rows as f64 * LEGEND_ROW_PX
+    }
+
+    /// Bottom of the map, pixels: labels stay above it, and below [`HEADER_PX`].
+    fn map_bottom(&self) -> f64 {
+        HEADER_PX + self.map_height()
     }
 
     /// Top of the legend strip, pixels.
@@ -220,7 +270,13 @@ fn draw_inflated(svg: &mut String, frame: &Frame, inflated: &[ConfigurationSpace
     svg.push_str("</g>\n");
 }
 
-fn draw_baselines(svg: &mut String, frame: &Frame, scenario: &Scenario, result: &PlanResult) {
+fn draw_baselines(
+    svg: &mut String,
+    frame: &Frame,
+    scenario: &Scenario,
+    result: &PlanResult,
+    candidates: bool,
+) {
     svg.push_str("<g class=\"baselines\">\n");
     for (index, plan) in result.robots.iter().enumerate() {
         let colour = robot_colour(index);
@@ -234,7 +290,7 @@ fn draw_baselines(svg: &mut String, frame: &Frame, scenario: &Scenario, result: 
                 number(frame.y(robot.goal.y))
             );
         }
-        for &candidate in &plan.candidate_waypoints {
+        for &candidate in plan.candidate_waypoints.iter().filter(|_| candidates) {
             let _ = writeln!(
                 svg,
                 r#"<circle class="candidate" cx="{}" cy="{}" r="2.5" fill="{colour}" fill-opacity="0.75"/>"#,
@@ -247,12 +303,23 @@ fn draw_baselines(svg: &mut String, frame: &Frame, scenario: &Scenario, result: 
 }
 
 fn draw_robot(svg: &mut String, frame: &Frame, plan: &RobotPlan, robot: Option<&Robot>, colour: &str) {
-    let _ = writeln!(svg, r#"<g class="robot" data-id="{}">"#, escape(&plan.id));
+    let _ = writeln!(
+        svg,
+        r#"<g class="robot" data-id="{}" data-fallback="{}">"#,
+        escape(&plan.id),
+        plan.fallback
+    );
+    let _ = writeln!(svg, "<title>{}</title>", escape(&LegendEntry::of(plan).text));
     if plan.waypoints.len() >= 2 {
         let points: Vec<String> = plan.waypoints.iter().map(|&point| frame.point(point)).collect();
+        let dash = if plan.fallback {
+            format!(r#" stroke-dasharray="{FALLBACK_DASH}""#)
+        } else {
+            String::new()
+        };
         let _ = writeln!(
             svg,
-            r#"<polyline class="path" points="{}" fill="none" stroke="{colour}" stroke-width="2.5" stroke-linejoin="round" stroke-linecap="round"/>"#,
+            r#"<polyline class="path" points="{}" fill="none" stroke="{colour}" stroke-width="2.5"{dash} stroke-linejoin="round" stroke-linecap="round"/>"#,
             points.join(" ")
         );
         for &corner in &plan.waypoints[1..plan.waypoints.len() - 1] {
@@ -310,22 +377,20 @@ fn draw_robot(svg: &mut String, frame: &Frame, plan: &RobotPlan, robot: Option<&
         RobotStatus::Failed => format!("{} (failed)", plan.id),
     };
     let offset = marker + 3.0;
-    let right_edge = frame.width() - MARGIN_PX / 2.0;
-    let start_anchor = (start_x, start_y);
     write_label(
         svg,
-        start_anchor,
+        frame,
+        (start_x, start_y),
         offset,
-        right_edge,
         &start_label,
         colour,
         "start-label",
     );
     write_label(
         svg,
+        frame,
         (goal_x, goal_y),
         offset,
-        right_edge,
         &plan.id,
         colour,
         "goal-label",
@@ -333,33 +398,98 @@ fn draw_robot(svg: &mut String, frame: &Frame, plan: &RobotPlan, robot: Option<&
     svg.push_str("</g>\n");
 }
 
-/// A label above and to the right of `anchor` (pixels), or to its left when it would pass
-/// `right_edge`; `offset` is the distance from the anchor along both axes, pixels.
+/// A label at `offset` pixels (along both axes) from `anchor` (pixels): above and to the right,
+/// or to the left when it would leave the drawing, or below when it would enter the title band;
+/// then moved inside the drawing's width and between the title band and the map's bottom.
 fn write_label(
     svg: &mut String,
+    frame: &Frame,
     anchor: (f64, f64),
     offset: f64,
-    right_edge: f64,
     text: &str,
     colour: &str,
     class: &str,
 ) {
-    let width = text.chars().count() as f64 * BOLD_CHARACTER_WIDTH_PX;
-    let (x, text_anchor) = if anchor.0 + offset + width > right_edge {
-        (anchor.0 - offset, "end")
-    } else {
-        (anchor.0 + offset, "start")
-    };
+    let (x, y) = label_position(frame, anchor, offset, label_width(text));
     let _ = writeln!(
         svg,
-        r#"<text class="{class}" x="{}" y="{}" text-anchor="{text_anchor}" fill="{colour}" font-weight="bold" stroke="white" stroke-width="3" stroke-linejoin="round" paint-order="stroke">{}</text>"#,
+        r#"<text class="{class}" x="{}" y="{}" text-anchor="start" fill="{colour}" font-weight="bold" stroke="white" stroke-width="3" stroke-linejoin="round" paint-order="stroke">{}</text>"#,
         number(x),
-        number(anchor.1 - offset),
+        number(y),
         escape(text)
     );
 }
 
-fn draw_legend(svg: &mut String, frame: &Frame, central: bool, inflated: &[ConfigurationSpace]) {
+/// Estimated width of a label, pixels.
+fn label_width(text: &str) -> f64 {
+    text.chars().count() as f64 * BOLD_CHARACTER_WIDTH_PX
+}
+
+/// The left end and baseline, pixels, of a label `width` pixels wide placed for [`write_label`].
+fn label_position(frame: &Frame, anchor: (f64, f64), offset: f64, width: f64) -> (f64, f64) {
+    let (left_edge, right_edge) = (MARGIN_PX / 4.0, frame.width() - MARGIN_PX / 4.0);
+    let mut x = anchor.0 + offset;
+    if x + width > right_edge {
+        x = anchor.0 - offset - width;
+    }
+    let x = x.min(right_edge - width).max(left_edge);
+    let lowest = frame.map_bottom();
+    let highest = (HEADER_PX + LABEL_ASCENT_PX).min(lowest);
+    let mut y = anchor.1 - offset;
+    if y - LABEL_ASCENT_PX < HEADER_PX {
+        y = anchor.1 + offset + LABEL_ASCENT_PX;
+    }
+    (x, y.min(lowest).max(highest))
+}
+
+/// A robot's line in the legend: id, arrival and wait, seconds, or why it has no path.
+struct LegendEntry {
+    text: String,
+    fallback: bool,
+}
+
+impl LegendEntry {
+    fn of(plan: &RobotPlan) -> Self {
+        let mut text = match (plan.status, plan.arrival_time) {
+            (RobotStatus::Planned, Some(arrival)) => format!(
+                "{} · arrival {:.1} s · wait {:.1} s",
+                plan.id,
+                arrival,
+                plan.wait_time.unwrap_or(0.0)
+            ),
+            (RobotStatus::Planned, None) => plan.id.clone(),
+            (RobotStatus::Unreachable, _) => format!("{} · unreachable", plan.id),
+            (RobotStatus::Failed, _) => format!("{} · failed", plan.id),
+        };
+        if plan.fallback {
+            text = format!("{text} · {FALLBACK_NOTE}");
+        }
+        Self {
+            text,
+            fallback: plan.fallback,
+        }
+    }
+}
+
+/// Width of one column of robots in the legend, pixels: room for the longest listed entry.
+fn legend_column_width(entries: &[LegendEntry]) -> f64 {
+    let longest = entries
+        .iter()
+        .take(LEGEND_ROBOT_LIMIT)
+        .map(|entry| entry.text.chars().count())
+        .max()
+        .unwrap_or(0);
+    30.0 + longest as f64 * CHARACTER_WIDTH_PX + 14.0
+}
+
+fn draw_legend(
+    svg: &mut String,
+    frame: &Frame,
+    central: bool,
+    candidates: bool,
+    inflated: &[ConfigurationSpace],
+    entries: &[LegendEntry],
+) {
     let top = frame.legend_top();
     let middle = top + 8.0;
     let mut x = MARGIN_PX;
@@ -418,6 +548,8 @@ fn draw_legend(svg: &mut String, frame: &Frame, central: bool, inflated: &[Confi
             m = number(middle)
         );
         x = legend_text(svg, x + 30.0, middle, "baseline");
+    }
+    if candidates {
         let _ = writeln!(
             svg,
             r##"<circle cx="{}" cy="{}" r="2.5" fill="#444" fill-opacity="0.75"/>"##,
@@ -427,7 +559,47 @@ fn draw_legend(svg: &mut String, frame: &Frame, central: bool, inflated: &[Confi
         legend_text(svg, x + 10.0, middle, "candidate waypoint");
     }
     draw_scale_bar(svg, frame, top + 30.0);
+    draw_robot_entries(svg, frame, top + 40.0, entries);
     svg.push_str("</g>\n");
+}
+
+/// One line per robot in its colour (dashed when it fell back), in columns from `top` pixels;
+/// beyond [`LEGEND_ROBOT_LIMIT`], a last line counts the robots left out.
+fn draw_robot_entries(svg: &mut String, frame: &Frame, top: f64, entries: &[LegendEntry]) {
+    let column_width = legend_column_width(entries);
+    for (index, entry) in entries.iter().take(LEGEND_ROBOT_LIMIT).enumerate() {
+        let (row, column) = (index / frame.legend_columns, index % frame.legend_columns);
+        let x = MARGIN_PX + column as f64 * column_width;
+        let middle = top + (row as f64 + 0.5) * LEGEND_ROW_PX;
+        let dash = if entry.fallback {
+            format!(r#" stroke-dasharray="{FALLBACK_DASH}""#)
+        } else {
+            String::new()
+        };
+        let _ = writeln!(
+            svg,
+            r#"<line x1="{}" y1="{m}" x2="{}" y2="{m}" stroke="{}" stroke-width="2.5"{dash}/>"#,
+            number(x),
+            number(x + 24.0),
+            robot_colour(index),
+            m = number(middle)
+        );
+        let _ = writeln!(
+            svg,
+            r##"<text class="robot-entry" x="{}" y="{}" fill="#222" dominant-baseline="middle">{}</text>"##,
+            number(x + 30.0),
+            number(middle),
+            escape(&entry.text)
+        );
+    }
+    if entries.len() > LEGEND_ROBOT_LIMIT {
+        let row = LEGEND_ROBOT_LIMIT.div_ceil(frame.legend_columns);
+        let text = format!(
+            "… and {} more robots (each path's tooltip gives its arrival and wait)",
+            entries.len() - LEGEND_ROBOT_LIMIT
+        );
+        legend_text(svg, MARGIN_PX, top + (row as f64 + 0.5) * LEGEND_ROW_PX, &text);
+    }
 }
 
 /// Writes a legend caption starting at `x` and returns where the next item may start.
@@ -506,6 +678,27 @@ mod tests {
         Point::new(x, y)
     }
 
+    /// A planned robot `id` without a path.
+    fn planned(id: &str) -> RobotPlan {
+        RobotPlan {
+            id: id.to_owned(),
+            status: RobotStatus::Planned,
+            waypoints: vec![],
+            length: 0.0,
+            min_clearance: None,
+            departure: 0.0,
+            arrival_time: Some(0.0),
+            wait_time: Some(0.0),
+            trajectory: vec![],
+            graph: GraphSize::default(),
+            refinement_rounds: 0,
+            fallback: false,
+            candidate_waypoints: vec![],
+            reason: None,
+            solver: None,
+        }
+    }
+
     /// A hand-made result for the paper map: straight-ish paths, one robot unreachable.
     fn sample_result(scenario: &Scenario, algorithm: Algorithm) -> PlanResult {
         let robots: Vec<RobotPlan> = scenario
@@ -577,7 +770,8 @@ mod tests {
     fn drawing_contains_every_layer() {
         let scenario = paper_scenario();
         let result = sample_result(&scenario, Algorithm::Oca);
-        let svg = plan_svg(&scenario, &result, &[inflated_square()]);
+        let options = DrawOptions { candidates: true };
+        let svg = plan_svg(&scenario, &result, &[inflated_square()], &options);
         assert!(svg.starts_with("<svg xmlns=\"http://www.w3.org/2000/svg\""));
         assert!(svg.trim_end().ends_with("</svg>"));
         assert_eq!(svg.matches("<polygon class=\"obstacle\"").count(), 13);
@@ -607,7 +801,8 @@ mod tests {
     fn mrpp_drawing_has_no_baselines_or_candidates() {
         let scenario = paper_scenario();
         let result = sample_result(&scenario, Algorithm::Mrpp);
-        let svg = plan_svg(&scenario, &result, &[]);
+        let options = DrawOptions { candidates: true };
+        let svg = plan_svg(&scenario, &result, &[], &options);
         assert!(!svg.contains("class=\"baseline\""));
         assert!(!svg.contains("class=\"candidate\""));
         assert!(!svg.contains("obstacle inflated by"));
@@ -616,7 +811,7 @@ mod tests {
     #[test]
     fn y_axis_points_up() {
         let scenario = paper_scenario();
-        let frame = Frame::new(scenario.workspace.bounds);
+        let frame = Frame::new(scenario.workspace.bounds, &[]);
         assert_eq!(frame.y(9.0), HEADER_PX);
         assert_eq!(frame.y(0.0), HEADER_PX + MAP_SIZE_PX * 0.9);
         assert_eq!(frame.x(0.0), MARGIN_PX);
@@ -628,11 +823,188 @@ mod tests {
         let mut scenario = paper_scenario();
         scenario.robots[0].id = "<R&1>".to_owned();
         let result = sample_result(&scenario, Algorithm::Mrpp);
-        let svg = plan_svg(&scenario, &result, &[]);
+        let svg = plan_svg(&scenario, &result, &[], &DrawOptions::default());
         assert!(svg.contains("&lt;R&amp;1&gt;"));
         assert!(!svg.contains("<R&1>"));
         let colours: std::collections::HashSet<String> = (0..40).map(robot_colour).collect();
         assert_eq!(colours.len(), 40);
+    }
+
+    /// The value of attribute `name` in `element` (the text of one start tag).
+    fn attribute(element: &str, name: &str) -> Option<f64> {
+        let marker = format!(" {name}=\"");
+        let start = element.find(&marker)? + marker.len();
+        let length = element[start..].find('"')?;
+        element[start..start + length].parse().ok()
+    }
+
+    /// Every start and goal label of `svg`: its left end and baseline, pixels, and its text.
+    fn labels(svg: &str) -> Vec<(f64, f64, String)> {
+        svg.lines()
+            .filter(|line| {
+                line.starts_with("<text class=\"start-label\"")
+                    || line.starts_with("<text class=\"goal-label\"")
+            })
+            .map(|line| {
+                let text = &line[line.find('>').unwrap() + 1..line.rfind("</text>").unwrap()];
+                (
+                    attribute(line, "x").unwrap(),
+                    attribute(line, "y").unwrap(),
+                    text.to_owned(),
+                )
+            })
+            .collect()
+    }
+
+    /// Asserts that every label of `svg`, drawn for `scenario`, lies inside the drawing, below
+    /// the title band and above the legend.
+    fn assert_labels_inside(scenario: &Scenario, svg: &str, expected: usize) {
+        let frame = Frame::new(scenario.workspace.bounds, &[]);
+        let root = &svg[..svg.find('>').unwrap()];
+        let width = attribute(root, "width").unwrap();
+        let found = labels(svg);
+        assert_eq!(found.len(), expected);
+        for (x, y, text) in found {
+            let right = x + label_width(&text);
+            assert!(
+                x >= 0.0 && right <= width,
+                "{text}: x {x}..{right} outside 0..{width}"
+            );
+            assert!(
+                y - LABEL_ASCENT_PX >= HEADER_PX,
+                "{text}: top {} in the title band (0..{HEADER_PX})",
+                y - LABEL_ASCENT_PX
+            );
+            assert!(y <= frame.map_bottom(), "{text}: baseline {y} below the map");
+        }
+    }
+
+    #[test]
+    fn labels_stay_inside_the_frame_and_below_the_title() {
+        let scenario = paper_scenario();
+        let r4 = scenario.robots.iter().find(|robot| robot.id == "R4").unwrap();
+        let frame = Frame::new(scenario.workspace.bounds, &[]);
+        assert!(
+            frame.y(r4.goal.y) - (r4.radius * frame.scale + 3.0) - LABEL_ASCENT_PX < HEADER_PX,
+            "R4's goal is near the top: a label above it would cross the title"
+        );
+        let svg = plan_svg(
+            &scenario,
+            &sample_result(&scenario, Algorithm::Oca),
+            &[],
+            &DrawOptions::default(),
+        );
+        assert_labels_inside(&scenario, &svg, 10);
+
+        let warehouse = crate::sample_maps::warehouse_scenario(25, 20, 8);
+        let result = PlanResult {
+            robots: warehouse
+                .robots
+                .iter()
+                .map(|robot| RobotPlan {
+                    waypoints: vec![robot.start, robot.goal],
+                    arrival_time: Some(30.0),
+                    wait_time: Some(1.5),
+                    ..planned(&robot.id)
+                })
+                .collect(),
+            ..PlanResult::default()
+        };
+        let svg = plan_svg(&warehouse, &result, &[], &DrawOptions::default());
+        assert_labels_inside(&warehouse, &svg, 16);
+        assert!(svg.contains(">AMR-05</text>"));
+    }
+
+    #[test]
+    fn labels_at_corners_are_moved_inside() {
+        let frame = Frame::new(paper_scenario().workspace.bounds, &[]);
+        let width = label_width("R5 (unreachable)");
+        let (x, y) = label_position(&frame, (frame.width() - 1.0, HEADER_PX), 8.0, width);
+        assert!(
+            x + width <= frame.width() && y - LABEL_ASCENT_PX >= HEADER_PX,
+            "{x} {y}"
+        );
+        let (x, y) = label_position(&frame, (0.0, frame.map_bottom()), 8.0, width);
+        assert!(x >= 0.0 && y <= frame.map_bottom(), "{x} {y}");
+    }
+
+    #[test]
+    fn candidates_are_drawn_only_when_asked() {
+        let scenario = paper_scenario();
+        let result = sample_result(&scenario, Algorithm::Oca);
+        let plain = plan_svg(&scenario, &result, &[], &DrawOptions::default());
+        assert!(!plain.contains("class=\"candidate\""));
+        assert!(!plain.contains("candidate waypoint"));
+        assert_eq!(plain.matches("<line class=\"baseline\"").count(), 5);
+        let shown = plan_svg(&scenario, &result, &[], &DrawOptions { candidates: true });
+        assert_eq!(shown.matches("<circle class=\"candidate\"").count(), 10);
+        assert!(shown.contains(">candidate waypoint</text>"));
+    }
+
+    #[test]
+    fn legend_gives_each_robots_arrival_and_wait() {
+        let scenario = paper_scenario();
+        let mut result = sample_result(&scenario, Algorithm::Oca);
+        result.robots[2].arrival_time = Some(12.502);
+        result.robots[2].wait_time = Some(2.494);
+        let svg = plan_svg(&scenario, &result, &[], &DrawOptions::default());
+        let entries: Vec<&str> = svg
+            .lines()
+            .filter(|line| line.starts_with("<text class=\"robot-entry\""))
+            .collect();
+        assert_eq!(entries.len(), 5, "{svg}");
+        assert!(
+            entries[0].ends_with(">R1 · arrival 10.0 s · wait 0.0 s</text>"),
+            "{}",
+            entries[0]
+        );
+        assert!(
+            entries[2].ends_with(">R3 · arrival 12.5 s · wait 2.5 s</text>"),
+            "{}",
+            entries[2]
+        );
+        assert!(entries[4].ends_with(">R5 · unreachable</text>"), "{}", entries[4]);
+        let root = &svg[..svg.find('>').unwrap()];
+        let height = attribute(root, "height").unwrap();
+        for entry in entries {
+            assert!(attribute(entry, "y").unwrap() < height, "{entry} below {height}");
+        }
+    }
+
+    #[test]
+    fn fallen_back_robots_are_dashed_and_say_so() {
+        let scenario = paper_scenario();
+        let mut result = sample_result(&scenario, Algorithm::Oca);
+        result.robots[1].fallback = true;
+        let svg = plan_svg(&scenario, &result, &[], &DrawOptions::default());
+        let dashed: Vec<&str> = svg
+            .lines()
+            .filter(|line| line.starts_with("<polyline class=\"path\"") && line.contains(FALLBACK_DASH))
+            .collect();
+        assert_eq!(dashed.len(), 1);
+        assert!(dashed[0].contains(&format!("stroke=\"{}\"", PALETTE[1])));
+        assert!(svg.contains("data-id=\"R2\" data-fallback=\"true\""));
+        assert!(svg.contains(">R2 · arrival 10.0 s · wait 0.0 s · fell back to radius-only clearance</text>"));
+        assert_eq!(
+            svg.matches(FALLBACK_NOTE).count(),
+            2,
+            "legend entry and the path's tooltip"
+        );
+    }
+
+    #[test]
+    fn long_fleets_are_counted_not_listed() {
+        let scenario = crate::sample_maps::warehouse_scenario(25, 20, 80);
+        let result = PlanResult {
+            robots: scenario.robots.iter().map(|robot| planned(&robot.id)).collect(),
+            ..PlanResult::default()
+        };
+        let svg = plan_svg(&scenario, &result, &[], &DrawOptions::default());
+        assert_eq!(
+            svg.matches("<text class=\"robot-entry\"").count(),
+            LEGEND_ROBOT_LIMIT
+        );
+        assert!(svg.contains("… and 20 more robots"));
     }
 
     #[test]
