@@ -928,3 +928,113 @@ async fn compare_accepts_ccbs_coordination() {
         }
     }
 }
+
+/// Sends `body` to `path` with the `Accept` header `accept` (checked against the document).
+async fn post_accepting(
+    server: &Server,
+    path: &str,
+    query: &str,
+    accept: &str,
+    body: &Value,
+) -> api_support::Reply {
+    let request = server
+        .client
+        .post(server.url(&format!("{path}{query}")))
+        .header("accept", accept)
+        .json(body);
+    server.send(Some(path), request).await
+}
+
+/// Asserts an SVG answer that parses as XML with an `<svg>` root; returns its text.
+#[track_caller]
+fn assert_svg(reply: &api_support::Reply) -> &str {
+    assert_eq!(reply.status, 200, "{}", reply.text);
+    assert_eq!(reply.content_type(), "image/svg+xml");
+    assert_eq!(reply.header("vary"), Some("accept"));
+    assert!(
+        reply.text.starts_with("<svg"),
+        "{}",
+        &reply.text[..reply.text.len().min(200)]
+    );
+    let document = roxmltree::Document::parse(&reply.text).expect("the drawing is well-formed XML");
+    assert_eq!(document.root_element().tag_name().name(), "svg");
+    &reply.text
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn plans_and_comparisons_are_drawn_for_accept_svg() {
+    use fleetplan::comparison::Comparison;
+    use fleetplan::render::{self, DrawOptions};
+    use fleetplan::result::PlanResult;
+
+    let server = Server::start(config(|_| {})).await;
+    let mut scenario = paper_scenario();
+    scenario.algorithm = fleetplan::scenario::Algorithm::Oca;
+    let body = plan_body(&scenario, json!({}));
+
+    let json = server.post_json(PLAN, PLAN, &body).await;
+    assert_eq!(json.status, 200, "{}", json.text);
+    assert_eq!(json.content_type(), "application/json");
+    let result: PlanResult = serde_json::from_value(json.json.clone()).unwrap();
+    for accept in [
+        "application/json",
+        "*/*",
+        "application/json, image/svg+xml",
+        "image/*;q=0.5, */*",
+    ] {
+        let reply = post_accepting(&server, PLAN, "", accept, &body).await;
+        assert_eq!(reply.status, 200, "{accept}: {}", reply.text);
+        assert_eq!(reply.content_type(), "application/json", "{accept}");
+        assert_eq!(reply.json["robots"], json.json["robots"], "{accept}");
+    }
+
+    let drawn = post_accepting(&server, PLAN, "", "text/html;q=0.9, image/svg+xml", &body).await;
+    let expected = render::plan_drawing(&scenario, &result, &DrawOptions::default()).unwrap();
+    assert_eq!(
+        assert_svg(&drawn),
+        expected,
+        "the drawing of `fleetplan plan --svg`"
+    );
+    assert!(!drawn.text.contains("class=\"candidate\""));
+    assert!(drawn.text.contains("R4 · arrival "));
+    let with_candidates = post_accepting(&server, PLAN, "?candidates=true", "image/svg+xml", &body).await;
+    let expected = render::plan_drawing(&scenario, &result, &DrawOptions { candidates: true }).unwrap();
+    assert_eq!(assert_svg(&with_candidates), expected);
+
+    let compared = server.post_json(COMPARE, COMPARE, &body).await;
+    assert_eq!(compared.status, 200, "{}", compared.text);
+    let comparison: Comparison = serde_json::from_value(compared.json.clone()).unwrap();
+    let drawn = post_accepting(&server, COMPARE, "", "image/svg+xml", &body).await;
+    let expected =
+        render::compare::comparison_drawing(&scenario, &comparison, &DrawOptions::default()).unwrap();
+    assert_eq!(
+        assert_svg(&drawn),
+        expected,
+        "the drawing of `fleetplan compare --svg`"
+    );
+    assert_eq!(drawn.text.matches("<svg class=\"panel\"").count(), 3);
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn unacceptable_accept_headers_are_406_and_errors_stay_problems() {
+    let server = Server::start(config(|_| {})).await;
+    let body = plan_body(&paper_scenario(), json!({}));
+    for path in [PLAN, COMPARE] {
+        for accept in [
+            "text/html",
+            "image/png, application/problem+json",
+            "image/svg+xml;q=0, application/json;q=0",
+        ] {
+            let reply = post_accepting(&server, path, "", accept, &body).await;
+            let problem = reply.assert_problem(406, "/problems/not-acceptable");
+            assert_eq!(problem["parameter"], "Accept", "{path} {accept}");
+        }
+        let mut invalid = body.clone();
+        invalid["robots"][0]["speed"] = json!(-1.0);
+        let reply = post_accepting(&server, path, "", "image/svg+xml", &invalid).await;
+        reply.assert_problem(422, "/problems/validation");
+        let reply = post_accepting(&server, path, "?candidates=maybe", "image/svg+xml", &body).await;
+        let problem = reply.assert_problem(400, "/problems/malformed-request");
+        assert_eq!(problem["parameter"], "candidates");
+    }
+}

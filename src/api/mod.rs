@@ -9,6 +9,7 @@ pub mod cache;
 pub mod config;
 pub mod extract;
 pub mod metrics;
+pub mod negotiate;
 pub mod openapi;
 pub mod problem;
 pub mod request_id;

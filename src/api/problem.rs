@@ -68,6 +68,9 @@ pub enum ApiError {
     /// The body is not `application/json`.
     #[error("expected a JSON body with content type application/json")]
     UnsupportedMediaType,
+    /// The `Accept` header allows none of the answer's representations.
+    #[error("the Accept header allows neither application/json nor image/svg+xml")]
+    NotAcceptable,
     /// The body is larger than the configured limit (bytes).
     #[error("the request body exceeds the limit of {0} bytes")]
     BodyTooLarge(usize),
@@ -144,6 +147,7 @@ impl ApiError {
         match self {
             ApiError::Malformed(_) | ApiError::MalformedParameter { .. } => StatusCode::BAD_REQUEST,
             ApiError::UnsupportedMediaType => StatusCode::UNSUPPORTED_MEDIA_TYPE,
+            ApiError::NotAcceptable => StatusCode::NOT_ACCEPTABLE,
             ApiError::BodyTooLarge(_) => StatusCode::PAYLOAD_TOO_LARGE,
             ApiError::Invalid(_) | ApiError::InvalidParameter { .. } | ApiError::OverLimit(_) => {
                 StatusCode::UNPROCESSABLE_ENTITY
@@ -173,6 +177,10 @@ impl ApiError {
             ApiError::UnsupportedMediaType => (
                 "/problems/unsupported-media-type",
                 "The request body must be JSON",
+            ),
+            ApiError::NotAcceptable => (
+                "/problems/not-acceptable",
+                "No acceptable representation of the answer",
             ),
             ApiError::BodyTooLarge(_) => ("/problems/body-too-large", "The request body is too large"),
             ApiError::Invalid(_) => ("/problems/validation", "The request is not a valid scenario"),
@@ -230,6 +238,7 @@ impl ApiError {
             parameter: match self {
                 ApiError::MalformedParameter { parameter, .. }
                 | ApiError::InvalidParameter { parameter, .. } => Some(parameter.clone()),
+                ApiError::NotAcceptable => Some("Accept".to_owned()),
                 _ => None,
             },
             blocking: match self {

@@ -26,8 +26,14 @@ fn openapi_document() -> &'static Value {
     DOCUMENT.get_or_init(|| serde_json::from_str(committed_openapi()).expect("openapi/openapi.json is JSON"))
 }
 
-/// The documented response of `method` `template` with `status`: its content type and schema.
-fn documented_response(template: &str, method: &Method, status: u16) -> Option<(String, Value)> {
+/// The documented response of `method` `template` with `status`: its content type and schema (of
+/// the content type `essence` when several are documented, else the only one).
+fn documented_response(
+    template: &str,
+    method: &Method,
+    status: u16,
+    essence: &str,
+) -> Option<(String, Value)> {
     let document = openapi_document();
     let operation = document
         .pointer(&format!(
@@ -37,9 +43,12 @@ fn documented_response(template: &str, method: &Method, status: u16) -> Option<(
         ))
         .unwrap_or_else(|| panic!("{method} {template} is not in openapi/openapi.json"));
     let response = operation.pointer(&format!("/responses/{status}"))?;
-    let (content_type, media) = response["content"]
+    let content = response["content"]
         .as_object()
-        .and_then(|content| content.iter().next())
+        .unwrap_or_else(|| panic!("{method} {template} {status}: no documented content"));
+    let (content_type, media) = content
+        .get_key_value(essence)
+        .or_else(|| content.iter().next())
         .unwrap_or_else(|| panic!("{method} {template} {status}: no documented content"));
     Some((content_type.clone(), media["schema"].clone()))
 }
@@ -211,7 +220,7 @@ impl Server {
         let what = format!("{method} {} {status}", template.unwrap_or("(undocumented path)"));
         match template {
             Some(template) => {
-                let (documented_type, schema) = documented_response(template, &method, status)
+                let (documented_type, schema) = documented_response(template, &method, status, &essence)
                     .unwrap_or_else(|| {
                         panic!("{what}: status not documented in openapi/openapi.json; body: {text}")
                     });

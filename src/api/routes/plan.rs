@@ -3,13 +3,16 @@
 use std::sync::Arc;
 use std::time::Instant;
 
-use axum::extract::State;
+use axum::extract::{RawQuery, State};
+use axum::http::{header, HeaderValue};
+use axum::response::{IntoResponse, Response};
 use axum::Json;
 use serde::{Deserialize, Serialize};
-use utoipa::ToSchema;
+use utoipa::{IntoParams, ToSchema};
 
 use crate::api::arrival::Arrival;
-use crate::api::extract::JsonBody;
+use crate::api::extract::{parse_query, JsonBody};
+use crate::api::negotiate::{Accepted, Representation, SVG};
 use crate::api::problem::{ApiError, Problem};
 use crate::api::state::AppState;
 use crate::comparison::{compare_validated, Comparison};
@@ -17,6 +20,7 @@ use crate::deadline::Deadline;
 use crate::error::{FieldPath, InvalidInput, PlanError};
 use crate::map_hash::map_hash;
 use crate::planner::{plan_validated_until, SpaceSource};
+use crate::render::{self, DrawOptions};
 use crate::result::PlanResult;
 use crate::scenario::{Algorithm, Parameters, Robot, Scenario, Workspace};
 use crate::validate::{validate_fleet, validate_scenario};
@@ -89,6 +93,44 @@ pub struct CompareResponse {
     pub comparison: Comparison,
     pub map_hash: String,
     pub cache: CacheOutcome,
+}
+
+/// Options of the drawing answered for `Accept: image/svg+xml` (ignored for JSON).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, IntoParams)]
+#[into_params(parameter_in = Query)]
+pub struct DrawingQuery {
+    /// CA/OCA: also mark the candidate detour waypoints (default false, like the command line
+    /// without `--candidates`).
+    #[serde(default)]
+    pub candidates: bool,
+}
+
+/// How to answer: the document, or its drawing with these options.
+#[derive(Debug, Clone, Copy)]
+struct Answer {
+    drawing: Option<DrawOptions>,
+}
+
+impl Answer {
+    fn new(Accepted(representation): Accepted, query: Option<&str>) -> Result<Self, ApiError> {
+        let DrawingQuery { candidates } = parse_query(query)?;
+        Ok(Self {
+            drawing: (representation == Representation::Svg).then_some(DrawOptions { candidates }),
+        })
+    }
+
+    /// `document` as JSON, or `drawing` (made when [`Answer::drawing`] asked for one) as SVG;
+    /// either varies with `Accept`.
+    fn respond<T: Serialize>(document: T, drawing: Option<String>) -> Response {
+        let mut response = match drawing {
+            Some(svg) => ([(header::CONTENT_TYPE, HeaderValue::from_static(SVG))], svg).into_response(),
+            None => Json(document).into_response(),
+        };
+        response
+            .headers_mut()
+            .insert(header::VARY, HeaderValue::from_static("accept"));
+        response
+    }
 }
 
 /// A request checked against the server limits; validated (and its map hashed) later, on the
@@ -230,15 +272,21 @@ fn cache_outcome(missed: bool) -> CacheOutcome {
 ///
 /// Plans every robot (MRPP, CA or OCA) and coordinates the fleet as `parameters.coordination`
 /// says. Graphs are cached per (map hash, inflation): a repeated map skips graph construction.
+/// With `Accept: image/svg+xml` the answer is the drawing `fleetplan plan --svg` makes.
 #[utoipa::path(
     post,
     path = "/v1/plan",
     tag = "planning",
     request_body = PlanRequest,
+    params(DrawingQuery),
     responses(
-        (status = 200, description = "The plan", body = PlanResponse),
-        (status = 400, description = "Malformed JSON or wrong types", body = Problem, content_type = "application/problem+json"),
+        (status = 200, description = "The plan, or with `Accept: image/svg+xml` its SVG drawing", content(
+            (PlanResponse = "application/json"),
+            (String = "image/svg+xml"),
+        )),
+        (status = 400, description = "Malformed JSON, wrong types or a malformed query parameter", body = Problem, content_type = "application/problem+json"),
         (status = 404, description = "Unknown map_id", body = Problem, content_type = "application/problem+json"),
+        (status = 406, description = "The Accept header allows neither application/json nor image/svg+xml", body = Problem, content_type = "application/problem+json"),
         (status = 413, description = "Body too large", body = Problem, content_type = "application/problem+json"),
         (status = 415, description = "Body is not JSON", body = Problem, content_type = "application/problem+json"),
         (status = 422, description = "Invalid scenario or over a server limit", body = Problem, content_type = "application/problem+json"),
@@ -249,8 +297,11 @@ fn cache_outcome(missed: bool) -> CacheOutcome {
 pub async fn plan(
     State(state): State<AppState>,
     Arrival(arrived): Arrival,
+    accepted: Accepted,
+    RawQuery(query): RawQuery,
     JsonBody(request): JsonBody<PlanRequest>,
-) -> Result<Json<PlanResponse>, ApiError> {
+) -> Result<Response, ApiError> {
+    let answer = Answer::new(accepted, query.as_deref())?;
     let Resolved {
         scenario,
         map_id,
@@ -261,14 +312,18 @@ pub async fn plan(
         deadline_ms,
         arrived,
         move || validated(scenario, map_id),
-        |scenario, spaces, deadline| {
+        move |scenario, spaces, deadline| {
             let result = plan_validated_until(&scenario, spaces, deadline)?;
-            Ok((result, scenario.robots.len()))
+            let drawing = answer
+                .drawing
+                .map(|options| render::plan_drawing(&scenario, &result, &options))
+                .transpose()?;
+            Ok((result, scenario.robots.len(), drawing))
         },
     )
     .await?;
     let Planned {
-        value: (result, robots),
+        value: (result, robots, drawing),
         map_hash,
         cache,
         seconds,
@@ -283,27 +338,34 @@ pub async fn plan(
         cache = cache.name(),
     )
     .in_scope(|| tracing::info!("planned"));
-    Ok(Json(PlanResponse {
+    let document = PlanResponse {
         result,
         map_hash,
         cache,
-    }))
+    };
+    Ok(Answer::respond(document, drawing))
 }
 
 /// Compare MRPP, CA and OCA.
 ///
 /// Plans the scenario with all three algorithms (everything else as given) and returns the
 /// paper-style comparison: lengths and their percentage differences, arrival times, clearances,
-/// separation, graph sizes, λ2 and computation times.
+/// separation, graph sizes, λ2 and computation times. With `Accept: image/svg+xml` the answer is
+/// the drawing `fleetplan compare --svg` makes.
 #[utoipa::path(
     post,
     path = "/v1/compare",
     tag = "planning",
     request_body = PlanRequest,
+    params(DrawingQuery),
     responses(
-        (status = 200, description = "The comparison", body = CompareResponse),
-        (status = 400, description = "Malformed JSON or wrong types", body = Problem, content_type = "application/problem+json"),
+        (status = 200, description = "The comparison, or with `Accept: image/svg+xml` its SVG drawing (the three plans side by side)", content(
+            (CompareResponse = "application/json"),
+            (String = "image/svg+xml"),
+        )),
+        (status = 400, description = "Malformed JSON, wrong types or a malformed query parameter", body = Problem, content_type = "application/problem+json"),
         (status = 404, description = "Unknown map_id", body = Problem, content_type = "application/problem+json"),
+        (status = 406, description = "The Accept header allows neither application/json nor image/svg+xml", body = Problem, content_type = "application/problem+json"),
         (status = 413, description = "Body too large", body = Problem, content_type = "application/problem+json"),
         (status = 415, description = "Body is not JSON", body = Problem, content_type = "application/problem+json"),
         (status = 422, description = "Invalid scenario or over a server limit", body = Problem, content_type = "application/problem+json"),
@@ -314,8 +376,11 @@ pub async fn plan(
 pub async fn compare(
     State(state): State<AppState>,
     Arrival(arrived): Arrival,
+    accepted: Accepted,
+    RawQuery(query): RawQuery,
     JsonBody(request): JsonBody<PlanRequest>,
-) -> Result<Json<CompareResponse>, ApiError> {
+) -> Result<Response, ApiError> {
+    let answer = Answer::new(accepted, query.as_deref())?;
     let Resolved {
         scenario,
         map_id,
@@ -326,14 +391,23 @@ pub async fn compare(
         deadline_ms,
         arrived,
         move || validated(scenario, map_id),
-        |scenario, spaces, deadline| compare_validated(&scenario, spaces, deadline),
+        move |scenario, spaces, deadline| {
+            let comparison = compare_validated(&scenario, spaces, deadline)?;
+            let drawing = answer
+                .drawing
+                .map(|options| render::compare::comparison_drawing(&scenario, &comparison, &options))
+                .transpose()?;
+            Ok((comparison, drawing))
+        },
     )
     .await?;
-    Ok(Json(CompareResponse {
-        comparison: planned.value,
+    let (comparison, drawing) = planned.value;
+    let document = CompareResponse {
+        comparison,
         map_hash: planned.map_hash,
         cache: planned.cache,
-    }))
+    };
+    Ok(Answer::respond(document, drawing))
 }
 
 /// What [`on_cached_spaces`] computed, on which map, whether the cache missed, and the seconds
