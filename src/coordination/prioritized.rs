@@ -190,8 +190,10 @@ impl<'m, 'a> FleetPlanner<'m, 'a> {
             return planned;
         };
         if !reserved.parked.is_empty() {
-            if let Some(planned) = self.plan_around_parked(member, &wider, reserved) {
-                return planned;
+            for (near, ends) in DETOUR_REGIONS {
+                if let Some(planned) = self.plan_around_parked(member, &wider, reserved, near, ends) {
+                    return planned;
+                }
             }
         }
         self.plan_on(
@@ -211,6 +213,8 @@ impl<'m, 'a> FleetPlanner<'m, 'a> {
         member: usize,
         wider: &WiderRoadmap<'_>,
         reserved: &Reserved,
+        near: f64,
+        ends: f64,
     ) -> Option<Result<TimedPlan, SippFailure>> {
         let fleet_member = &self.members[member];
         let (radius, margin) = (fleet_member.radius, self.settings.separation_margin);
@@ -236,8 +240,8 @@ impl<'m, 'a> FleetPlanner<'m, 'a> {
             radius,
             margin,
             &reserved.parked,
-            DETOUR_NEIGHBOURHOOD * reach,
-            DETOUR_ENDS * reach,
+            near * reach,
+            ends * reach,
         );
         detours[member] = Some(path);
         drop(detours);
@@ -543,11 +547,12 @@ fn plan_in_order(
     }
 }
 
-/// How far from a static detour's vertices its region reaches, in reaches (two radii and the
-/// margin): corners and side steps within it are where a robot on the detour can make way.
-const DETOUR_NEIGHBOURHOOD: f64 = 4.0;
-/// Radius of the balls around a detour's ends that its region takes in, in reaches.
-const DETOUR_ENDS: f64 = 8.0;
+/// The regions around a static detour tried in turn before the whole roadmap: how far from the
+/// detour's vertices each reaches and the radius of the balls around its ends that it takes in,
+/// both in reaches (two radii and the margin). Corners and side steps within them are where a
+/// robot on the detour can make way; the second, wider region catches most robots the first
+/// one cannot place, for a fraction of a whole-roadmap search.
+const DETOUR_REGIONS: [(f64, f64); 2] = [(4.0, 8.0), (12.0, 24.0)];
 /// Heuristic weight of the search on a member's whole wider roadmap, the last resort: the
 /// exact search floods tens of thousands of states when the robot must wait long (see
 /// [`SippQuery::heuristic_weight`]); the plan arrives at most this factor later than the
