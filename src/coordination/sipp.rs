@@ -77,22 +77,36 @@ pub enum SippFailure {
     DeadlineExceeded,
 }
 
+/// A heap entry: a search state to expand or, with `next`, the edge from an expanded state to
+/// vertex `next`, whose safe departures are computed only when it is popped (lazy successors:
+/// `estimate` is then a lower bound on the estimates of the states it leads to, so states are
+/// still expanded in estimate order, and edges that cannot lie on a plan before the earliest
+/// arrival are never checked against the reservations).
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Entry {
     estimate: f64,
     arrival: f64,
     state: usize,
+    /// The edge's far vertex, or [`NO_EDGE`] for a state entry.
+    next: usize,
 }
+
+/// [`Entry::next`] of an entry that is a state.
+const NO_EDGE: usize = usize::MAX;
 
 impl Eq for Entry {}
 
 impl Ord for Entry {
+    /// Smallest estimate first, then the later arrival, then states before edges (a goal state
+    /// ends the search before edges of equal estimate are checked), then the older entry.
     fn cmp(&self, other: &Self) -> Ordering {
         other
             .estimate
             .total_cmp(&self.estimate)
             .then_with(|| self.arrival.total_cmp(&other.arrival))
+            .then_with(|| (other.next != NO_EDGE).cmp(&(self.next != NO_EDGE)))
             .then_with(|| other.state.cmp(&self.state))
+            .then_with(|| other.next.cmp(&self.next))
     }
 }
 
@@ -236,37 +250,22 @@ pub fn plan_earliest_arrival_constrained(
         estimate: query.departure + heuristic(query.start),
         arrival: query.departure,
         state: 0,
+        next: NO_EDGE,
     });
     // Per edge, the departure time from which its blocked departures are complete, and those.
     let mut blocked_edges: FxHashMap<(usize, usize), (f64, Vec<Interval>)> = FxHashMap::default();
     let mut expansions = 0usize;
     let mut neighbours = Vec::new();
 
-    while let Some(Entry { arrival, state, .. }) = heap.pop() {
-        if closed[state] || arrival > states[state].arrival {
-            continue;
-        }
-        closed[state] = true;
-        let current = states[state];
-        if current.vertex == query.goal && current.interval.end == f64::INFINITY {
-            return Ok(reconstruct(query, &states, state));
-        }
-        expansions += 1;
-        if expansions.is_multiple_of(DEADLINE_CHECK_INTERVAL) && query.deadline.is_expired() {
-            return Err(SippFailure::DeadlineExceeded);
-        }
-        if expansions > query.max_expansions {
-            return Err(SippFailure::ExpansionLimit);
-        }
-        roadmap.neighbours_into(current.vertex, &mut neighbours);
-        for &(next, _) in &neighbours {
-            if !to_goal[next].is_finite() {
-                continue;
-            }
+    while let Some(Entry {
+        arrival, state, next, ..
+    }) = heap.pop()
+    {
+        if next != NO_EDGE {
+            let current = states[state];
             let from = roadmap.point(current.vertex);
             let to = roadmap.point(next);
-            let length = distance(from, to);
-            let duration = length / query.speed;
+            let duration = distance(from, to) / query.speed;
             let next_intervals = intervals_of(next);
             let improvable = next_intervals.iter().any(|interval| {
                 let arrival = (current.arrival + duration).max(interval.start);
@@ -325,9 +324,40 @@ pub fn plan_earliest_arrival_constrained(
                         estimate: next_arrival + heuristic(next),
                         arrival: next_arrival,
                         state: index,
+                        next: NO_EDGE,
                     });
                 }
             }
+            continue;
+        }
+        if closed[state] || arrival > states[state].arrival {
+            continue;
+        }
+        closed[state] = true;
+        let current = states[state];
+        if current.vertex == query.goal && current.interval.end == f64::INFINITY {
+            return Ok(reconstruct(query, &states, state));
+        }
+        expansions += 1;
+        if expansions.is_multiple_of(DEADLINE_CHECK_INTERVAL) && query.deadline.is_expired() {
+            return Err(SippFailure::DeadlineExceeded);
+        }
+        if expansions > query.max_expansions {
+            return Err(SippFailure::ExpansionLimit);
+        }
+        roadmap.neighbours_into(current.vertex, &mut neighbours);
+        let from = roadmap.point(current.vertex);
+        for &(next, _) in &neighbours {
+            if !to_goal[next].is_finite() {
+                continue;
+            }
+            let earliest_arrival = current.arrival + distance(from, roadmap.point(next)) / query.speed;
+            heap.push(Entry {
+                estimate: earliest_arrival + heuristic(next),
+                arrival: earliest_arrival,
+                state,
+                next,
+            });
         }
     }
     Err(SippFailure::NoConflictFreePath)

@@ -17,7 +17,8 @@ use crate::geometry::{ConfigurationSpace, Point};
 /// Marker for "no face" / "blocked" in the compact arrays.
 pub(super) const NONE: u32 = u32::MAX;
 
-type Cdt = ConstrainedDelaunayTriangulation<spade::Point2<f64>>;
+type Cdt =
+    ConstrainedDelaunayTriangulation<spade::Point2<f64>, (), (), (), spade::HierarchyHintGenerator<f64>>;
 
 /// The triangulation in compact arrays indexed by spade's face and vertex indices (face 0 is
 /// spade's outer face and is never free).
