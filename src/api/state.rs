@@ -17,6 +17,7 @@ use super::schedule::{timed, MapLocks};
 use crate::budget::MemoryBudget;
 use crate::deadline::Deadline;
 use crate::scenario::Workspace;
+use crate::store::cached::ActiveSetCache;
 use crate::store::sqlite::SqliteStore;
 use crate::store::{ReservationStore, StoreError};
 
@@ -42,7 +43,7 @@ pub struct AppState {
 impl AppState {
     /// Opens the database (applying migrations) and reads the API keys.
     pub fn new(config: ServeConfig) -> anyhow::Result<Self> {
-        let store = SqliteStore::open(&config.db)?;
+        let store = ActiveSetCache::new(SqliteStore::open(&config.db)?);
         let keys = ApiKeys::load(config.api_keys.as_deref(), config.api_keys_file.as_deref())?;
         Ok(Self::around(config, Arc::new(store), keys))
     }

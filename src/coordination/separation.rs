@@ -3,6 +3,7 @@
 //! (closed-form closest approach per common linear piece), whatever produced the motions.
 
 use super::motion::{closest_approach, Motion};
+use crate::geometry::polygon::Aabb;
 
 /// A robot's motion and disc radius (metres).
 #[derive(Debug, Clone, Copy)]
@@ -40,7 +41,7 @@ pub const GAP_TOLERANCE: f64 = 1e-6;
 /// Pairs whose motions' bounding boxes stay farther apart than the margin are skipped: they
 /// cannot conflict, and the smallest gap is then computed only among the pairs that might.
 pub fn measure_separation(bodies: &[Body<'_>], margin: f64) -> SeparationReport {
-    let boxes: Vec<BoundingBox> = bodies.iter().map(|body| BoundingBox::of(body.motion)).collect();
+    let boxes: Vec<Aabb> = bodies.iter().map(|body| motion_box(body.motion)).collect();
     let mut min_gap: Option<f64> = None;
     let mut conflicts = Vec::new();
     for i in 0..bodies.len() {
@@ -66,30 +67,8 @@ pub fn measure_separation(bodies: &[Body<'_>], margin: f64) -> SeparationReport 
 }
 
 /// Axis-aligned box around every position of a motion (its points, since it is piecewise linear).
-#[derive(Debug, Clone, Copy)]
-struct BoundingBox {
-    min: (f64, f64),
-    max: (f64, f64),
-}
-
-impl BoundingBox {
-    fn of(motion: &Motion) -> Self {
-        let mut bounds = Self {
-            min: (f64::INFINITY, f64::INFINITY),
-            max: (f64::NEG_INFINITY, f64::NEG_INFINITY),
-        };
-        for point in motion.points() {
-            bounds.min = (bounds.min.0.min(point.point.x), bounds.min.1.min(point.point.y));
-            bounds.max = (bounds.max.0.max(point.point.x), bounds.max.1.max(point.point.y));
-        }
-        bounds
-    }
-
-    fn distance_to(&self, other: &Self) -> f64 {
-        let dx = (other.min.0 - self.max.0).max(self.min.0 - other.max.0).max(0.0);
-        let dy = (other.min.1 - self.max.1).max(self.min.1 - other.max.1).max(0.0);
-        dx.hypot(dy)
-    }
+pub fn motion_box(motion: &Motion) -> Aabb {
+    Aabb::of_points(motion.points().iter().map(|timed| &timed.point))
 }
 
 #[cfg(test)]

@@ -65,6 +65,14 @@ impl Aabb {
         }
     }
 
+    /// Distance between two non-empty closed boxes, metres (0 when they share a point): no
+    /// point of one is closer than this to a point of the other.
+    pub fn distance_to(&self, other: &Aabb) -> f64 {
+        let dx = (other.min.x - self.max.x).max(self.min.x - other.max.x).max(0.0);
+        let dy = (other.min.y - self.max.y).max(self.min.y - other.max.y).max(0.0);
+        dx.hypot(dy)
+    }
+
     /// Largest absolute coordinate of the box corners (0 for an empty box).
     pub fn max_abs_coordinate(&self) -> f64 {
         if self.is_empty() {

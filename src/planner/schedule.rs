@@ -10,15 +10,17 @@ use super::fleet::{fleet_settings, robot_roadmap, CoordinationRoadmaps, SIDE_STE
 use super::{plan_robot_with, prepare_until, report, EdgeEvaluation, SpaceSource};
 use crate::coordination::motion::Motion;
 use crate::coordination::prioritized::plan_fleet_among;
-use crate::coordination::safe_intervals::{unsafe_departures, unsafe_times_at, MovingDisc};
+use crate::coordination::safe_intervals::{unsafe_departures, unsafe_times_at, MovingDisc, PLANNING_SLACK};
+use crate::coordination::separation::motion_box;
 use crate::coordination::sipp::SippFailure;
 use crate::deadline::Deadline;
 use crate::error::{InvalidInput, PlanError};
 use crate::geometry::distance;
+use crate::geometry::polygon::Aabb;
 use crate::planner::fleet::Coordinated;
 use crate::result::RobotPlan;
 use crate::scenario::Scenario;
-use crate::validate::validate_scenario;
+use crate::validate::validate_fleet;
 
 /// A robot fitted into the schedule.
 #[derive(Debug, Clone, PartialEq)]
@@ -48,6 +50,9 @@ pub enum ScheduleError {
 /// `booked`, the motions of the reservations already granted (seconds from the origin), so that
 /// it keeps r_i + r_j + `separation_margin` from each while they last and arrives at most
 /// `horizon` seconds after the origin.
+///
+/// The workspace is a registered map's, validated when it was registered
+/// ([`crate::validate::validate_workspace`]); only the robot and the parameters are checked here.
 pub fn schedule_robot(
     scenario: &Scenario,
     spaces: &dyn SpaceSource,
@@ -55,7 +60,7 @@ pub fn schedule_robot(
     horizon: f64,
     deadline: &Deadline,
 ) -> Result<Scheduled, ScheduleError> {
-    validate_scenario(scenario).map_err(PlanError::from)?;
+    validate_fleet(scenario).map_err(PlanError::from)?;
     let [robot] = scenario.robots.as_slice() else {
         return Err(PlanError::Invalid(InvalidInput::new(
             crate::error::FieldPath::root().key("robots"),
@@ -125,7 +130,12 @@ pub fn schedule_robot(
 fn in_the_way(scenario: &Scenario, path: &[crate::geometry::Point], booked: &[MovingDisc]) -> Vec<usize> {
     let robot = &scenario.robots[0];
     let margin = scenario.parameters.separation_margin;
+    let route_box = Aabb::of_points(path.iter().chain([&robot.start, &robot.goal]));
     let touches = |disc: &MovingDisc| {
+        let reach = robot.radius + disc.radius + margin + PLANNING_SLACK;
+        if route_box.distance_to(&motion_box(&disc.motion)) > reach + 1e-9 {
+            return false;
+        }
         let one = std::slice::from_ref(disc);
         let at_start = unsafe_times_at(robot.start, robot.radius, one, margin)
             .iter()

@@ -8,6 +8,7 @@
 //! free of the precision loss of `f64` seconds at today's epoch values. Trajectory times are
 //! seconds from the reservation's departure.
 
+pub mod cached;
 mod migrations;
 pub mod sqlite;
 

@@ -470,7 +470,7 @@ impl ReservationStore for SqliteStore {
 }
 
 #[cfg(test)]
-mod tests {
+pub(super) mod tests {
     use std::sync::mpsc;
 
     use super::*;
@@ -479,9 +479,9 @@ mod tests {
     use crate::scenario::Algorithm;
     use crate::store::ReservedRobot;
 
-    const SECOND: Micros = 1_000_000;
+    pub(in crate::store) const SECOND: Micros = 1_000_000;
 
-    fn reservation(
+    pub(in crate::store) fn reservation(
         id: &str,
         fleet: &str,
         robot: &str,
