@@ -9,8 +9,14 @@
 //! server-side latency (from the service's own `fleetplan_store_seconds` and request-duration
 //! metrics).
 //!
+//! With `--steady`, a fleet manager's steady state instead: the 2,000-rack warehouse, `--active`
+//! (default 1,000) reservations whose departures are spread over the next ten minutes (one every
+//! 0.6 s, the first a minute from now) with the default hold at the goal (30 s), each request
+//! replacing one robot's reservation with the same departure.
+//!
 //! ```sh
 //! cargo run --release --example reservation_load -- --active 100 --connections 4 --duration 20
+//! cargo run --release --example reservation_load -- --steady --connections 1 --duration 20
 //! ```
 
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -25,9 +31,12 @@ use serde_json::{json, Value};
 
 #[derive(Debug, Parser)]
 struct Args {
-    /// Reservations held on the map while the load runs.
-    #[arg(long, default_value_t = 100)]
-    active: usize,
+    /// Reservations held on the map while the load runs (default 100, with `--steady` 1,000).
+    #[arg(long)]
+    active: Option<usize>,
+    /// A fleet manager's steady state: 2,000 racks, departures spread, default hold.
+    #[arg(long)]
+    steady: bool,
     /// Concurrent clients during the measurement.
     #[arg(long, default_value_t = 4)]
     connections: usize,
@@ -66,21 +75,26 @@ fn server_seconds(state: &AppState) -> (f64, f64) {
 }
 
 /// A reservation of `robot` leaving at `depart_at` (the same for the setup and every
-/// replacement, so a replacement starts where the robot still stands: its start).
-fn reservation_body(robot: &fleetplan::scenario::Robot, depart_at: &str) -> Value {
-    json!({
+/// replacement, so a replacement starts where the robot still stands: its start), holding its
+/// goal for `hold_at_goal` seconds (`None`: the server's default).
+fn reservation_body(robot: &fleetplan::scenario::Robot, depart_at: &str, hold_at_goal: Option<f64>) -> Value {
+    let mut body = json!({
         "fleet": "bench",
         "robot": {"id": robot.id, "start": robot.start, "goal": robot.goal, "radius": robot.radius, "speed": robot.speed},
         "depart_at": depart_at,
-        "hold_at_goal": 3600.0,
         "deadline_ms": 30_000
-    })
+    });
+    if let Some(hold) = hold_at_goal {
+        body["hold_at_goal"] = json!(hold);
+    }
+    body
 }
 
 #[tokio::main]
 async fn main() -> anyhow::Result<()> {
     let args = Args::parse();
-    if !(args.duration > 0.0 && args.duration <= 300.0) || args.connections == 0 || args.active == 0 {
+    let active = args.active.unwrap_or(if args.steady { 1000 } else { 100 });
+    if !(args.duration > 0.0 && args.duration <= 300.0) || args.connections == 0 || active == 0 {
         bail!("--duration must be in (0, 300], --connections and --active at least 1");
     }
     let folder = tempfile::tempdir()?;
@@ -96,7 +110,12 @@ async fn main() -> anyhow::Result<()> {
         std::future::pending(),
     ));
     let client = reqwest::Client::builder().no_proxy().build()?;
-    let scenario = warehouse_scenario(25, 20, args.active);
+    let (columns, rows, map_name) = if args.steady {
+        (50, 40, "2,000-rack")
+    } else {
+        (25, 20, "500-rack")
+    };
+    let scenario = warehouse_scenario(columns, rows, active);
     let registered: Value = client
         .post(format!("http://{addr}/v1/maps"))
         .json(&scenario.workspace)
@@ -106,25 +125,41 @@ async fn main() -> anyhow::Result<()> {
         .await?;
     let map_id = registered["map_id"].as_str().context("no map_id")?.to_owned();
     let url = format!("http://{addr}/v1/maps/{map_id}/reservations");
-    let depart_at = (time::OffsetDateTime::now_utc() + time::Duration::seconds(600))
-        .format(&time::format_description::well_known::Rfc3339)?;
+    let now = time::OffsetDateTime::now_utc();
+    let departure = |index: usize| -> anyhow::Result<String> {
+        let at = if args.steady {
+            now + time::Duration::seconds(60) + time::Duration::milliseconds(600 * index as i64)
+        } else {
+            now + time::Duration::seconds(600)
+        };
+        Ok(at.format(&time::format_description::well_known::Rfc3339)?)
+    };
+    let hold_at_goal = (!args.steady).then_some(3600.0);
     let setup = Instant::now();
     let mut booked = Vec::new();
-    for robot in &scenario.robots {
-        let response = client
-            .post(&url)
-            .json(&reservation_body(robot, &depart_at))
-            .send()
-            .await?;
-        if response.status().as_u16() == 201 {
-            booked.push(reservation_body(robot, &depart_at));
+    let mut setup_statuses = std::collections::BTreeMap::<u16, u64>::new();
+    let mut setup_latencies = Vec::new();
+    for (index, robot) in scenario.robots.iter().enumerate() {
+        let body = reservation_body(robot, &departure(index)?, hold_at_goal);
+        let sent = Instant::now();
+        let response = client.post(&url).json(&body).send().await?;
+        setup_latencies.push(sent.elapsed().as_micros() as u64);
+        let status = response.status().as_u16();
+        *setup_statuses.entry(status).or_default() += 1;
+        if status == 201 {
+            booked.push(body);
         }
     }
+    setup_latencies.sort_unstable();
     println!(
-        "setup:       {} of {} robots reserved on the 500-rack warehouse in {:.2} s",
+        "setup:       {} of {} robots reserved on the {map_name} warehouse in {:.2} s (statuses {:?}; p50 {:.2} ms, p99 {:.2} ms, max {:.2} ms)",
         booked.len(),
-        args.active,
-        setup.elapsed().as_secs_f64()
+        active,
+        setup.elapsed().as_secs_f64(),
+        setup_statuses,
+        percentile(&setup_latencies, 0.5),
+        percentile(&setup_latencies, 0.99),
+        setup_latencies.last().map_or(f64::NAN, |&max| max as f64 / 1e3)
     );
     if booked.is_empty() {
         bail!("no robot could be reserved");
