@@ -258,10 +258,17 @@ impl ConfigurationSpace {
     /// Smallest distance from the segment [p, q] to any obstacle boundary, metres (0 when it
     /// touches one); `None` when there are no obstacles.
     pub fn clearance(&self, p: Point, q: Point) -> Option<f64> {
+        self.clearance_below(p, q, f64::INFINITY)
+    }
+
+    /// [`Self::clearance`] when it is below `limit` metres, else `None` (or a value ≥ `limit`):
+    /// the smallest clearance of a polyline needs each segment's only where it beats the
+    /// segments before, and the search around a segment stops growing at `limit`.
+    pub fn clearance_below(&self, p: Point, q: Point, limit: f64) -> Option<f64> {
         let Some(index) = self.index_for(p, q) else {
             return self.clearance_by_scan(p, q);
         };
-        let mut reach = index.cell_size();
+        let mut reach = index.cell_size().min(limit);
         loop {
             if index.reach_covers_everything(p, q, reach) {
                 return self.clearance_by_scan(p, q);
@@ -281,7 +288,10 @@ impl ConfigurationSpace {
             if best <= reach {
                 return Some(best);
             }
-            reach = if best.is_finite() { best } else { reach * 4.0 };
+            if reach >= limit {
+                return None;
+            }
+            reach = if best.is_finite() { best } else { reach * 4.0 }.min(limit);
         }
     }
 
@@ -589,11 +599,16 @@ mod tests {
                     cspace.segment_is_free_by_scan(a, b),
                     "{a:?} {b:?}"
                 );
-                assert_eq!(
-                    cspace.clearance(a, b),
-                    cspace.clearance_by_scan(a, b),
-                    "{a:?} {b:?}"
-                );
+                let scanned = cspace.clearance_by_scan(a, b);
+                assert_eq!(cspace.clearance(a, b), scanned, "{a:?} {b:?}");
+                let limit = random.next() * 3.0;
+                match (cspace.clearance_below(a, b, limit), scanned) {
+                    (below, Some(exact)) if exact < limit => {
+                        assert_eq!(below, Some(exact), "{a:?} {b:?} {limit}")
+                    }
+                    (Some(below), _) => assert!(below >= limit, "{a:?} {b:?} {limit}: {below}"),
+                    (None, _) => {}
+                }
                 if cspace.point_is_free_by_scan(a) {
                     assert_eq!(
                         cspace.step_is_free(a, b),

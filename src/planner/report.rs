@@ -57,10 +57,13 @@ pub fn min_clearance(waypoints: &[Point], original: &ConfigurationSpace) -> Opti
     match waypoints {
         [] => None,
         [only] => original.clearance(*only, *only),
-        _ => waypoints
-            .windows(2)
-            .filter_map(|pair| original.clearance(pair[0], pair[1]))
-            .min_by(f64::total_cmp),
+        _ => waypoints.windows(2).fold(None, |best: Option<f64>, pair| {
+            let limit = best.unwrap_or(f64::INFINITY);
+            match original.clearance_below(pair[0], pair[1], limit) {
+                Some(clearance) if clearance < limit => Some(clearance),
+                _ => best,
+            }
+        }),
     }
 }
 
@@ -161,7 +164,9 @@ pub fn coordinated_plan(
         Coordinated::Timed(timed) => {
             let mut waypoints: Vec<Point> = timed.motion.points().iter().map(|p| p.point).collect();
             waypoints.dedup();
-            plan.min_clearance = min_clearance(&waypoints, original);
+            if waypoints != plan.waypoints {
+                plan.min_clearance = min_clearance(&waypoints, original);
+            }
             plan.length = timed.length;
             plan.arrival_time = Some(timed.arrival_time);
             plan.wait_time = Some(timed.wait_time);
