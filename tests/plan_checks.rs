@@ -719,3 +719,87 @@ fn segments_inside_a_pocket_ending_where_two_holes_touch_are_free() {
         );
     }
 }
+
+/// Radius of the touching tests: 5/8 m, so that 3-4-5 offsets (3/8, 4/8) are exact binary numbers.
+const TOUCHING_RADIUS: f64 = 0.625;
+
+/// A 2 m square `A` and a 1 mm wide wall `W` (x from 8 to 8.001, y from 2 to 8).
+fn touching_obstacles() -> Vec<Obstacle> {
+    vec![rect("A", 4.0, 4.0, 6.0, 6.0), rect("W", 8.0, 2.0, 8.001, 8.0)]
+}
+
+#[test]
+fn starts_and_goals_touching_obstacles_at_the_radius_are_planned_clear_of_the_true_obstacles() {
+    let r = TOUCHING_RADIUS;
+    let queries = [
+        // Exactly r from A's flat left edge; the goal exactly r above its flat top edge.
+        (pt(4.0 - r, 5.0), pt(11.0, 9.0)),
+        (pt(1.0, 1.0), pt(5.0, 6.0 + r)),
+        // r + 1e-9 from flat edges.
+        (pt(4.0 - r - 1e-9, 5.0), pt(5.0, 4.0 - r - 1e-9)),
+        // A corner's tangent point (r along the top edge's normal at its end (6, 6)) and a point
+        // of the corner's arc (offset (3/8, 4/8) from the corner: exactly r).
+        (pt(6.0, 6.0 + r), pt(6.375, 6.5)),
+        (pt(6.375, 6.5), pt(1.0, 9.0)),
+        // Touching the 1 mm wall: its flat side, then its end cap.
+        (pt(8.0 - r, 5.0), pt(8.0005, 8.0 + r)),
+        (pt(11.0, 1.0), pt(8.0 - r, 3.0)),
+    ];
+    let scenario = scenario_of(touching_obstacles(), &queries, r);
+    for algorithm in Algorithm::ALL {
+        let result = plan_with(&scenario, algorithm);
+        check_summary(&result);
+        for (robot, plan) in scenario.robots.iter().zip(&result.robots) {
+            let label = format!("{algorithm:?} {}", robot.id);
+            let clearance = check_planned(&label, &scenario.workspace, robot, plan, r);
+            assert!(clearance.unwrap() >= r - 1e-9, "{label}: clearance {clearance:?}");
+        }
+    }
+}
+
+#[test]
+fn a_start_or_goal_closer_than_the_radius_by_1e_9_is_refused_naming_the_field() {
+    let r = TOUCHING_RADIUS;
+    let too_close = [
+        (
+            pt(4.0 - r + 1e-9, 5.0),
+            pt(11.0, 9.0),
+            "robots[0].start",
+            "obstacle A",
+        ),
+        (
+            pt(1.0, 1.0),
+            pt(5.0, 6.0 + r - 1e-9),
+            "robots[0].goal",
+            "obstacle A",
+        ),
+        (
+            pt(1.0, 1.0),
+            pt(6.375 - 1e-9, 6.5),
+            "robots[0].goal",
+            "obstacle A",
+        ),
+        (
+            pt(8.0 - r + 1e-9, 5.0),
+            pt(1.0, 1.0),
+            "robots[0].start",
+            "obstacle W",
+        ),
+    ];
+    for (start, goal, field, obstacle) in too_close {
+        let scenario = scenario_of(touching_obstacles(), &[(start, goal)], r);
+        for algorithm in Algorithm::ALL {
+            let mut scenario = scenario.clone();
+            scenario.algorithm = algorithm;
+            let error = plan(&scenario)
+                .expect_err("a point closer than the radius")
+                .to_string();
+            assert!(error.contains(field), "{algorithm:?}: {error}");
+            assert!(
+                error.contains("m from") && error.contains(obstacle),
+                "{algorithm:?}: {error}"
+            );
+            assert!(error.contains("0.62499999"), "{algorithm:?}: {error}");
+        }
+    }
+}

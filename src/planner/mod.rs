@@ -89,6 +89,9 @@ pub fn plan_validated_until(
     deadline: &Deadline,
 ) -> Result<PlanResult, PlanError> {
     let prepared = prepare_until(scenario, spaces, deadline)?;
+    let touching = scenario;
+    let planned = prepared.escapes.planned_scenario(touching);
+    let scenario = &planned;
     let coordination = scenario.parameters.coordination;
     let edges = match coordination {
         Coordination::Reservations | Coordination::Penalty | Coordination::Ccbs => EdgeEvaluation::All,
@@ -131,13 +134,15 @@ pub fn plan_validated_until(
         .iter()
         .zip(routes)
         .zip(run.robots.iter().cloned())
-        .map(|((robot, route), coordinated)| {
-            report::coordinated_plan(
+        .enumerate()
+        .map(|(index, ((robot, route), coordinated))| {
+            let plan = report::coordinated_plan(
                 robot,
                 report::robot_plan(robot, route, original),
                 coordinated,
                 original,
-            )
+            );
+            prepared.escapes.restore(touching, index, plan, original)
         })
         .collect();
     let mut robots = robots;
@@ -160,7 +165,7 @@ pub fn plan_validated_until(
             }
         }
     }
-    let team = team::team_report(&scenario.robots, &robots, &scenario.parameters);
+    let team = team::team_report(&touching.robots, &robots, &touching.parameters);
     let mut summary = report::summary(&robots, &run, &team);
     summary.objective = match coordination {
         Coordination::Reservations => Objective::SequentialEarliestArrival,
@@ -201,10 +206,16 @@ pub struct PreparedScenario {
     pub original: Arc<PreparedSpace>,
     /// Wall-clock time spent obtaining the spaces (and, for MRPP, their visibility graphs).
     pub graph_build: Duration,
+    /// Escape points of starts and goals that touch an obstacle but are not free in the
+    /// conservative configuration space: robots are planned in
+    /// [`placement::Escapes::planned_scenario`], never in the scenario itself, and their plans
+    /// turned back by [`placement::Escapes::restore`].
+    pub escapes: placement::Escapes,
 }
 
 /// Obtains from `spaces` the configuration space of every robot (and for OCA its safety space,
-/// inflated by radius + safety distance), checks every start and goal against the robot's space
+/// inflated by radius + safety distance), checks every start and goal against the original
+/// obstacles and finds their escape points into the robot's space
 /// ([`placement::check_placement`]), and for MRPP builds the visibility graphs up front.
 pub fn prepare(scenario: &Scenario, spaces: &dyn SpaceSource) -> Result<PreparedScenario, PlanError> {
     prepare_until(scenario, spaces, &NO_DEADLINE)
@@ -222,9 +233,12 @@ pub fn prepare_until(
     let parameters = &scenario.parameters;
     let arc_segments = parameters.arc_segments;
     let mut robot_spaces = Vec::with_capacity(scenario.robots.len());
+    let mut escapes = placement::Escapes::default();
     for (index, robot) in scenario.robots.iter().enumerate() {
         let space = spaces.prepared_space(workspace, robot.radius, arc_segments)?;
-        placement::check_placement(scenario, index, space.cspace())?;
+        escapes
+            .robots
+            .push(placement::check_placement(scenario, index, space.cspace())?);
         robot_spaces.push(space);
     }
     let original = spaces.prepared_space(workspace, 0.0, arc_segments)?;
@@ -246,11 +260,13 @@ pub fn prepare_until(
         robots,
         original,
         graph_build: started.elapsed(),
+        escapes,
     })
 }
 
-/// Plans `robot` alone with `algorithm`. Its start and goal must be free in `spaces.robot`
-/// (see [`placement::check_placement`]); for OCA without a safety space the robot space is used.
+/// Plans `robot` alone with `algorithm`. Its start and goal must be free in `spaces.robot` (a
+/// robot of [`placement::Escapes::planned_scenario`]); for OCA without a safety space the robot
+/// space is used.
 pub fn plan_robot(
     robot: &Robot,
     algorithm: Algorithm,

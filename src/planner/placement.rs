@@ -1,44 +1,305 @@
-//! Placement of robots: every start and goal must be free in the robot's configuration space
-//! (obstacles inflated by its radius, bounds shrunk by it). A rejection names the field
-//! (`robots[i].start` or `robots[i].goal`) and what is too close, measured against the original
-//! polygons and walls so the message speaks of the obstacles the user wrote.
-
-use std::f64::consts::PI;
+//! Placement of robots: every start and goal must keep the robot's radius from every original
+//! obstacle polygon and from the bounds; touching (distance exactly r) is free, the same rule for
+//! obstacles and bounds. A rejection names the field (`robots[i].start` or `robots[i].goal`) and
+//! what is too close, measured against the original polygons and walls so the message speaks of
+//! the obstacles the user wrote.
+//!
+//! The configuration space is conservative (round corners become circumscribed polygons, the
+//! robust union adds an outward margin of a few nanometres), so an accepted point may lie inside
+//! an inflated obstacle. Such a point gets an *escape point*: the nearest point of the free
+//! configuration space, joined to it by a straight segment whose clearance from the original
+//! obstacles is checked against the true geometry. The planners then plan from and to the escape
+//! points, and [`Escapes`] puts the escape segments back at both ends of every plan.
 
 use crate::error::{format_point, FieldPath, InvalidInput};
-use crate::geometry::cspace::point_segment_distance;
-use crate::geometry::{ConfigurationSpace, Point, Ring};
+use crate::geometry::cspace::segment_distance;
+use crate::geometry::{distance, ConfigurationSpace, Point, Ring};
+use crate::result::{RobotPlan, RobotStatus, TrajectoryPoint};
 use crate::scenario::{Robot, Scenario};
 
 /// At most this many obstacles are named in one message.
 const NAMED_OBSTACLES: usize = 5;
 
-/// Checks that the start and the goal of robot `index` are free in `space`, its configuration
-/// space (inflated by its radius).
+/// An escape segment may come this much closer than the radius to an original obstacle, metres:
+/// the rounding of its floating-point distance computation, far below the 1e-9 m to which
+/// clearances are reported.
+const ESCAPE_SLACK: f64 = 1e-10;
+
+/// At most this many nearest configuration-space boundary points are tried as escape points.
+const ESCAPE_CANDIDATES: usize = 64;
+
+/// Where robot `index` plans from and to when its start or goal touches an obstacle but is not
+/// free in the conservative configuration space: the escape points (`None` when the point itself
+/// is free there).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Placement {
+    pub start: Option<Point>,
+    pub goal: Option<Point>,
+}
+
+/// Checks that the start and the goal of robot `index` keep its radius from every original
+/// obstacle and from the bounds (touching is free), and finds escape points for those that are
+/// not free in `space`, its configuration space (inflated by its radius).
 pub fn check_placement(
     scenario: &Scenario,
     index: usize,
     space: &ConfigurationSpace,
-) -> Result<(), InvalidInput> {
+) -> Result<Placement, InvalidInput> {
     let Some(robot) = scenario.robots.get(index) else {
-        return Ok(());
+        return Ok(Placement::default());
     };
+    let mut placement = Placement::default();
     for (key, point) in [("start", robot.start), ("goal", robot.goal)] {
-        if !space.point_is_free(point) {
-            let field = FieldPath::root().key("robots").index(index).key(key);
-            return Err(InvalidInput::new(field, explain(scenario, robot, key, point)));
+        let field = || FieldPath::root().key("robots").index(index).key(key);
+        if !keeps_radius(scenario, robot.radius, point) {
+            return Err(InvalidInput::new(field(), explain(scenario, robot, key, point)));
+        }
+        if space.point_is_free(point) {
+            continue;
+        }
+        let Some(escape) = escape_point(scenario, robot.radius, point, space) else {
+            return Err(InvalidInput::new(
+                field(),
+                format!(
+                    "{key} {} keeps the radius {} m of robot {} from every obstacle, but lies inside \
+                     the conservative inflation (arc_segments = {}) and no straight collision-free \
+                     segment joins it to the free configuration space",
+                    format_point(point),
+                    robot.radius,
+                    robot.id,
+                    scenario.parameters.arc_segments
+                ),
+            ));
+        };
+        match key {
+            "start" => placement.start = Some(escape),
+            _ => placement.goal = Some(escape),
         }
     }
-    Ok(())
+    Ok(placement)
 }
 
-/// Why `point` is not free for `robot`: the original obstacles and walls closer than its radius,
-/// and those only within the conservative polygonal approximation of the round inflation.
+/// Is `point` at least `radius` from the bounds and from every original obstacle (outside it)?
+/// Distances to obstacles are compared squared, without a square root.
+fn keeps_radius(scenario: &Scenario, radius: f64, point: Point) -> bool {
+    wall_distance(scenario, point) >= radius
+        && scenario
+            .workspace
+            .obstacles
+            .iter()
+            .filter(|obstacle| obstacle.vertices.len() >= 3)
+            .all(|obstacle| !too_close(polygon_nearness(&obstacle.vertices, point), radius))
+}
+
+/// Distance from `point` to the nearest side of the workspace bounds, metres (negative outside).
+fn wall_distance(scenario: &Scenario, point: Point) -> f64 {
+    let bounds = scenario.workspace.bounds;
+    (point.x - bounds.min.x)
+        .min(bounds.max.x - point.x)
+        .min(point.y - bounds.min.y)
+        .min(bounds.max.y - point.y)
+}
+
+fn too_close(nearness: Nearness, radius: f64) -> bool {
+    match nearness {
+        Nearness::Inside => true,
+        Nearness::OnBoundary => radius > 0.0,
+        Nearness::Outside { squared } => squared < radius * radius,
+    }
+}
+
+/// The point of the free part of `space` nearest to `point` (which is not free there) such that
+/// the segment from `point` to it keeps `radius` (less [`ESCAPE_SLACK`]) from every original
+/// obstacle and the bounds; `None` when none of the [`ESCAPE_CANDIDATES`] nearest boundary points
+/// does.
+///
+/// The segment's clearance is measured, not inferred: distance to an obstacle is convex along a
+/// segment only for convex obstacles, and even then convexity bounds it from above, so ≥ r at
+/// both ends says nothing about the middle. The bounds are convex, so a segment between two
+/// points inside the shrunk bounds stays inside them.
+fn escape_point(scenario: &Scenario, radius: f64, point: Point, space: &ConfigurationSpace) -> Option<Point> {
+    let bounds = space.bounds();
+    let clamped = Point::new(
+        point.x.clamp(bounds.min.x, bounds.max.x),
+        point.y.clamp(bounds.min.y, bounds.max.y),
+    );
+    let mut candidates: Vec<(f64, Point)> = space
+        .rings()
+        .iter()
+        .flat_map(Ring::edges)
+        .map(|(a, b)| nearest_on_segment(point, a, b))
+        .chain(std::iter::once(clamped))
+        .map(|candidate| ((candidate - point).norm_squared(), candidate))
+        .collect();
+    let nearest = candidates.len().min(ESCAPE_CANDIDATES);
+    if nearest == 0 {
+        return None;
+    }
+    candidates.select_nth_unstable_by(nearest - 1, |a, b| a.0.total_cmp(&b.0));
+    candidates.truncate(nearest);
+    candidates.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let clear = |escape: Point| {
+        wall_distance(scenario, escape) >= radius - ESCAPE_SLACK
+            && scenario
+                .workspace
+                .obstacles
+                .iter()
+                .filter(|obstacle| obstacle.vertices.len() >= 3)
+                .all(|obstacle| {
+                    let ring = Ring::outer(obstacle.vertices.clone());
+                    let clear = ring
+                        .edges()
+                        .all(|(a, b)| segment_distance(point, escape, a, b) >= radius - ESCAPE_SLACK);
+                    clear
+                })
+    };
+    candidates
+        .into_iter()
+        .filter_map(|(_, candidate)| free_beside(space, point, candidate))
+        .find(|&escape| clear(escape))
+}
+
+/// `candidate` (a rounded point of the boundary of `space`) or, when rounding left it just
+/// inside an obstacle, the first free point a few nanometres further along the direction from
+/// `point` to it.
+fn free_beside(space: &ConfigurationSpace, point: Point, candidate: Point) -> Option<Point> {
+    if space.point_is_free(candidate) {
+        return Some(candidate);
+    }
+    let along = candidate - point;
+    let length = along.norm();
+    if length == 0.0 {
+        return None;
+    }
+    let direction = along / length;
+    let scale = 1.0 + candidate.x.abs().max(candidate.y.abs());
+    (0..24)
+        .map(|k| candidate + direction * (1e-15 * scale * f64::from(1u32 << k)))
+        .find(|&nudged| space.point_is_free(nudged))
+}
+
+/// The point of the segment [a, b] nearest to `point`.
+fn nearest_on_segment(point: Point, a: Point, b: Point) -> Point {
+    let ab = b - a;
+    let length_squared = ab.norm_squared();
+    if length_squared == 0.0 {
+        return a;
+    }
+    a + ab * ((point - a).dot(&ab) / length_squared).clamp(0.0, 1.0)
+}
+
+/// The escape points of every robot of a scenario (see [`check_placement`]): how to plan it from
+/// and to free points of the configuration space, and how to turn those plans back into plans
+/// from the true starts to the true goals.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Escapes {
+    /// Per robot, in scenario order.
+    pub robots: Vec<Placement>,
+}
+
+impl Escapes {
+    pub fn is_empty(&self) -> bool {
+        self.robots
+            .iter()
+            .all(|placement| placement.start.is_none() && placement.goal.is_none())
+    }
+
+    /// Longest escape segment, metres (0 without escapes).
+    pub fn longest(&self, scenario: &Scenario) -> f64 {
+        scenario
+            .robots
+            .iter()
+            .zip(&self.robots)
+            .flat_map(|(robot, placement)| {
+                [
+                    placement.start.map(|q| distance(robot.start, q)),
+                    placement.goal.map(|q| distance(robot.goal, q)),
+                ]
+            })
+            .flatten()
+            .fold(0.0, f64::max)
+    }
+
+    /// The scenario the planners work on: every start and goal moved to its escape point, each
+    /// departure delayed by the time its start's escape segment takes at the robot's speed, and
+    /// the separation margin widened by twice the longest escape segment. A robot's true
+    /// position is never farther than its longest escape segment from its position in this
+    /// scenario at the same time (at its start until the delayed departure, on the same path
+    /// after it, and between the escape point and the goal after arrival), so two robots kept
+    /// r_i + r_j + margin + 2·longest apart here keep r_i + r_j + margin in truth.
+    pub fn planned_scenario(&self, scenario: &Scenario) -> Scenario {
+        let mut planned = scenario.clone();
+        if self.is_empty() {
+            return planned;
+        }
+        planned.parameters.separation_margin += 2.0 * self.longest(scenario);
+        for (robot, placement) in planned.robots.iter_mut().zip(&self.robots) {
+            if let Some(escape) = placement.start {
+                robot.departure += distance(robot.start, escape) / robot.speed;
+                robot.start = escape;
+            }
+            if let Some(escape) = placement.goal {
+                robot.goal = escape;
+            }
+        }
+        planned
+    }
+
+    /// `plan`, made for robot `index` of [`Self::planned_scenario`], as a plan of the robot of
+    /// `scenario`: the start's escape segment before the path (from the true departure), the
+    /// goal's after it, lengths, arrival and clearance with them.
+    pub fn restore(
+        &self,
+        scenario: &Scenario,
+        index: usize,
+        mut plan: RobotPlan,
+        original: &ConfigurationSpace,
+    ) -> RobotPlan {
+        let (Some(robot), Some(&placement)) = (scenario.robots.get(index), self.robots.get(index)) else {
+            return plan;
+        };
+        if placement.start.is_none() && placement.goal.is_none() {
+            return plan;
+        }
+        plan.departure = robot.departure;
+        let at = |t: f64, point: Point| TrajectoryPoint {
+            t,
+            x: point.x,
+            y: point.y,
+        };
+        if plan.status != RobotStatus::Planned {
+            plan.trajectory = vec![at(0.0, robot.start)];
+            return plan;
+        }
+        if robot.start == robot.goal {
+            plan.waypoints = vec![robot.start];
+            plan.length = 0.0;
+            plan.arrival_time = Some(robot.departure);
+            plan.wait_time = Some(0.0);
+            plan.trajectory = vec![at(robot.departure, robot.start)];
+        } else {
+            if let Some(escape) = placement.start {
+                plan.waypoints.insert(0, robot.start);
+                plan.trajectory.insert(0, at(robot.departure, robot.start));
+                plan.length += distance(robot.start, escape);
+            }
+            if let Some(escape) = placement.goal {
+                let duration = distance(escape, robot.goal) / robot.speed;
+                let end = plan.trajectory.last().map_or(robot.departure, |point| point.t) + duration;
+                plan.waypoints.push(robot.goal);
+                plan.trajectory.push(at(end, robot.goal));
+                plan.length += distance(escape, robot.goal);
+                plan.arrival_time = plan.arrival_time.map(|arrival| arrival + duration);
+            }
+        }
+        plan.min_clearance = super::report::min_clearance(&plan.waypoints, original);
+        plan
+    }
+}
+
+/// Why `point` is not free for `robot`: the original obstacles and walls closer than its radius.
 fn explain(scenario: &Scenario, robot: &Robot, key: &str, point: Point) -> String {
     let radius = robot.radius;
-    let arc_segments = scenario.parameters.arc_segments.max(3);
-    // A circumscribed polygon reaches up to radius / cos(π / n) from the corner it rounds.
-    let approximated_radius = radius / (PI / f64::from(arc_segments)).cos() * (1.0 + 1e-9) + 1e-12;
     let mut reasons = Vec::new();
     let mut obstacles: Vec<(Nearness, &str)> = scenario
         .workspace
@@ -46,22 +307,16 @@ fn explain(scenario: &Scenario, robot: &Robot, key: &str, point: Point) -> Strin
         .iter()
         .filter(|obstacle| obstacle.vertices.len() >= 3)
         .map(|obstacle| (polygon_nearness(&obstacle.vertices, point), obstacle.id.as_str()))
-        .filter(|(nearness, _)| nearness.distance() < approximated_radius)
+        .filter(|&(nearness, _)| too_close(nearness, radius))
         .collect();
     obstacles.sort_by(|a, b| a.0.nearest_first(&b.0));
     for &(nearness, id) in obstacles.iter().take(NAMED_OBSTACLES) {
-        let distance = nearness.distance();
-        reasons.push(if nearness == Nearness::Inside {
-            format!("inside obstacle {id}")
-        } else if nearness == Nearness::OnBoundary {
-            format!("on the boundary of obstacle {id}")
-        } else if distance < radius {
-            format!("{distance:.3} m from obstacle {id}")
-        } else {
-            format!(
-                "{distance:.3} m from obstacle {id}, within its inflation's polygonal approximation of \
-                 round corners (arc_segments = {arc_segments})"
-            )
+        reasons.push(match nearness {
+            Nearness::Inside => format!("inside obstacle {id}"),
+            Nearness::OnBoundary => format!("on the boundary of obstacle {id}"),
+            Nearness::Outside { .. } => {
+                format!("{} m from obstacle {id}", metres(nearness.distance(), radius))
+            }
         });
     }
     if obstacles.len() > NAMED_OBSTACLES {
@@ -70,13 +325,12 @@ fn explain(scenario: &Scenario, robot: &Robot, key: &str, point: Point) -> Strin
             obstacles.len() - NAMED_OBSTACLES
         ));
     }
-    let bounds = scenario.workspace.bounds;
-    let wall = (point.x - bounds.min.x)
-        .min(bounds.max.x - point.x)
-        .min(point.y - bounds.min.y)
-        .min(bounds.max.y - point.y);
+    let wall = wall_distance(scenario, point);
     if wall < radius {
-        reasons.push(format!("{:.3} m from the workspace boundary", wall.max(0.0)));
+        reasons.push(format!(
+            "{} m from the workspace boundary",
+            metres(wall.max(0.0), radius)
+        ));
     }
     if reasons.is_empty() {
         reasons.push("inside the inflated obstacles".to_owned());
@@ -94,15 +348,17 @@ fn explain(scenario: &Scenario, robot: &Robot, key: &str, point: Point) -> Strin
 enum Nearness {
     Inside,
     OnBoundary,
-    /// Outside, this far from the polygon, metres.
-    Outside(f64),
+    /// Outside, at this squared distance from the polygon, m².
+    Outside {
+        squared: f64,
+    },
 }
 
 impl Nearness {
     fn distance(self) -> f64 {
         match self {
             Nearness::Inside | Nearness::OnBoundary => 0.0,
-            Nearness::Outside(distance) => distance,
+            Nearness::Outside { squared } => squared.sqrt(),
         }
     }
 
@@ -110,7 +366,7 @@ impl Nearness {
         match self {
             Nearness::Inside => 0,
             Nearness::OnBoundary => 1,
-            Nearness::Outside(_) => 2,
+            Nearness::Outside { .. } => 2,
         }
     }
 
@@ -127,12 +383,24 @@ fn polygon_nearness(vertices: &[Point], point: Point) -> Nearness {
     let ring = Ring::outer(vertices.to_vec());
     match ring.winding_number(point) {
         None => Nearness::OnBoundary,
-        Some(0) => Nearness::Outside(
-            ring.edges()
-                .map(|(a, b)| point_segment_distance(point, a, b))
+        Some(0) => Nearness::Outside {
+            squared: ring
+                .edges()
+                .map(|(a, b)| (point - nearest_on_segment(point, a, b)).norm_squared())
                 .fold(f64::INFINITY, f64::min),
-        ),
+        },
         Some(_) => Nearness::Inside,
+    }
+}
+
+/// `distance` (shorter than `radius`) for a message: three decimals, or ten when three would
+/// round it up to the radius or beyond (0.4999999990 m is not "0.500 m").
+fn metres(distance: f64, radius: f64) -> String {
+    let short = format!("{distance:.3}");
+    if short.parse::<f64>().is_ok_and(|rounded| rounded >= radius) {
+        format!("{distance:.10}")
+    } else {
+        short
     }
 }
 
@@ -192,7 +460,7 @@ mod tests {
     fn free_start_and_goal_pass() {
         assert_eq!(
             check_placement(&scenario(p(1.0, 1.0), p(9.0, 9.0)), 0, &space()),
-            Ok(())
+            Ok(Placement::default())
         );
     }
 
@@ -248,17 +516,58 @@ mod tests {
     }
 
     #[test]
-    fn a_point_only_within_the_polygonal_approximation_says_so() {
-        // 0.51 m from the corner (4, 6) of `left`: outside the exact disc, inside a coarse
-        // circumscribed polygon.
-        let mut coarse = scenario(p(4.0 + 0.51 * 0.6, 6.0 + 0.51 * 0.8), p(9.0, 9.0));
-        coarse.parameters.arc_segments = 4;
-        let error = check_placement(&coarse, 0, &space()).unwrap_err();
+    fn a_point_only_within_the_polygonal_approximation_gets_an_escape_point() {
+        // 0.51 m from the corner (4, 6) of `left`: outside the exact disc, inside the square
+        // corner of `space`.
+        let start = p(4.0 + 0.51 * 0.6, 6.0 + 0.51 * 0.8);
+        let space = space();
+        assert!(!space.point_is_free(start));
+        let placement = check_placement(&scenario(start, p(9.0, 9.0)), 0, &space).unwrap();
+        let escape = placement.start.expect("an escape point");
+        assert_eq!(placement.goal, None);
+        assert!(space.point_is_free(escape));
+        assert!(distance(start, escape) < 0.1, "{escape:?}");
+    }
+
+    #[test]
+    fn touching_at_the_radius_is_free_and_a_hair_closer_is_not() {
+        let built = |scenario: &Scenario| {
+            crate::planner::PreparedSpace::build(&scenario.workspace, 0.5, scenario.parameters.arc_segments)
+                .unwrap()
+        };
+        for (start, free) in [
+            (p(1.5, 5.0), true),
+            (p(1.5 - 1e-9, 5.0), true),
+            (p(1.5 + 1e-9, 5.0), false),
+        ] {
+            let scenario = scenario(start, p(9.0, 9.0));
+            let prepared = built(&scenario);
+            let placement = check_placement(&scenario, 0, prepared.cspace());
+            assert_eq!(placement.is_ok(), free, "{start:?}: {placement:?}");
+            if let Ok(Placement {
+                start: Some(escape), ..
+            }) = placement
+            {
+                assert!(prepared.cspace().point_is_free(escape));
+            }
+        }
+        // Exactly r from the flat edge lies inside the conservative space: it needs an escape.
+        let scenario = scenario(p(1.5, 5.0), p(9.0, 9.0));
+        let prepared = built(&scenario);
+        assert!(!prepared.cspace().point_is_free(p(1.5, 5.0)));
+        assert!(check_placement(&scenario, 0, prepared.cspace())
+            .unwrap()
+            .start
+            .is_some());
+    }
+
+    #[test]
+    fn a_distance_just_short_of_the_radius_is_not_rounded_up_to_it() {
+        let error = check_placement(&scenario(p(1.5 + 1e-9, 5.0), p(9.0, 9.0)), 0, &space()).unwrap_err();
         assert!(
-            error.message.contains("0.510 m from obstacle left"),
+            error.message.contains("0.4999999990 m from obstacle left"),
             "{}",
             error.message
         );
-        assert!(error.message.contains("arc_segments = 4"), "{}", error.message);
     }
 }

@@ -8,13 +8,13 @@
 
 use super::fleet::{fleet_settings, robot_roadmap, CoordinationRoadmaps, SIDE_STEP_SLACK};
 use super::{plan_robot_with, prepare_until, report, EdgeEvaluation, SpaceSource};
-use crate::coordination::motion::Motion;
+use crate::coordination::motion::{Motion, TimedPoint};
 use crate::coordination::prioritized::plan_fleet_among;
 use crate::coordination::safe_intervals::{unsafe_departures, unsafe_times_at, MovingDisc};
 use crate::coordination::sipp::SippFailure;
 use crate::deadline::Deadline;
 use crate::error::{InvalidInput, PlanError};
-use crate::geometry::distance;
+use crate::geometry::{distance, Point};
 use crate::planner::fleet::Coordinated;
 use crate::result::RobotPlan;
 use crate::scenario::Scenario;
@@ -56,14 +56,18 @@ pub fn schedule_robot(
     deadline: &Deadline,
 ) -> Result<Scheduled, ScheduleError> {
     validate_scenario(scenario).map_err(PlanError::from)?;
-    let [robot] = scenario.robots.as_slice() else {
+    if scenario.robots.len() != 1 {
         return Err(PlanError::Invalid(InvalidInput::new(
             crate::error::FieldPath::root().key("robots"),
             "a reservation plans exactly one robot",
         ))
         .into());
-    };
+    }
     let prepared = prepare_until(scenario, spaces, deadline)?;
+    let touching = scenario;
+    let planned = prepared.escapes.planned_scenario(touching);
+    let scenario = &planned;
+    let robot = &scenario.robots[0];
     let route = plan_robot_with(
         robot,
         scenario.algorithm,
@@ -115,8 +119,18 @@ pub fn schedule_robot(
             blocking: blocking(),
         });
     }
-    let motion = plan.motion.clone();
     let plan = report::coordinated_plan(robot, alone, Coordinated::Timed(plan), original);
+    let plan = prepared.escapes.restore(touching, 0, plan, original);
+    let motion = Motion::new(
+        plan.trajectory
+            .iter()
+            .map(|point| TimedPoint {
+                t: point.t,
+                point: Point::new(point.x, point.y),
+            })
+            .collect(),
+    )
+    .ok_or_else(|| PlanError::Geometry("the scheduled trajectory is empty or out of order".to_owned()))?;
     Ok(Scheduled { plan, motion })
 }
 
