@@ -1066,3 +1066,61 @@ proptest! {
         prop_assert!(result.summary.planned + result.summary.failed + result.summary.unreachable == scenario.robots.len());
     }
 }
+
+/// Starts and goals exactly at the radius from obstacles (flat edges, a corner's arc, a 1 mm
+/// wall) lie inside the conservative configuration space; coordinated fleets still plan every
+/// robot from its true start to its true goal, clear of the original obstacles and of each other.
+#[test]
+fn coordinated_robots_touching_obstacles_at_the_radius_keep_clear_and_apart() {
+    let r = 0.625;
+    let obstacles = vec![
+        rectangle("A", 4.0, 4.0, 6.0, 6.0),
+        rectangle("W", 8.0, 2.0, 8.001, 8.0),
+    ];
+    let robots = vec![
+        robot("L", (4.0 - r, 5.0), (11.0, 5.0), r, 1.0),
+        robot("T", (5.0, 6.0 + r), (5.0, 1.0), r, 1.0),
+        robot("W", (8.0 - r, 5.0), (1.0, 5.0), r, 1.0),
+        robot("C", (6.375, 6.5), (1.0, 9.0), r, 1.0),
+        robot("E", (10.0, 8.0), (8.0005, 8.0 + r), r, 1.0),
+    ];
+    let originals: Vec<Vec<Point>> = obstacles.iter().map(|o| o.vertices.clone()).collect();
+    for coordination in [Coordination::Reservations, Coordination::Ccbs] {
+        for algorithm in Algorithm::ALL {
+            // CCBS's 200 ms budget does not cover five robots this close in a debug build; the two
+            // meeting head-on around A remain.
+            let fleet = match coordination {
+                Coordination::Ccbs => vec![robots[0].clone(), robots[2].clone()],
+                _ => robots.clone(),
+            };
+            let mut s = scenario((0.0, 0.0, 12.0, 10.0), obstacles.clone(), fleet);
+            s.algorithm = algorithm;
+            s.parameters.coordination = coordination;
+            let label = format!("{coordination:?} {algorithm:?}");
+            let result = plan(&s).unwrap_or_else(|e| panic!("{label}: {e}"));
+            let gaps = check_result(&s, &result).unwrap_or_else(|e| panic!("{label}: {e}"));
+            assert_eq!(
+                result.summary.planned,
+                s.robots.len(),
+                "{label}: {:?}",
+                result.robots.iter().map(|p| &p.reason).collect::<Vec<_>>()
+            );
+            assert!(result.summary.conflicts.is_empty(), "{label}");
+            let margin = s.parameters.separation_margin;
+            assert!(
+                gaps.iter().all(|g| g.gap >= margin - GAP_TOLERANCE),
+                "{label}: {gaps:?}"
+            );
+            for (robot, plan) in s.robots.iter().zip(&result.robots) {
+                assert_eq!(plan.waypoints.first(), Some(&robot.start), "{label} {}", robot.id);
+                assert_eq!(plan.waypoints.last(), Some(&robot.goal), "{label} {}", robot.id);
+                let clearance = common::path_clearance(&plan.waypoints, &originals).unwrap();
+                assert!(
+                    clearance >= r - 1e-9,
+                    "{label} {}: clearance {clearance}",
+                    robot.id
+                );
+            }
+        }
+    }
+}

@@ -6,6 +6,7 @@
 
 #[allow(dead_code)] // shared with tests/api.rs, which uses all of it
 mod api_support;
+mod common;
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::sync::Arc;
@@ -1570,4 +1571,57 @@ async fn the_bearer_scheme_is_case_insensitive() {
             .await;
         assert_eq!(reply.status, 200, "{scheme}: {}", reply.text);
     }
+}
+
+/// A reservation whose start and goal touch an obstacle at exactly the robot's radius (inside
+/// the conservative configuration space) is granted, runs from the true start to the true goal
+/// clear of the original obstacle, keeps its distance from another such reservation; 1e-9 m
+/// closer is refused naming the field.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn reservations_touching_an_obstacle_at_the_radius_are_granted_and_kept_apart() {
+    let server = Server::start(config(|_| {})).await;
+    let square = vec![[4.0, 4.0], [6.0, 4.0], [6.0, 6.0], [4.0, 6.0]];
+    let workspace = json!({
+        "bounds": { "min": [0.0, 0.0], "max": [12.0, 10.0] },
+        "obstacles": [{ "id": "A", "vertices": square }],
+    });
+    let map_id = register(&server, &workspace, None).await;
+    let r = 0.625;
+    let mut granted = Vec::new();
+    for (id, start, goal) in [
+        ("left", [4.0 - r, 5.0], [11.0, 5.0]),
+        ("top", [5.0, 6.0 + r], [5.0, 4.0 - r]),
+    ] {
+        let body = reservation_body("alpha", robot(id, start, goal, r), json!({}));
+        granted.push(created(&reserve(&server, &map_id, &body, None, None).await));
+    }
+    let polygon: Vec<_> = square.iter().map(|&[x, y]| common::pt(x, y)).collect();
+    for reservation in &granted {
+        let path: Vec<_> = reservation["trajectory"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|entry| common::pt(entry["x"].as_f64().unwrap(), entry["y"].as_f64().unwrap()))
+            .collect();
+        let clearance = common::path_clearance(&path, std::slice::from_ref(&polygon)).unwrap();
+        assert!(
+            clearance >= r - 1e-9,
+            "{}: clearance {clearance}",
+            reservation["robot"]["id"]
+        );
+    }
+    assert_separated(&granted.iter().collect::<Vec<_>>());
+    let closer = reservation_body(
+        "beta",
+        robot("near", [4.0 - r + 1e-9, 5.0], [11.0, 9.0], r),
+        json!({}),
+    );
+    let refused = reserve(&server, &map_id, &closer, None, None).await;
+    assert_eq!(refused.status, 422, "{}", refused.text);
+    assert!(refused.text.contains("robot.start"), "{}", refused.text);
+    assert!(
+        refused.text.contains("0.6249999990 m from obstacle A"),
+        "{}",
+        refused.text
+    );
 }
