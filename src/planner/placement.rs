@@ -50,12 +50,14 @@ pub fn check_placement(
     };
     let mut placement = Placement::default();
     for (key, point) in [("start", robot.start), ("goal", robot.goal)] {
+        // The space is conservative: a point free in it keeps the radius from every obstacle,
+        // and only the others need the exact test against the original polygons.
+        if space.point_is_free(point) {
+            continue;
+        }
         let field = || FieldPath::root().key("robots").index(index).key(key);
         if !keeps_radius(scenario, robot.radius, point) {
             return Err(InvalidInput::new(field(), explain(scenario, robot, key, point)));
-        }
-        if space.point_is_free(point) {
-            continue;
         }
         let Some(escape) = escape_point(scenario, robot.radius, point, space) else {
             return Err(InvalidInput::new(
@@ -138,20 +140,21 @@ fn escape_point(scenario: &Scenario, radius: f64, point: Point, space: &Configur
     candidates.select_nth_unstable_by(nearest - 1, |a, b| a.0.total_cmp(&b.0));
     candidates.truncate(nearest);
     candidates.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let edges: Vec<(Point, Point)> = scenario
+        .workspace
+        .obstacles
+        .iter()
+        .filter(|obstacle| obstacle.vertices.len() >= 3)
+        .flat_map(|obstacle| {
+            let vertices = &obstacle.vertices;
+            (0..vertices.len()).map(move |i| (vertices[i], vertices[(i + 1) % vertices.len()]))
+        })
+        .collect();
     let clear = |escape: Point| {
         wall_distance(scenario, escape) >= radius - ESCAPE_SLACK
-            && scenario
-                .workspace
-                .obstacles
+            && edges
                 .iter()
-                .filter(|obstacle| obstacle.vertices.len() >= 3)
-                .all(|obstacle| {
-                    let ring = Ring::outer(obstacle.vertices.clone());
-                    let clear = ring
-                        .edges()
-                        .all(|(a, b)| segment_distance(point, escape, a, b) >= radius - ESCAPE_SLACK);
-                    clear
-                })
+                .all(|&(a, b)| segment_distance(point, escape, a, b) >= radius - ESCAPE_SLACK)
     };
     candidates
         .into_iter()
