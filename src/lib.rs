@@ -8,6 +8,23 @@
 //! graph, CA = central algorithm (detours around obstacles crossed by the start–goal "central
 //! baseline"), OCA = optimisation central algorithm (CA with safety-inflated obstacles and a
 //! clearance-weighted edge cost), λ2 = algebraic connectivity of a graph Laplacian.
+//!
+//! # Layout
+//!
+//! Lower layers never import higher ones.
+//!
+//! - Documents: [`scenario`] (input), [`result`] (output), [`error`] (typed errors with the field
+//!   they name), [`validate`] (checks that need no geometry), [`deadline`] and [`budget`] (time and
+//!   memory bounds of one request), [`map_hash`] (the content hash maps are cached and stored by).
+//! - Core, pure and synchronous, time injected: [`geometry`] (exact predicates, inflation, union,
+//!   configuration space), [`graph`] (visibility graphs, roadmaps, searches), [`coordination`]
+//!   (motions, safe intervals, SIPP, prioritized planning, CCBS, λ2), [`planner`] (MRPP, CA, OCA,
+//!   the fleet and a single reservation's schedule on top of them), [`comparison`] (the three
+//!   planners side by side), [`render`] (SVG drawings as strings), [`sample_maps`] (built-in maps).
+//! - Storage: [`store`] (the durable schedule behind a trait; SQLite, with each map's active set
+//!   kept in memory).
+//! - Edges: [`api`] (the HTTP service: decoding, limits, the planning pool, problem+json) and
+//!   [`cli`] (the command line), which translate and call the core.
 
 pub mod api;
 pub mod budget;
