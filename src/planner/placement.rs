@@ -399,14 +399,14 @@ fn polygon_nearness(vertices: &[Point], point: Point) -> Nearness {
 }
 
 /// `distance` (shorter than `radius`) for a message: three decimals, or ten when three would
-/// round it up to the radius or beyond (0.4999999990 m is not "0.500 m").
+/// round it up to the radius or beyond (0.4999999990 m is not "0.500 m"), or every digit when
+/// ten still would (6.3 − 6 is 0.2999999999999998 in floating point, not "0.3000000000 m").
 fn metres(distance: f64, radius: f64) -> String {
-    let short = format!("{distance:.3}");
-    if short.parse::<f64>().is_ok_and(|rounded| rounded >= radius) {
-        format!("{distance:.10}")
-    } else {
-        short
-    }
+    let reaches_radius = |text: &str| text.parse::<f64>().is_ok_and(|rounded| rounded >= radius);
+    [format!("{distance:.3}"), format!("{distance:.10}")]
+        .into_iter()
+        .find(|text| !reaches_radius(text))
+        .unwrap_or_else(|| distance.to_string())
 }
 
 #[cfg(test)]
@@ -574,5 +574,7 @@ mod tests {
             "{}",
             error.message
         );
+        assert_eq!(metres(6.3 - 6.0, 0.3), "0.2999999999999998");
+        assert_eq!(metres(0.25, 0.3), "0.250");
     }
 }
