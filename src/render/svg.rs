@@ -42,7 +42,18 @@ const INFLATED_DASH: &str = "6 4";
 const BASELINE_DASH: &str = "1.5 3.5";
 /// Dash of the path of a robot that fell back to radius-only clearance.
 const FALLBACK_DASH: &str = "7 4";
-/// Legend caption of such a robot: its path may pass inside the safety outline.
+
+/// The dash attribute (with its leading space) of a robot's path or legend line: [`FALLBACK_DASH`]
+/// when it fell back, none otherwise.
+fn fallback_dash(fallback: bool) -> String {
+    if fallback {
+        format!(r#" stroke-dasharray="{FALLBACK_DASH}""#)
+    } else {
+        String::new()
+    }
+}
+
+/// Legend caption of a robot that fell back: its path may pass inside the safety outline.
 const FALLBACK_NOTE: &str = "fell back to radius-only clearance";
 
 /// Distinct colours for the first robots; later ones step around the hue circle.
@@ -312,11 +323,7 @@ fn draw_robot(svg: &mut String, frame: &Frame, plan: &RobotPlan, robot: Option<&
     let _ = writeln!(svg, "<title>{}</title>", escape(&LegendEntry::of(plan).text));
     if plan.waypoints.len() >= 2 {
         let points: Vec<String> = plan.waypoints.iter().map(|&point| frame.point(point)).collect();
-        let dash = if plan.fallback {
-            format!(r#" stroke-dasharray="{FALLBACK_DASH}""#)
-        } else {
-            String::new()
-        };
+        let dash = fallback_dash(plan.fallback);
         let _ = writeln!(
             svg,
             r#"<polyline class="path" points="{}" fill="none" stroke="{colour}" stroke-width="2.5"{dash} stroke-linejoin="round" stroke-linecap="round"/>"#,
@@ -571,11 +578,7 @@ fn draw_robot_entries(svg: &mut String, frame: &Frame, top: f64, entries: &[Lege
         let (row, column) = (index / frame.legend_columns, index % frame.legend_columns);
         let x = MARGIN_PX + column as f64 * column_width;
         let middle = top + (row as f64 + 0.5) * LEGEND_ROW_PX;
-        let dash = if entry.fallback {
-            format!(r#" stroke-dasharray="{FALLBACK_DASH}""#)
-        } else {
-            String::new()
-        };
+        let dash = fallback_dash(entry.fallback);
         let _ = writeln!(
             svg,
             r#"<line x1="{}" y1="{m}" x2="{}" y2="{m}" stroke="{}" stroke-width="2.5"{dash}/>"#,
