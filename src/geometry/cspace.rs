@@ -363,13 +363,17 @@ pub fn segment_avoids_ring_interior(ring: &Ring, p: Point, q: Point) -> bool {
 
 /// Distance from point `v` to the segment [a, b], metres.
 pub fn point_segment_distance(v: Point, a: Point, b: Point) -> f64 {
+    distance(v, nearest_on_segment(v, a, b))
+}
+
+/// The point of the segment [a, b] nearest to `v`.
+pub fn nearest_on_segment(v: Point, a: Point, b: Point) -> Point {
     let ab = b - a;
     let length_squared = ab.norm_squared();
     if length_squared == 0.0 {
-        return distance(v, a);
+        return a;
     }
-    let t = ((v - a).dot(&ab) / length_squared).clamp(0.0, 1.0);
-    distance(v, a + ab * t)
+    a + ab * ((v - a).dot(&ab) / length_squared).clamp(0.0, 1.0)
 }
 
 /// Distance between the segments [p, q] and [a, b], metres (0 when they intersect).

@@ -14,7 +14,7 @@
 use std::borrow::Cow;
 
 use crate::error::{format_point, FieldPath, InvalidInput};
-use crate::geometry::cspace::segment_distance;
+use crate::geometry::cspace::{nearest_on_segment, segment_distance};
 use crate::geometry::{distance, ConfigurationSpace, Point, Ring};
 use crate::result::{RobotPlan, RobotStatus, TrajectoryPoint};
 use crate::scenario::{Robot, Scenario};
@@ -181,16 +181,6 @@ fn free_beside(space: &ConfigurationSpace, point: Point, candidate: Point) -> Op
     (0..24)
         .map(|k| candidate + direction * (1e-15 * scale * f64::from(1u32 << k)))
         .find(|&nudged| space.point_is_free(nudged))
-}
-
-/// The point of the segment [a, b] nearest to `point`.
-fn nearest_on_segment(point: Point, a: Point, b: Point) -> Point {
-    let ab = b - a;
-    let length_squared = ab.norm_squared();
-    if length_squared == 0.0 {
-        return a;
-    }
-    a + ab * ((point - a).dot(&ab) / length_squared).clamp(0.0, 1.0)
 }
 
 /// The escape points of every robot of a scenario (see [`check_placement`]): how to plan it from
