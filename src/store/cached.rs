@@ -66,8 +66,8 @@ impl Kept {
         if reservation.status != ReservationStatus::Active {
             return;
         }
-        let order = |r: &Reservation| (r.created_at, r.id.clone());
-        let at = set.partition_point(|kept| order(kept) < order(reservation));
+        let at = set
+            .partition_point(|kept| (kept.created_at, &kept.id) < (reservation.created_at, &reservation.id));
         set.insert(at, reservation.clone());
     }
 
