@@ -204,7 +204,7 @@ async fn main() -> anyhow::Result<()> {
     let elapsed = started.elapsed().as_secs_f64();
     let (store_after, requests_after) = server_seconds(&state);
     latencies.sort_unstable();
-    let active = state.store.count_active(fleetplan::api::schedule::now_micros())?;
+    let active = state.store.count_active(state.clock.now())?;
     println!(
         "load:        {} clients for {:.1} s, {} reservations active afterwards",
         args.connections, args.duration, active

@@ -23,8 +23,12 @@
 //!   planners side by side), [`render`] (SVG drawings as strings), [`sample_maps`] (built-in maps).
 //! - Storage: [`store`] (the durable schedule behind a trait; SQLite, with each map's active set
 //!   kept in memory).
-//! - Edges: [`api`] (the HTTP service: decoding, limits, the planning pool, problem+json) and
-//!   [`cli`] (the command line), which translate and call the core.
+//! - Fleet manager: [`fleet`] (booking into a map's schedule, replacement, expiry, releases,
+//!   idempotent replays, per-map locks; on the store it is given, at the time of an injected
+//!   [`fleet::Clock`]; its own errors, no HTTP).
+//! - Edges: [`api`] (the HTTP service: decoding, limits, the planning pool, problem+json, the
+//!   fleet manager's errors as problems) and [`cli`] (the command line), which translate and call
+//!   the layers below.
 
 pub mod api;
 pub mod budget;
@@ -33,6 +37,7 @@ pub mod comparison;
 pub mod coordination;
 pub mod deadline;
 pub mod error;
+pub mod fleet;
 pub mod geometry;
 pub mod graph;
 pub mod map_hash;

@@ -32,11 +32,12 @@ pub fn map_hash(workspace: &Workspace) -> String {
             hasher.update(y.to_le_bytes());
         }
     }
-    hasher
-        .finalize()
-        .iter()
-        .map(|byte| format!("{byte:02x}"))
-        .collect()
+    hex(&hasher.finalize())
+}
+
+/// `bytes` as lower-case hex, two characters a byte.
+pub fn hex(bytes: &[u8]) -> String {
+    bytes.iter().map(|byte| format!("{byte:02x}")).collect()
 }
 
 /// Coordinates as bit patterns with −0 folded into +0, so that equal numbers compare equal and

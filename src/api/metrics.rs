@@ -19,6 +19,7 @@ use prometheus_client::registry::Registry;
 
 use super::cache::GraphCache;
 use super::state::AppState;
+use crate::fleet::StoreLatency;
 
 #[derive(Debug, Clone, Hash, PartialEq, Eq, EncodeLabelSet)]
 struct RequestLabels {
@@ -66,6 +67,17 @@ pub struct Metrics {
     store: Family<OperationLabels, Histogram, fn() -> Histogram>,
     reservations_active: Gauge,
     reservation_conflicts: Counter,
+}
+
+impl StoreLatency for Metrics {
+    /// Records one store operation `operation` that took `elapsed`.
+    fn observe(&self, operation: &'static str, elapsed: std::time::Duration) {
+        self.store
+            .get_or_create(&OperationLabels {
+                operation: operation.to_owned(),
+            })
+            .observe(elapsed.as_secs_f64());
+    }
 }
 
 impl Default for Metrics {
@@ -162,15 +174,6 @@ impl Metrics {
 
     pub fn count_rejection(&self) {
         self.rejected.inc();
-    }
-
-    /// Records one store operation `operation` that took `seconds`.
-    pub fn observe_store(&self, operation: &str, seconds: f64) {
-        self.store
-            .get_or_create(&OperationLabels {
-                operation: operation.to_owned(),
-            })
-            .observe(seconds);
     }
 
     pub fn set_active_reservations(&self, count: u64) {

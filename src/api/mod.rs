@@ -15,7 +15,6 @@ pub mod problem;
 pub mod request_id;
 pub mod reservation_types;
 pub mod routes;
-pub mod schedule;
 pub mod server;
 pub mod state;
 
@@ -154,7 +153,7 @@ pub async fn run(
         max_connections: config.max_connections,
         shutdown_grace: Duration::from_millis(config.max_deadline_ms) + Duration::from_secs(1),
     };
-    let pruning = tokio::spawn(schedule::prune_periodically(state.clone()));
+    let pruning = tokio::spawn(prune_periodically(state.clone()));
     let served = server::serve_connections(listener, app(state), limits, async move {
         shutdown.await;
         flag.store(true, Ordering::Relaxed);
@@ -170,6 +169,28 @@ pub async fn run(
     .await;
     pruning.abort();
     served
+}
+
+/// Every `prune_interval_seconds`, deletes reservations ended more than `retention_seconds` ago
+/// and idempotency answers older than `idempotency_seconds`, in short batches on the blocking
+/// pool (requests never wait for it).
+async fn prune_periodically(state: AppState) {
+    let config = state.config.clone();
+    let mut ticks = tokio::time::interval(Duration::from_secs(config.prune_interval_seconds.max(1)));
+    ticks.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
+    let retention = Duration::from_secs(config.retention_seconds);
+    let idempotency = Duration::from_secs(config.idempotency_seconds);
+    loop {
+        ticks.tick().await;
+        match state
+            .with_fleet(move |fleet| fleet.prune(retention, idempotency))
+            .await
+        {
+            Ok(0) => {}
+            Ok(rows) => tracing::info!(rows, "pruned ended reservations and old idempotency answers"),
+            Err(error) => tracing::warn!(%error, "pruning failed; retrying at the next interval"),
+        }
+    }
 }
 
 /// `fleetplan serve`: logs, binds `config.addr` and serves until SIGTERM or ctrl-c.

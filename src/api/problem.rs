@@ -5,7 +5,8 @@ use axum::response::{IntoResponse, Response};
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
-use crate::error::{InvalidInput, PlanError};
+use crate::error::{FieldPath, FieldSegment, InvalidInput, PlanError};
+use crate::fleet::FleetError;
 use crate::store::StoreError;
 
 /// An RFC 9457 problem document.
@@ -125,10 +126,9 @@ impl From<PlanError> for ApiError {
             PlanError::Invalid(invalid) => ApiError::Invalid(invalid),
             PlanError::Geometry(message) => ApiError::Internal(message),
             PlanError::DeadlineExceeded => ApiError::DeadlineExceeded(0),
-            PlanError::LimitExceeded(message) => ApiError::OverLimit(InvalidInput::new(
-                crate::error::FieldPath::root().key("workspace"),
-                message,
-            )),
+            PlanError::LimitExceeded(message) => {
+                ApiError::OverLimit(InvalidInput::new(FieldPath::root().key("workspace"), message))
+            }
         }
     }
 }
@@ -139,6 +139,69 @@ impl From<StoreError> for ApiError {
             StoreError::IdempotencyKeyTaken(key) => ApiError::IdempotencyKeyReused(key),
             other => ApiError::Internal(format!("store: {other}")),
         }
+    }
+}
+
+impl From<FleetError> for ApiError {
+    fn from(error: FleetError) -> Self {
+        let robot = FieldPath::root().key("robot");
+        match error {
+            FleetError::Store(error) => ApiError::from(error),
+            FleetError::IdempotencyKeyReused { key } => ApiError::IdempotencyKeyReused(key),
+            FleetError::DeadlineExceeded { budget_ms } => ApiError::DeadlineExceeded(budget_ms),
+            FleetError::MapFull { active } => ApiError::OverLimit(InvalidInput::new(
+                robot,
+                format!(
+                    "the map already holds {active} active reservations, the server limit \
+                     (FLEETPLAN_MAX_RESERVATIONS_PER_MAP); cancel or complete some first"
+                ),
+            )),
+            error @ FleetError::ReplacementElsewhere { .. } => {
+                ApiError::Invalid(InvalidInput::new(robot.key("start"), error.to_string()))
+            }
+            FleetError::Plan(PlanError::Invalid(input)) => ApiError::Invalid(InvalidInput {
+                field: request_field(&input.field),
+                ..input
+            }),
+            FleetError::Plan(other) => ApiError::from(other),
+            FleetError::Unreachable { reason } => {
+                ApiError::Invalid(InvalidInput::new(robot.key("goal"), reason))
+            }
+            FleetError::Conflict { reason, blocking } => ApiError::ReservationConflict {
+                detail: reason,
+                blocking: blocking
+                    .into_iter()
+                    .map(|reservation| BlockingReservation {
+                        id: reservation.id,
+                        fleet: reservation.fleet,
+                        robot: reservation.robot.id,
+                    })
+                    .collect(),
+            },
+            error @ (FleetError::CorruptTrajectory { .. } | FleetError::Answer(_)) => {
+                ApiError::Internal(error.to_string())
+            }
+            FleetError::UnknownReservation { id } => ApiError::UnknownReservation(id),
+            error @ FleetError::AlreadyEnded { .. } => ApiError::ReservationEnded(error.to_string()),
+        }
+    }
+}
+
+/// The request field of a field of a booking's one-robot scenario: `robots[0].x` is `robot.x`,
+/// its `departure` is `depart_at`; `workspace` fields belong to the registered map.
+fn request_field(field: &FieldPath) -> FieldPath {
+    match field.0.as_slice() {
+        [FieldSegment::Key(robots), FieldSegment::Index(0), FieldSegment::Key(key), ..]
+            if robots == "robots" && key == "departure" =>
+        {
+            FieldPath::root().key("depart_at")
+        }
+        [FieldSegment::Key(robots), FieldSegment::Index(0), rest @ ..] if robots == "robots" => {
+            let mut segments = vec![FieldSegment::Key("robot".to_owned())];
+            segments.extend(rest.iter().cloned());
+            FieldPath(segments)
+        }
+        _ => field.clone(),
     }
 }
 
@@ -293,7 +356,16 @@ pub fn problem_response(problem: &Problem) -> Response {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::error::FieldPath;
+
+    #[test]
+    fn scenario_fields_are_named_as_the_request_names_them() {
+        let radius = FieldPath::root().key("robots").index(0).key("radius");
+        assert_eq!(request_field(&radius).json_pointer(), "/robot/radius");
+        let departure = FieldPath::root().key("robots").index(0).key("departure");
+        assert_eq!(request_field(&departure).json_pointer(), "/depart_at");
+        let margin = FieldPath::root().key("parameters").key("separation_margin");
+        assert_eq!(request_field(&margin), margin);
+    }
 
     #[test]
     fn validation_problems_carry_the_pointer_and_field() {

@@ -7,6 +7,7 @@ use time::OffsetDateTime;
 use utoipa::{IntoParams, ToSchema};
 
 use crate::error::{FieldPath, InvalidInput};
+use crate::fleet::{micros_of, seconds_between};
 use crate::geometry::{distance, Point};
 use crate::scenario::{Algorithm, Parameters, PointSchema};
 use crate::store::{Micros, Reservation, ReservationStatus};
@@ -196,16 +197,6 @@ pub fn parse_rfc3339(text: &str, field: FieldPath) -> Result<Micros, InvalidInpu
     })?;
     Micros::try_from(time.unix_timestamp_nanos() / 1000)
         .map_err(|_| InvalidInput::new(field, "is out of range"))
-}
-
-/// Seconds between two times.
-pub fn seconds_between(from: Micros, to: Micros) -> f64 {
-    (to - from) as f64 / 1e6
-}
-
-/// `seconds` as whole microseconds (rounded).
-pub fn micros_of(seconds: f64) -> Micros {
-    (seconds * 1e6).round() as Micros
 }
 
 /// The document of a stored reservation.

@@ -1,5 +1,5 @@
 //! The state every handler receives (`State<AppState>`): configuration, registered maps, the
-//! graph cache, the planning pool and the metrics.
+//! graph cache, the planning pool, the metrics, and the fleet manager's store, clock and locks.
 
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Arc;
@@ -13,9 +13,9 @@ use super::cache::GraphCache;
 use super::config::ServeConfig;
 use super::metrics::Metrics;
 use super::problem::ApiError;
-use super::schedule::{timed, MapLocks};
 use crate::budget::MemoryBudget;
 use crate::deadline::Deadline;
+use crate::fleet::{Clock, Fleet, FleetError, MapLocks, SystemClock};
 use crate::scenario::Workspace;
 use crate::store::cached::ActiveSetCache;
 use crate::store::sqlite::SqliteStore;
@@ -38,23 +38,37 @@ pub struct AppState {
     pub keys: Arc<ApiKeys>,
     /// Serialises reservations per map.
     pub map_locks: Arc<MapLocks>,
+    /// The schedule's time.
+    pub clock: Arc<dyn Clock>,
 }
 
 impl AppState {
-    /// Opens the database (applying migrations) and reads the API keys.
+    /// Opens the database (applying migrations) and reads the API keys; the schedule runs on the
+    /// system clock.
     pub fn new(config: ServeConfig) -> anyhow::Result<Self> {
+        Self::with_clock(config, Arc::new(SystemClock))
+    }
+
+    /// [`new`](Self::new) with the schedule on `clock`.
+    pub fn with_clock(config: ServeConfig, clock: Arc<dyn Clock>) -> anyhow::Result<Self> {
         let store = ActiveSetCache::new(SqliteStore::open(&config.db)?);
         let keys = ApiKeys::load(config.api_keys.as_deref(), config.api_keys_file.as_deref())?;
-        Ok(Self::around(config, Arc::new(store), keys))
+        Ok(Self::around(config, Arc::new(store), keys, clock))
     }
 
     /// The state around an opened `store`.
-    pub fn around(config: ServeConfig, store: Arc<dyn ReservationStore>, keys: ApiKeys) -> Self {
+    pub fn around(
+        config: ServeConfig,
+        store: Arc<dyn ReservationStore>,
+        keys: ApiKeys,
+        clock: Arc<dyn Clock>,
+    ) -> Self {
         let idle = config.cache_idle_seconds.map(Duration::from_secs);
         Self {
             store,
             keys: Arc::new(keys),
             map_locks: Arc::default(),
+            clock,
             maps: Cache::new(config.max_maps),
             graphs: GraphCache::new(config.cache_mib.saturating_mul(1 << 20), idle),
             planning: Arc::new(PlanningPool::new(config.planning_workers, config.planning_queue)),
@@ -78,17 +92,40 @@ impl AppState {
         Ok(workspace)
     }
 
+    /// The fleet manager on this state's store and clock, reporting to its metrics.
+    pub fn fleet(&self) -> Fleet<'_> {
+        Fleet {
+            store: self.store.as_ref(),
+            clock: self.clock.as_ref(),
+            latency: self.metrics.as_ref(),
+        }
+    }
+
     /// Runs `operation` on the store off the async workers, timing it as `name`.
     pub async fn with_store<T: Send + 'static>(
         &self,
         name: &'static str,
         operation: impl FnOnce(&dyn ReservationStore) -> Result<T, StoreError> + Send + 'static,
     ) -> Result<T, ApiError> {
-        let store = self.store.clone();
-        let metrics = self.metrics.clone();
-        tokio::task::spawn_blocking(move || timed(&metrics, name, || operation(store.as_ref())))
-            .await
-            .map_err(|error| ApiError::Internal(format!("store task failed: {error}")))?
+        self.with_fleet(move |fleet| fleet.timed(name, operation)).await
+    }
+
+    /// Runs `operation` on the fleet manager off the async workers.
+    pub async fn with_fleet<T: Send + 'static>(
+        &self,
+        operation: impl FnOnce(Fleet<'_>) -> Result<T, FleetError> + Send + 'static,
+    ) -> Result<T, ApiError> {
+        let (store, clock, metrics) = (self.store.clone(), self.clock.clone(), self.metrics.clone());
+        tokio::task::spawn_blocking(move || {
+            let fleet = Fleet {
+                store: store.as_ref(),
+                clock: clock.as_ref(),
+                latency: metrics.as_ref(),
+            };
+            operation(fleet).map_err(ApiError::from)
+        })
+        .await
+        .map_err(|error| ApiError::Internal(format!("store task failed: {error}")))?
     }
 
     /// The deadline of a request that arrived at `arrived` asking for `requested_ms` (the default

@@ -9,7 +9,6 @@ use axum::Json;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
-use crate::api::schedule::now_micros;
 use crate::api::state::AppState;
 
 /// A health answer.
@@ -56,11 +55,7 @@ pub async fn readyz(State(state): State<AppState>) -> (StatusCode, Json<Health>)
     responses((status = 200, description = "Prometheus text format", body = String, content_type = "text/plain"))
 )]
 pub async fn metrics(State(state): State<AppState>) -> impl IntoResponse {
-    let now = now_micros();
-    if let Ok(active) = state
-        .with_store("count_active", move |store| store.count_active(now))
-        .await
-    {
+    if let Ok(active) = state.with_fleet(|fleet| fleet.count_active()).await {
         state.metrics.set_active_reservations(active);
     }
     (

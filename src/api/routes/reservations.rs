@@ -1,6 +1,8 @@
 //! The fleet manager's reservations: reserve one robot at a time on a map's shared schedule,
 //! list, read, cancel and complete them.
 
+use std::time::Duration;
+
 use axum::extract::{Path, RawQuery, State};
 use axum::http::{header, HeaderMap, HeaderValue, StatusCode};
 use axum::response::{IntoResponse, Response};
@@ -14,10 +16,10 @@ use crate::api::reservation_types::{
     document, parse_rfc3339, ListQuery, ReservationDocument, ReservationList, ReservationRequest,
 };
 use crate::api::routes::plan::check_deadline_ms;
-use crate::api::schedule::{book, now_micros, Booked, Booking, IdempotencyKey};
 use crate::api::state::AppState;
 use crate::error::{FieldPath, InvalidInput};
-use crate::store::{Release, ReservationFilter, ReservationStatus, ReservedRobot};
+use crate::fleet::{micros_in, AnswerResult, Booked, Booking, IdempotencyKey, RecordedAnswer};
+use crate::store::{ReservationFilter, ReservationStatus, ReservedRobot};
 
 /// Most characters of a fleet name, robot id or idempotency key.
 const MAX_NAME: usize = 200;
@@ -58,8 +60,13 @@ fn check_seconds(value: Option<f64>, default: f64, field: &str, positive: bool) 
     Ok(value)
 }
 
-/// The `Idempotency-Key` header, if any.
-fn idempotency_key(headers: &HeaderMap) -> Result<Option<String>, ApiError> {
+/// The `Idempotency-Key` header, if any, with `request` to `path`, scoped by its fleet. The body
+/// is hashed as its typed re-serialisation, so whitespace and key order do not matter.
+fn idempotency_key(
+    headers: &HeaderMap,
+    path: &str,
+    request: &ReservationRequest,
+) -> Result<Option<IdempotencyKey>, ApiError> {
     let Some(value) = headers.get("idempotency-key") else {
         return Ok(None);
     };
@@ -71,7 +78,13 @@ fn idempotency_key(headers: &HeaderMap) -> Result<Option<String>, ApiError> {
             parameter: "Idempotency-Key".to_owned(),
             message: format!("the header must be 1 to {MAX_NAME} visible ASCII characters"),
         })?;
-    Ok(Some(key.to_owned()))
+    let mut canonical = format!("{path}\n").into_bytes();
+    canonical.extend(serde_json::to_vec(request).unwrap_or_default());
+    Ok(Some(IdempotencyKey::new(
+        request.fleet.clone(),
+        key.to_owned(),
+        &canonical,
+    )))
 }
 
 /// Reserve a robot's route.
@@ -117,26 +130,17 @@ pub async fn create_reservation(
     check_name(&request.fleet, root.key("fleet"))?;
     caller.may_act_for(&request.fleet)?;
     check_name(&request.robot.id, root.key("robot").key("id"))?;
-    let now = now_micros();
+    let now = state.clock.now();
     let config = &state.config;
-    let idempotency_not_before =
-        now - i64::try_from(config.idempotency_seconds.saturating_mul(1_000_000)).unwrap_or(i64::MAX);
+    let idempotency_not_before = now - micros_in(Duration::from_secs(config.idempotency_seconds));
     let path = format!("/v1/maps/{map_id}/reservations");
-    let idempotency = idempotency_key(&headers)?.map(|key| IdempotencyKey::new(key, &path, &request));
+    let idempotency = idempotency_key(&headers, &path, &request)?;
     if let Some(key) = idempotency.clone() {
         let earlier = state
-            .with_store("idempotency", move |store| {
-                store.idempotency(&key.scope, &key.key, idempotency_not_before)
-            })
+            .with_fleet(move |fleet| fleet.replay(&key, idempotency_not_before))
             .await?;
-        if let (Some(record), Some(key)) = (earlier, &idempotency) {
-            if record.request_hash != key.request_hash {
-                return Err(ApiError::IdempotencyKeyReused(key.key.clone()));
-            }
-            return Ok(answer(Booked::Replayed {
-                status: record.status,
-                body: record.body,
-            }));
+        if let Some(earlier) = earlier {
+            return Ok(answer(Booked::Replayed(earlier)));
         }
     }
     let depart_at = match &request.depart_at {
@@ -193,16 +197,16 @@ pub async fn create_reservation(
         .run_planning(deadline, granted, move |deadline| {
             let _serialised = guard;
             let spaces = job_state.graphs.source_within(&map_id, deadline, budget);
-            let store = job_state.store.as_ref();
-            book(
-                store,
-                &job_state.metrics,
-                &spaces,
-                &workspace,
-                booking,
-                deadline,
-                granted,
-            )
+            let created = |reservation: &_| -> AnswerResult {
+                Ok(RecordedAnswer {
+                    status: StatusCode::CREATED.as_u16(),
+                    body: serde_json::to_string(&document(reservation))?,
+                })
+            };
+            job_state
+                .fleet()
+                .book(&spaces, &workspace, booking, deadline, granted, created)
+                .map_err(ApiError::from)
         })
         .await;
     if matches!(outcome, Err(ApiError::ReservationConflict { .. })) {
@@ -213,16 +217,20 @@ pub async fn create_reservation(
 
 /// The HTTP answer of a reservation request: 201 with its `Location`, or the replayed first answer.
 fn answer(booked: Booked) -> Response {
-    let (status, body, location) = match booked {
-        Booked::Created { id, body } => (StatusCode::CREATED, body, Some(format!("/v1/reservations/{id}"))),
-        Booked::Replayed { status, body } => {
-            let id = serde_json::from_str::<ReservationDocument>(&body)
+    let (answer, id) = match booked {
+        Booked::Created {
+            reservation_id,
+            answer,
+        } => (answer, Some(reservation_id)),
+        Booked::Replayed(answer) => {
+            let id = serde_json::from_str::<ReservationDocument>(&answer.body)
                 .ok()
                 .map(|document| document.id);
-            let status = StatusCode::from_u16(status).unwrap_or(StatusCode::CREATED);
-            (status, body, id.map(|id| format!("/v1/reservations/{id}")))
+            (answer, id)
         }
     };
+    let status = StatusCode::from_u16(answer.status).unwrap_or(StatusCode::CREATED);
+    let (body, location) = (answer.body, id.map(|id| format!("/v1/reservations/{id}")));
     let mut response = (
         status,
         [(header::CONTENT_TYPE, HeaderValue::from_static("application/json"))],
@@ -274,9 +282,7 @@ pub async fn list_reservations(
         robot: query.robot,
     };
     state.workspace(&map_id).await?;
-    let reservations = state
-        .with_store("list", move |store| store.list(&filter, now_micros()))
-        .await?;
+    let reservations = state.with_fleet(move |fleet| fleet.list(&filter)).await?;
     Ok(Json(ReservationList {
         reservations: reservations.iter().map(document).collect(),
     }))
@@ -369,24 +375,43 @@ async fn release(
         .ok_or_else(|| ApiError::UnknownReservation(reservation_id.clone()))?;
     caller.may_act_for(&reservation.fleet)?;
     let _serialised = state.map_locks.lock(&reservation.map_id).await;
-    let id = reservation_id.clone();
     let released = state
-        .with_store("release", move |store| store.release(&id, status, now_micros()))
+        .with_fleet(move |fleet| fleet.release(&reservation_id, status))
         .await?;
-    match released {
-        Release::Released(reservation) => Ok(Json(document(&reservation))),
-        Release::AlreadyEnded(reservation) => {
-            let how = match reservation.status {
-                ReservationStatus::Active => "expired",
-                ReservationStatus::Completed => "was completed",
-                ReservationStatus::Cancelled => "was cancelled",
-                ReservationStatus::Replaced => "was replaced",
-            };
-            Err(ApiError::ReservationEnded(format!(
-                "reservation {} already {how}",
-                reservation.id
-            )))
-        }
-        Release::NotFound => Err(ApiError::UnknownReservation(reservation_id)),
+    Ok(Json(document(&released)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn idempotency_hashes_ignore_formatting_but_not_content() {
+        let request: ReservationRequest = serde_json::from_str(
+            r#"{"fleet": "alpha", "robot": {"id": "R1", "start": [1, 1], "goal": [2, 2]}}"#,
+        )
+        .unwrap();
+        let same: ReservationRequest =
+            serde_json::from_str(r#"{"robot":{"goal":[2,2],"start":[1,1],"id":"R1"},"fleet":"alpha"}"#)
+                .unwrap();
+        let mut headers = HeaderMap::new();
+        headers.insert("idempotency-key", HeaderValue::from_static("k"));
+        let key = |path: &str, request: &ReservationRequest| {
+            idempotency_key(&headers, path, request).unwrap().unwrap()
+        };
+        let path = "/v1/maps/m/reservations";
+        assert_eq!(key(path, &request), key(path, &same));
+        assert_eq!(
+            (key(path, &request).scope, key(path, &request).key),
+            ("alpha".into(), "k".into())
+        );
+        let mut other = request.clone();
+        other.robot.goal.x = 3.0;
+        assert_ne!(key(path, &request).request_hash, key(path, &other).request_hash);
+        assert_ne!(
+            key(path, &request).request_hash,
+            key("/v1/maps/n/reservations", &request).request_hash
+        );
+        assert_eq!(idempotency_key(&HeaderMap::new(), path, &request).unwrap(), None);
     }
 }

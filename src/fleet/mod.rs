@@ -1,0 +1,105 @@
+//! The fleet manager: one robot at a time booked into its map's shared schedule, replacing its
+//! own previous reservation; releases, expiry and pruning; replays of idempotent requests. It
+//! works on the [`ReservationStore`] it is given, reads the time from an injected [`Clock`] and
+//! knows nothing of HTTP: the edges translate requests into [`Booking`]s and [`FleetError`]s into
+//! their answers.
+//!
+//! Bookings and releases on one map are serialised by [`MapLocks`], held from reading the active
+//! reservations until the new one is committed, so no two granted reservations conflict;
+//! different maps proceed in parallel, and reads never wait for a plan in progress.
+
+mod booking;
+mod clock;
+mod error;
+mod idempotency;
+mod locks;
+
+use std::time::{Duration, Instant};
+
+pub use booking::{AnswerResult, Booked, Booking, DEPARTURE_LEAD};
+pub use clock::{micros_in, micros_of, seconds_between, Clock, ManualClock, SystemClock};
+pub use error::FleetError;
+pub use idempotency::{IdempotencyKey, RecordedAnswer};
+pub use locks::MapLocks;
+
+use crate::store::{
+    Micros, Release, Reservation, ReservationFilter, ReservationStatus, ReservationStore, StoreError,
+};
+
+/// Where the fleet manager reports how long each store operation took.
+pub trait StoreLatency: Send + Sync {
+    fn observe(&self, operation: &'static str, elapsed: Duration);
+}
+
+/// Rows deleted per pruning transaction.
+const PRUNE_BATCH: usize = 500;
+
+/// The fleet manager at work on `store` at `clock`'s time.
+#[derive(Clone, Copy)]
+pub struct Fleet<'a> {
+    pub store: &'a dyn ReservationStore,
+    pub clock: &'a dyn Clock,
+    pub latency: &'a dyn StoreLatency,
+}
+
+impl Fleet<'_> {
+    /// Now, microseconds since the Unix epoch.
+    pub fn now(&self) -> Micros {
+        self.clock.now()
+    }
+
+    /// Runs `operation` on the store and reports its latency under `name`.
+    pub fn timed<T>(
+        &self,
+        name: &'static str,
+        operation: impl FnOnce(&dyn ReservationStore) -> Result<T, StoreError>,
+    ) -> Result<T, FleetError> {
+        let started = Instant::now();
+        let outcome = operation(self.store);
+        self.latency.observe(name, started.elapsed());
+        Ok(outcome?)
+    }
+
+    /// Reservations active now matching `filter`, ordered by `created_at` then id.
+    pub fn list(&self, filter: &ReservationFilter) -> Result<Vec<Reservation>, FleetError> {
+        self.timed("list", |store| store.list(filter, self.now()))
+    }
+
+    /// Reservations active now, all maps.
+    pub fn count_active(&self) -> Result<u64, FleetError> {
+        self.timed("count_active", |store| store.count_active(self.now()))
+    }
+
+    /// Ends the active reservation `id` now with `status` (Completed or Cancelled); call under its
+    /// map's lock.
+    pub fn release(&self, id: &str, status: ReservationStatus) -> Result<Reservation, FleetError> {
+        match self.timed("release", |store| store.release(id, status, self.now()))? {
+            Release::Released(reservation) => Ok(reservation),
+            Release::AlreadyEnded(reservation) => Err(FleetError::AlreadyEnded {
+                id: reservation.id,
+                status: reservation.status,
+            }),
+            Release::NotFound => Err(FleetError::UnknownReservation { id: id.to_owned() }),
+        }
+    }
+
+    /// Deletes reservations ended more than `retention` ago and idempotency answers older than
+    /// `idempotency`, in short batches; returns how many rows went.
+    pub fn prune(&self, retention: Duration, idempotency: Duration) -> Result<usize, FleetError> {
+        let now = self.now();
+        let (ended_before, idempotency_before) = (
+            now.saturating_sub(micros_in(retention)),
+            now.saturating_sub(micros_in(idempotency)),
+        );
+        self.timed("prune", |store| {
+            let mut total = 0;
+            loop {
+                let deleted = store.prune(ended_before, idempotency_before, PRUNE_BATCH)?;
+                total += deleted;
+                if deleted < PRUNE_BATCH {
+                    return Ok(total);
+                }
+            }
+        })
+    }
+}
