@@ -10,9 +10,10 @@ mod common;
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::sync::Arc;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use api_support::{config, Reply, Server};
+use fleetplan::fleet::{Clock, ManualClock};
 use fleetplan::sample_maps::paper_scenario;
 use serde_json::{json, Value};
 use time::format_description::well_known::Rfc3339;
@@ -210,10 +211,6 @@ fn rfc3339(nanos: i128) -> String {
         .unwrap()
         .format(&Rfc3339)
         .unwrap()
-}
-
-fn now_nanos() -> i128 {
-    OffsetDateTime::now_utc().unix_timestamp_nanos()
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -564,7 +561,11 @@ fn field<'a>(reservation: &'a Value, name: &str) -> &'a str {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_fleet_managers_session_on_the_paper_map() {
-    let server = Server::start(config(|config| config.prune_interval_seconds = 1)).await;
+    let clock = Arc::new(ManualClock::at_system_time());
+    let server =
+        Server::start_with_clock(config(|config| config.prune_interval_seconds = 1), clock.clone()).await;
+    let now_nanos = || i128::from(clock.now()) * 1000;
+    let a_moment_later = || clock.advance(Duration::from_millis(10));
     let map_id = register(&server, &paper_workspace(), None).await;
     let paper = paper_scenario();
     let paper_robot = |index: usize| {
@@ -587,6 +588,7 @@ async fn a_fleet_managers_session_on_the_paper_map() {
         )
         .await,
     );
+    a_moment_later();
     let depart_r2 = now_nanos() + 2_000_000_000;
     let r2_body = reservation_body(
         "alpha",
@@ -594,6 +596,7 @@ async fn a_fleet_managers_session_on_the_paper_map() {
         json!({ "depart_at": rfc3339(depart_r2), "algorithm": "oca", "parameters": {"safety_distance": 0.1} }),
     );
     let r2 = created(&reserve(&server, &map_id, &r2_body, None, None).await);
+    a_moment_later();
     let r3 = created(
         &reserve(
             &server,
@@ -723,6 +726,7 @@ async fn a_fleet_managers_session_on_the_paper_map() {
     }
 
     // Complete R1: ends now; a second end is refused.
+    a_moment_later();
     let completed = complete(&server, field(&r1, "id"), None).await;
     assert_eq!(completed.status, 200, "{}", completed.text);
     assert_eq!(completed.json["status"], "completed");
@@ -763,6 +767,7 @@ async fn a_fleet_managers_session_on_the_paper_map() {
     );
 
     // Replace R3 with a new plan to another goal.
+    a_moment_later();
     let mut moved = paper_robot(2);
     moved["goal"] = json!([9.6, 0.4]);
     let r3_new = created(
@@ -806,6 +811,7 @@ async fn a_fleet_managers_session_on_the_paper_map() {
     all_ids.push(field(&r3_new, "id").to_owned());
 
     // A short trip held 0.2 s at its goal disappears from the list once it expired.
+    a_moment_later();
     let short_robot = robot("R4", [5.0, 0.3], [5.6, 0.3], 0.2);
     let short = created(
         &reserve(
@@ -818,26 +824,20 @@ async fn a_fleet_managers_session_on_the_paper_map() {
         .await,
     );
     assert_eq!(short["hold_at_goal"], 0.2);
-    let expires = nanos(&short["expires_at"]);
-    let waited = Instant::now();
-    loop {
-        let listed = ids(&list(&server, &map_id, &[("robot", "R4")], None).await);
-        let checked_at = now_nanos();
-        if listed.is_empty() {
-            assert!(
-                checked_at >= expires,
-                "the short reservation left the list before it expired ({})",
-                short["expires_at"]
-            );
-            break;
-        }
-        assert_eq!(listed, id_set(&[&short]));
-        assert!(
-            waited.elapsed() < Duration::from_secs(20),
-            "the short reservation (expiring {}) is still listed",
-            short["expires_at"]
+    let expires = i64::try_from(nanos(&short["expires_at"]) / 1000).unwrap();
+    for (now, listed) in [
+        (clock.now(), id_set(&[&short])),
+        (expires - 1, id_set(&[&short])),
+        (expires, BTreeSet::new()),
+    ] {
+        clock.set(now);
+        assert_eq!(
+            ids(&list(&server, &map_id, &[("robot", "R4")], None).await),
+            listed,
+            "R4 (expiring {}) listed at {}",
+            short["expires_at"],
+            rfc3339(i128::from(now) * 1000)
         );
-        tokio::time::sleep(Duration::from_millis(50)).await;
     }
     let expired = get_reservation(&server, field(&short, "id"), None).await;
     assert_eq!(expired.status, 200, "an expired reservation can still be read");
@@ -846,16 +846,8 @@ async fn a_fleet_managers_session_on_the_paper_map() {
 
     // Everything ever granted here kept its distance while it existed.
     assert_separated(&[&r1_done, &r2_done, &r3_done, &r3_new, &expired.json]);
-    // The gauge is refreshed on writes and at every pruning (each second here): it comes down
-    // to the one reservation left once the expiry is noticed.
-    let waited = Instant::now();
-    while metric(&server, "fleetplan_reservations_active").await != 1.0 {
-        assert!(
-            waited.elapsed() < Duration::from_secs(10),
-            "fleetplan_reservations_active never came down to 1"
-        );
-        tokio::time::sleep(Duration::from_millis(100)).await;
-    }
+    // The gauge counts the one reservation left once R4 expired.
+    assert_eq!(metric(&server, "fleetplan_reservations_active").await, 1.0);
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]

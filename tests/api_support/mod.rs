@@ -2,10 +2,11 @@
 //! client, and a check of every response against the committed OpenAPI document.
 
 use std::net::SocketAddr;
-use std::sync::OnceLock;
+use std::sync::{Arc, OnceLock};
 use std::time::Duration;
 
 use fleetplan::api::{AppState, ServeConfig};
+use fleetplan::fleet::{Clock, SystemClock};
 use reqwest::header::{HeaderMap, CONTENT_TYPE};
 use reqwest::{Method, RequestBuilder};
 use serde_json::{json, Value};
@@ -144,9 +145,14 @@ pub struct Server {
 
 impl Server {
     pub async fn start(config: ServeConfig) -> Self {
+        Self::start_with_clock(config, Arc::new(SystemClock)).await
+    }
+
+    /// [`start`](Self::start) with the schedule on `clock`.
+    pub async fn start_with_clock(config: ServeConfig, clock: Arc<dyn Clock>) -> Self {
         let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
         let addr = listener.local_addr().unwrap();
-        let state = AppState::new(config).unwrap();
+        let state = AppState::with_clock(config, clock).unwrap();
         let (shutdown, signal) = oneshot::channel::<()>();
         let task = tokio::spawn(fleetplan::api::run(listener, state.clone(), async move {
             let _ = signal.await;
