@@ -85,8 +85,8 @@ impl Kept {
 }
 
 impl<S: ReservationStore> ReservationStore for ActiveSetCache<S> {
-    fn save_map(&self, map_id: &str, workspace: &Workspace) -> Result<(), StoreError> {
-        self.inner.save_map(map_id, workspace)
+    fn save_map(&self, map_id: &str, workspace: &Workspace, registered_at: Micros) -> Result<(), StoreError> {
+        self.inner.save_map(map_id, workspace, registered_at)
     }
 
     fn load_map(&self, map_id: &str) -> Result<Option<Workspace>, StoreError> {

@@ -188,8 +188,9 @@ pub enum StoreError {
 /// a write either happens whole or not at all. Implementations are shared between threads;
 /// callers run them off the async workers (they block).
 pub trait ReservationStore: Send + Sync + std::fmt::Debug {
-    /// Registers (or re-registers, unchanged) a map under its content hash.
-    fn save_map(&self, map_id: &str, workspace: &Workspace) -> Result<(), StoreError>;
+    /// Registers (or re-registers, unchanged) a map under its content hash; `registered_at` is
+    /// kept from the first registration.
+    fn save_map(&self, map_id: &str, workspace: &Workspace, registered_at: Micros) -> Result<(), StoreError>;
     fn load_map(&self, map_id: &str) -> Result<Option<Workspace>, StoreError>;
 
     /// Every reservation on `map_id` active at `now` (all fleets), oldest first.

@@ -205,12 +205,6 @@ fn status_name(status: ReservationStatus) -> &'static str {
     }
 }
 
-/// Microseconds since the Unix epoch, now.
-fn now_micros() -> Micros {
-    let micros = time::OffsetDateTime::now_utc().unix_timestamp_nanos() / 1000;
-    Micros::try_from(micros).unwrap_or(Micros::MAX)
-}
-
 fn to_sql_limit(batch: usize) -> i64 {
     i64::try_from(batch).unwrap_or(i64::MAX)
 }
@@ -258,14 +252,14 @@ fn update_ending(transaction: &Transaction, reservation: &Reservation) -> Result
 }
 
 impl ReservationStore for SqliteStore {
-    fn save_map(&self, map_id: &str, workspace: &Workspace) -> Result<(), StoreError> {
+    fn save_map(&self, map_id: &str, workspace: &Workspace, registered_at: Micros) -> Result<(), StoreError> {
         let document = serde_json::to_string(workspace)
             .map_err(|error| StoreError::Corrupt(format!("map {map_id} cannot be serialised: {error}")))?;
         self.write(|transaction| {
             transaction.execute(
                 "INSERT INTO maps (map_id, workspace, created_at) VALUES (?1, ?2, ?3)
                  ON CONFLICT (map_id) DO NOTHING",
-                params![map_id, document, now_micros()],
+                params![map_id, document, registered_at],
             )?;
             Ok(())
         })
@@ -590,8 +584,8 @@ pub(super) mod tests {
     fn maps_are_saved_once_and_loaded() {
         let store = memory();
         let workspace = crate::sample_maps::warehouse_workspace(2, 1);
-        store.save_map("map-a", &workspace).expect("save");
-        store.save_map("map-a", &workspace).expect("save again");
+        store.save_map("map-a", &workspace, 1).expect("save");
+        store.save_map("map-a", &workspace, 2).expect("save again");
         assert_eq!(store.load_map("map-a").expect("load"), Some(workspace));
         assert_eq!(store.load_map("map-b").expect("load"), None);
     }

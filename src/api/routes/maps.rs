@@ -132,12 +132,12 @@ pub async fn register_map(
         .await?;
     let body = summary(map_id.clone(), &workspace);
     let workspace = Arc::new(workspace);
-    let (id, stored) = (map_id.clone(), workspace.clone());
+    let (id, stored, now) = (map_id.clone(), workspace.clone(), state.clock.now());
     let existed = state
         .with_store("save_map", move |store| {
             let existed = store.load_map(&id)?.is_some();
             if !existed {
-                store.save_map(&id, &stored)?;
+                store.save_map(&id, &stored, now)?;
             }
             Ok(existed)
         })
