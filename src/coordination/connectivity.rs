@@ -53,11 +53,9 @@ pub fn spectrum(laplacian: &DMatrix<f64>) -> Connectivity {
             components: 0,
         };
     }
-    let mut eigenvalues: Vec<f64> = SymmetricEigen::new(laplacian.clone())
-        .eigenvalues
-        .iter()
-        .copied()
-        .collect();
+    // Eigenvalues only: the same values as a full decomposition (the same rotations of the
+    // tridiagonal form), without accumulating the O(n³) eigenvectors.
+    let mut eigenvalues: Vec<f64> = laplacian.symmetric_eigenvalues().iter().copied().collect();
     eigenvalues.sort_by(f64::total_cmp);
     let tolerance = ZERO_EIGENVALUE_TOLERANCE * n as f64;
     let components = eigenvalues
@@ -243,18 +241,15 @@ pub fn best_relay_link(positions: &[Point], range: f64) -> Option<RelaySuggestio
         links.truncate(RELAY_CANDIDATES);
     }
     links.sort_by_key(|&(_, i, j)| (i, j));
+    let large = reconnects && positions.len() > DIRECT_RELAY_TEAM;
+    let decomposed = large.then(|| SymmetricEigen::new(base.clone()));
     let mut best: Option<RelaySuggestion> = None;
     for &(_, i, j) in &links {
         {
-            let lambda2_with_link = if reconnects {
-                let mut candidate = base.clone();
-                candidate[(i, i)] += 1.0;
-                candidate[(j, j)] += 1.0;
-                candidate[(i, j)] -= 1.0;
-                candidate[(j, i)] -= 1.0;
-                spectrum(&candidate).lambda2
-            } else {
-                0.0
+            let lambda2_with_link = match &decomposed {
+                _ if !reconnects => 0.0,
+                Some(decomposed) => lambda2_with_link_by_update(decomposed, i, j),
+                None => lambda2_with_link_directly(&base, i, j),
             };
             let suggestion = RelaySuggestion {
                 robots: (i, j),
@@ -275,6 +270,75 @@ pub fn best_relay_link(positions: &[Point], range: f64) -> Option<RelaySuggestio
         }
     }
     best
+}
+
+/// Largest team whose relay candidates each get their own eigen-decomposition
+/// ([`lambda2_with_link_directly`]); larger teams share one ([`lambda2_with_link_by_update`]),
+/// which turns 32 O(n³) decompositions into one and O(n) per candidate.
+const DIRECT_RELAY_TEAM: usize = 48;
+
+/// λ2 of the team with Laplacian `base` (split in exactly two components) once robots `i` and `j`
+/// are linked: the spectrum of L + L_ij, decomposed.
+fn lambda2_with_link_directly(base: &DMatrix<f64>, i: usize, j: usize) -> f64 {
+    let mut candidate = base.clone();
+    candidate[(i, i)] += 1.0;
+    candidate[(j, j)] += 1.0;
+    candidate[(i, j)] -= 1.0;
+    candidate[(j, i)] -= 1.0;
+    spectrum(&candidate).lambda2
+}
+
+/// [`lambda2_with_link_directly`] from the eigen-decomposition L = Q Λ Qᵀ of a Laplacian split in
+/// exactly two components, as a rank-one update: L + L_ij = L + v vᵀ with v = e_i − e_j. With
+/// z = Qᵀ v (z_k = q_k[i] − q_k[j]), the eigenvalues of the update that are not eigenvalues of L
+/// are the roots of the secular equation f(μ) = 1 + Σ_k z_k² / (λ_k − μ) (Golub 1973). The null
+/// space of L (the two components' indicator vectors) keeps 0 for the constant vector, and f is
+/// increasing on (0, q), q the smallest positive eigenvalue of L; by interlacing λ2 of the update
+/// lies in (0, q], so it is f's root there or q itself when f < 0 on all of it. Found by
+/// bisection to the last bits, so it agrees with the direct decomposition to about 1e-12.
+fn lambda2_with_link_by_update(decomposed: &SymmetricEigen<f64, nalgebra::Dyn>, i: usize, j: usize) -> f64 {
+    let n = decomposed.eigenvalues.len();
+    let tolerance = ZERO_EIGENVALUE_TOLERANCE * n as f64;
+    let mut null_weight = 0.0;
+    let mut poles: Vec<(f64, f64)> = Vec::with_capacity(n);
+    for k in 0..n {
+        let vector = decomposed.eigenvectors.column(k);
+        let z = vector[i] - vector[j];
+        let value = decomposed.eigenvalues[k];
+        if value.abs() <= tolerance {
+            null_weight += z * z;
+        } else {
+            poles.push((value, z * z));
+        }
+    }
+    let largest = poles.iter().map(|pole| pole.0).fold(0.0, f64::max);
+    // No positive eigenvalue: two isolated robots, whose link gives λ2 = |v|² = 2.
+    let smallest_positive = poles.iter().map(|pole| pole.0).fold(f64::INFINITY, f64::min);
+    let upper = if smallest_positive.is_finite() {
+        smallest_positive
+    } else {
+        largest + 2.0
+    };
+    let secular = |mu: f64| {
+        1.0 - null_weight / mu
+            + poles
+                .iter()
+                .map(|&(value, weight)| weight / (value - mu))
+                .sum::<f64>()
+    };
+    let (mut low, mut high) = (0.0, upper);
+    for _ in 0..200 {
+        let middle = 0.5 * (low + high);
+        if middle <= low || middle >= high {
+            break;
+        }
+        if secular(middle) < 0.0 {
+            low = middle;
+        } else {
+            high = middle;
+        }
+    }
+    high.min(upper)
 }
 
 /// Connected-component label of every vertex of an adjacency matrix (breadth-first search).
@@ -408,6 +472,56 @@ mod tests {
         assert_eq!(linked.components, 1);
         assert_close(linked.lambda2, 1.0);
         assert_eq!(connectivity(&positions, 0.5).components, 3);
+    }
+
+    #[test]
+    fn relay_lambda2_by_rank_one_update_matches_the_direct_decomposition() {
+        let mut seed = 11u64;
+        let mut next = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut compared = 0;
+        for team in 0..40 {
+            // Two clusters far apart (always exactly two components after the filter below),
+            // with repeated eigenvalues from symmetric layouts in some teams.
+            let n = 3 + team % 60;
+            let positions: Vec<Point> = (0..n)
+                .map(|k| {
+                    let (x, y) = if team % 5 == 0 {
+                        ((k / 2) as f64, (k % 2) as f64)
+                    } else {
+                        (next() * 6.0, next() * 6.0)
+                    };
+                    let offset = if k % 2 == 0 { 0.0 } else { 20.0 };
+                    Point::new(x + offset, y)
+                })
+                .collect();
+            let adjacency = adjacency(&positions, 2.5);
+            let labels = component_labels(&adjacency);
+            if labels.iter().copied().max() != Some(1) {
+                continue;
+            }
+            let base = laplacian(&adjacency);
+            let decomposed = SymmetricEigen::new(base.clone());
+            for (i, j) in [(0, 1), (n - 2, n - 1), (0, n - 1)] {
+                if labels[i] == labels[j] {
+                    continue;
+                }
+                let direct = lambda2_with_link_directly(&base, i, j);
+                let updated = lambda2_with_link_by_update(&decomposed, i, j);
+                assert!(
+                    (direct - updated).abs() <= 1e-9 * (1.0 + direct),
+                    "team {team} link {i}-{j}: {direct} vs {updated}"
+                );
+                compared += 1;
+            }
+        }
+        assert!(compared > 20, "only {compared} links compared");
+        let pair = SymmetricEigen::new(DMatrix::zeros(2, 2));
+        assert!((lambda2_with_link_by_update(&pair, 0, 1) - 2.0).abs() < 1e-12);
     }
 
     #[test]
