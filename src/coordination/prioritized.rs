@@ -8,7 +8,8 @@
 //! candidate's plan is kept from one step to the next while it keeps clear of every newly
 //! reserved motion (adding reservations cannot make an earliest arrival earlier, so the kept plan
 //! still arrives as early as a new one would), and a candidate's λ2 score stops being evaluated
-//! once it can no longer beat the best so far.
+//! once it can no longer beat the best so far. After a restart, the previous attempt's plans are
+//! kept the same way (see [`plan_in_order`]).
 
 use std::cell::{Cell, OnceCell, RefCell};
 
@@ -18,8 +19,10 @@ use super::history::sample_times;
 use super::motion::{closest_approach, Motion};
 use super::safe_intervals::ReservationIndex;
 use super::safe_intervals::{MovingDisc, PLANNING_SLACK};
+use super::separation::motion_box;
 use super::sipp::{distances_to, plan_earliest_arrival_indexed, SippFailure, SippQuery, TimedPlan};
 use crate::deadline::{Deadline, NO_DEADLINE};
+use crate::geometry::polygon::Aabb;
 use crate::geometry::{distance, Point};
 use crate::graph::{AttachedQuery, QueryRoadmap, SpatialGraph};
 use crate::scenario::Robot;
@@ -428,8 +431,10 @@ fn plan_fleet_with(planner: &FleetPlanner<'_, '_>) -> FleetOutcome {
     let mut front: Vec<usize> = Vec::new();
     let mut given_up: Vec<(usize, SippFailure)> = Vec::new();
     let mut restarts = 0;
+    let mut previous: Vec<Option<TimedPlan>> = Vec::new();
     loop {
-        let mut attempt = plan_in_order(planner, &front, &given_up);
+        let mut attempt = plan_in_order(planner, &front, &given_up, &previous);
+        previous.clone_from(&attempt.plans);
         let Some(&(member, failure)) = attempt.failures.first() else {
             attempt.failures = given_up;
             return FleetOutcome { restarts, ..attempt };
@@ -459,10 +464,17 @@ fn plan_fleet_with(planner: &FleetPlanner<'_, '_>) -> FleetOutcome {
 
 /// One attempt: the `parked` bodies and the `given_up` robots parked at their starts throughout, members in `front`
 /// first (in that order), then the rest by the policy. Reports only new failures.
+///
+/// The `previous` attempt's plans (per member; empty in the first attempt) are kept as candidate
+/// plans for the members not in `front` while they keep clear of every motion reserved in this
+/// attempt, so a restart re-plans only the robots that the moved ones get in the way of. Such a
+/// kept plan is conflict-free, but it may arrive later than a new search would now: the
+/// reservations it was planned against (a failed robot parked at its start) can have moved away.
 fn plan_in_order(
     planner: &FleetPlanner<'_, '_>,
     front: &[usize],
     given_up: &[(usize, SippFailure)],
+    previous: &[Option<TimedPlan>],
 ) -> FleetOutcome {
     let (members, settings) = (planner.members, planner.settings);
     let n = members.len();
@@ -478,11 +490,14 @@ fn plan_in_order(
     for disc in planner.parked {
         reserved.push(disc.clone());
     }
+    let mut candidates = CandidatePlans::new(n, planner.keep_candidate_plans);
+    candidates.keep_previous(previous, |member| {
+        !front.contains(&member) && !is_given_up(member)
+    });
     for &(member, _) in given_up {
-        reserved.push(MovingDisc::for_ever(
-            parked_at_start(&members[member]),
-            members[member].radius,
-        ));
+        let disc = MovingDisc::for_ever(parked_at_start(&members[member]), members[member].radius);
+        candidates.forget_conflicting(members, &disc, settings.separation_margin);
+        reserved.push(disc);
     }
     let mut failures = Vec::new();
     let mut sequence = Vec::new();
@@ -497,7 +512,6 @@ fn plan_in_order(
                 .then(members[a].id.cmp(members[b].id))
         }),
     }
-    let mut candidates = CandidatePlans::new(n, planner.keep_candidate_plans);
     let mut team_times = sample_times(
         &planner.at_start.iter().collect::<Vec<_>>(),
         settings.lambda2_step,
@@ -520,7 +534,9 @@ fn plan_in_order(
             )
         } else {
             let member = remaining.remove(0);
-            (member, planner.plan(member, &reserved))
+            let planned = candidates.plan(planner, member, &reserved);
+            candidates.take(member);
+            (member, planned)
         };
         sequence.push(member);
         let motion = match &planned {
@@ -592,6 +608,9 @@ impl Reserved {
 /// λ2 candidates' plans (or failures) against the current reservations, per member index.
 struct CandidatePlans {
     kept: Vec<Option<Result<TimedPlan, SippFailure>>>,
+    /// Bounding box of each kept plan's path, metres (a reservation out of reach of it cannot
+    /// conflict with the plan, so [`Self::forget_conflicting`] skips the exact test).
+    boxes: Vec<Aabb>,
     enabled: bool,
 }
 
@@ -599,6 +618,7 @@ impl CandidatePlans {
     fn new(members: usize, enabled: bool) -> Self {
         Self {
             kept: vec![None; members],
+            boxes: vec![Aabb::empty(); members],
             enabled,
         }
     }
@@ -615,9 +635,28 @@ impl CandidatePlans {
         }
         let planned = planner.plan(member, reserved);
         if self.enabled {
-            self.kept[member] = Some(planned.clone());
+            self.keep(member, planned.clone());
         }
         planned
+    }
+
+    fn keep(&mut self, member: usize, planned: Result<TimedPlan, SippFailure>) {
+        if let Ok(plan) = &planned {
+            self.boxes[member] = motion_box(&plan.motion);
+        }
+        self.kept[member] = Some(planned);
+    }
+
+    /// Keeps the plans of `previous` (per member) of the members that `eligible` accepts.
+    fn keep_previous(&mut self, previous: &[Option<TimedPlan>], eligible: impl Fn(usize) -> bool) {
+        if !self.enabled {
+            return;
+        }
+        for (member, plan) in previous.iter().enumerate() {
+            if let Some(plan) = plan.as_ref().filter(|_| eligible(member)) {
+                self.keep(member, Ok(plan.clone()));
+            }
+        }
     }
 
     /// Drops what a new reservation `disc` may change: plans that come closer to it than the
@@ -626,12 +665,14 @@ impl CandidatePlans {
     /// cannot make arrival earlier); other failures stay failures (more reservations only remove
     /// ways to the goal).
     fn forget_conflicting(&mut self, members: &[FleetMember<'_>], disc: &MovingDisc, margin: f64) {
+        let disc_box = motion_box(&disc.motion);
         for (member, kept) in self.kept.iter_mut().enumerate() {
             let keep = match kept {
                 None => continue,
                 Some(Ok(plan)) => {
                     let reach = members[member].radius + disc.radius + margin + PLANNING_SLACK;
-                    closest_approach(&plan.motion, &disc.motion).distance >= reach
+                    self.boxes[member].distance_to(&disc_box) >= reach
+                        || closest_approach(&plan.motion, &disc.motion).distance >= reach
                 }
                 Some(Err(failure)) => *failure != SippFailure::ExpansionLimit,
             };
