@@ -458,14 +458,24 @@ impl ReservationIndex {
         radius: f64,
         margin: f64,
     ) -> Vec<Interval> {
-        self.unsafe_departures_after(from, to, duration, radius, margin, f64::NEG_INFINITY)
+        self.unsafe_departures_within(
+            from,
+            to,
+            duration,
+            radius,
+            margin,
+            f64::NEG_INFINITY,
+            f64::INFINITY,
+        )
     }
 
-    /// [`Self::unsafe_departures`] as far as departures at `earliest` seconds or later go: the
-    /// intervals that end before `earliest` may be missing. Pieces over before then cannot meet
-    /// such a departure and are skipped before any distance is computed (a space-time search
-    /// only asks about departures after its state's arrival).
-    pub fn unsafe_departures_after(
+    /// [`Self::unsafe_departures`] as far as departures from `earliest` to `latest` seconds go:
+    /// intervals that end before `earliest` or start after `latest` may be missing. Pieces over
+    /// before then, or not begun until the traversal would be over, cannot meet such a
+    /// departure and are skipped before any distance is computed (a space-time search only asks
+    /// about departures within its state's safe interval).
+    #[allow(clippy::too_many_arguments)]
+    pub fn unsafe_departures_within(
         &self,
         from: Point,
         to: Point,
@@ -473,13 +483,14 @@ impl ReservationIndex {
         radius: f64,
         margin: f64,
         earliest: f64,
+        latest: f64,
     ) -> Vec<Interval> {
         let mut intervals = Vec::new();
         let grow = radius + self.largest_radius + margin + PLANNING_SLACK;
         self.for_each_near(from, to, grow, |reserved| {
             let reach = radius + reserved.radius + margin + PLANNING_SLACK;
             let piece = &reserved.piece;
-            if piece.t1 + DEPARTURE_SLACK < earliest {
+            if piece.t1 + DEPARTURE_SLACK < earliest || piece.t0 - duration - DEPARTURE_SLACK > latest {
                 return;
             }
             if !piece.far_from(from, to, reach) && segment_distance(from, to, piece.from, piece.to) < reach {
@@ -894,7 +905,7 @@ mod tests {
         #![proptest_config(proptest::prelude::ProptestConfig { cases: 256, ..Default::default() })]
 
         #[test]
-        fn the_index_finds_exactly_the_conflicts_of_the_full_scan_also_from_a_time_on(
+        fn the_index_finds_exactly_the_conflicts_of_the_full_scan_also_within_a_window(
             reserved in reserved_discs(),
             from in (-9.0..9.0f64, -9.0..9.0f64),
             to in (-9.0..9.0f64, -9.0..9.0f64),
@@ -902,6 +913,7 @@ mod tests {
             radius in 0.1..0.6f64,
             margin in 0.0..0.3f64,
             earliest in 0.0..40.0f64,
+            window in 0.0..40.0f64,
         ) {
             let index = ReservationIndex::new(&reserved);
             let (from, to) = (p(from.0, from.1), p(to.0, to.1));
@@ -916,17 +928,22 @@ mod tests {
                 index.unsafe_departures(from, to, duration, radius, margin),
                 unsafe_departures(from, to, duration, radius, &reserved, margin)
             );
-            let from_then_on = |intervals: Vec<Interval>| -> Vec<Interval> {
-                intervals
-                    .into_iter()
-                    .filter(|interval| interval.end >= earliest)
-                    .map(|interval| Interval { start: interval.start.max(earliest), ..interval })
-                    .collect()
-            };
-            proptest::prop_assert_eq!(
-                from_then_on(index.unsafe_departures_after(from, to, duration, radius, margin, earliest)),
-                from_then_on(index.unsafe_departures(from, to, duration, radius, margin))
-            );
+            for latest in [f64::INFINITY, earliest + window] {
+                let within = |intervals: Vec<Interval>| -> Vec<Interval> {
+                    intervals
+                        .into_iter()
+                        .filter(|interval| interval.end >= earliest && interval.start <= latest)
+                        .map(|interval| Interval {
+                            start: interval.start.max(earliest),
+                            end: interval.end.min(latest),
+                        })
+                        .collect()
+                };
+                proptest::prop_assert_eq!(
+                    within(index.unsafe_departures_within(from, to, duration, radius, margin, earliest, latest)),
+                    within(index.unsafe_departures(from, to, duration, radius, margin))
+                );
+            }
         }
     }
 

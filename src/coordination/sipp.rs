@@ -252,8 +252,8 @@ pub fn plan_earliest_arrival_constrained(
         state: 0,
         next: NO_EDGE,
     });
-    // Per edge, the departure time from which its blocked departures are complete, and those.
-    let mut blocked_edges: FxHashMap<(usize, usize), (f64, Vec<Interval>)> = FxHashMap::default();
+    // Per edge, the departure times between which its blocked departures are complete, and those.
+    let mut blocked_edges: FxHashMap<(usize, usize), (f64, f64, Vec<Interval>)> = FxHashMap::default();
     let mut expansions = 0usize;
     let mut neighbours = Vec::new();
 
@@ -277,25 +277,28 @@ pub fn plan_earliest_arrival_constrained(
             if !improvable {
                 continue;
             }
-            let known = blocked_edges
-                .entry((current.vertex, next))
-                .or_insert((f64::INFINITY, Vec::new()));
-            if known.0 > current.arrival {
-                let mut blocked = reserved.unsafe_departures_after(
+            let known = blocked_edges.entry((current.vertex, next)).or_insert((
+                f64::INFINITY,
+                f64::NEG_INFINITY,
+                Vec::new(),
+            ));
+            if known.0 > current.arrival || known.1 < current.interval.end {
+                let mut blocked = reserved.unsafe_departures_within(
                     from,
                     to,
                     duration,
                     query.radius,
                     query.margin,
                     current.arrival,
+                    current.interval.end,
                 );
                 if let Some(extra) = forbidden.departures.get(&(current.vertex, next)) {
                     blocked.extend_from_slice(extra);
                     blocked = merge(blocked);
                 }
-                *known = (current.arrival, blocked);
+                *known = (current.arrival, current.interval.end, blocked);
             }
-            let blocked = &known.1;
+            let blocked = &known.2;
             for interval in next_intervals {
                 let earliest = current.arrival.max(interval.start - duration);
                 let latest = current.interval.end.min(interval.end - duration);
