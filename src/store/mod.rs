@@ -170,8 +170,9 @@ pub enum Release {
 /// Errors of a store.
 #[derive(Debug, thiserror::Error)]
 pub enum StoreError {
+    /// The backend failed (I/O, a query, a lock held past its timeout); its error is the source.
     #[error("database error: {0}")]
-    Database(#[from] rusqlite::Error),
+    Backend(#[source] Box<dyn std::error::Error + Send + Sync>),
     #[error("stored data could not be read: {0}")]
     Corrupt(String),
     #[error("the reservation to replace, {0}, is no longer active")]

@@ -54,6 +54,12 @@ fn lock_for_this_process(database: &Path) -> Result<std::fs::File, StoreError> {
     }
 }
 
+impl From<rusqlite::Error> for StoreError {
+    fn from(error: rusqlite::Error) -> Self {
+        StoreError::Backend(Box::new(error))
+    }
+}
+
 /// The SQLite store. See the module documentation for its connections.
 pub struct SqliteStore {
     /// The database file, or `:memory:`.
@@ -86,7 +92,7 @@ impl std::fmt::Debug for SqliteStore {
 impl SqliteStore {
     /// Opens (creating it and its parent folders if needed) the database at `path` and brings its
     /// schema up to date; `":memory:"` opens a private in-memory database. A folder that cannot be
-    /// created is reported as [`rusqlite::Error::InvalidPath`].
+    /// created is a [`StoreError::Backend`] of [`rusqlite::Error::InvalidPath`].
     pub fn open(path: &str) -> Result<Self, StoreError> {
         if path == ":memory:" {
             let mut connection = Connection::open_in_memory()?;
@@ -903,6 +909,24 @@ pub(super) mod tests {
             .execute("UPDATE reservations SET document = '{' WHERE id = 'r1'", [])
             .expect("damage");
         assert!(matches!(store.get("r1"), Err(StoreError::Corrupt(message)) if message.contains("r1")));
+    }
+
+    #[test]
+    fn sqlite_failures_are_backend_errors_with_the_sqlite_error_as_source() {
+        let folder = tempfile::tempdir().expect("temporary folder");
+        let blocker = folder.path().join("a-file");
+        std::fs::write(&blocker, "").expect("file");
+        let path = blocker.join("schedule.sqlite");
+        let error =
+            SqliteStore::open(path.to_str().expect("utf-8 path")).expect_err("no folder under a file");
+        let StoreError::Backend(source) = &error else {
+            panic!("expected a backend error, got {error:?}");
+        };
+        assert!(matches!(
+            source.downcast_ref::<rusqlite::Error>(),
+            Some(rusqlite::Error::InvalidPath(_))
+        ));
+        assert!(error.to_string().starts_with("database error: "), "{error}");
     }
 
     #[test]
