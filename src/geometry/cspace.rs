@@ -356,11 +356,6 @@ pub fn edge_blocks_segment(ring: &Ring, index: usize, p: Point, q: Point) -> boo
     }
 }
 
-/// Does [p, q] (p ≠ q) avoid the open interior of `ring`? Exact.
-pub fn segment_avoids_ring_interior(ring: &Ring, p: Point, q: Point) -> bool {
-    (0..ring.len()).all(|index| !edge_blocks_segment(ring, index, p, q))
-}
-
 /// Distance from point `v` to the segment [a, b], metres.
 pub fn point_segment_distance(v: Point, a: Point, b: Point) -> f64 {
     distance(v, nearest_on_segment(v, a, b))

@@ -313,9 +313,10 @@ impl VisibilityGraph {
         }
     }
 
-    /// Reference builder: the same corners, every pair tested with the exact
+    /// Reference builder of the tests: the same corners, every pair tested with the exact
     /// [`ConfigurationSpace::segment_is_free`], O(n²·e). Keeps every bitangent edge, including
-    /// those through other corners; queries on it also test pairwise. For small maps and tests.
+    /// those through other corners; queries on it also test pairwise.
+    #[cfg(test)]
     pub fn build_naive(cspace: &ConfigurationSpace) -> Self {
         let meeting_wedges = FreeSpaceTriangulation::build(cspace)
             .map(|triangulation| triangulation.convex_obstacle_wedges())
