@@ -75,11 +75,27 @@ fi
 mkdir -p "$report_dir"
 # use_after_free is excluded on the command line (`--checks all` overrides the configuration's
 # `enabled = false`); its reason is in scripts/schemathesis.toml.
+# One run. Its output is kept so that a run whose only problems are the tool's own errors (no
+# check failed) can be told apart: Hypothesis under CPython 3.11 sometimes crashes while reading a
+# lambda's source ("SystemError: AST constructor recursion depth mismatch", seen on
+# GET /v1/maps/{map_id}/graph in the coverage phase). Such a run is repeated once; a failed check
+# never is.
+run_schemathesis() {
+    "$venv/bin/st" --config-file scripts/schemathesis.toml run "$base/openapi.json" \
+        --checks all --exclude-checks use_after_free --phases examples,coverage,fuzzing,stateful \
+        --max-examples "$max_examples" --max-time "$max_time" --request-timeout 10 --workers 2 \
+        --report junit --report-dir "$report_dir" --no-color "${seed[@]}" 2>&1 |
+        tee "$scratch/schemathesis.out"
+    return "${PIPESTATUS[0]}"
+}
 status=0
-"$venv/bin/st" --config-file scripts/schemathesis.toml run "$base/openapi.json" \
-    --checks all --exclude-checks use_after_free --phases examples,coverage,fuzzing,stateful \
-    --max-examples "$max_examples" --max-time "$max_time" --request-timeout 10 --workers 2 \
-    --report junit --report-dir "$report_dir" --no-color "${seed[@]}" || status=$?
+run_schemathesis || status=$?
+if [ "$status" != 0 ] && ! grep -q "FAILURES" "$scratch/schemathesis.out" &&
+    grep -q "ERRORS" "$scratch/schemathesis.out"; then
+    echo "schemathesis stopped on its own errors only (no check failed): running it once more" >&2
+    status=0
+    run_schemathesis || status=$?
+fi
 
 if grep -q "panicked" "$scratch/server.log"; then
     echo "the server logged a panic:" >&2
