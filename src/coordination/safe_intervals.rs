@@ -285,6 +285,19 @@ struct ReservedPiece {
     radius: f64,
     min: Point,
     max: Point,
+    /// Cell of `min` (column, row), so that a query finds a piece's home cell without
+    /// rounding coordinates again.
+    min_cell: (i64, i64),
+}
+
+/// One piece filed under a cell, with its time span inline so that a query for another time
+/// skips it without reading the piece.
+#[derive(Debug, Clone, Copy)]
+struct CellEntry {
+    /// Start and end of the piece, seconds ([`Piece::t0`], [`Piece::t1`]).
+    t0: f64,
+    t1: f64,
+    number: u32,
 }
 
 /// Reserved motions cut into linear pieces and bucketed by their paths' bounding boxes in a
@@ -300,7 +313,7 @@ pub struct ReservationIndex {
     /// Side of a square cell, metres; cell (i, j) covers [i·side, (i+1)·side) × [j·side, (j+1)·side).
     cell_size: f64,
     /// Pieces whose bounding box overlaps each non-empty cell.
-    cells: FxHashMap<(i64, i64), Vec<u32>>,
+    cells: FxHashMap<(i64, i64), Vec<CellEntry>>,
     /// Largest reserved radius, metres.
     largest_radius: f64,
 }
@@ -340,12 +353,21 @@ impl ReservationIndex {
                 radius: disc.radius,
                 min: Point::new(piece.from.x.min(piece.to.x), piece.from.y.min(piece.to.y)),
                 max: Point::new(piece.from.x.max(piece.to.x), piece.from.y.max(piece.to.y)),
+                min_cell: (0, 0),
+            };
+            let reserved = ReservedPiece {
+                min_cell: (self.cell_of(reserved.min.x), self.cell_of(reserved.min.y)),
+                ..reserved
             };
             let number = self.pieces.len() as u32;
             let (columns, rows) = self.cell_range(reserved.min, reserved.max);
             for row in rows {
                 for column in columns.clone() {
-                    self.cells.entry((column, row)).or_default().push(number);
+                    self.cells.entry((column, row)).or_default().push(CellEntry {
+                        t0: piece.t0,
+                        t1: piece.t1,
+                        number,
+                    });
                 }
             }
             self.pieces.push(reserved);
@@ -379,10 +401,18 @@ impl ReservationIndex {
     }
 
     /// Calls `visit` once for every piece whose bounding box overlaps the box of `a` and `b`
-    /// grown by `grow` metres (and for every piece filed under the overflow cell). A piece
-    /// stored in several cells is reported only from the cell holding the lower-left corner of
-    /// its overlap with the query box.
-    fn for_each_near(&self, a: Point, b: Point, grow: f64, mut visit: impl FnMut(&ReservedPiece)) {
+    /// grown by `grow` metres and whose time span meets `during` (seconds, ends included), and
+    /// for every such piece filed under the overflow cell. A piece stored in several cells is
+    /// reported only from the cell holding the lower-left corner of its overlap with the query
+    /// box.
+    fn for_each_near(
+        &self,
+        a: Point,
+        b: Point,
+        grow: f64,
+        during: (f64, f64),
+        mut visit: impl FnMut(&ReservedPiece),
+    ) {
         if self.pieces.is_empty() {
             return;
         }
@@ -392,10 +422,11 @@ impl ReservationIndex {
             piece.min.x.max(low.x) <= piece.max.x.min(high.x)
                 && piece.min.y.max(low.y) <= piece.max.y.min(high.y)
         };
+        let meets = |t0: f64, t1: f64| t1 >= during.0 && t0 <= during.1;
         if let Some(overflow) = self.cells.get(&OVERFLOW_CELL) {
-            for &number in overflow {
-                let piece = &self.pieces[number as usize];
-                if overlaps(piece) {
+            for entry in overflow {
+                let piece = &self.pieces[entry.number as usize];
+                if meets(entry.t0, entry.t1) && overlaps(piece) {
                     visit(piece);
                 }
             }
@@ -405,22 +436,28 @@ impl ReservationIndex {
         if scan_cells as usize > self.cells.len() || columns.start() == &OVERFLOW_CELL.0 {
             // A query box larger than the filled grid: visit the pieces directly.
             for piece in &self.pieces {
-                if overlaps(piece) && !self.filed_in_overflow(piece) {
+                if meets(piece.piece.t0, piece.piece.t1) && overlaps(piece) && !self.filed_in_overflow(piece) {
                     visit(piece);
                 }
             }
             return;
         }
+        let (first_column, first_row) = (*columns.start(), *rows.start());
         for row in rows {
             for column in columns.clone() {
-                let Some(numbers) = self.cells.get(&(column, row)) else {
+                let Some(entries) = self.cells.get(&(column, row)) else {
                     continue;
                 };
-                for &number in numbers {
-                    let piece = &self.pieces[number as usize];
-                    let corner = Point::new(piece.min.x.max(low.x), piece.min.y.max(low.y));
-                    let home = self.cell_of(corner.x) == column && self.cell_of(corner.y) == row;
-                    if overlaps(piece) && home {
+                for entry in entries {
+                    if !meets(entry.t0, entry.t1) {
+                        continue;
+                    }
+                    let piece = &self.pieces[entry.number as usize];
+                    // The cell of the overlap's lower-left corner, max(piece.min, low) per axis:
+                    // rounding down is monotone, so it is the larger of the two cells.
+                    let home = piece.min_cell.0.max(first_column) == column
+                        && piece.min_cell.1.max(first_row) == row;
+                    if home && overlaps(piece) {
                         visit(piece);
                     }
                 }
@@ -437,7 +474,7 @@ impl ReservationIndex {
     pub fn unsafe_times_at(&self, point: Point, radius: f64, margin: f64) -> Vec<Interval> {
         let mut intervals = Vec::new();
         let grow = radius + self.largest_radius + margin + PLANNING_SLACK;
-        self.for_each_near(point, point, grow, |reserved| {
+        self.for_each_near(point, point, grow, (f64::NEG_INFINITY, f64::INFINITY), |reserved| {
             let reach = radius + reserved.radius + margin + PLANNING_SLACK;
             push_standing_conflict(&reserved.piece, point, reach, &mut intervals);
         });
@@ -487,7 +524,15 @@ impl ReservationIndex {
     ) -> Vec<Interval> {
         let mut intervals = Vec::new();
         let grow = radius + self.largest_radius + margin + PLANNING_SLACK;
-        self.for_each_near(from, to, grow, |reserved| {
+        // Pieces over before the earliest departure, or not begun until the latest traversal
+        // would be over (with the slack of the closed-form answers), cannot meet it: the index
+        // skips them by the times filed with it (twice the slack: the same test, whatever the
+        // rounding), and the exact test below is the one that decides.
+        let during = (
+            earliest - 2.0 * DEPARTURE_SLACK,
+            latest + duration + 2.0 * DEPARTURE_SLACK,
+        );
+        self.for_each_near(from, to, grow, during, |reserved| {
             let reach = radius + reserved.radius + margin + PLANNING_SLACK;
             let piece = &reserved.piece;
             if piece.t1 + DEPARTURE_SLACK < earliest || piece.t0 - duration - DEPARTURE_SLACK > latest {
@@ -1008,7 +1053,7 @@ mod tests {
             .extend((0..40).map(|k| MovingDisc::for_ever(Motion::parked(p(-20.0 + k as f64, 30.0)), 0.3)));
         let index = ReservationIndex::new(&reserved);
         let mut visits = 0;
-        index.for_each_near(p(-6.0, -1.0), p(6.0, 1.0), 1.0, |piece| {
+        index.for_each_near(p(-6.0, -1.0), p(6.0, 1.0), 1.0, (f64::NEG_INFINITY, f64::INFINITY), |piece| {
             if piece.piece.from != piece.piece.to {
                 visits += 1;
             }
