@@ -12,10 +12,12 @@
 
 use rustc_hash::FxHashMap;
 use std::cell::RefCell;
+use std::cmp::Ordering;
+use std::collections::BinaryHeap;
 
 use super::safe_intervals::{segment_distance, PLANNING_SLACK};
 use crate::geometry::{distance, Point};
-use crate::graph::search::{search_with, WeightedGraph};
+use crate::graph::search::WeightedGraph;
 use crate::graph::SpatialGraph;
 
 /// Discs standing still for ever (robots at their goals), bucketed in a uniform grid.
@@ -165,6 +167,13 @@ impl WeightedGraph for AroundParked<'_> {
 
 /// The shortest static path (vertices) of a disc of `radius` metres from `start` to `goal` on
 /// `roadmap` around the `parked` discs, kept `margin` metres clear; `None` when there is none.
+///
+/// Lazy A* (straight-line bound): an edge is tested against the parked discs only when the
+/// search is about to settle a vertex through it, not whenever a vertex is expanded. On a
+/// visibility graph a vertex has hundreds of edges, most never on the way, and the disc test was
+/// most of a detour's cost. Written here because the graph searches of [`crate::graph::search`]
+/// relax every edge they see; every entry of the queue is kept (an entry whose edge turns out
+/// blocked must not hide a dearer one that is not), so the path is a shortest one.
 pub fn static_detour(
     roadmap: &dyn SpatialGraph,
     start: usize,
@@ -173,13 +182,92 @@ pub fn static_detour(
     margin: f64,
     parked: &ParkedDiscs,
 ) -> Option<Vec<usize>> {
-    let around = AroundParked::new(roadmap, parked, radius, margin);
+    let vertex_count = roadmap.vertex_count();
+    if start >= vertex_count || goal >= vertex_count {
+        return None;
+    }
     let goal_point = roadmap.point(goal);
-    let path = search_with(&around, start, goal, |vertex| {
-        // Shrunk so that rounding never makes the Euclidean bound exceed a path's length.
-        distance(roadmap.point(vertex), goal_point) * (1.0 - 1e-12)
-    })?;
-    Some(path.vertices)
+    // Shrunk so that rounding never makes the Euclidean bound exceed a path's length.
+    let bound = |vertex: usize| distance(roadmap.point(vertex), goal_point) * (1.0 - 1e-12);
+    let mut parent = vec![usize::MAX; vertex_count];
+    let mut settled = vec![false; vertex_count];
+    let mut queue = BinaryHeap::new();
+    queue.push(Entry {
+        estimate: bound(start),
+        cost: 0.0,
+        vertex: start,
+        via: usize::MAX,
+    });
+    let mut neighbours = Vec::new();
+    while let Some(Entry { cost, vertex, via, .. }) = queue.pop() {
+        if settled[vertex] {
+            continue;
+        }
+        let here = roadmap.point(vertex);
+        if via != usize::MAX && parked.blocks(roadmap.point(via), here, radius, margin) {
+            continue;
+        }
+        settled[vertex] = true;
+        parent[vertex] = via;
+        if vertex == goal {
+            let mut path = vec![goal];
+            while let Some(&last) = path.last() {
+                match parent[last] {
+                    usize::MAX => break,
+                    previous => path.push(previous),
+                }
+            }
+            path.reverse();
+            return Some(path);
+        }
+        roadmap.neighbours_into(vertex, &mut neighbours);
+        for &(next, _) in &neighbours {
+            if next < vertex_count && !settled[next] {
+                let cost = cost + distance(here, roadmap.point(next));
+                queue.push(Entry {
+                    estimate: cost + bound(next),
+                    cost,
+                    vertex: next,
+                    via: vertex,
+                });
+            }
+        }
+    }
+    None
+}
+
+/// A queue entry of [`static_detour`]: `vertex` reached from `via` at `cost` metres, ordered by
+/// the smallest `estimate` (cost plus the straight-line bound) first.
+#[derive(Debug, Clone, Copy)]
+struct Entry {
+    estimate: f64,
+    cost: f64,
+    vertex: usize,
+    via: usize,
+}
+
+impl PartialEq for Entry {
+    fn eq(&self, other: &Self) -> bool {
+        self.cmp(other) == Ordering::Equal
+    }
+}
+
+impl Eq for Entry {}
+
+impl PartialOrd for Entry {
+    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+impl Ord for Entry {
+    fn cmp(&self, other: &Self) -> Ordering {
+        other
+            .estimate
+            .total_cmp(&self.estimate)
+            .then_with(|| self.cost.total_cmp(&other.cost))
+            .then_with(|| other.vertex.cmp(&self.vertex))
+    }
 }
 
 /// Does every edge of `path` keep clear of the `parked` discs? (Then it is still the shortest
@@ -321,5 +409,47 @@ mod tests {
         // A long segment whose box covers more cells than are filled scans the discs directly.
         assert!(parked.blocks(p(-500.0, 0.0), p(500.0, 2.0), 0.3, 0.5));
         assert!(!ParkedDiscs::with_reach(1.0).blocks(p(0.0, 0.0), p(1.0, 0.0), 0.3, 0.1));
+    }
+
+    /// The lazy search finds paths exactly as short as an eager A* that tests every edge it
+    /// relaxes (the graph search of `crate::graph::search` over [`AroundParked`]), and clear.
+    #[test]
+    fn the_lazy_detour_is_as_short_as_the_eager_search() {
+        let mut state: u64 = 0x9e37_79b9_7f4a_7c15;
+        let mut uniform = move || {
+            state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let side = 12;
+        for _ in 0..40 {
+            let points: Vec<Point> = (0..side * side)
+                .map(|i| p((i % side) as f64 + 0.2 * uniform(), (i / side) as f64 + 0.2 * uniform()))
+                .collect();
+            let mut roadmap = Roadmap::new(points.clone());
+            for i in 0..side * side {
+                for j in [i + 1, i + side, i + side + 1] {
+                    let same_row = j != i + 1 || (i + 1) % side != 0;
+                    let diagonal_ok = j != i + side + 1 || (i + 1) % side != 0;
+                    if j < side * side && same_row && diagonal_ok && uniform() < 0.8 {
+                        roadmap.add_edge(i, j, distance(points[i], points[j]));
+                    }
+                }
+            }
+            let mut parked = ParkedDiscs::with_reach(1.0);
+            for _ in 0..25 {
+                parked.push(p(uniform() * side as f64, uniform() * side as f64), 0.2);
+            }
+            let (start, goal) = (0, side * side - 1);
+            let lazy = static_detour(&roadmap, start, goal, 0.2, 0.05, &parked);
+            let around = AroundParked::new(&roadmap, &parked, 0.2, 0.05);
+            let eager = crate::graph::search::search_with(&around, start, goal, |_| 0.0);
+            assert_eq!(lazy.is_some(), eager.is_some());
+            if let (Some(lazy), Some(eager)) = (lazy, eager) {
+                let length: f64 = lazy.windows(2).map(|w| distance(points[w[0]], points[w[1]])).sum();
+                assert!((length - eager.cost).abs() < 1e-9, "{length} vs {}", eager.cost);
+                assert!(path_is_clear(&roadmap, &lazy, 0.2, 0.05, &parked));
+                assert_eq!((lazy[0], *lazy.last().unwrap()), (start, goal));
+            }
+        }
     }
 }
