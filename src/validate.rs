@@ -429,11 +429,8 @@ fn validate_coordination(parameters: &Parameters, field: &FieldPath) -> Result<(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geometry::p;
     use crate::sample_maps::paper_scenario;
-
-    fn p(x: f64, y: f64) -> Point {
-        Point::new(x, y)
-    }
 
     /// The error of validating the paper scenario after `change`, as "field: message".
     fn error_after(change: impl FnOnce(&mut Scenario)) -> String {

@@ -629,11 +629,8 @@ mod tests {
     use super::*;
     use crate::coordination::motion::{closest_approach, Motion, TimedPoint};
     use crate::deadline::NO_DEADLINE;
+    use crate::geometry::p;
     use crate::graph::Roadmap;
-
-    fn p(x: f64, y: f64) -> Point {
-        Point::new(x, y)
-    }
 
     fn moving(t0: f64, t1: f64, from: Point, to: Point) -> Action {
         Action {

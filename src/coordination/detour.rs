@@ -249,11 +249,8 @@ fn flood_within(around: &AroundParked<'_>, centre: usize, ball: f64, allowed: &m
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geometry::p;
     use crate::graph::Roadmap;
-
-    fn p(x: f64, y: f64) -> Point {
-        Point::new(x, y)
-    }
 
     /// Two parallel lanes y = 0 and y = 4 from x = 0 to x = 10, joined at both ends, with a
     /// pocket vertex beside each lane's middle.

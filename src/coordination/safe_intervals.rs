@@ -778,10 +778,7 @@ pub fn earliest_free_time(blocked: &[Interval], earliest: f64, latest: f64) -> O
 mod tests {
     use super::*;
     use crate::coordination::motion::TimedPoint;
-
-    fn p(x: f64, y: f64) -> Point {
-        Point::new(x, y)
-    }
+    use crate::geometry::p;
 
     fn crossing_robot() -> MovingDisc {
         // Moves along y = 0 from x = -5 to x = 5 between t = 0 and t = 10 (1 m/s), then parks.

@@ -418,12 +418,8 @@ mod tests {
     use super::*;
     use crate::coordination::motion::closest_approach;
     use crate::deadline::NO_DEADLINE;
-    use crate::geometry::Point;
+    use crate::geometry::p;
     use crate::graph::Roadmap;
-
-    fn p(x: f64, y: f64) -> Point {
-        Point::new(x, y)
-    }
 
     /// A corridor along y = 0 from x = 0 to x = 10 with a side pocket at (7, 2).
     fn corridor_with_pocket() -> Roadmap {

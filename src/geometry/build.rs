@@ -160,12 +160,9 @@ mod tests {
 
     use super::*;
     use crate::geometry::cspace::point_segment_distance;
+    use crate::geometry::p;
     use crate::geometry::ring::twice_signed_area;
     use crate::scenario::Obstacle;
-
-    fn p(x: f64, y: f64) -> Point {
-        Point::new(x, y)
-    }
 
     fn polygon(vertices: &[(f64, f64)]) -> Vec<Point> {
         vertices.iter().map(|&(x, y)| p(x, y)).collect()

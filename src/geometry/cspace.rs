@@ -385,10 +385,7 @@ pub fn segment_distance(p: Point, q: Point, a: Point, b: Point) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn p(x: f64, y: f64) -> Point {
-        Point::new(x, y)
-    }
+    use crate::geometry::p;
 
     fn space(rings: Vec<Ring>) -> ConfigurationSpace {
         ConfigurationSpace::from_rings(

@@ -199,11 +199,8 @@ pub fn inflation_pieces(polygon: &[Point], radius: f64, arc_segments: u32, piece
 mod tests {
     use super::*;
     use crate::geometry::cspace::point_segment_distance;
+    use crate::geometry::p;
     use crate::geometry::ring::twice_signed_area;
-
-    fn p(x: f64, y: f64) -> Point {
-        Point::new(x, y)
-    }
 
     fn distance_to_polygon(v: Point, polygon: &[Point]) -> f64 {
         (0..polygon.len())

@@ -26,6 +26,12 @@ pub use ring::Ring;
 /// A point in the plane, metres. Serialises as `[x, y]`.
 pub type Point = nalgebra::Point2<f64>;
 
+/// `Point::new(x, y)`, shortened for the unit tests' literals.
+#[cfg(test)]
+pub(crate) fn p(x: f64, y: f64) -> Point {
+    Point::new(x, y)
+}
+
 /// A displacement in the plane, metres.
 pub type Vector = nalgebra::Vector2<f64>;
 

@@ -129,10 +129,7 @@ fn along_ray(origin: Point, towards: Point, target: Point) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn p(x: f64, y: f64) -> Point {
-        Point::new(x, y)
-    }
+    use crate::geometry::p;
 
     /// Material [0,4]² with two square pockets [1,2]² and [2,3]² touching at the corner (2,2).
     fn touching_pockets() -> Vec<Ring> {

@@ -215,10 +215,7 @@ pub fn clip_to_box(points: &[Point], window: &Aabb) -> Vec<Point> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn p(x: f64, y: f64) -> Point {
-        Point::new(x, y)
-    }
+    use crate::geometry::p;
 
     #[test]
     fn consecutive_duplicates_and_the_closing_vertex_are_dropped() {

@@ -86,10 +86,7 @@ pub fn segments_intersect(a: Point, b: Point, c: Point, d: Point) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn p(x: f64, y: f64) -> Point {
-        Point::new(x, y)
-    }
+    use crate::geometry::p;
 
     #[test]
     fn orientation_signs() {

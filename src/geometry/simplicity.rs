@@ -145,11 +145,8 @@ fn find_meeting_edges_by_pairs(points: &[Point]) -> Option<SimplicityDefect> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geometry::p;
     use std::time::Instant;
-
-    fn p(x: f64, y: f64) -> Point {
-        Point::new(x, y)
-    }
 
     #[test]
     fn simple_polygons_pass_including_collinear_vertices() {

@@ -327,10 +327,7 @@ impl EdgeGrid {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn p(x: f64, y: f64) -> Point {
-        Point::new(x, y)
-    }
+    use crate::geometry::p;
 
     fn squares(count: usize) -> Vec<Ring> {
         (0..count)

@@ -244,11 +244,8 @@ fn rings_of(shapes: Vec<IntShape<i64>>, grid: UnionGrid) -> Vec<Ring> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geometry::p;
     use crate::geometry::ring::twice_signed_area;
-
-    fn p(x: f64, y: f64) -> Point {
-        Point::new(x, y)
-    }
 
     fn rectangle(x0: f64, y0: f64, x1: f64, y1: f64) -> Vec<Point> {
         vec![p(x0, y0), p(x1, y0), p(x1, y1), p(x0, y1)]

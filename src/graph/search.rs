@@ -198,10 +198,7 @@ fn walk_back(parent: &[usize], start: usize, goal: usize) -> Vec<usize> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn p(x: f64, y: f64) -> Point {
-        Point::new(x, y)
-    }
+    use crate::geometry::p;
 
     /// Adds an edge weighted by its Euclidean length.
     fn connect(roadmap: &mut Roadmap, a: usize, b: usize) {

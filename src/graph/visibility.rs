@@ -735,14 +735,11 @@ mod tests {
     use std::collections::HashSet;
 
     use super::*;
+    use crate::geometry::p;
     use crate::geometry::predicates::on_open_segment;
     use crate::geometry::Ring;
     use crate::graph::{search, shortest_path};
     use crate::scenario::Bounds;
-
-    fn p(x: f64, y: f64) -> Point {
-        Point::new(x, y)
-    }
 
     fn space_in(size: f64, rings: Vec<Ring>) -> ConfigurationSpace {
         let bounds = Bounds {

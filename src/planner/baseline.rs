@@ -211,11 +211,8 @@ fn projection_parameter(from: Point, to: Point, point: Point) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geometry::p;
     use crate::scenario::Bounds;
-
-    fn p(x: f64, y: f64) -> Point {
-        Point::new(x, y)
-    }
 
     fn space(rings: Vec<Ring>) -> ConfigurationSpace {
         let bounds = Bounds {

@@ -205,12 +205,9 @@ pub fn path_is_free(space: &ConfigurationSpace, waypoints: &[Point]) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geometry::p;
     use crate::geometry::Ring;
     use crate::scenario::Bounds;
-
-    fn p(x: f64, y: f64) -> Point {
-        Point::new(x, y)
-    }
 
     fn prepared(rings: Vec<Ring>) -> PreparedSpace {
         let bounds = Bounds {

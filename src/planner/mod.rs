@@ -304,15 +304,11 @@ fn milliseconds(duration: Duration) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::geometry::Point;
+    use crate::geometry::{p, Point};
     use crate::planner::central::path_is_free;
     use crate::result::RobotStatus;
     use crate::sample_maps::paper_scenario;
     use crate::scenario::{Bounds, Obstacle, Search, Workspace};
-
-    fn p(x: f64, y: f64) -> Point {
-        Point::new(x, y)
-    }
 
     fn run(scenario: &Scenario) -> Result<PlanResult, PlanError> {
         plan(scenario)

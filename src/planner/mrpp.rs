@@ -25,14 +25,11 @@ pub fn plan_mrpp(start: Point, goal: Point, space: &PreparedSpace, search: Searc
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geometry::p;
     use crate::geometry::{ConfigurationSpace, Ring};
     use crate::planner::central::{path_is_free, plan_ca, EdgeEvaluation};
     use crate::planner::report::path_length;
     use crate::scenario::{Bounds, Parameters};
-
-    fn p(x: f64, y: f64) -> Point {
-        Point::new(x, y)
-    }
 
     fn square_space() -> PreparedSpace {
         let bounds = Bounds {

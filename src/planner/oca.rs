@@ -88,14 +88,11 @@ pub fn plan_oca(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geometry::p;
     use crate::geometry::Ring;
     use crate::planner::central::path_is_free;
     use crate::planner::report::path_length;
     use crate::scenario::Bounds;
-
-    fn p(x: f64, y: f64) -> Point {
-        Point::new(x, y)
-    }
 
     fn prepared(rings: Vec<Ring>, inflation: f64) -> PreparedSpace {
         let bounds = Bounds {

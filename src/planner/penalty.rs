@@ -248,12 +248,9 @@ fn best_by_lambda2(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geometry::p;
     use crate::graph::Roadmap;
     use crate::planner::fleet::RoadmapBase;
-
-    fn p(x: f64, y: f64) -> Point {
-        Point::new(x, y)
-    }
 
     /// Two parallel lanes, y = 0 and y = 1, joined at both ends.
     fn two_lanes() -> RobotRoadmap<'static> {

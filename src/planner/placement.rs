@@ -402,11 +402,8 @@ fn metres(distance: f64, radius: f64) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geometry::p;
     use crate::scenario::{Bounds, Obstacle, Parameters, Workspace};
-
-    fn p(x: f64, y: f64) -> Point {
-        Point::new(x, y)
-    }
 
     fn scenario(start: Point, goal: Point) -> Scenario {
         let square = |id: &str, x: f64| Obstacle {

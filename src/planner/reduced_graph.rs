@@ -411,14 +411,11 @@ impl<'q> Builder<'q> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geometry::p;
     use crate::geometry::{ConfigurationSpace, Ring};
     use crate::planner::central::LengthCost;
     use crate::planner::report::path_length;
     use crate::scenario::Bounds;
-
-    fn p(x: f64, y: f64) -> Point {
-        Point::new(x, y)
-    }
 
     fn boxes() -> ConfigurationSpace {
         let bounds = Bounds {

@@ -233,12 +233,9 @@ pub fn summary(plans: &[RobotPlan], run: &FleetRun, team: &TeamReport) -> Summar
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geometry::p;
     use crate::geometry::Ring;
     use crate::scenario::Bounds;
-
-    fn p(x: f64, y: f64) -> Point {
-        Point::new(x, y)
-    }
 
     fn robot(speed: f64) -> Robot {
         Robot {

@@ -673,13 +673,10 @@ fn escape(text: &str) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geometry::p;
     use crate::geometry::Ring;
     use crate::result::{GraphSize, Summary, TrajectoryPoint};
     use crate::sample_maps::paper_scenario;
-
-    fn p(x: f64, y: f64) -> Point {
-        Point::new(x, y)
-    }
 
     /// A planned robot `id` without a path.
     fn planned(id: &str) -> RobotPlan {

@@ -113,12 +113,9 @@ impl CornerSet {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geometry::p;
     use crate::geometry::Ring;
     use crate::scenario::Bounds;
-
-    fn p(x: f64, y: f64) -> Point {
-        Point::new(x, y)
-    }
 
     impl CornerSet {
         fn new_for_test(cspace: &ConfigurationSpace) -> Self {

@@ -411,12 +411,9 @@ fn compressed_rows(rows: usize, pairs: Vec<(u32, u32)>) -> (Vec<u32>, Vec<u32>) 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geometry::p;
     use crate::geometry::Ring;
     use crate::scenario::Bounds;
-
-    fn p(x: f64, y: f64) -> Point {
-        Point::new(x, y)
-    }
 
     fn space(rings: Vec<Ring>) -> ConfigurationSpace {
         let bounds = Bounds {
