@@ -5,6 +5,7 @@
 
 use sha2::{Digest, Sha256};
 
+use crate::geometry::ring::twice_signed_area;
 use crate::geometry::Point;
 use crate::scenario::Workspace;
 
@@ -59,13 +60,7 @@ fn canonical_ring(vertices: &[Point]) -> Vec<Point2Bits> {
     while ring.len() > 1 && ring.first() == ring.last() {
         ring.pop();
     }
-    let twice_area: f64 = (0..ring.len())
-        .map(|i| {
-            let (a, b) = (ring[i], ring[(i + 1) % ring.len()]);
-            a.x * b.y - b.x * a.y
-        })
-        .sum();
-    if twice_area < 0.0 {
+    if twice_signed_area(&ring) < 0.0 {
         ring.reverse();
     }
     let smallest = (0..ring.len())
