@@ -19,8 +19,9 @@
 //! - Core, pure and synchronous, time injected: [`geometry`] (exact predicates, inflation, union,
 //!   configuration space), [`graph`] (visibility graphs, roadmaps, searches), [`coordination`]
 //!   (motions, safe intervals, SIPP, prioritized planning, CCBS, λ2), [`planner`] (MRPP, CA, OCA,
-//!   the fleet and a single reservation's schedule on top of them), [`comparison`] (the three
-//!   planners side by side), [`render`] (SVG drawings as strings), [`sample_maps`] (built-in maps).
+//!   the fleet and a single reservation's route, [`planner::reservation`], on top of them),
+//!   [`comparison`] (the three planners side by side), [`render`] (SVG drawings as strings),
+//!   [`sample_maps`] (built-in maps).
 //! - Storage: [`store`] (the durable schedule behind a trait; SQLite, with each map's active set
 //!   kept in memory).
 //! - Fleet manager: [`fleet`] (booking into a map's schedule, replacement, expiry, releases,

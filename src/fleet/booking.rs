@@ -9,7 +9,7 @@ use crate::coordination::motion::{Motion, TimedPoint};
 use crate::coordination::safe_intervals::MovingDisc;
 use crate::deadline::Deadline;
 use crate::error::PlanError;
-use crate::planner::schedule::{schedule_robot, ScheduleError};
+use crate::planner::reservation::{schedule_robot, ScheduleError};
 use crate::planner::SpaceSource;
 use crate::scenario::{Algorithm, Parameters, Robot, Scenario, Workspace};
 use crate::store::{IdempotencyRecord, Micros, Reservation, ReservationStatus, ReservedRobot};

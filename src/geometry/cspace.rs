@@ -7,12 +7,12 @@
 
 use std::ops::ControlFlow;
 
+use super::edge_grid::EdgeGrid;
 use super::pinch;
 use super::predicates::{
     on_closed_segment, on_open_segment, orient, segments_cross_properly, segments_intersect, Orientation,
 };
 use super::ring::Ring;
-use super::spatial::EdgeGrid;
 use super::{distance, Point};
 use crate::scenario::Bounds;
 

@@ -6,18 +6,18 @@
 //!
 //! The configuration space ([`cspace`]) is made by [`build`]: each obstacle is grown
 //! conservatively ([`inflate`]), the pieces are merged by i_overlay on an exact grid ([`union`]),
-//! and queries are filtered by a uniform grid over the ring edges ([`spatial`]). [`polygon`] and
+//! and queries are filtered by a uniform grid over the ring edges ([`edge_grid`]). [`polygon`] and
 //! [`simplicity`] hold the polygon helpers shared with scenario validation.
 
 pub mod build;
 pub mod cspace;
+pub mod edge_grid;
 pub mod inflate;
 pub mod pinch;
 pub mod polygon;
 pub mod predicates;
 pub mod ring;
 pub mod simplicity;
-pub mod spatial;
 pub mod union;
 
 pub use cspace::ConfigurationSpace;

@@ -7,10 +7,10 @@
 
 use std::ops::ControlFlow;
 
+use super::edge_grid::EdgeGrid;
 use super::polygon::{all_collinear, Aabb};
 use super::predicates::{orient, segments_intersect, strictly_between_collinear, Orientation};
 use super::ring::Ring;
-use super::spatial::EdgeGrid;
 use super::Point;
 
 /// Why a polygon is not simple. Indices refer to the vertex list given to

@@ -1,13 +1,14 @@
-//! Roadmaps over the configuration space and shortest-path search on them.
+//! Roadmaps over the configuration space and shortest-path search on them. [`spatial_graph`] is the
+//! view of a roadmap (positions and neighbour lists) that the space-time planners search.
 
 pub mod extended;
 pub mod roadmap;
 pub mod search;
-pub mod spatial;
+pub mod spatial_graph;
 pub mod visibility;
 
 pub use extended::ExtendedGraph;
 pub use roadmap::Roadmap;
 pub use search::{shortest_path, PathSearch};
-pub use spatial::SpatialGraph;
+pub use spatial_graph::SpatialGraph;
 pub use visibility::{AttachedQuery, QueryRoadmap, RoadmapPath, VisibilityGraph};

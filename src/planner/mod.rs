@@ -2,8 +2,9 @@
 //!
 //! [`plan`] validates a scenario, checks every start and goal against the robot's configuration
 //! space, plans each robot's route alone, and then coordinates the fleet (`parameters.coordination`):
-//! sequential space-time reservations ([`fleet`]), the paper's edge penalties ([`penalty`]) or
-//! none; every result is measured for separation and λ2 ([`team`]). Configuration spaces and visibility
+//! sequential space-time reservations ([`fleet`]; one robot into a schedule of granted ones:
+//! [`reservation`]), the paper's edge penalties ([`penalty`]) or none; every result is measured
+//! for separation and λ2 ([`team`]). Configuration spaces and visibility
 //! graphs come from a [`SpaceSource`], once per distinct inflation: [`plan`] uses a per-call
 //! [`RequestSpaces`]; a service passes a cache keyed by (map hash, [`SpaceKey`]) to [`plan_with`].
 //! Lower layers ([`prepare`], [`plan_robot`], [`central::reduced_graph_search`]) are public for
@@ -20,7 +21,7 @@ pub mod placement;
 pub mod prepared;
 pub mod reduced_graph;
 pub mod report;
-pub mod schedule;
+pub mod reservation;
 pub mod team;
 
 use std::sync::Arc;
