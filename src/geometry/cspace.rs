@@ -7,12 +7,12 @@
 
 use std::ops::ControlFlow;
 
+use super::edge_grid::EdgeGrid;
 use super::pinch;
 use super::predicates::{
     on_closed_segment, on_open_segment, orient, segments_cross_properly, segments_intersect, Orientation,
 };
 use super::ring::Ring;
-use super::spatial::EdgeGrid;
 use super::{distance, Point};
 use crate::scenario::Bounds;
 
@@ -385,10 +385,7 @@ pub fn segment_distance(p: Point, q: Point, a: Point, b: Point) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn p(x: f64, y: f64) -> Point {
-        Point::new(x, y)
-    }
+    use crate::geometry::p;
 
     fn space(rings: Vec<Ring>) -> ConfigurationSpace {
         ConfigurationSpace::from_rings(

@@ -7,10 +7,10 @@
 
 use std::ops::ControlFlow;
 
+use super::edge_grid::EdgeGrid;
 use super::polygon::{all_collinear, Aabb};
 use super::predicates::{orient, segments_intersect, strictly_between_collinear, Orientation};
 use super::ring::Ring;
-use super::spatial::EdgeGrid;
 use super::Point;
 
 /// Why a polygon is not simple. Indices refer to the vertex list given to
@@ -145,11 +145,8 @@ fn find_meeting_edges_by_pairs(points: &[Point]) -> Option<SimplicityDefect> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geometry::p;
     use std::time::Instant;
-
-    fn p(x: f64, y: f64) -> Point {
-        Point::new(x, y)
-    }
 
     #[test]
     fn simple_polygons_pass_including_collinear_vertices() {
