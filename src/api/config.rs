@@ -4,7 +4,7 @@
 use std::net::SocketAddr;
 use std::path::PathBuf;
 
-use clap::{Args, ValueEnum};
+use clap::{Args, FromArgMatches, ValueEnum};
 
 /// How log lines are written.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -124,6 +124,33 @@ impl ServeConfig {
         Self {
             addr: SocketAddr::from(([127, 0, 0, 1], 0)),
             planning_workers: 2,
+            shutdown_drain_ms: 0,
+            db: ":memory:".to_owned(),
+            ..Self::defaults()
+        }
+    }
+
+    /// Every setting at the parser's default, as `fleetplan serve` with no flags would have it,
+    /// with the environment ignored (derived from the flags' declarations, so it cannot drift).
+    pub fn defaults() -> Self {
+        let command = Self::augment_args(clap::Command::new("serve")).mut_args(|arg| arg.env(None));
+        let matches = command
+            .try_get_matches_from(["serve"])
+            .expect("every serve flag has a default or is optional");
+        Self::from_arg_matches(&matches).expect("the defaults are valid settings")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The settings the tests ran with when `for_tests` listed every value by hand.
+    #[test]
+    fn test_settings_are_the_parser_defaults_on_a_loopback_port_in_memory() {
+        let expected = ServeConfig {
+            addr: SocketAddr::from(([127, 0, 0, 1], 0)),
+            planning_workers: 2,
             planning_queue: 32,
             default_deadline_ms: 10_000,
             max_deadline_ms: 60_000,
@@ -149,6 +176,12 @@ impl ServeConfig {
             retention_seconds: 3_600,
             prune_interval_seconds: 60,
             max_reservations_per_map: 5_000,
-        }
+        };
+        assert_eq!(ServeConfig::for_tests(), expected);
+        let defaults = ServeConfig::defaults();
+        assert_eq!(defaults.addr, SocketAddr::from(([127, 0, 0, 1], 8080)));
+        assert_eq!(defaults.db, "data/fleetplan.db");
+        assert_eq!(defaults.shutdown_drain_ms, 5_000);
+        assert_eq!(defaults.planning_workers, default_workers());
     }
 }
