@@ -371,13 +371,7 @@ mod tests {
 
     #[test]
     fn grid_component_count_agrees_with_the_adjacency_matrix() {
-        let mut seed = 7u64;
-        let mut next = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut next = crate::geometry::uniform(7);
         for team in 0..200 {
             let n = 1 + team % 40;
             let size = 2.0 + (team % 7) as f64 * 5.0;
@@ -476,13 +470,7 @@ mod tests {
 
     #[test]
     fn relay_lambda2_by_rank_one_update_matches_the_direct_decomposition() {
-        let mut seed = 11u64;
-        let mut next = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut next = crate::geometry::uniform(11);
         let mut compared = 0;
         for team in 0..40 {
             // Two clusters far apart (always exactly two components after the filter below),

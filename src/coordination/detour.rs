@@ -412,11 +412,7 @@ mod tests {
     /// relaxes (the graph search of `crate::graph::search` over [`AroundParked`]), and clear.
     #[test]
     fn the_lazy_detour_is_as_short_as_the_eager_search() {
-        let mut state: u64 = 0x9e37_79b9_7f4a_7c15;
-        let mut uniform = move || {
-            state = state.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut uniform = crate::geometry::uniform(0x9e37_79b9_7f4a_7c15);
         let side = 12;
         for _ in 0..40 {
             let points: Vec<Point> = (0..side * side)

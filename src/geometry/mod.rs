@@ -32,6 +32,19 @@ pub(crate) fn p(x: f64, y: f64) -> Point {
     Point::new(x, y)
 }
 
+/// Reproducible numbers uniform in [0, 1) from `seed`, for the unit tests' random instances
+/// (a 64-bit linear congruential generator, Knuth's constants; the top 53 bits).
+#[cfg(test)]
+pub(crate) fn uniform(seed: u64) -> impl FnMut() -> f64 {
+    let mut state = seed;
+    move || {
+        state = state
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
 /// A displacement in the plane, metres.
 pub type Vector = nalgebra::Vector2<f64>;
 
