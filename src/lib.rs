@@ -11,17 +11,19 @@
 //!
 //! # Layout
 //!
-//! Lower layers never import higher ones.
+//! Lower layers never import higher ones (`tests/layers.rs` checks it; its `DEBT` lists today's
+//! exceptions, mostly the core still reading the documents).
 //!
-//! - Documents: [`scenario`] (input), [`result`] (output), [`error`] (typed errors with the field
-//!   they name), [`validate`] (checks that need no geometry), [`deadline`] and [`budget`] (time and
-//!   memory bounds of one request), [`map_hash`] (the content hash maps are cached and stored by).
+//! - Foundation: [`error`] (typed errors with the field they name), [`deadline`] and [`budget`]
+//!   (time and memory bounds of one request).
 //! - Core, pure and synchronous, time injected: [`geometry`] (exact predicates, inflation, union,
 //!   configuration space), [`graph`] (visibility graphs, roadmaps, searches), [`coordination`]
 //!   (motions, safe intervals, SIPP, prioritized planning, CCBS, λ2), [`planner`] (MRPP, CA, OCA,
-//!   the fleet and a single reservation's route, [`planner::reservation`], on top of them),
-//!   [`comparison`] (the three planners side by side), [`render`] (SVG drawings as strings),
-//!   [`sample_maps`] (built-in maps).
+//!   the fleet and a single reservation's route, [`planner::reservation`], on top of them).
+//! - Documents, above the core: [`scenario`] (input), [`result`] (output), [`validate`] (checks
+//!   that need no geometry, with the field paths their messages name), [`map_hash`] (the content
+//!   hash maps are cached and stored by); then [`comparison`] (the three planners side by side),
+//!   [`render`] (SVG drawings as strings), [`sample_maps`] (built-in maps).
 //! - Storage: [`store`] (the durable schedule behind a trait; SQLite, with each map's active set
 //!   kept in memory).
 //! - Fleet manager: [`fleet`] (booking into a map's schedule, replacement, expiry, releases,

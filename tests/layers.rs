@@ -3,21 +3,25 @@
 //!
 //! The order, lowest first; a module may use its own layer and every layer below it:
 //!
-//! 0. documents: scenario, result, error, validate, deadline, budget, map_hash
+//! 0. foundation: error, deadline, budget (small shared leaves: the core's error type, the
+//!    planning deadline, the memory budget)
 //! 1. geometry
 //! 2. graph
 //! 3. coordination
 //! 4. planner
-//! 5. comparison, render, sample_maps (the three planners side by side, drawings, built-in maps)
-//! 6. store
-//! 7. fleet
-//! 8. api (the HTTP service)
-//! 9. cli (the command line; it starts the server, so it may use api, and api may not use cli)
+//! 5. documents: scenario, result, validate, map_hash (the input and output documents, their
+//!    validation with the field paths its messages name, the maps' content hash)
+//! 6. comparison, render, sample_maps (the three planners side by side, drawings, built-in maps;
+//!    all of them read or build documents)
+//! 7. store
+//! 8. fleet
+//! 9. api (the HTTP service)
+//! 10. cli (the command line; it starts the server, so it may use api, and api may not use cli)
 //!
-//! The documents are the lowest layer because the core reads them (geometry builds from the
-//! scenario's obstacles, graph and coordination read its search settings and robots, graph reports
-//! `result::GraphSize`), so those references are downward; so is store's use of
-//! `coordination::motion::TimedPoint` (the stored trajectories). Same-layer references are free.
+//! The documents sit above the core: the core's types belong to the lowest layer that needs them,
+//! and the documents translate to and from them at the edge, so a core module (geometry, graph,
+//! coordination, planner) that names `scenario`, `result` or `validate` is an upward reference.
+//! Same-layer references are free.
 //!
 //! Today's upward references are listed in [`DEBT`]; the test fails on any new one and on any
 //! entry of the list that no longer occurs, so the list can only shrink.
@@ -27,13 +31,12 @@ use std::fs;
 use std::path::{Path, PathBuf};
 
 const LAYERS: &[&[&str]] = &[
-    &[
-        "scenario", "result", "error", "validate", "deadline", "budget", "map_hash",
-    ],
+    &["error", "deadline", "budget"],
     &["geometry"],
     &["graph"],
     &["coordination"],
     &["planner"],
+    &["scenario", "result", "validate", "map_hash"],
     &["comparison", "render", "sample_maps"],
     &["store"],
     &["fleet"],
@@ -52,22 +55,70 @@ const ROOT_REEXPORTS: &[(&str, &str)] = &[
 
 /// Upward references allowed for now (file, module it uses). Remove an entry when its reference goes.
 ///
-/// The documents use geometry's `Point` (and validation its polygon helpers) while geometry reads
-/// the scenario's obstacles and bounds; moving `Point` and those helpers below the documents would
-/// clear the first five entries.
+/// Most are the core reading the scenario document and writing the result document; they go as
+/// the core gets its own types and the documents convert to and from them.
 const DEBT: &[(&str, &str)] = &[
     // debt: api's body extractor parses JSON with the command line's parser (cli::input::parse_document).
     ("src/api/extract.rs", "cli"),
-    // debt: the field-path error prints geometry::Point values.
+    // debt: prioritized planning takes the scenario's Robot (id, start, goal, radius, speed, departure).
+    ("src/coordination/prioritized.rs", "scenario"),
+    // debt: format_point prints geometry::Point values in messages.
     ("src/error.rs", "geometry"),
-    // debt: the map hash canonicalises rings of geometry::Point (orientation by twice_signed_area).
-    ("src/map_hash.rs", "geometry"),
-    // debt: the result document holds geometry::Point paths.
-    ("src/result.rs", "geometry"),
-    // debt: the scenario document holds geometry::Point starts, goals and vertices.
-    ("src/scenario.rs", "geometry"),
-    // debt: validation uses geometry's Point, distance, polygon and simplicity helpers and ARC_SEGMENTS.
-    ("src/validate.rs", "geometry"),
+    // debt: the configuration space is built from the scenario's Workspace and Bounds and names
+    // request fields (`parameters.arc_segments`) in its errors.
+    ("src/geometry/build.rs", "scenario"),
+    // debt: the configuration space clips to the scenario's Bounds.
+    ("src/geometry/cspace.rs", "scenario"),
+    // debt: the graph search is chosen by the scenario's Search enum.
+    ("src/graph/search.rs", "scenario"),
+    // debt: the visibility graph reports its size as result::GraphSize.
+    ("src/graph/visibility.rs", "result"),
+    // debt: the visibility graph's queries take the scenario's Search enum.
+    ("src/graph/visibility.rs", "scenario"),
+    // debt: the visibility graph's queries take the scenario's Search enum.
+    ("src/graph/visibility/query.rs", "scenario"),
+    // debt: the central algorithm reports result::GraphSize.
+    ("src/planner/central.rs", "result"),
+    // debt: the central algorithm reads the scenario's Parameters and Search.
+    ("src/planner/central.rs", "scenario"),
+    // debt: the fleet planner reads the Scenario (algorithm, robots, sequence).
+    ("src/planner/fleet.rs", "scenario"),
+    // debt: the planner's entry point returns the PlanResult document and its parts.
+    ("src/planner/mod.rs", "result"),
+    // debt: the planner's entry point takes the Scenario document.
+    ("src/planner/mod.rs", "scenario"),
+    // debt: the planner's entry point validates the scenario itself (validate_scenario).
+    ("src/planner/mod.rs", "validate"),
+    // debt: MRPP takes the scenario's Search enum.
+    ("src/planner/mrpp.rs", "scenario"),
+    // debt: OCA reads the scenario's Parameters.
+    ("src/planner/oca.rs", "scenario"),
+    // debt: penalty coordination reads the Scenario (robots, search, sequence).
+    ("src/planner/penalty.rs", "scenario"),
+    // debt: placement builds result::RobotPlan values (status, trajectory points).
+    ("src/planner/placement.rs", "result"),
+    // debt: placement reads the Scenario's robots.
+    ("src/planner/placement.rs", "scenario"),
+    // debt: the prepared map is built from the scenario's Workspace.
+    ("src/planner/prepared.rs", "scenario"),
+    // debt: the reduced graph reports result::GraphSize.
+    ("src/planner/reduced_graph.rs", "result"),
+    // debt: the reduced graph takes the scenario's Search enum.
+    ("src/planner/reduced_graph.rs", "scenario"),
+    // debt: the report builds the result document's RobotPlan, Summary and Objective.
+    ("src/planner/report.rs", "result"),
+    // debt: the report reads the scenario's Robot.
+    ("src/planner/report.rs", "scenario"),
+    // debt: a reservation's route is returned as result::RobotPlan.
+    ("src/planner/reservation.rs", "result"),
+    // debt: a reservation's route is planned from a Scenario.
+    ("src/planner/reservation.rs", "scenario"),
+    // debt: a reservation's fleet is validated in the planner (validate_fleet).
+    ("src/planner/reservation.rs", "validate"),
+    // debt: the team metrics build the result document's conflicts, λ2 history and relay suggestions.
+    ("src/planner/team.rs", "result"),
+    // debt: the team metrics read the scenario's Parameters and Robot.
+    ("src/planner/team.rs", "scenario"),
 ];
 
 /// One `crate::X` reference in code.
