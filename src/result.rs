@@ -34,6 +34,15 @@ pub struct GraphSize {
     pub edges: usize,
 }
 
+impl From<crate::graph::GraphSize> for GraphSize {
+    fn from(size: crate::graph::GraphSize) -> Self {
+        Self {
+            vertices: size.vertices,
+            edges: size.edges,
+        }
+    }
+}
+
 /// The plan of one robot.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct RobotPlan {

@@ -71,14 +71,10 @@ const DEBT: &[(&str, &str)] = &[
     ("src/geometry/cspace.rs", "scenario"),
     // debt: the graph search is chosen by the scenario's Search enum.
     ("src/graph/search.rs", "scenario"),
-    // debt: the visibility graph reports its size as result::GraphSize.
-    ("src/graph/visibility.rs", "result"),
     // debt: the visibility graph's queries take the scenario's Search enum.
     ("src/graph/visibility.rs", "scenario"),
     // debt: the visibility graph's queries take the scenario's Search enum.
     ("src/graph/visibility/query.rs", "scenario"),
-    // debt: the central algorithm reports result::GraphSize.
-    ("src/planner/central.rs", "result"),
     // debt: the central algorithm reads the scenario's Parameters and Search.
     ("src/planner/central.rs", "scenario"),
     // debt: the fleet planner reads the Scenario (algorithm, robots, sequence).
@@ -101,8 +97,6 @@ const DEBT: &[(&str, &str)] = &[
     ("src/planner/placement.rs", "scenario"),
     // debt: the prepared map is built from the scenario's Workspace.
     ("src/planner/prepared.rs", "scenario"),
-    // debt: the reduced graph reports result::GraphSize.
-    ("src/planner/reduced_graph.rs", "result"),
     // debt: the reduced graph takes the scenario's Search enum.
     ("src/planner/reduced_graph.rs", "scenario"),
     // debt: the report builds the result document's RobotPlan, Summary and Objective.

@@ -12,3 +12,11 @@ pub use roadmap::Roadmap;
 pub use search::{shortest_path, PathSearch};
 pub use spatial_graph::SpatialGraph;
 pub use visibility::{AttachedQuery, QueryRoadmap, RoadmapPath, VisibilityGraph};
+
+/// Size of a roadmap: its vertices and edges (a query's start and goal included where it says so).
+/// The result document reports it as [`crate::result::GraphSize`].
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct GraphSize {
+    pub vertices: usize,
+    pub edges: usize,
+}

@@ -32,13 +32,12 @@ pub use landmarks::{Landmarks, DEFAULT_LANDMARKS};
 use query::QueryGraph;
 use triangulation::{FreeSpaceTriangulation, Location, NONE};
 
-use super::{Roadmap, SpatialGraph};
+use super::{GraphSize, Roadmap, SpatialGraph};
 use crate::budget::MemoryBudget;
 use crate::deadline::{Deadline, NO_DEADLINE};
 use crate::error::PlanError;
 use crate::geometry::{distance, ConfigurationSpace, Point};
 use crate::graph::search::WeightedGraph;
-use crate::result::GraphSize;
 use crate::scenario::Search;
 
 /// Corners expanded between two deadline checks of [`VisibilityGraph::build_until`]: one

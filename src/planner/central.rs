@@ -14,7 +14,7 @@ pub use super::reduced_graph::{reduced_graph_search, reduced_graph_search_with, 
 use super::prepared::PreparedSpace;
 use super::report::Route;
 use crate::geometry::{distance, ConfigurationSpace, Point};
-use crate::result::GraphSize;
+use crate::graph::GraphSize;
 use crate::scenario::{Parameters, Search};
 
 /// Reduced-graph vertex of the start.

@@ -20,8 +20,7 @@ use std::collections::BinaryHeap;
 use super::baseline::BaselineStep;
 use super::central::{CentralQuery, EdgeCost, EdgeEvaluation, GOAL, START};
 use crate::geometry::{distance, Point};
-use crate::graph::Roadmap;
-use crate::result::GraphSize;
+use crate::graph::{GraphSize, Roadmap};
 use crate::scenario::Search;
 
 /// Completion adds no waypoint beyond this many vertices, which bounds the work per robot

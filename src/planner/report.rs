@@ -8,7 +8,8 @@ use super::central::ReducedGraph;
 use super::fleet::{Coordinated, FleetRun};
 use super::team::TeamReport;
 use crate::geometry::{distance, ConfigurationSpace, Point};
-use crate::result::{GraphSize, Objective, RobotPlan, RobotStatus, Summary, TrajectoryPoint};
+use crate::graph::GraphSize;
+use crate::result::{Objective, RobotPlan, RobotStatus, Summary, TrajectoryPoint};
 use crate::scenario::Robot;
 
 /// What a single-robot planner found.
@@ -111,7 +112,7 @@ pub fn robot_plan(robot: &Robot, route: Route, original: &ConfigurationSpace) ->
                 wait_time: Some(0.0),
                 trajectory: trajectory(&waypoints, robot.speed, robot.departure),
                 waypoints,
-                graph,
+                graph: graph.into(),
                 refinement_rounds,
                 fallback,
                 candidate_waypoints,
@@ -129,7 +130,7 @@ pub fn robot_plan(robot: &Robot, route: Route, original: &ConfigurationSpace) ->
             arrival_time: None,
             wait_time: None,
             trajectory: standing(robot.start),
-            graph,
+            graph: graph.into(),
             refinement_rounds,
             fallback,
             candidate_waypoints,
