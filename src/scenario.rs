@@ -286,6 +286,15 @@ pub enum Search {
     Astar,
 }
 
+impl From<Search> for crate::graph::search::Search {
+    fn from(search: Search) -> Self {
+        match search {
+            Search::Dijkstra => Self::Dijkstra,
+            Search::Astar => Self::Astar,
+        }
+    }
+}
+
 /// How the robots of a fleet keep clear of each other.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(rename_all = "snake_case")]

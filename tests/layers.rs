@@ -69,13 +69,7 @@ const DEBT: &[(&str, &str)] = &[
     ("src/geometry/build.rs", "scenario"),
     // debt: the configuration space clips to the scenario's Bounds.
     ("src/geometry/cspace.rs", "scenario"),
-    // debt: the graph search is chosen by the scenario's Search enum.
-    ("src/graph/search.rs", "scenario"),
-    // debt: the visibility graph's queries take the scenario's Search enum.
-    ("src/graph/visibility.rs", "scenario"),
-    // debt: the visibility graph's queries take the scenario's Search enum.
-    ("src/graph/visibility/query.rs", "scenario"),
-    // debt: the central algorithm reads the scenario's Parameters and Search.
+    // debt: the central algorithm reads the scenario's Parameters.
     ("src/planner/central.rs", "scenario"),
     // debt: the fleet planner reads the Scenario (algorithm, robots, sequence).
     ("src/planner/fleet.rs", "scenario"),
@@ -85,11 +79,9 @@ const DEBT: &[(&str, &str)] = &[
     ("src/planner/mod.rs", "scenario"),
     // debt: the planner's entry point validates the scenario itself (validate_scenario).
     ("src/planner/mod.rs", "validate"),
-    // debt: MRPP takes the scenario's Search enum.
-    ("src/planner/mrpp.rs", "scenario"),
     // debt: OCA reads the scenario's Parameters.
     ("src/planner/oca.rs", "scenario"),
-    // debt: penalty coordination reads the Scenario (robots, search, sequence).
+    // debt: penalty coordination reads the Scenario (robots, parameters, sequence).
     ("src/planner/penalty.rs", "scenario"),
     // debt: placement builds result::RobotPlan values (status, trajectory points).
     ("src/planner/placement.rs", "result"),
@@ -97,8 +89,6 @@ const DEBT: &[(&str, &str)] = &[
     ("src/planner/placement.rs", "scenario"),
     // debt: the prepared map is built from the scenario's Workspace.
     ("src/planner/prepared.rs", "scenario"),
-    // debt: the reduced graph takes the scenario's Search enum.
-    ("src/planner/reduced_graph.rs", "scenario"),
     // debt: the report builds the result document's RobotPlan, Summary and Objective.
     ("src/planner/report.rs", "result"),
     // debt: the report reads the scenario's Robot.

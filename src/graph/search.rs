@@ -15,7 +15,17 @@ use heap::IndexedHeap;
 
 use super::Roadmap;
 use crate::geometry::{distance, Point};
-use crate::scenario::Search;
+
+/// Which search a shortest-path query runs. The scenario document names it as
+/// [`crate::scenario::Search`], which converts into this.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+pub enum Search {
+    /// Dijkstra's algorithm.
+    Dijkstra,
+    /// A* with an admissible heuristic (the Euclidean distance, or landmark bounds where prepared).
+    #[default]
+    Astar,
+}
 
 /// A shortest path found on a roadmap: vertex indices from start to goal and the total cost.
 #[derive(Debug, Clone, PartialEq)]
@@ -55,15 +65,16 @@ impl WeightedGraph for Roadmap {
 /// Cheapest path from `start` to `goal`, or `None` when the goal is not reachable (or either index
 /// is out of range). For [`Search::Astar`] the heuristic is `heuristic_per_metre` × Euclidean
 /// distance to the goal; it must not exceed the true remaining cost (1.0 for length-weighted
-/// roadmaps). Edges with a negative or NaN cost are ignored.
+/// roadmaps). Edges with a negative or NaN cost are ignored. `search` may also be the scenario
+/// document's [`crate::scenario::Search`].
 pub fn shortest_path(
     roadmap: &Roadmap,
     start: usize,
     goal: usize,
-    search: Search,
+    search: impl Into<Search>,
     heuristic_per_metre: f64,
 ) -> Option<PathSearch> {
-    search_graph(roadmap, start, goal, search, heuristic_per_metre)
+    search_graph(roadmap, start, goal, search.into(), heuristic_per_metre)
 }
 
 /// Relative amount by which the A* heuristic is shrunk so that rounding in the edge lengths

@@ -37,8 +37,7 @@ use crate::budget::MemoryBudget;
 use crate::deadline::{Deadline, NO_DEADLINE};
 use crate::error::PlanError;
 use crate::geometry::{distance, ConfigurationSpace, Point};
-use crate::graph::search::WeightedGraph;
-use crate::scenario::Search;
+use crate::graph::search::{Search, WeightedGraph};
 
 /// Corners expanded between two deadline checks of [`VisibilityGraph::build_until`]: one
 /// expansion costs microseconds, a check (reading the clock) tens of nanoseconds.
@@ -539,14 +538,16 @@ impl VisibilityGraph {
 
     /// Shortest collision-free path from `start` to `goal` (both free points of `cspace`, the
     /// space this graph was built from), or `None` when they are not connected or not free. The
-    /// returned size counts the corner graph plus start, goal and their connecting edges.
+    /// returned size counts the corner graph plus start, goal and their connecting edges. `search`
+    /// may also be the scenario document's [`crate::scenario::Search`].
     pub fn shortest_path(
         &self,
         cspace: &ConfigurationSpace,
         start: Point,
         goal: Point,
-        search: Search,
+        search: impl Into<Search>,
     ) -> (Option<RoadmapPath>, GraphSize) {
+        let search = search.into();
         let corner_size = self.size();
         let mut size = GraphSize {
             vertices: corner_size.vertices + 2,

@@ -14,8 +14,9 @@ pub use super::reduced_graph::{reduced_graph_search, reduced_graph_search_with, 
 use super::prepared::PreparedSpace;
 use super::report::Route;
 use crate::geometry::{distance, ConfigurationSpace, Point};
+use crate::graph::search::Search;
 use crate::graph::GraphSize;
-use crate::scenario::{Parameters, Search};
+use crate::scenario::Parameters;
 
 /// Reduced-graph vertex of the start.
 pub const START: usize = 0;
@@ -89,7 +90,7 @@ pub fn plan_ca(
         goal,
         clearance: parameters.clearance,
         max_refinement_rounds: parameters.max_refinement_rounds,
-        search: parameters.search,
+        search: parameters.search.into(),
         edges,
     };
     plan_central(&query, &LengthCost, &[space])
@@ -406,7 +407,7 @@ mod tests {
             EdgeEvaluation::Lazy,
         );
         let astar = Parameters {
-            search: Search::Astar,
+            search: crate::scenario::Search::Astar,
             ..parameters(0.3)
         };
         let astar = plan_ca(p(2.0, 10.0), p(18.0, 10.2), &space, &astar, EdgeEvaluation::Lazy);

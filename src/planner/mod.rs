@@ -289,7 +289,7 @@ pub fn plan_robot_with(
 ) -> Route {
     let (start, goal) = (robot.start, robot.goal);
     match algorithm {
-        Algorithm::Mrpp => mrpp::plan_mrpp(start, goal, &spaces.robot, parameters.search),
+        Algorithm::Mrpp => mrpp::plan_mrpp(start, goal, &spaces.robot, parameters.search.into()),
         Algorithm::Ca => central::plan_ca(start, goal, &spaces.robot, parameters, edges),
         Algorithm::Oca => {
             let safety = spaces.safety.as_deref().unwrap_or(&spaces.robot);

@@ -5,7 +5,7 @@
 use super::prepared::PreparedSpace;
 use super::report::Route;
 use crate::geometry::Point;
-use crate::scenario::Search;
+use crate::graph::search::Search;
 
 /// The shortest route from `start` to `goal` (free points of `space`, the robot's radius space).
 pub fn plan_mrpp(start: Point, goal: Point, space: &PreparedSpace, search: Search) -> Route {

@@ -74,7 +74,7 @@ pub fn plan_oca(
         goal,
         clearance: parameters.clearance,
         max_refinement_rounds: parameters.max_refinement_rounds,
-        search: parameters.search,
+        search: parameters.search.into(),
         edges,
     };
     let cost = ClearanceCost {

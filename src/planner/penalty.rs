@@ -11,9 +11,9 @@ use crate::deadline::Deadline;
 use crate::error::PlanError;
 use crate::geometry::cspace::segment_distance;
 use crate::geometry::{distance, Point};
-use crate::graph::search::{search_graph, WeightedGraph};
+use crate::graph::search::{search_graph, Search, WeightedGraph};
 use crate::graph::SpatialGraph;
-use crate::scenario::{Robot, Scenario, Search, Sequence};
+use crate::scenario::{Robot, Scenario, Sequence};
 
 /// A path planned earlier: its corners, the robot's radius and the path's bounding box.
 #[derive(Debug, Clone)]
@@ -160,11 +160,12 @@ fn penalised_plan(
         margin: parameters.separation_margin,
         weight: parameters.penalty_weight,
     };
-    let heuristic = match parameters.search {
+    let search = Search::from(parameters.search);
+    let heuristic = match search {
         Search::Dijkstra => 0.0,
         Search::Astar => roadmap.cost_per_metre,
     };
-    let found = search_graph(&graph, roadmap.start, roadmap.goal, parameters.search, heuristic)?;
+    let found = search_graph(&graph, roadmap.start, roadmap.goal, search, heuristic)?;
     Some(timed_without_waits(robot, roadmap.graph(), found.vertices))
 }
 

@@ -20,8 +20,8 @@ use std::collections::BinaryHeap;
 use super::baseline::BaselineStep;
 use super::central::{CentralQuery, EdgeCost, EdgeEvaluation, GOAL, START};
 use crate::geometry::{distance, Point};
+use crate::graph::search::Search;
 use crate::graph::{GraphSize, Roadmap};
-use crate::scenario::Search;
 
 /// Completion adds no waypoint beyond this many vertices, which bounds the work per robot
 /// (at most 2,016 candidate pairs to test) whatever the map.

@@ -9,8 +9,7 @@ use super::chains::Rows;
 use super::triangulation::NONE;
 use super::{Connections, VisibilityGraph};
 use crate::geometry::{distance, Point};
-use crate::graph::search::{search_graph, search_with, WeightedGraph};
-use crate::scenario::Search;
+use crate::graph::search::{search_graph, search_with, Search, WeightedGraph};
 
 /// Landmarks an A* query evaluates at most: those whose bound at the start is largest.
 const ACTIVE_LANDMARKS: usize = 4;
