@@ -240,6 +240,20 @@ pub struct Robot {
     pub departure: f64,
 }
 
+impl crate::coordination::prioritized::RobotBody for Robot {
+    fn id(&self) -> &str {
+        &self.id
+    }
+
+    fn radius(&self) -> f64 {
+        self.radius
+    }
+
+    fn speed(&self) -> f64 {
+        self.speed
+    }
+}
+
 fn is_zero(value: &f64) -> bool {
     *value == 0.0
 }

@@ -60,8 +60,6 @@ const ROOT_REEXPORTS: &[(&str, &str)] = &[
 const DEBT: &[(&str, &str)] = &[
     // debt: api's body extractor parses JSON with the command line's parser (cli::input::parse_document).
     ("src/api/extract.rs", "cli"),
-    // debt: prioritized planning takes the scenario's Robot (id, start, goal, radius, speed, departure).
-    ("src/coordination/prioritized.rs", "scenario"),
     // debt: format_point prints geometry::Point values in messages.
     ("src/error.rs", "geometry"),
     // debt: the configuration space is built from the scenario's Workspace and Bounds and names

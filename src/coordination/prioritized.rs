@@ -25,7 +25,16 @@ use crate::deadline::{Deadline, NO_DEADLINE};
 use crate::geometry::polygon::Aabb;
 use crate::geometry::{distance, Point};
 use crate::graph::{AttachedQuery, QueryRoadmap, SpatialGraph};
-use crate::scenario::Robot;
+
+/// What a fleet member takes from a robot: its name, disc radius and cruise speed. The scenario
+/// document's [`crate::scenario::Robot`] is one.
+pub trait RobotBody {
+    fn id(&self) -> &str;
+    /// Metres.
+    fn radius(&self) -> f64;
+    /// Metres per second.
+    fn speed(&self) -> f64;
+}
 
 /// One robot of the fleet with the roadmap it moves on (vertices free for its radius): a
 /// [`crate::graph::Roadmap`] (`&Roadmap` coerces) or a visibility graph with start and goal
@@ -46,24 +55,29 @@ pub struct FleetMember<'a> {
 
 impl<'a> FleetMember<'a> {
     /// A scenario robot departing at t = 0 on its visibility graph with start and goal attached.
-    pub fn departing_now(robot: &'a Robot, query: &'a QueryRoadmap) -> Self {
+    pub fn departing_now<R: RobotBody + ?Sized>(robot: &'a R, query: &'a QueryRoadmap) -> Self {
         Self::departing_now_on(robot, &query.roadmap, query.start, query.goal)
     }
 
     /// [`Self::departing_now`] on a visibility graph with start and goal attached without copying
     /// ([`crate::graph::VisibilityGraph::attach`]).
-    pub fn departing_now_attached(robot: &'a Robot, query: &'a AttachedQuery<'_>) -> Self {
+    pub fn departing_now_attached<R: RobotBody + ?Sized>(robot: &'a R, query: &'a AttachedQuery<'_>) -> Self {
         Self::departing_now_on(robot, query, query.start, query.goal)
     }
 
-    fn departing_now_on(robot: &'a Robot, roadmap: &'a dyn SpatialGraph, start: usize, goal: usize) -> Self {
+    fn departing_now_on<R: RobotBody + ?Sized>(
+        robot: &'a R,
+        roadmap: &'a dyn SpatialGraph,
+        start: usize,
+        goal: usize,
+    ) -> Self {
         Self {
-            id: &robot.id,
+            id: robot.id(),
             roadmap,
             start,
             goal,
-            radius: robot.radius,
-            speed: robot.speed,
+            radius: robot.radius(),
+            speed: robot.speed(),
             departure: 0.0,
         }
     }
