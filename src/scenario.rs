@@ -240,6 +240,20 @@ pub struct Robot {
     pub departure: f64,
 }
 
+impl crate::coordination::prioritized::RobotBody for Robot {
+    fn id(&self) -> &str {
+        &self.id
+    }
+
+    fn radius(&self) -> f64 {
+        self.radius
+    }
+
+    fn speed(&self) -> f64 {
+        self.speed
+    }
+}
+
 fn is_zero(value: &f64) -> bool {
     *value == 0.0
 }
@@ -284,6 +298,15 @@ pub enum Search {
     /// far fewer expansions (about 4x faster per query on the 2,000-rack warehouse).
     #[default]
     Astar,
+}
+
+impl From<Search> for crate::graph::search::Search {
+    fn from(search: Search) -> Self {
+        match search {
+            Search::Dijkstra => Self::Dijkstra,
+            Search::Astar => Self::Astar,
+        }
+    }
 }
 
 /// How the robots of a fleet keep clear of each other.
