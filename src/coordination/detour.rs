@@ -199,7 +199,10 @@ pub fn static_detour(
         via: usize::MAX,
     });
     let mut neighbours = Vec::new();
-    while let Some(Entry { cost, vertex, via, .. }) = queue.pop() {
+    while let Some(Entry {
+        cost, vertex, via, ..
+    }) = queue.pop()
+    {
         if settled[vertex] {
             continue;
         }
@@ -416,7 +419,12 @@ mod tests {
         let side = 12;
         for _ in 0..40 {
             let points: Vec<Point> = (0..side * side)
-                .map(|i| p((i % side) as f64 + 0.2 * uniform(), (i / side) as f64 + 0.2 * uniform()))
+                .map(|i| {
+                    p(
+                        (i % side) as f64 + 0.2 * uniform(),
+                        (i / side) as f64 + 0.2 * uniform(),
+                    )
+                })
                 .collect();
             let mut roadmap = Roadmap::new(points.clone());
             for i in 0..side * side {
@@ -438,7 +446,10 @@ mod tests {
             let eager = crate::graph::search::search_with(&around, start, goal, |_| 0.0);
             assert_eq!(lazy.is_some(), eager.is_some());
             if let (Some(lazy), Some(eager)) = (lazy, eager) {
-                let length: f64 = lazy.windows(2).map(|w| distance(points[w[0]], points[w[1]])).sum();
+                let length: f64 = lazy
+                    .windows(2)
+                    .map(|w| distance(points[w[0]], points[w[1]]))
+                    .sum();
                 assert!((length - eager.cost).abs() < 1e-9, "{length} vs {}", eager.cost);
                 assert!(path_is_clear(&roadmap, &lazy, 0.2, 0.05, &parked));
                 assert_eq!((lazy[0], *lazy.last().unwrap()), (start, goal));

@@ -436,7 +436,8 @@ impl ReservationIndex {
         if scan_cells as usize > self.cells.len() || columns.start() == &OVERFLOW_CELL.0 {
             // A query box larger than the filled grid: visit the pieces directly.
             for piece in &self.pieces {
-                if meets(piece.piece.t0, piece.piece.t1) && overlaps(piece) && !self.filed_in_overflow(piece) {
+                if meets(piece.piece.t0, piece.piece.t1) && overlaps(piece) && !self.filed_in_overflow(piece)
+                {
                     visit(piece);
                 }
             }
@@ -474,10 +475,16 @@ impl ReservationIndex {
     pub fn unsafe_times_at(&self, point: Point, radius: f64, margin: f64) -> Vec<Interval> {
         let mut intervals = Vec::new();
         let grow = radius + self.largest_radius + margin + PLANNING_SLACK;
-        self.for_each_near(point, point, grow, (f64::NEG_INFINITY, f64::INFINITY), |reserved| {
-            let reach = radius + reserved.radius + margin + PLANNING_SLACK;
-            push_standing_conflict(&reserved.piece, point, reach, &mut intervals);
-        });
+        self.for_each_near(
+            point,
+            point,
+            grow,
+            (f64::NEG_INFINITY, f64::INFINITY),
+            |reserved| {
+                let reach = radius + reserved.radius + margin + PLANNING_SLACK;
+                push_standing_conflict(&reserved.piece, point, reach, &mut intervals);
+            },
+        );
         merge(intervals)
     }
 
@@ -1050,11 +1057,17 @@ mod tests {
             .extend((0..40).map(|k| MovingDisc::for_ever(Motion::parked(p(-20.0 + k as f64, 30.0)), 0.3)));
         let index = ReservationIndex::new(&reserved);
         let mut visits = 0;
-        index.for_each_near(p(-6.0, -1.0), p(6.0, 1.0), 1.0, (f64::NEG_INFINITY, f64::INFINITY), |piece| {
-            if piece.piece.from != piece.piece.to {
-                visits += 1;
-            }
-        });
+        index.for_each_near(
+            p(-6.0, -1.0),
+            p(6.0, 1.0),
+            1.0,
+            (f64::NEG_INFINITY, f64::INFINITY),
+            |piece| {
+                if piece.piece.from != piece.piece.to {
+                    visits += 1;
+                }
+            },
+        );
         assert_eq!(visits, 1);
     }
 
