@@ -8,7 +8,8 @@
 //! candidate's plan is kept from one step to the next while it keeps clear of every newly
 //! reserved motion (adding reservations cannot make an earliest arrival earlier, so the kept plan
 //! still arrives as early as a new one would), and a candidate's λ2 score stops being evaluated
-//! once it can no longer beat the best so far. After a restart, the previous attempt's plans are
+//! once it can no longer beat the best so far. A restart starts after the previous attempt's
+//! picks that did not get in the failed robots' way, and the previous attempt's later plans are
 //! kept the same way (see [`plan_in_order`]).
 
 use std::cell::{Cell, OnceCell, RefCell};
@@ -170,6 +171,9 @@ struct FleetPlanner<'m, 'a> {
     /// Keep λ2 candidates' plans between steps while they stay conflict-free (off only to
     /// compare against replanning in tests).
     keep_candidate_plans: bool,
+    /// Start an attempt after the previous one's picks that did not get in the failed robots'
+    /// way ([`resume_point`]; off only to compare against starting over in tests).
+    resume_attempts: bool,
 }
 
 impl<'m, 'a> FleetPlanner<'m, 'a> {
@@ -186,6 +190,7 @@ impl<'m, 'a> FleetPlanner<'m, 'a> {
             at_start: members.iter().map(parked_at_start).collect(),
             split_hint: Cell::new(None),
             keep_candidate_plans: true,
+            resume_attempts: true,
         }
     }
 
@@ -413,11 +418,13 @@ fn is_split(positions: &[Point], range: f64) -> bool {
 ///
 /// When robots fail, planning restarts with all of them moved to the front, in the order they
 /// failed (one restart for the lot: a large fleet re-planned once per failing robot would take
-/// minutes). A robot that fails although it was planned first, and every robot that fails once
-/// the restarts are used up, is given up: it stays parked at its start for the whole plan, so
-/// planning starts over with it reserved there from the beginning (robots planned before it in
-/// an attempt might otherwise drive through it). Every attempt either uses a restart or gives up
-/// at least one more robot, so this ends.
+/// minutes). The front is the front of what is planned again: a restart keeps the failed
+/// attempt's first picks that did not get in the failed robots' way ([`resume_point`]). A robot
+/// that fails although it was planned first, and every robot that fails once the restarts are
+/// used up, is given up: it stays parked at its start for the whole plan, so planning starts over
+/// with it reserved there from the beginning (robots planned before it in an attempt might
+/// otherwise drive through it; only the picks that keep clear of it are kept). Every attempt
+/// either uses a restart or gives up at least one more robot, so this ends.
 pub fn plan_fleet(members: &[FleetMember<'_>], settings: &FleetSettings) -> FleetOutcome {
     plan_fleet_with(&FleetPlanner::new(members, settings))
 }
@@ -445,10 +452,17 @@ fn plan_fleet_with(planner: &FleetPlanner<'_, '_>) -> FleetOutcome {
     let mut front: Vec<usize> = Vec::new();
     let mut given_up: Vec<(usize, SippFailure)> = Vec::new();
     let mut restarts = 0;
-    let mut previous: Vec<Option<TimedPlan>> = Vec::new();
+    let mut previous = FleetOutcome {
+        plans: Vec::new(),
+        failures: Vec::new(),
+        sequence: Vec::new(),
+        restarts: 0,
+    };
+    let mut resumed = 0;
     loop {
-        let mut attempt = plan_in_order(planner, &front, &given_up, &previous);
-        previous.clone_from(&attempt.plans);
+        let kept = &previous.sequence[..resumed];
+        let first_queued = front.iter().copied().find(|m| !kept.contains(m));
+        let mut attempt = plan_in_order(planner, &previous, resumed, &front, &given_up);
         let Some(&(member, failure)) = attempt.failures.first() else {
             attempt.failures = given_up;
             return FleetOutcome { restarts, ..attempt };
@@ -461,23 +475,156 @@ fn plan_fleet_with(planner: &FleetPlanner<'_, '_>) -> FleetOutcome {
             attempt.failures.extend(given_up);
             return FleetOutcome { restarts, ..attempt };
         }
-        if front.first() == Some(&member) {
-            front.remove(0);
+        let failed: Vec<usize> = attempt.failures.iter().map(|&(m, _)| m).collect();
+        let first_failed = first_queued == Some(member);
+        if first_failed && resumed == 0 {
+            front.retain(|&m| m != member);
             given_up.push((member, failure));
+            resumed = clear_prefix(planner, &attempt, &[member]);
         } else if restarts < planner.settings.max_restarts {
-            let failed: Vec<usize> = attempt.failures.iter().map(|&(m, _)| m).collect();
             front.retain(|m| !failed.contains(m));
-            front.splice(0..0, failed);
+            front.splice(0..0, failed.iter().copied());
+            resumed = if first_failed {
+                0
+            } else {
+                resume_point(planner, &attempt, &given_up)
+            };
             restarts += 1;
         } else {
-            front.retain(|&m| !attempt.failures.iter().any(|&(failed, _)| failed == m));
-            given_up.extend(attempt.failures);
+            front.retain(|m| !failed.contains(m));
+            given_up.extend(attempt.failures.iter().copied());
+            resumed = clear_prefix(planner, &attempt, &failed);
         }
+        previous = attempt;
     }
 }
 
-/// One attempt: the `parked` bodies and the `given_up` robots parked at their starts throughout, members in `front`
-/// first (in that order), then the rest by the policy. Reports only new failures.
+/// Where the attempt after `attempt` (whose failures move to the front) starts planning: its
+/// picks before that are `attempt`'s, kept as they were (same reservations, same plans), so only
+/// the rest is planned again. It is the most picks, never past the first failure, after which the
+/// failed robots can still be planned, in their order: found by bisection (more reservations never
+/// make a robot plannable), first for each failed robot alone, then checked for all of them.
+fn resume_point(
+    planner: &FleetPlanner<'_, '_>,
+    attempt: &FleetOutcome,
+    given_up: &[(usize, SippFailure)],
+) -> usize {
+    if !planner.resume_attempts {
+        return 0;
+    }
+    let failed: Vec<usize> = attempt.failures.iter().map(|&(member, _)| member).collect();
+    let first_failure = failed
+        .iter()
+        .filter_map(|&member| attempt.sequence.iter().position(|&m| m == member))
+        .min()
+        .unwrap_or(0);
+    let plannable = |picks: usize, group: &[usize]| {
+        let mut reserved = reserved_before(planner, given_up, &attempt.sequence[..picks], &attempt.plans);
+        group.iter().all(|&member| match planner.plan(member, &reserved) {
+            Ok(plan) => {
+                let radius = planner.members[member].radius;
+                reserved.push(MovingDisc::for_ever(plan.motion, radius));
+                true
+            }
+            Err(_) => false,
+        })
+    };
+    let last_plannable = |below: usize, group: &[usize]| {
+        let (mut yes, mut no) = (0, below);
+        while no - yes > 1 {
+            let mid = (yes + no) / 2;
+            if plannable(mid, group) {
+                yes = mid;
+            } else {
+                no = mid;
+            }
+        }
+        yes
+    };
+    let mut point = first_failure;
+    for &member in &failed {
+        if point > 0 && !plannable(point, &[member]) {
+            point = last_plannable(point, &[member]);
+        }
+    }
+    if failed.len() > 1 && point > 0 && !plannable(point, &failed) {
+        point = last_plannable(point, &failed);
+    }
+    point
+}
+
+/// How many of `attempt`'s first picks can be kept when `newly_given_up` robots (failures of
+/// `attempt`) are parked at their starts from the beginning: up to its first other failure,
+/// while the motions planned before a given-up robot's pick keep clear of it (those after it were
+/// planned with it parked there).
+fn clear_prefix(planner: &FleetPlanner<'_, '_>, attempt: &FleetOutcome, newly_given_up: &[usize]) -> usize {
+    if !planner.resume_attempts {
+        return 0;
+    }
+    let members = planner.members;
+    let margin = planner.settings.separation_margin;
+    let parked: Vec<(usize, MovingDisc)> = newly_given_up
+        .iter()
+        .filter_map(|&m| {
+            let pick = attempt.sequence.iter().position(|&s| s == m)?;
+            Some((
+                pick,
+                MovingDisc::for_ever(parked_at_start(&members[m]), members[m].radius),
+            ))
+        })
+        .collect();
+    let mut kept = 0;
+    for (pick, &member) in attempt.sequence.iter().enumerate() {
+        let clear = match &attempt.plans[member] {
+            None => newly_given_up.contains(&member),
+            Some(plan) => parked.iter().filter(|(at, _)| *at > pick).all(|(_, disc)| {
+                let reach = members[member].radius + disc.radius + margin + PLANNING_SLACK;
+                closest_approach(&plan.motion, &disc.motion).distance >= reach
+            }),
+        };
+        if !clear {
+            break;
+        }
+        kept = pick + 1;
+    }
+    kept
+}
+
+/// The reservations before a member is planned: the `parked` bodies, the `given_up` robots at
+/// their starts and the motions of `picks` (members with plans in `plans`), in that order.
+fn reserved_before(
+    planner: &FleetPlanner<'_, '_>,
+    given_up: &[(usize, SippFailure)],
+    picks: &[usize],
+    plans: &[Option<TimedPlan>],
+) -> Reserved {
+    let members = planner.members;
+    let largest = members
+        .iter()
+        .map(|member| member.radius)
+        .chain(planner.parked.iter().map(|disc| disc.radius))
+        .fold(0.0, f64::max);
+    let mut reserved = Reserved::new(2.0 * largest + planner.settings.separation_margin);
+    for disc in planner.parked {
+        reserved.push(disc.clone());
+    }
+    for &(member, _) in given_up {
+        reserved.push(MovingDisc::for_ever(
+            parked_at_start(&members[member]),
+            members[member].radius,
+        ));
+    }
+    for &member in picks {
+        if let Some(plan) = &plans[member] {
+            reserved.push(MovingDisc::for_ever(plan.motion.clone(), members[member].radius));
+        }
+    }
+    reserved
+}
+
+/// One attempt: the `parked` bodies and the `given_up` robots parked at their starts throughout,
+/// the first `resumed` picks of the `previous` attempt with their plans (no search), then the
+/// members in `front` (in that order), then the rest by the policy. Reports only new failures.
 ///
 /// The `previous` attempt's plans (per member; empty in the first attempt) are kept as candidate
 /// plans for the members not in `front` while they keep clear of every motion reserved in this
@@ -486,13 +633,25 @@ fn plan_fleet_with(planner: &FleetPlanner<'_, '_>) -> FleetOutcome {
 /// reservations it was planned against (a failed robot parked at its start) can have moved away.
 fn plan_in_order(
     planner: &FleetPlanner<'_, '_>,
+    previous: &FleetOutcome,
+    resumed: usize,
     front: &[usize],
     given_up: &[(usize, SippFailure)],
-    previous: &[Option<TimedPlan>],
 ) -> FleetOutcome {
     let (members, settings) = (planner.members, planner.settings);
     let n = members.len();
     let is_given_up = |member: usize| given_up.iter().any(|&(m, _)| m == member);
+    let kept_picks: Vec<usize> = previous.sequence[..resumed]
+        .iter()
+        .copied()
+        .filter(|&m| !is_given_up(m))
+        .collect();
+    let front: Vec<usize> = front
+        .iter()
+        .copied()
+        .filter(|m| !kept_picks.contains(m))
+        .collect();
+    let front = front.as_slice();
     let mut plans: Vec<Option<TimedPlan>> = vec![None; n];
     let mut motions: Vec<Option<Motion>> = vec![None; n];
     let largest = members
@@ -505,8 +664,8 @@ fn plan_in_order(
         reserved.push(disc.clone());
     }
     let mut candidates = CandidatePlans::new(n, planner.keep_candidate_plans);
-    candidates.keep_previous(previous, |member| {
-        !front.contains(&member) && !is_given_up(member)
+    candidates.keep_previous(&previous.plans, |member| {
+        !front.contains(&member) && !is_given_up(member) && !kept_picks.contains(&member)
     });
     for &(member, _) in given_up {
         let disc = MovingDisc::for_ever(parked_at_start(&members[member]), members[member].radius);
@@ -516,7 +675,7 @@ fn plan_in_order(
     let mut failures = Vec::new();
     let mut sequence = Vec::new();
     let mut remaining: Vec<usize> = (0..n)
-        .filter(|&m| !front.contains(&m) && !is_given_up(m))
+        .filter(|&m| !front.contains(&m) && !is_given_up(m) && !kept_picks.contains(&m))
         .collect();
     match settings.sequence {
         SequencePolicy::Given | SequencePolicy::Lambda2 => {}
@@ -530,6 +689,16 @@ fn plan_in_order(
         &planner.at_start.iter().collect::<Vec<_>>(),
         settings.lambda2_step,
     );
+    // The kept picks' plans were made against the same reservations as now; every kept
+    // candidate plan was made after them and keeps clear of them.
+    for &member in &kept_picks {
+        let plan = previous.plans[member].clone().expect("kept picks were planned");
+        team_times = merge_sorted(&team_times, &sample_times(&[&plan.motion], settings.lambda2_step));
+        reserved.push(MovingDisc::for_ever(plan.motion.clone(), members[member].radius));
+        motions[member] = Some(plan.motion.clone());
+        plans[member] = Some(plan);
+        sequence.push(member);
+    }
     let mut queue: Vec<usize> = front.to_vec();
     loop {
         let (member, planned) = if let Some(member) = queue.first().copied() {
@@ -921,6 +1090,104 @@ mod tests {
         assert_eq!(outcome.failures.len(), 1);
         assert_eq!(outcome.plans.iter().filter(|p| p.is_some()).count(), 1);
         assert!(outcome.restarts >= 1);
+    }
+
+    /// A one-lane line 0-6 with a pocket above vertex 1, and a separate lane far away: `C` on the
+    /// far lane, `A` along the line from 0 to 6, `B` from 3 into the pocket, planned in that
+    /// order. `A` drives through `B`'s start towards it, so `B` fails after `A` but not after `C`.
+    fn line_with_pocket() -> Roadmap {
+        let mut roadmap = Roadmap::new(Vec::new());
+        for x in 0..7 {
+            roadmap.add_vertex(Point::new(x as f64, 0.0));
+        }
+        for x in 0..6 {
+            roadmap.add_edge(x, x + 1, 1.0);
+        }
+        let pocket = roadmap.add_vertex(Point::new(1.0, 1.0));
+        roadmap.add_edge(1, pocket, 1.0);
+        let (far_start, far_goal) = (
+            roadmap.add_vertex(Point::new(0.0, 10.0)),
+            roadmap.add_vertex(Point::new(5.0, 10.0)),
+        );
+        roadmap.add_edge(far_start, far_goal, 5.0);
+        roadmap
+    }
+
+    fn assert_separated(outcome: &FleetOutcome, members: &[FleetMember<'_>], margin: f64) {
+        for i in 0..members.len() {
+            for j in (i + 1)..members.len() {
+                let (a, b) = (
+                    &outcome.plans[i].as_ref().unwrap().motion,
+                    &outcome.plans[j].as_ref().unwrap().motion,
+                );
+                let reach = members[i].radius + members[j].radius + margin;
+                assert!(closest_approach(a, b).distance >= reach - 1e-9, "{i} {j}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_restart_keeps_the_picks_that_did_not_block_the_failed_robot() {
+        let roadmap = line_with_pocket();
+        let member = |id, start, goal| FleetMember {
+            id,
+            roadmap: &roadmap,
+            start,
+            goal,
+            radius: 0.3,
+            speed: 1.0,
+            departure: 0.0,
+        };
+        let members = [member("C", 8, 9), member("A", 0, 6), member("B", 3, 7)];
+        let settings = settings(SequencePolicy::Given);
+        let resumed = plan_fleet_with(&FleetPlanner::new(&members, &settings));
+        let mut over = FleetPlanner::new(&members, &settings);
+        over.resume_attempts = false;
+        let started_over = plan_fleet_with(&over);
+        for outcome in [&resumed, &started_over] {
+            assert!(outcome.failures.is_empty(), "{:?}", outcome.failures);
+            assert_eq!(outcome.restarts, 1);
+            assert_separated(outcome, &members, settings.separation_margin);
+        }
+        assert_eq!(
+            resumed.sequence,
+            vec![0, 2, 1],
+            "C's pick is kept, B goes before A"
+        );
+        assert_eq!(started_over.sequence, vec![2, 0, 1]);
+        assert_eq!(resumed.plans[0], started_over.plans[0]);
+    }
+
+    #[test]
+    fn the_resume_point_is_the_last_one_the_failed_robots_can_be_planned_after() {
+        let roadmap = line_with_pocket();
+        let member = |id, start, goal| FleetMember {
+            id,
+            roadmap: &roadmap,
+            start,
+            goal,
+            radius: 0.3,
+            speed: 1.0,
+            departure: 0.0,
+        };
+        let members = [member("C", 8, 9), member("A", 0, 6), member("B", 3, 7)];
+        let settings = settings(SequencePolicy::Given);
+        let planner = FleetPlanner::new(&members, &settings);
+        let empty = FleetOutcome {
+            plans: Vec::new(),
+            failures: Vec::new(),
+            sequence: Vec::new(),
+            restarts: 0,
+        };
+        let first = plan_in_order(&planner, &empty, 0, &[], &[]);
+        assert_eq!(first.failures.iter().map(|f| f.0).collect::<Vec<_>>(), vec![2]);
+        let point = resume_point(&planner, &first, &[]);
+        assert_eq!(point, 1);
+        let after = |picks: usize| {
+            let reserved = reserved_before(&planner, &[], &first.sequence[..picks], &first.plans);
+            planner.plan(2, &reserved).is_ok()
+        };
+        assert!(after(point) && !after(point + 1));
     }
 
     /// Plans `members` with and without keeping λ2 candidates' plans between steps.
