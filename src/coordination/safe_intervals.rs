@@ -348,16 +348,14 @@ impl ReservationIndex {
     pub fn push(&mut self, disc: &MovingDisc) {
         self.largest_radius = self.largest_radius.max(disc.radius);
         for piece in pieces(disc) {
+            let min = Point::new(piece.from.x.min(piece.to.x), piece.from.y.min(piece.to.y));
+            let max = Point::new(piece.from.x.max(piece.to.x), piece.from.y.max(piece.to.y));
             let reserved = ReservedPiece {
                 piece,
                 radius: disc.radius,
-                min: Point::new(piece.from.x.min(piece.to.x), piece.from.y.min(piece.to.y)),
-                max: Point::new(piece.from.x.max(piece.to.x), piece.from.y.max(piece.to.y)),
-                min_cell: (0, 0),
-            };
-            let reserved = ReservedPiece {
-                min_cell: (self.cell_of(reserved.min.x), self.cell_of(reserved.min.y)),
-                ..reserved
+                min,
+                max,
+                min_cell: (self.cell_of(min.x), self.cell_of(min.y)),
             };
             let number = self.pieces.len() as u32;
             let (columns, rows) = self.cell_range(reserved.min, reserved.max);
