@@ -487,7 +487,7 @@ fn plan_fleet_with(planner: &FleetPlanner<'_, '_>) -> FleetOutcome {
             resumed = if first_failed {
                 0
             } else {
-                resume_point(planner, &attempt, &given_up)
+                resume_point(planner, &attempt, &given_up, &front)
             };
             restarts += 1;
         } else {
@@ -503,11 +503,15 @@ fn plan_fleet_with(planner: &FleetPlanner<'_, '_>) -> FleetOutcome {
 /// picks before that are `attempt`'s, kept as they were (same reservations, same plans), so only
 /// the rest is planned again. It is the most picks, never past the first failure, after which the
 /// failed robots can still be planned, in their order: found by bisection (more reservations never
-/// make a robot plannable), first for each failed robot alone, then checked for all of them.
+/// make a robot plannable), first for each failed robot alone, then checked for the whole
+/// `front` of the next attempt (the failed robots first, then those moved to the front before),
+/// without those of its members that the kept picks already hold. Without that last check two
+/// robots can take turns failing behind the same kept picks until the restarts run out.
 fn resume_point(
     planner: &FleetPlanner<'_, '_>,
     attempt: &FleetOutcome,
     given_up: &[(usize, SippFailure)],
+    front: &[usize],
 ) -> usize {
     if !planner.resume_attempts {
         return 0;
@@ -547,8 +551,26 @@ fn resume_point(
             point = last_plannable(point, &[member]);
         }
     }
-    if failed.len() > 1 && point > 0 && !plannable(point, &failed) {
-        point = last_plannable(point, &failed);
+    let queued_after = |picks: usize| -> Vec<usize> {
+        let kept = &attempt.sequence[..picks];
+        front
+            .iter()
+            .copied()
+            .filter(|member| !kept.contains(member))
+            .collect()
+    };
+    let queued = queued_after(point);
+    if queued.len() > 1 && point > 0 && !plannable(point, &queued) {
+        let (mut yes, mut no) = (0, point);
+        while no - yes > 1 {
+            let mid = (yes + no) / 2;
+            if plannable(mid, &queued_after(mid)) {
+                yes = mid;
+            } else {
+                no = mid;
+            }
+        }
+        point = yes;
     }
     point
 }
@@ -1181,7 +1203,7 @@ mod tests {
         };
         let first = plan_in_order(&planner, &empty, 0, &[], &[]);
         assert_eq!(first.failures.iter().map(|f| f.0).collect::<Vec<_>>(), vec![2]);
-        let point = resume_point(&planner, &first, &[]);
+        let point = resume_point(&planner, &first, &[], &[2]);
         assert_eq!(point, 1);
         let after = |picks: usize| {
             let reserved = reserved_before(&planner, &[], &first.sequence[..picks], &first.plans);
