@@ -48,18 +48,8 @@ pub struct PlanArgs {
     /// Graph search to use instead of the scenario's `parameters.search`.
     #[arg(long)]
     pub search: Option<Search>,
-    /// What to print on standard output: the human-readable table or the JSON result document.
-    #[arg(long, value_enum, default_value_t = OutputFormat::Table)]
-    pub format: OutputFormat,
-    /// Write the JSON result document (pretty-printed) to this file.
-    #[arg(long, value_name = "FILE")]
-    pub out: Option<PathBuf>,
-    /// Draw the map, the inflated obstacles and the planned paths into this SVG file.
-    #[arg(long, value_name = "FILE")]
-    pub svg: Option<PathBuf>,
-    /// CA/OCA: also mark the candidate detour waypoints in the `--svg` drawing.
-    #[arg(long, requires = "svg")]
-    pub candidates: bool,
+    #[command(flatten)]
+    pub output: OutputOptions,
     #[command(flatten)]
     pub limits: InputLimits,
 }
@@ -71,20 +61,30 @@ pub struct CompareArgs {
     /// parameters) applies to all three planners.
     #[arg(value_name = "SCENARIO.json")]
     pub scenario: PathBuf,
-    /// What to print on standard output: the comparison tables or the JSON comparison document.
+    #[command(flatten)]
+    pub output: OutputOptions,
+    #[command(flatten)]
+    pub limits: InputLimits,
+}
+
+/// Where `plan` and `compare` put what they computed: standard output, a JSON file, a drawing.
+#[derive(Debug, Clone, PartialEq, Args)]
+pub struct OutputOptions {
+    /// What to print on standard output: the human-readable tables or the JSON document (the
+    /// result, or the comparison).
     #[arg(long, value_enum, default_value_t = OutputFormat::Table)]
     pub format: OutputFormat,
-    /// Write the JSON comparison document (pretty-printed, with the three full results) to this file.
+    /// Write the JSON document (pretty-printed; a comparison holds the three full results) to
+    /// this file.
     #[arg(long, value_name = "FILE")]
     pub out: Option<PathBuf>,
-    /// Draw the three plans side by side (MRPP, CA, OCA) into this SVG file.
+    /// Draw the map, the inflated obstacles and the planned paths into this SVG file (for
+    /// `compare`, the three plans side by side: MRPP, CA, OCA).
     #[arg(long, value_name = "FILE")]
     pub svg: Option<PathBuf>,
     /// Also mark the CA and OCA candidate detour waypoints in the `--svg` drawing.
     #[arg(long, requires = "svg")]
     pub candidates: bool,
-    #[command(flatten)]
-    pub limits: InputLimits,
 }
 
 /// Size limits of `plan` and `compare`: the service's, with its defaults, so that a scenario
@@ -254,8 +254,8 @@ mod tests {
         assert_eq!(args.scenario, Some(PathBuf::from("map.json")));
         assert_eq!(args.algorithm, Some(Algorithm::Ca));
         assert_eq!(args.search, Some(Search::Astar));
-        assert_eq!(args.out, Some(PathBuf::from("result.json")));
-        assert_eq!(args.format, OutputFormat::Table);
+        assert_eq!(args.output.out, Some(PathBuf::from("result.json")));
+        assert_eq!(args.output.format, OutputFormat::Table);
     }
 
     #[test]
@@ -286,9 +286,9 @@ mod tests {
             panic!("expected compare");
         };
         assert_eq!(args.scenario, PathBuf::from("map.json"));
-        assert_eq!(args.svg, Some(PathBuf::from("compare.svg")));
-        assert_eq!(args.out, None);
-        assert_eq!(args.format, OutputFormat::Json);
+        assert_eq!(args.output.svg, Some(PathBuf::from("compare.svg")));
+        assert_eq!(args.output.out, None);
+        assert_eq!(args.output.format, OutputFormat::Json);
         assert!(Cli::try_parse_from(["fleetplan", "compare"]).is_err());
     }
 

@@ -126,16 +126,16 @@ fn run_plan(args: &PlanArgs, stdout: &mut dyn Write) -> anyhow::Result<()> {
     let output = Output {
         source: &source,
         started,
-        format: args.format,
-        out: args.out.as_deref(),
-        svg: args.svg.as_deref(),
+        format: args.output.format,
+        out: args.output.out.as_deref(),
+        svg: args.output.svg.as_deref(),
     };
     output.write(
         &result,
         "result",
         || {
             let options = render::DrawOptions {
-                candidates: args.candidates,
+                candidates: args.output.candidates,
             };
             render::plan_drawing(&scenario, &result, &options)
                 .context("computing the inflated obstacles for the drawing")
@@ -163,16 +163,16 @@ fn run_compare(args: &CompareArgs, stdout: &mut dyn Write) -> anyhow::Result<()>
     let output = Output {
         source: &source,
         started,
-        format: args.format,
-        out: args.out.as_deref(),
-        svg: args.svg.as_deref(),
+        format: args.output.format,
+        out: args.output.out.as_deref(),
+        svg: args.output.svg.as_deref(),
     };
     output.write(
         &comparison,
         "comparison",
         || {
             let options = render::DrawOptions {
-                candidates: args.candidates,
+                candidates: args.output.candidates,
             };
             render::compare::comparison_drawing(&scenario, &comparison, &options)
                 .context("computing the inflated obstacles for the drawing")
