@@ -125,7 +125,7 @@ pub struct FleetSettings {
 }
 
 /// Outcome of planning a fleet.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct FleetOutcome {
     /// Plan per member index; `None` for robots that failed.
     pub plans: Vec<Option<TimedPlan>>,
@@ -452,12 +452,7 @@ fn plan_fleet_with(planner: &FleetPlanner<'_, '_>) -> FleetOutcome {
     let mut front: Vec<usize> = Vec::new();
     let mut given_up: Vec<(usize, SippFailure)> = Vec::new();
     let mut restarts = 0;
-    let mut previous = FleetOutcome {
-        plans: Vec::new(),
-        failures: Vec::new(),
-        sequence: Vec::new(),
-        restarts: 0,
-    };
+    let mut previous = FleetOutcome::default();
     let mut resumed = 0;
     loop {
         let kept = &previous.sequence[..resumed];
@@ -533,11 +528,12 @@ fn resume_point(
             Err(_) => false,
         })
     };
-    let last_plannable = |below: usize, group: &[usize]| {
+    // The most picks below `below` (0 at least) after which `group_after(picks)` is plannable.
+    let last_plannable = |below: usize, group_after: &dyn Fn(usize) -> Vec<usize>| {
         let (mut yes, mut no) = (0, below);
         while no - yes > 1 {
             let mid = (yes + no) / 2;
-            if plannable(mid, group) {
+            if plannable(mid, &group_after(mid)) {
                 yes = mid;
             } else {
                 no = mid;
@@ -548,7 +544,7 @@ fn resume_point(
     let mut point = first_failure;
     for &member in &failed {
         if point > 0 && !plannable(point, &[member]) {
-            point = last_plannable(point, &[member]);
+            point = last_plannable(point, &|_| vec![member]);
         }
     }
     let queued_after = |picks: usize| -> Vec<usize> {
@@ -561,16 +557,7 @@ fn resume_point(
     };
     let queued = queued_after(point);
     if queued.len() > 1 && point > 0 && !plannable(point, &queued) {
-        let (mut yes, mut no) = (0, point);
-        while no - yes > 1 {
-            let mid = (yes + no) / 2;
-            if plannable(mid, &queued_after(mid)) {
-                yes = mid;
-            } else {
-                no = mid;
-            }
-        }
-        point = yes;
+        point = last_plannable(point, &queued_after);
     }
     point
 }
@@ -676,15 +663,7 @@ fn plan_in_order(
     let front = front.as_slice();
     let mut plans: Vec<Option<TimedPlan>> = vec![None; n];
     let mut motions: Vec<Option<Motion>> = vec![None; n];
-    let largest = members
-        .iter()
-        .map(|member| member.radius)
-        .chain(planner.parked.iter().map(|disc| disc.radius))
-        .fold(0.0, f64::max);
-    let mut reserved = Reserved::new(2.0 * largest + settings.separation_margin);
-    for disc in planner.parked {
-        reserved.push(disc.clone());
-    }
+    let mut reserved = reserved_before(planner, given_up, &kept_picks, &previous.plans);
     let mut candidates = CandidatePlans::new(n, planner.keep_candidate_plans);
     candidates.keep_previous(&previous.plans, |member| {
         !front.contains(&member) && !is_given_up(member) && !kept_picks.contains(&member)
@@ -692,7 +671,6 @@ fn plan_in_order(
     for &(member, _) in given_up {
         let disc = MovingDisc::for_ever(parked_at_start(&members[member]), members[member].radius);
         candidates.forget_conflicting(members, &disc, settings.separation_margin);
-        reserved.push(disc);
     }
     let mut failures = Vec::new();
     let mut sequence = Vec::new();
@@ -711,12 +689,11 @@ fn plan_in_order(
         &planner.at_start.iter().collect::<Vec<_>>(),
         settings.lambda2_step,
     );
-    // The kept picks' plans were made against the same reservations as now; every kept
-    // candidate plan was made after them and keeps clear of them.
+    // The kept picks' plans (reserved above) were made against the same reservations as now;
+    // every kept candidate plan was made after them and keeps clear of them.
     for &member in &kept_picks {
         let plan = previous.plans[member].clone().expect("kept picks were planned");
         team_times = merge_sorted(&team_times, &sample_times(&[&plan.motion], settings.lambda2_step));
-        reserved.push(MovingDisc::for_ever(plan.motion.clone(), members[member].radius));
         motions[member] = Some(plan.motion.clone());
         plans[member] = Some(plan);
         sequence.push(member);
@@ -1135,6 +1112,20 @@ mod tests {
         roadmap
     }
 
+    /// `C`, `A` and `B` of [`line_with_pocket`], radius 0.3 m, 1 m/s, in that order.
+    fn pocket_fleet(roadmap: &Roadmap) -> [FleetMember<'_>; 3] {
+        let member = |id, start, goal| FleetMember {
+            id,
+            roadmap,
+            start,
+            goal,
+            radius: 0.3,
+            speed: 1.0,
+            departure: 0.0,
+        };
+        [member("C", 8, 9), member("A", 0, 6), member("B", 3, 7)]
+    }
+
     fn assert_separated(outcome: &FleetOutcome, members: &[FleetMember<'_>], margin: f64) {
         for i in 0..members.len() {
             for j in (i + 1)..members.len() {
@@ -1151,16 +1142,7 @@ mod tests {
     #[test]
     fn a_restart_keeps_the_picks_that_did_not_block_the_failed_robot() {
         let roadmap = line_with_pocket();
-        let member = |id, start, goal| FleetMember {
-            id,
-            roadmap: &roadmap,
-            start,
-            goal,
-            radius: 0.3,
-            speed: 1.0,
-            departure: 0.0,
-        };
-        let members = [member("C", 8, 9), member("A", 0, 6), member("B", 3, 7)];
+        let members = pocket_fleet(&roadmap);
         let settings = settings(SequencePolicy::Given);
         let resumed = plan_fleet_with(&FleetPlanner::new(&members, &settings));
         let mut over = FleetPlanner::new(&members, &settings);
@@ -1183,25 +1165,10 @@ mod tests {
     #[test]
     fn the_resume_point_is_the_last_one_the_failed_robots_can_be_planned_after() {
         let roadmap = line_with_pocket();
-        let member = |id, start, goal| FleetMember {
-            id,
-            roadmap: &roadmap,
-            start,
-            goal,
-            radius: 0.3,
-            speed: 1.0,
-            departure: 0.0,
-        };
-        let members = [member("C", 8, 9), member("A", 0, 6), member("B", 3, 7)];
+        let members = pocket_fleet(&roadmap);
         let settings = settings(SequencePolicy::Given);
         let planner = FleetPlanner::new(&members, &settings);
-        let empty = FleetOutcome {
-            plans: Vec::new(),
-            failures: Vec::new(),
-            sequence: Vec::new(),
-            restarts: 0,
-        };
-        let first = plan_in_order(&planner, &empty, 0, &[], &[]);
+        let first = plan_in_order(&planner, &FleetOutcome::default(), 0, &[], &[]);
         assert_eq!(first.failures.iter().map(|f| f.0).collect::<Vec<_>>(), vec![2]);
         let point = resume_point(&planner, &first, &[], &[2]);
         assert_eq!(point, 1);
