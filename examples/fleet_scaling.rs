@@ -4,7 +4,9 @@
 //! per common linear piece of two piecewise-linear tracks), then a scaling run over fleet sizes on
 //! the 2,000-rack map with its growth and a curve drawn into an SVG file.
 //!
-//! Run: `cargo run --release --example fleet_scaling -- [--quick] [--svg docs/fleet_scaling.svg]`
+//! Run: `cargo run --release --example fleet_scaling -- [--quick] [--svg docs/fleet_scaling.svg]`;
+//! `--only N` plans N robots on the 2,000-rack map once, `--only paper` the paper map 2,000 times
+//! (both for profiling).
 
 use std::time::Instant;
 
@@ -184,12 +186,21 @@ fn main() {
         .iter()
         .position(|a| a == "--svg")
         .and_then(|i| args.get(i + 1).cloned());
-    if let Some(robots) = args
+    let only = args
         .iter()
         .position(|a| a == "--only")
-        .and_then(|i| args.get(i + 1))
-        .and_then(|n| n.parse::<usize>().ok())
-    {
+        .and_then(|i| args.get(i + 1));
+    if only.is_some_and(|name| name == "paper") {
+        let repetitions = if quick { 50 } else { 2_000 };
+        print_row(
+            "paper",
+            Algorithm::Mrpp,
+            5,
+            &measure(&with_algorithm(paper_scenario(), Algorithm::Mrpp), repetitions),
+        );
+        return;
+    }
+    if let Some(robots) = only.and_then(|n| n.parse::<usize>().ok()) {
         let scenario = warehouse_scenario(50, 40, robots);
         print_row("2,000 racks", Algorithm::Mrpp, robots, &measure(&scenario, 1));
         return;
