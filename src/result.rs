@@ -43,6 +43,22 @@ impl From<crate::graph::GraphSize> for GraphSize {
     }
 }
 
+/// The obstacles as a group of robots saw them: inflated by the distance their centres kept
+/// (the configuration space they were planned in).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
+pub struct ConfigurationSpaceOutline {
+    /// Inflation, metres: the robots' radius, plus OCA's `safety_distance` for the robots whose
+    /// route kept it (not for those that fell back to their radius space and leave the safety one).
+    pub inflation: f64,
+    /// Ids of the robots planned in this space, in the scenario's order.
+    pub robots: Vec<String>,
+    /// Boundary rings of the inflated obstacles (overlapping ones merged into one outline),
+    /// each a closed polyline of corners, metres, its first corner not repeated at the end;
+    /// obstacle material lies to the left of each ring (holes in merged obstacles run clockwise).
+    #[schema(value_type = Vec<Vec<[f64; 2]>>)]
+    pub rings: Vec<Vec<Point>>,
+}
+
 /// The plan of one robot.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct RobotPlan {

@@ -7,6 +7,7 @@ mod api_support;
 use std::time::{Duration, Instant};
 
 use api_support::{committed_openapi, config, plan_body, Server};
+use fleetplan::planner::RequestSpaces;
 use fleetplan::sample_maps::{paper_scenario, warehouse_scenario};
 use serde_json::{json, Value};
 
@@ -989,7 +990,8 @@ async fn plans_and_comparisons_are_drawn_for_accept_svg() {
     }
 
     let drawn = post_accepting(&server, PLAN, "", "text/html;q=0.9, image/svg+xml", &body).await;
-    let expected = render::plan_drawing(&scenario, &result, &DrawOptions::default()).unwrap();
+    let spaces = RequestSpaces::new();
+    let expected = render::plan_drawing(&scenario, &result, &DrawOptions::default(), &spaces).unwrap();
     assert_eq!(
         assert_svg(&drawn),
         expected,
@@ -998,8 +1000,15 @@ async fn plans_and_comparisons_are_drawn_for_accept_svg() {
     assert!(!drawn.text.contains("class=\"candidate\""));
     assert!(drawn.text.contains("R4 · arrival "));
     let with_candidates = post_accepting(&server, PLAN, "?candidates=true", "image/svg+xml", &body).await;
-    let expected = render::plan_drawing(&scenario, &result, &DrawOptions { candidates: true }).unwrap();
+    let expected =
+        render::plan_drawing(&scenario, &result, &DrawOptions { candidates: true }, &spaces).unwrap();
     assert_eq!(assert_svg(&with_candidates), expected);
+    let outlines_asked = post_accepting(&server, PLAN, "?outlines=true", "image/svg+xml", &body).await;
+    assert_eq!(
+        assert_svg(&outlines_asked),
+        render::plan_drawing(&scenario, &result, &DrawOptions::default(), &spaces).unwrap(),
+        "the drawing always has its outlines"
+    );
 
     let compared = server.post_json(COMPARE, COMPARE, &body).await;
     assert_eq!(compared.status, 200, "{}", compared.text);
@@ -1013,6 +1022,43 @@ async fn plans_and_comparisons_are_drawn_for_accept_svg() {
         "the drawing of `fleetplan compare --svg`"
     );
     assert_eq!(drawn.text.matches("<svg class=\"panel\"").count(), 3);
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn outlines_are_answered_only_when_asked_and_match_the_spaces_planned_in() {
+    use fleetplan::result::PlanResult;
+
+    let server = Server::start(config(|_| {})).await;
+    let mut scenario = paper_scenario();
+    scenario.algorithm = fleetplan::scenario::Algorithm::Mrpp;
+    scenario.robots[1].radius = 0.3;
+    let body = plan_body(&scenario, json!({}));
+    let plain = server.post_json(PLAN, PLAN, &body).await;
+    assert_eq!(plain.status, 200, "{}", plain.text);
+    assert!(plain.json.get("configuration_spaces").is_none(), "not asked for");
+
+    let reply = post_accepting(&server, PLAN, "?outlines=true", "application/json", &body).await;
+    assert_eq!(reply.status, 200, "{}", reply.text);
+    assert_eq!(reply.json["robots"], plain.json["robots"]);
+    let result: PlanResult = serde_json::from_value(reply.json.clone()).unwrap();
+    let expected =
+        fleetplan::render::configuration_space_outlines(&scenario, &result, &RequestSpaces::new()).unwrap();
+    let answered: Vec<fleetplan::result::ConfigurationSpaceOutline> =
+        serde_json::from_value(reply.json["configuration_spaces"].clone()).unwrap();
+    assert_eq!(answered, expected);
+    let inflations: Vec<f64> = answered.iter().map(|outline| outline.inflation).collect();
+    assert_eq!(inflations, vec![0.2, 0.3], "MRPP plans each robot at its radius");
+    assert_eq!(answered[1].robots, vec![scenario.robots[1].id.clone()]);
+    assert_eq!(answered[0].robots.len(), scenario.robots.len() - 1);
+    let corners: usize = answered[0].rings.iter().map(Vec::len).sum();
+    assert!(
+        corners > scenario.workspace.obstacles.len() * 4,
+        "{corners} corners"
+    );
+
+    let malformed = post_accepting(&server, PLAN, "?outlines=maybe", "application/json", &body).await;
+    let problem = malformed.assert_problem(400, "/problems/malformed-request");
+    assert_eq!(problem["parameter"], "outlines");
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]

@@ -152,13 +152,17 @@ struct Page {
     _driver: Group,
     _profile: tempfile::TempDir,
     _server: Group,
+    /// This test's turn ([`ONE_AT_A_TIME`]), given back after everything above has stopped.
+    _turn: tokio::sync::MutexGuard<'static, ()>,
 }
 
 impl Page {
-    /// Starts everything and opens the workbench, waiting for its start-up load of the paper
-    /// example; `None` only when the browser tests are skipped explicitly.
+    /// Waits for this test's turn, starts everything and opens the workbench, waiting for its
+    /// start-up load of the paper example; `None` only when the browser tests are skipped
+    /// explicitly.
     async fn open(test: &str) -> Option<Self> {
         let (chromium, driver_binary) = browser_binaries()?;
+        let turn = ONE_AT_A_TIME.lock().await;
         let (server, base) = start_server();
         let port = free_port();
         let driver = Group(
@@ -225,6 +229,7 @@ impl Page {
             _driver: driver,
             _profile: profile,
             _server: server,
+            _turn: turn,
         };
         page.client
             .goto(&format!("{}/workbench", page.base))
@@ -311,8 +316,8 @@ impl Page {
         std::fs::write(&path, png).unwrap();
     }
 
-    /// Clicks "Paper example", then Plan, and waits for the plan to be shown.
-    async fn plan_paper_example(&self) {
+    /// Clicks "Paper example" and waits until it is open.
+    async fn load_paper_example(&self) {
         self.click("[data-example='/workbench/examples/paper.json']")
             .await;
         self.wait_until(
@@ -320,7 +325,16 @@ impl Page {
             "loading the paper example",
         )
         .await;
+    }
+
+    /// Loads the paper example, clicks Plan and waits for the plan to be shown; returns the
+    /// scenario and the server's plan of it ([`Self::plan_of`]).
+    async fn plan_paper_example(&self) -> (Value, Value) {
+        self.load_paper_example().await;
         self.plan().await;
+        let scenario = self.paper_scenario().await;
+        let plan = self.plan_of(&scenario).await;
+        (scenario, plan)
     }
 
     async fn plan(&self) {
@@ -384,12 +398,12 @@ impl Page {
         self.http.get(url).send().await.unwrap().json().await.unwrap()
     }
 
-    /// The server's plan of `scenario` (the page sends the scenario as it is, so this is the
-    /// answer the page received; `paths_match_the_plan` checks that).
+    /// The server's plan of `scenario`, with outlines (the page sends the scenario as it is and
+    /// asks the same, so this is the answer the page received; `paths_match_the_plan` checks that).
     async fn plan_of(&self, scenario: &Value) -> Value {
         let response = self
             .http
-            .post(format!("{}/v1/plan", self.base))
+            .post(format!("{}/v1/plan?outlines=true", self.base))
             .json(scenario)
             .send()
             .await
@@ -571,19 +585,45 @@ async fn draw_polygon(page: &Page, vertices: &[[f64; 2]], close_by_click: bool) 
 
 #[tokio::test]
 async fn the_paper_example_plans_five_paths_and_fills_the_table() {
-    let _turn = ONE_AT_A_TIME.lock().await;
     let Some(mut page) = Page::open("plan").await else {
         return;
     };
     page.screenshot("opened").await;
-    page.plan_paper_example().await;
+    let (_, plan) = page.plan_paper_example().await;
     page.screenshot("planned").await;
     assert_eq!(page.status().await, "Planned 5 of 5 robots.");
 
-    let plan = page.plan_of(&page.paper_scenario().await).await;
     let drawn = page.drawn_paths().await;
     assert_eq!(drawn.len(), 5, "five paths drawn");
     assert_paths_match(&drawn, &plan);
+
+    let outlines = page
+        .eval("[...document.querySelectorAll('#map .layer-outlines path.cspace-outline')].map((p) => [Number(p.dataset.inflation), p.getAttribute('d')])")
+        .await;
+    let outlines = outlines.as_array().unwrap();
+    let spaces = plan["configuration_spaces"]
+        .as_array()
+        .expect("the plan's outlines");
+    assert!(!spaces.is_empty());
+    assert_eq!(
+        outlines.len(),
+        spaces.len(),
+        "one outline per configuration space"
+    );
+    for (outline, space) in outlines.iter().zip(spaces) {
+        assert_eq!(outline[0], space["inflation"]);
+        let corners: Vec<[f64; 2]> = serde_json::from_value::<Vec<Vec<[f64; 2]>>>(space["rings"].clone())
+            .unwrap()
+            .concat();
+        let shown = path_points(outline[1].as_str().unwrap());
+        assert_eq!(shown.len(), corners.len(), "inflation {}", space["inflation"]);
+        for (a, b) in shown.iter().zip(&corners) {
+            assert!(
+                (a[0] - b[0]).abs() < 1e-9 && (a[1] - b[1]).abs() < 1e-9,
+                "{a:?} vs {b:?}"
+            );
+        }
+    }
 
     let rows = page
         .eval("[...document.querySelectorAll('#robots tbody tr')].map((tr) => [...tr.cells].map((td) => td.textContent))")
@@ -605,13 +645,10 @@ async fn the_paper_example_plans_five_paths_and_fills_the_table() {
 
 #[tokio::test]
 async fn each_robot_disc_is_at_its_trajectory_position_at_the_slider_time() {
-    let _turn = ONE_AT_A_TIME.lock().await;
     let Some(mut page) = Page::open("slider").await else {
         return;
     };
-    page.plan_paper_example().await;
-    let scenario = page.paper_scenario().await;
-    let plan = page.plan_of(&scenario).await;
+    let (_, plan) = page.plan_paper_example().await;
     assert_paths_match(&page.drawn_paths().await, &plan);
     for (fraction, state) in [(0.3, "t-30-percent"), (0.65, "t-65-percent")] {
         let t = click_slider(&page, fraction).await;
@@ -651,12 +688,10 @@ async fn each_robot_disc_is_at_its_trajectory_position_at_the_slider_time() {
 
 #[tokio::test]
 async fn the_lambda2_cursor_follows_the_slider() {
-    let _turn = ONE_AT_A_TIME.lock().await;
     let Some(mut page) = Page::open("lambda2").await else {
         return;
     };
-    page.plan_paper_example().await;
-    let plan = page.plan_of(&page.paper_scenario().await).await;
+    let (_, plan) = page.plan_paper_example().await;
     let end = plan_end(&plan);
     // The chart's plot area in its viewBox (800 wide): from x = 44 to x = 800 - 12.
     let (left, right) = (44.0, 788.0);
@@ -682,13 +717,10 @@ async fn the_lambda2_cursor_follows_the_slider() {
 
 #[tokio::test]
 async fn an_obstacle_drawn_across_a_path_reroutes_it_clear_of_the_obstacle() {
-    let _turn = ONE_AT_A_TIME.lock().await;
     let Some(mut page) = Page::open("obstacle").await else {
         return;
     };
-    page.plan_paper_example().await;
-    let scenario = page.paper_scenario().await;
-    let plan = page.plan_of(&scenario).await;
+    let (scenario, plan) = page.plan_paper_example().await;
     assert_paths_match(&page.drawn_paths().await, &plan);
 
     // A 0.5 m square on the middle of the longest path segment that leaves room around it: away
@@ -789,7 +821,6 @@ async fn an_obstacle_drawn_across_a_path_reroutes_it_clear_of_the_obstacle() {
 
 #[tokio::test]
 async fn an_invalid_polygon_is_highlighted_with_the_error() {
-    let _turn = ONE_AT_A_TIME.lock().await;
     let Some(mut page) = Page::open("invalid-polygon").await else {
         return;
     };
@@ -829,17 +860,10 @@ async fn an_invalid_polygon_is_highlighted_with_the_error() {
 
 #[tokio::test]
 async fn compare_shows_the_tables_and_the_three_drawings() {
-    let _turn = ONE_AT_A_TIME.lock().await;
     let Some(mut page) = Page::open("compare").await else {
         return;
     };
-    page.click("[data-example='/workbench/examples/paper.json']")
-        .await;
-    page.wait_until(
-        "document.querySelector('#status').textContent.startsWith('Opened Paper example')",
-        "loading the paper example",
-    )
-    .await;
+    page.load_paper_example().await;
     page.click("#compare").await;
     page.wait_until(
         "document.querySelector('#comparison table') !== null",
@@ -894,5 +918,63 @@ async fn compare_shows_the_tables_and_the_three_drawings() {
         "the fleet table's total lengths"
     );
     assert_paths_match(&page.drawn_paths().await, &comparison["results"]["oca"]);
+    page.finish(|_| false).await;
+}
+
+#[tokio::test]
+async fn labels_of_crowded_robots_do_not_cover_one_another() {
+    let Some(mut page) = Page::open("crowded-labels").await else {
+        return;
+    };
+    // Six robots with long ids in a 3 x 2 block, their discs 0.1 m apart: labels at one fixed
+    // offset from each start would overlap their neighbours'.
+    let robots: Vec<Value> = (0..6)
+        .map(|i| {
+            let start = [4.0 + 0.5 * (i % 3) as f64, 4.0 + 0.5 * (i / 3) as f64];
+            json!({"id": format!("AMR-{:02}", i + 1), "start": start, "goal": [9.0, 1.0 + i as f64],
+                   "radius": 0.2, "speed": 1.0})
+        })
+        .collect();
+    let scenario = json!({
+        "workspace": {"bounds": {"min": [0.0, 0.0], "max": [10.0, 9.0]}, "obstacles": []},
+        "robots": robots,
+        "algorithm": "mrpp",
+    });
+    page.run(
+        "const file = new File([arguments[0]], 'crowded.json', { type: 'application/json' });
+         const transfer = new DataTransfer();
+         transfer.items.add(file);
+         window.dispatchEvent(new DragEvent('drop', { dataTransfer: transfer, bubbles: true, cancelable: true }));",
+        vec![Value::String(scenario.to_string())],
+    )
+    .await;
+    page.wait_until(
+        "document.querySelector('#status').textContent.startsWith('Opened crowded.json')",
+        "opening the dropped file",
+    )
+    .await;
+    page.screenshot("crowded").await;
+    let boxes = page
+        .eval("[...document.querySelectorAll('#map text.robot-label')].map((t) => { const r = t.getBoundingClientRect(); return [t.dataset.robot, r.left, r.top, r.right, r.bottom]; })")
+        .await;
+    let boxes: Vec<(String, [f64; 4])> = boxes
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|b| {
+            (
+                b[0].as_str().unwrap().to_owned(),
+                std::array::from_fn(|i| b[i + 1].as_f64().unwrap()),
+            )
+        })
+        .collect();
+    assert_eq!(boxes.len(), 6, "one label per robot");
+    for (i, (a, p)) in boxes.iter().enumerate() {
+        assert!(p[2] > p[0] && p[3] > p[1], "{a}'s label has a size: {p:?}");
+        for (b, q) in &boxes[i + 1..] {
+            let apart = p[2] <= q[0] || q[2] <= p[0] || p[3] <= q[1] || q[3] <= p[1];
+            assert!(apart, "labels {a} {p:?} and {b} {q:?} overlap");
+        }
+    }
     page.finish(|_| false).await;
 }

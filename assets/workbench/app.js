@@ -10,7 +10,7 @@ import { ScenarioStore, emptyScenario, parseScenario, scenarioText } from './mod
 import { describeParameters, enumValues, renderParameters } from './params.js';
 import { Playback } from './playback.js';
 import { ReservationsView, apiKey } from './reservations.js';
-import { comparisonMaps, comparisonTables, drawPaths, robotTable, summaryList } from './results.js';
+import { comparisonMaps, comparisonTables, drawOutlines, drawPaths, robotTable, summaryList } from './results.js';
 
 const $ = (id) => document.getElementById(id);
 
@@ -72,6 +72,7 @@ function clearResult() {
   map.element.classList.remove('has-result');
   editor.highlightRobot = null;
   map.draw('paths');
+  map.draw('outlines');
   playback.clear();
   chart.clear();
   $('summary').replaceChildren();
@@ -268,6 +269,7 @@ function show(result) {
   clearResult();
   shown = { result, colours: colours() };
   map.element.classList.add('has-result');
+  drawOutlines(map, result);
   drawShownPaths();
   $('summary').replaceChildren(summaryList(result));
   renderRobotTable();
@@ -302,7 +304,7 @@ $('algorithm').addEventListener('change', () => {
 });
 $('plan').addEventListener('click', async () => {
   $('comparison').replaceChildren();
-  const result = await request('/v1/plan');
+  const result = await request('/v1/plan?outlines=true');
   if (!result) return;
   show(result);
   setStatus(`Planned ${result.summary.planned} of ${result.robots.length} robots.`);

@@ -2,7 +2,7 @@
 // keyboard shortcuts and grid snapping. Every change goes through the ScenarioStore (undoable).
 
 import { el, svg, robotColour } from './dom.js';
-import { label, polygonPath } from './map.js';
+import { label, placeLabels, polygonPath } from './map.js';
 import { freshId } from './model.js';
 
 const HANDLE_PX = 5;
@@ -225,12 +225,26 @@ export class Editor {
         });
       }
     });
-    robots.forEach((robot, index) => nodes.push(this.robotShape(robot, index)));
+    const marks = robots.flatMap((robot) => [robot.start, robot.goal].map((at) => {
+      const r = this.markRadius(robot);
+      return [at[0] - r, at[1] - r, at[0] + r, at[1] + r];
+    }));
+    const labels = placeLabels(
+      this.map,
+      robots.map((robot) => ({ at: robot.start, clearance: this.markRadius(robot), text: robot.id })),
+      marks,
+    );
+    robots.forEach((robot, index) => nodes.push(this.robotShape(robot, index, labels[index])));
     this.map.draw('scenario', ...nodes);
     this.renderDraft();
   }
 
-  robotShape(robot, index) {
+  /** Radius of a robot's start and goal marks, metres: its true radius, at least 3 px. */
+  markRadius(robot) {
+    return Math.max(Number(robot.radius) || 0, this.map.px(3));
+  }
+
+  robotShape(robot, index, labelAt) {
     const selected = this.selection?.kind === 'robot' && this.selection.index === index;
     const chosen = this.highlightRobot === robot.id;
     const colour = robotColour(index);
@@ -240,7 +254,7 @@ export class Editor {
       this.select({ kind: 'robot', index });
       this.dragPoint(event, this.store.scenario.robots[index], key);
     };
-    const radius = Math.max(Number(robot.radius) || 0, this.map.px(3));
+    const radius = this.markRadius(robot);
     const cross = this.map.px(6);
     const [gx, gy] = robot.goal;
     return svg(
@@ -253,7 +267,7 @@ export class Editor {
         d: `M${gx - cross} ${gy - cross}L${gx + cross} ${gy + cross}M${gx - cross} ${gy + cross}L${gx + cross} ${gy - cross}`,
       }),
       svg('circle', { class: 'goal', cx: gx, cy: gy, r: radius, onpointerdown: grab('goal') }),
-      label(this.map, [robot.start[0] + radius, robot.start[1] + radius], robot.id, 11, { class: 'robot-label' }),
+      label(this.map, labelAt, robot.id, 11, { class: 'robot-label', 'data-robot': robot.id }),
     );
   }
 

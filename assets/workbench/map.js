@@ -3,7 +3,7 @@
 
 import { svg } from './dom.js';
 
-const LAYERS = ['floor', 'grid', 'paths', 'scenario', 'reservations', 'playback', 'draft'];
+const LAYERS = ['floor', 'grid', 'outlines', 'paths', 'scenario', 'reservations', 'playback', 'draft'];
 const CLICK_SLOP_PX = 4;
 const MIN_SCALE = 1e-3;
 const MAX_SCALE = 1e5;
@@ -166,6 +166,54 @@ export function label(map, at, text, sizePx = 11, attributes = {}) {
     },
     text,
   );
+}
+
+/**
+ * Where to put the labels of marked points so that they do not cover one another: for each item
+ * `{ at, clearance, text }` (a world point, the metres around it its mark covers, the label's
+ * text), in order, the first of eight places around the mark whose box (estimated from the text
+ * length at `sizePx`) meets no label placed before and no box of `avoid` (`[x0, y0, x1, y1]`,
+ * metres: the other marks); when every place meets something, the one that covers least. Greedy,
+ * like most map labelling. Returns each label's baseline start, world coordinates.
+ */
+export function placeLabels(map, items, avoid = [], sizePx = 11) {
+  const placed = [];
+  const height = map.px(sizePx);
+  return items.map((item) => {
+    const width = map.px(sizePx * LABEL_WIDTH_PER_CHAR * String(item.text).length);
+    const r = item.clearance + map.px(2);
+    const d = r * Math.SQRT1_2;
+    const [x, y] = item.at;
+    const corners = [
+      [x + d, y + d],
+      [x + d, y - d - height],
+      [x - d - width, y + d],
+      [x - d - width, y - d - height],
+      [x + r, y - height / 2],
+      [x - r - width, y - height / 2],
+      [x - width / 2, y + r],
+      [x - width / 2, y - r - height],
+    ];
+    let best = null;
+    for (const [x0, y0] of corners) {
+      const box = [x0, y0, x0 + width, y0 + height];
+      const own = (other) => other[0] <= x && other[2] >= x && other[1] <= y && other[3] >= y;
+      const covered = [...placed, ...avoid.filter((other) => !own(other))].reduce((sum, other) => sum + overlap(box, other), 0);
+      if (best === null || covered < best.covered) best = { box, covered };
+      if (covered === 0) break;
+    }
+    placed.push(best.box);
+    return [best.box[0], best.box[1]];
+  });
+}
+
+/** Average width of a label character, in font sizes (sans-serif digits and capitals). */
+const LABEL_WIDTH_PER_CHAR = 0.62;
+
+function overlap(a, b) {
+  const width = Math.min(a[2], b[2]) - Math.max(a[0], b[0]);
+  const height = Math.min(a[3], b[3]) - Math.max(a[1], b[1]);
+  return width > 0 && height > 0 ? width * height : 0;
 }
 
 function clamp(value, low, high) {

@@ -29,6 +29,23 @@ export function drawPaths(map, result, colours, chosen, candidates) {
   map.draw('paths', ...nodes);
 }
 
+/**
+ * Draws the inflated obstacles the plan's robots were planned in (the answer's
+ * `configuration_spaces`, asked for with `?outlines=true`): one dashed outline per inflation,
+ * titled with its distance and robots. A result without them (a comparison's) draws none.
+ */
+export function drawOutlines(map, result) {
+  const nodes = (result.configuration_spaces ?? []).map((space) => {
+    const d = space.rings.map((ring) => `M${ring.map((p) => `${p[0]} ${p[1]}`).join('L')}Z`).join('');
+    return svg(
+      'path',
+      { class: 'cspace-outline', d, 'data-inflation': space.inflation, 'data-robots': space.robots.join(' ') },
+      svg('title', {}, `obstacles inflated by ${fmt(space.inflation, 3)} m: the configuration space of ${space.robots.join(', ')}`),
+    );
+  });
+  map.draw('outlines', ...nodes);
+}
+
 function table(headers, rows) {
   return el('table', {}, el('thead', {}, el('tr', {}, headers.map((h) => el('th', {}, h)))), el('tbody', {}, rows));
 }

@@ -137,7 +137,7 @@ fn run_plan(args: &PlanArgs, stdout: &mut dyn Write) -> anyhow::Result<()> {
             let options = render::DrawOptions {
                 candidates: args.output.candidates,
             };
-            render::plan_drawing(&scenario, &result, &options)
+            render::plan_drawing(&scenario, &result, &options, &spaces)
                 .context("computing the inflated obstacles for the drawing")
         },
         |wall_ms| table::plan_report(&result, wall_ms),

@@ -21,7 +21,7 @@ use crate::error::{FieldPath, InvalidInput, PlanError};
 use crate::map_hash::map_hash;
 use crate::planner::{plan_validated_until, SpaceSource};
 use crate::render::{self, DrawOptions};
-use crate::result::PlanResult;
+use crate::result::{ConfigurationSpaceOutline, PlanResult};
 use crate::scenario::{Algorithm, Parameters, Robot, Scenario, Workspace};
 use crate::validate::{validate_fleet, validate_scenario};
 
@@ -84,6 +84,9 @@ pub struct PlanResponse {
     /// Content hash of the workspace (its `map_id` when registered).
     pub map_hash: String,
     pub cache: CacheOutcome,
+    /// With `?outlines=true` only: the inflated obstacles each group of robots was planned in.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub configuration_spaces: Option<Vec<ConfigurationSpaceOutline>>,
 }
 
 /// The MRPP / CA / OCA comparison with the map it was planned on.
@@ -105,10 +108,27 @@ pub struct DrawingQuery {
     pub candidates: bool,
 }
 
+/// Options of a plan's answer.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, IntoParams)]
+#[into_params(parameter_in = Query)]
+pub struct PlanQuery {
+    /// CA/OCA: in the SVG drawing, also mark the candidate detour waypoints (default false, like
+    /// the command line without `--candidates`; ignored for JSON).
+    #[serde(default)]
+    pub candidates: bool,
+    /// JSON: also answer `configuration_spaces`, the outlines of the inflated obstacles each
+    /// robot was planned in (default false: on large maps they are most of the answer). The SVG
+    /// drawing always shows them.
+    #[serde(default)]
+    pub outlines: bool,
+}
+
 /// How to answer: the document, or its drawing with these options.
 #[derive(Debug, Clone, Copy)]
 struct Answer {
     drawing: Option<DrawOptions>,
+    /// JSON of a plan: with the configuration-space outlines.
+    outlines: bool,
 }
 
 impl Answer {
@@ -116,6 +136,16 @@ impl Answer {
         let DrawingQuery { candidates } = parse_query(query)?;
         Ok(Self {
             drawing: (representation == Representation::Svg).then_some(DrawOptions { candidates }),
+            outlines: false,
+        })
+    }
+
+    fn for_plan(Accepted(representation): Accepted, query: Option<&str>) -> Result<Self, ApiError> {
+        let PlanQuery { candidates, outlines } = parse_query(query)?;
+        let drawing = (representation == Representation::Svg).then_some(DrawOptions { candidates });
+        Ok(Self {
+            outlines: outlines && drawing.is_none(),
+            drawing,
         })
     }
 
@@ -272,13 +302,14 @@ fn cache_outcome(missed: bool) -> CacheOutcome {
 ///
 /// Plans every robot (MRPP, CA or OCA) and coordinates the fleet as `parameters.coordination`
 /// says. Graphs are cached per (map hash, inflation): a repeated map skips graph construction.
-/// With `Accept: image/svg+xml` the answer is the drawing `fleetplan plan --svg` makes.
+/// With `Accept: image/svg+xml` the answer is the drawing `fleetplan plan --svg` makes; with
+/// `?outlines=true` the JSON also carries the inflated obstacles each robot was planned in.
 #[utoipa::path(
     post,
     path = "/v1/plan",
     tag = "planning",
     request_body = PlanRequest,
-    params(DrawingQuery),
+    params(PlanQuery),
     responses(
         (status = 200, description = "The plan, or with `Accept: image/svg+xml` its SVG drawing", content(
             (PlanResponse = "application/json"),
@@ -301,7 +332,7 @@ pub async fn plan(
     RawQuery(query): RawQuery,
     JsonBody(request): JsonBody<PlanRequest>,
 ) -> Result<Response, ApiError> {
-    let answer = Answer::new(accepted, query.as_deref())?;
+    let answer = Answer::for_plan(accepted, query.as_deref())?;
     let Resolved {
         scenario,
         map_id,
@@ -316,14 +347,18 @@ pub async fn plan(
             let result = plan_validated_until(&scenario, spaces, deadline)?;
             let drawing = answer
                 .drawing
-                .map(|options| render::plan_drawing(&scenario, &result, &options))
+                .map(|options| render::plan_drawing(&scenario, &result, &options, spaces))
                 .transpose()?;
-            Ok((result, scenario.robots.len(), drawing))
+            let outlines = answer
+                .outlines
+                .then(|| render::configuration_space_outlines(&scenario, &result, spaces))
+                .transpose()?;
+            Ok((result, scenario.robots.len(), drawing, outlines))
         },
     )
     .await?;
     let Planned {
-        value: (result, robots, drawing),
+        value: (result, robots, drawing, configuration_spaces),
         map_hash,
         cache,
         seconds,
@@ -342,6 +377,7 @@ pub async fn plan(
         result,
         map_hash,
         cache,
+        configuration_spaces,
     };
     Ok(Answer::respond(document, drawing))
 }
