@@ -22,7 +22,8 @@
 //!   the fleet and a single reservation's route, [`planner::reservation`], on top of them).
 //! - Documents, above the core: [`scenario`] (input), [`result`] (output), [`validate`] (checks
 //!   that need no geometry, with the field paths their messages name), [`map_hash`] (the content
-//!   hash maps are cached and stored by); then [`comparison`] (the three planners side by side),
+//!   hash maps are cached and stored by), [`decode`] (JSON to documents, errors naming the field
+//!   reached); then [`comparison`] (the three planners side by side),
 //!   [`render`] (SVG drawings as strings), [`sample_maps`] (built-in maps).
 //! - Storage: [`store`] (the durable schedule behind a trait; SQLite, with each map's active set
 //!   kept in memory).
@@ -39,6 +40,7 @@ pub mod cli;
 pub mod comparison;
 pub mod coordination;
 pub mod deadline;
+pub mod decode;
 pub mod error;
 pub mod fleet;
 pub mod geometry;

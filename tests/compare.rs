@@ -7,8 +7,8 @@ mod common;
 mod fleet_check;
 
 use binary::{fleetplan, text};
-use fleetplan::cli::input::parse_scenario;
 use fleetplan::comparison::Comparison;
+use fleetplan::decode::parse_scenario;
 use fleetplan::planner::plan;
 use fleetplan::scenario::{Algorithm, Scenario};
 

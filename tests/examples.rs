@@ -3,9 +3,9 @@
 
 use std::path::{Path, PathBuf};
 
-use fleetplan::cli::input::parse_scenario;
 use fleetplan::cli::json::to_pretty_json;
 use fleetplan::cli::{example_scenario, ExampleName, WarehouseSize};
+use fleetplan::decode::parse_scenario;
 use fleetplan::planner::plan;
 use fleetplan::result::RobotStatus;
 use fleetplan::scenario::{Algorithm, Coordination, Scenario};

@@ -9,8 +9,9 @@
 //! 2. graph
 //! 3. coordination
 //! 4. planner
-//! 5. documents: scenario, result, validate, map_hash (the input and output documents, their
-//!    validation with the field paths its messages name, the maps' content hash)
+//! 5. documents: scenario, result, validate, map_hash, decode (the input and output documents,
+//!    their validation with the field paths its messages name, the maps' content hash, JSON
+//!    decoding that names the field reached)
 //! 6. comparison, render, sample_maps (the three planners side by side, drawings, built-in maps;
 //!    all of them read or build documents)
 //! 7. store
@@ -36,7 +37,7 @@ const LAYERS: &[&[&str]] = &[
     &["graph"],
     &["coordination"],
     &["planner"],
-    &["scenario", "result", "validate", "map_hash"],
+    &["scenario", "result", "validate", "map_hash", "decode"],
     &["comparison", "render", "sample_maps"],
     &["store"],
     &["fleet"],
@@ -58,8 +59,6 @@ const ROOT_REEXPORTS: &[(&str, &str)] = &[
 /// Most are the core reading the scenario document and writing the result document; they go as
 /// the core gets its own types and the documents convert to and from them.
 const DEBT: &[(&str, &str)] = &[
-    // debt: api's body extractor parses JSON with the command line's parser (cli::input::parse_document).
-    ("src/api/extract.rs", "cli"),
     // debt: format_point prints geometry::Point values in messages.
     ("src/error.rs", "geometry"),
     // debt: the configuration space is built from the scenario's Workspace and Bounds and names

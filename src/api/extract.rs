@@ -10,7 +10,7 @@ use serde::de::DeserializeOwned;
 
 use super::problem::ApiError;
 use super::state::AppState;
-use crate::cli::input::parse_document;
+use crate::decode::parse_document;
 use crate::error::{FieldPath, InvalidInput};
 
 /// A JSON request body of type `T`, decoded with the path of any failing field.

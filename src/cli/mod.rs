@@ -9,9 +9,7 @@
 
 pub mod args;
 mod compare;
-pub mod input;
 pub mod json;
-mod objects_only;
 pub mod table;
 
 use std::io::Write;
@@ -296,7 +294,7 @@ fn run_example(args: &ExampleArgs, stdout: &mut dyn Write) -> anyhow::Result<()>
 /// Reads and decodes a scenario file; errors start with the file name.
 pub fn read_scenario(path: &Path) -> anyhow::Result<Scenario> {
     let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    input::parse_scenario(&text).with_context(|| path.display().to_string())
+    crate::decode::parse_scenario(&text).with_context(|| path.display().to_string())
 }
 
 /// [`read_scenario`] refusing, before reading, a file larger than `limits.max_file_bytes`.
@@ -484,7 +482,7 @@ mod tests {
         };
         let mut stdout = Vec::new();
         run(&cli, &mut stdout).unwrap();
-        let scenario = input::parse_scenario(std::str::from_utf8(&stdout).unwrap()).unwrap();
+        let scenario = crate::decode::parse_scenario(std::str::from_utf8(&stdout).unwrap()).unwrap();
         assert_eq!(scenario, warehouse_scenario(3, 2, 2));
     }
 }

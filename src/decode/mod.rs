@@ -1,12 +1,15 @@
-//! Reading JSON documents (scenarios on the command line, request bodies in the service):
-//! decoding errors name the field they occurred in.
+//! Decoding JSON documents (scenarios on the command line, request bodies in the service): errors
+//! name the field they occurred in. A document-layer module, so the service and the command line
+//! share it without the service depending on the command line.
 
 use serde::de::DeserializeOwned;
 use serde_path_to_error::Segment;
 
-use super::objects_only::ObjectsOnly;
+mod objects_only;
+
 use crate::error::{FieldPath, FieldSegment, InvalidInput};
 use crate::scenario::Scenario;
+use objects_only::ObjectsOnly;
 
 /// Decodes a scenario document. A syntax or type error is reported as an [`InvalidInput`] whose
 /// field is the path reached in the document, e.g. `robots[0].speed: invalid type: string "fast",
