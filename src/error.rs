@@ -2,7 +2,7 @@
 
 use std::fmt;
 
-use crate::geometry::Point;
+use nalgebra::Point2;
 
 /// A number as messages print it: the shortest text that reads back as the same `f64`, in
 /// exponent form when the plain form would be long (`1e308`, `2.5e-9`, not 309 digits).
@@ -21,8 +21,9 @@ impl fmt::Display for Number {
     }
 }
 
-/// A point as messages print it, in the document's own form: `[x, y]`.
-pub fn format_point(point: Point) -> String {
+/// A point as messages print it, in the document's own form: `[x, y]` (a `geometry::Point`,
+/// named by its nalgebra type so that this foundation module needs no geometry).
+pub fn format_point(point: Point2<f64>) -> String {
     format!("[{}, {}]", Number(point.x), Number(point.y))
 }
 
@@ -137,6 +138,6 @@ mod tests {
         for value in [1e308, 1.234_567_890_123_4e-300, 3.0e16, 0.1 + 0.2] {
             assert_eq!(Number(value).to_string().parse::<f64>().unwrap(), value);
         }
-        assert_eq!(format_point(Point::new(5.0, 1e20)), "[5, 1e20]");
+        assert_eq!(format_point(Point2::new(5.0, 1e20)), "[5, 1e20]");
     }
 }
