@@ -180,6 +180,15 @@ pub struct Bounds {
     pub max: Point,
 }
 
+impl From<Bounds> for crate::geometry::polygon::Aabb {
+    fn from(bounds: Bounds) -> Self {
+        Self {
+            min: bounds.min,
+            max: bounds.max,
+        }
+    }
+}
+
 /// A static obstacle: a simple polygon, in either orientation, convex or not (metres).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]

@@ -62,8 +62,6 @@ const DEBT: &[(&str, &str)] = &[
     // debt: the configuration space is built from the scenario's Workspace and Bounds and names
     // request fields (`parameters.arc_segments`) in its errors.
     ("src/geometry/build.rs", "scenario"),
-    // debt: the configuration space clips to the scenario's Bounds.
-    ("src/geometry/cspace.rs", "scenario"),
     // debt: the central algorithm reads the scenario's Parameters.
     ("src/planner/central.rs", "scenario"),
     // debt: the fleet planner reads the Scenario (algorithm, robots, sequence).

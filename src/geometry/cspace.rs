@@ -9,12 +9,12 @@ use std::ops::ControlFlow;
 
 use super::edge_grid::EdgeGrid;
 use super::pinch;
+use super::polygon::Aabb;
 use super::predicates::{
     on_closed_segment, on_open_segment, orient, segments_cross_properly, segments_intersect, Orientation,
 };
 use super::ring::Ring;
 use super::{distance, Point};
-use crate::scenario::Bounds;
 
 pub use super::build::{ARC_SEGMENTS, MAX_BUILD_COORDINATE};
 
@@ -36,7 +36,7 @@ pub struct Corner {
 #[derive(Debug, Clone)]
 pub struct ConfigurationSpace {
     inflation: f64,
-    bounds: Bounds,
+    bounds: Aabb,
     rings: Vec<Ring>,
     index: Option<EdgeGrid>,
 }
@@ -45,7 +45,8 @@ impl ConfigurationSpace {
     /// A configuration space from rings that already have pairwise disjoint interiors and follow
     /// the interior-on-the-left convention of [`Ring`]. `bounds` is the region allowed to the
     /// robot's centre (already shrunk by the inflation).
-    pub fn from_rings(bounds: Bounds, inflation: f64, rings: Vec<Ring>) -> Self {
+    pub fn from_rings(bounds: impl Into<Aabb>, inflation: f64, rings: Vec<Ring>) -> Self {
+        let bounds = bounds.into();
         let index = EdgeGrid::new(&rings);
         Self {
             inflation,
@@ -61,7 +62,7 @@ impl ConfigurationSpace {
     }
 
     /// Region the robot's centre must stay in.
-    pub fn bounds(&self) -> Bounds {
+    pub fn bounds(&self) -> Aabb {
         self.bounds
     }
 
@@ -389,7 +390,7 @@ mod tests {
 
     fn space(rings: Vec<Ring>) -> ConfigurationSpace {
         ConfigurationSpace::from_rings(
-            Bounds {
+            Aabb {
                 min: p(0.0, 0.0),
                 max: p(10.0, 10.0),
             },
@@ -543,7 +544,7 @@ mod tests {
             (self.0.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64
         }
 
-        fn point_in(&mut self, bounds: Bounds) -> Point {
+        fn point_in(&mut self, bounds: Aabb) -> Point {
             p(
                 bounds.min.x + self.next() * (bounds.max.x - bounds.min.x),
                 bounds.min.y + self.next() * (bounds.max.y - bounds.min.y),
