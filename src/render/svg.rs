@@ -112,13 +112,28 @@ pub(super) fn plan_svg_titled(
     if central {
         draw_baselines(&mut svg, &frame, scenario, result, options.candidates);
     }
-    for (index, plan) in result.robots.iter().enumerate() {
-        let robot = scenario
+    let robots: Vec<Option<&Robot>> = result
+        .robots
+        .iter()
+        .enumerate()
+        .map(|(index, plan)| {
+            scenario
+                .robots
+                .iter()
+                .find(|robot| robot.id == plan.id)
+                .or_else(|| scenario.robots.get(index))
+        })
+        .collect();
+    let mut labels = Labels::new(
+        result
             .robots
             .iter()
-            .find(|robot| robot.id == plan.id)
-            .or_else(|| scenario.robots.get(index));
-        draw_robot(&mut svg, &frame, plan, robot, &robot_colour(index));
+            .zip(&robots)
+            .filter_map(|(plan, robot)| Marks::of(&frame, plan, *robot))
+            .flat_map(|marks| [marks.start, marks.goal].map(|(x, y)| marks.around(x, y))),
+    );
+    for (index, (plan, robot)) in result.robots.iter().zip(&robots).enumerate() {
+        draw_robot(&mut svg, &frame, &mut labels, plan, *robot, &robot_colour(index));
     }
     let candidates = central && options.candidates;
     draw_legend(&mut svg, &frame, central, candidates, inflated, &entries);
@@ -313,7 +328,45 @@ fn draw_baselines(
     svg.push_str("</g>\n");
 }
 
-fn draw_robot(svg: &mut String, frame: &Frame, plan: &RobotPlan, robot: Option<&Robot>, colour: &str) {
+/// Where a robot's start and goal are drawn, pixels, and the half size of their marks.
+struct Marks {
+    start: (f64, f64),
+    goal: (f64, f64),
+    half: f64,
+}
+
+impl Marks {
+    /// The marks of `plan` (its scenario robot's start, goal and radius, else its path's ends);
+    /// `None` for a robot with neither.
+    fn of(frame: &Frame, plan: &RobotPlan, robot: Option<&Robot>) -> Option<Self> {
+        let (start, goal, radius) = match robot {
+            Some(robot) => (robot.start, robot.goal, robot.radius),
+            None => match (plan.waypoints.first(), plan.waypoints.last()) {
+                (Some(&start), Some(&goal)) => (start, goal, 0.0),
+                _ => return None,
+            },
+        };
+        Some(Self {
+            start: (frame.x(start.x), frame.y(start.y)),
+            goal: (frame.x(goal.x), frame.y(goal.y)),
+            half: (radius * frame.scale).max(MIN_MARKER_PX),
+        })
+    }
+
+    /// The box of the mark at (x, y): [left, top, right, bottom], pixels.
+    fn around(&self, x: f64, y: f64) -> [f64; 4] {
+        [x - self.half, y - self.half, x + self.half, y + self.half]
+    }
+}
+
+fn draw_robot(
+    svg: &mut String,
+    frame: &Frame,
+    labels: &mut Labels,
+    plan: &RobotPlan,
+    robot: Option<&Robot>,
+    colour: &str,
+) {
     let _ = writeln!(
         svg,
         r#"<g class="robot" data-id="{}" data-fallback="{}">"#,
@@ -338,19 +391,12 @@ fn draw_robot(svg: &mut String, frame: &Frame, plan: &RobotPlan, robot: Option<&
             );
         }
     }
-    let (start, goal, radius) = match robot {
-        Some(robot) => (robot.start, robot.goal, robot.radius),
-        None => match (plan.waypoints.first(), plan.waypoints.last()) {
-            (Some(&start), Some(&goal)) => (start, goal, 0.0),
-            _ => {
-                svg.push_str("</g>\n");
-                return;
-            }
-        },
+    let Some(marks) = Marks::of(frame, plan, robot) else {
+        svg.push_str("</g>\n");
+        return;
     };
-    let marker = (radius * frame.scale).max(MIN_MARKER_PX);
-    let (start_x, start_y) = (frame.x(start.x), frame.y(start.y));
-    let (goal_x, goal_y) = (frame.x(goal.x), frame.y(goal.y));
+    let marker = marks.half;
+    let ((start_x, start_y), (goal_x, goal_y)) = (marks.start, marks.goal);
     let _ = writeln!(
         svg,
         r#"<circle class="start" cx="{}" cy="{}" r="{}" fill="{colour}" fill-opacity="0.35" stroke="{colour}" stroke-width="1.5"/>"#,
@@ -387,6 +433,7 @@ fn draw_robot(svg: &mut String, frame: &Frame, plan: &RobotPlan, robot: Option<&
     write_label(
         svg,
         frame,
+        labels,
         (start_x, start_y),
         offset,
         &start_label,
@@ -396,6 +443,7 @@ fn draw_robot(svg: &mut String, frame: &Frame, plan: &RobotPlan, robot: Option<&
     write_label(
         svg,
         frame,
+        labels,
         (goal_x, goal_y),
         offset,
         &plan.id,
@@ -405,19 +453,19 @@ fn draw_robot(svg: &mut String, frame: &Frame, plan: &RobotPlan, robot: Option<&
     svg.push_str("</g>\n");
 }
 
-/// A label at `offset` pixels (along both axes) from `anchor` (pixels): above and to the right,
-/// or to the left when it would leave the drawing, or below when it would enter the title band;
-/// then moved inside the drawing's width and between the title band and the map's bottom.
+/// A label about `offset` pixels from `anchor` (pixels), at the place [`Labels::place`] picks.
+#[allow(clippy::too_many_arguments)]
 fn write_label(
     svg: &mut String,
     frame: &Frame,
+    labels: &mut Labels,
     anchor: (f64, f64),
     offset: f64,
     text: &str,
     colour: &str,
     class: &str,
 ) {
-    let (x, y) = label_position(frame, anchor, offset, label_width(text));
+    let (x, y) = labels.place(frame, anchor, offset, label_width(text));
     let _ = writeln!(
         svg,
         r#"<text class="{class}" x="{}" y="{}" text-anchor="start" fill="{colour}" font-weight="bold" stroke="white" stroke-width="3" stroke-linejoin="round" paint-order="stroke">{}</text>"#,
@@ -432,21 +480,105 @@ fn label_width(text: &str) -> f64 {
     text.chars().count() as f64 * BOLD_CHARACTER_WIDTH_PX
 }
 
-/// The left end and baseline, pixels, of a label `width` pixels wide placed for [`write_label`].
+/// The left end and baseline, pixels, of a label `width` pixels wide at `offset` pixels (along
+/// both axes) from `anchor`: above and to the right, or to the left when it would leave the
+/// drawing, or below when it would enter the title band; then moved inside the drawing
+/// ([`keep_inside`]). The first place [`Labels::place`] tries.
 fn label_position(frame: &Frame, anchor: (f64, f64), offset: f64, width: f64) -> (f64, f64) {
-    let (left_edge, right_edge) = (MARGIN_PX / 4.0, frame.width() - MARGIN_PX / 4.0);
+    let right_edge = frame.width() - MARGIN_PX / 4.0;
     let mut x = anchor.0 + offset;
     if x + width > right_edge {
         x = anchor.0 - offset - width;
     }
-    let x = x.min(right_edge - width).max(left_edge);
-    let lowest = frame.map_bottom();
-    let highest = (HEADER_PX + LABEL_ASCENT_PX).min(lowest);
     let mut y = anchor.1 - offset;
     if y - LABEL_ASCENT_PX < HEADER_PX {
         y = anchor.1 + offset + LABEL_ASCENT_PX;
     }
-    (x, y.min(lowest).max(highest))
+    keep_inside(frame, (x, y), width)
+}
+
+/// A label's left end and baseline moved inside the drawing's width and between the title band
+/// and the map's bottom.
+fn keep_inside(frame: &Frame, (x, y): (f64, f64), width: f64) -> (f64, f64) {
+    let (left_edge, right_edge) = (MARGIN_PX / 4.0, frame.width() - MARGIN_PX / 4.0);
+    let lowest = frame.map_bottom();
+    let highest = (HEADER_PX + LABEL_ASCENT_PX).min(lowest);
+    (
+        x.min(right_edge - width).max(left_edge),
+        y.min(lowest).max(highest),
+    )
+}
+
+/// Pixels a label reaches below its baseline (descenders).
+const LABEL_DESCENT_PX: f64 = 3.0;
+
+/// The labels placed so far and the robots' marks, pixels ([left, top, right, bottom]), so that
+/// each new label goes where it covers neither.
+struct Labels {
+    placed: Vec<[f64; 4]>,
+    marks: Vec<[f64; 4]>,
+}
+
+impl Labels {
+    fn new(marks: impl IntoIterator<Item = [f64; 4]>) -> Self {
+        Self {
+            placed: Vec::new(),
+            marks: marks.into_iter().collect(),
+        }
+    }
+
+    /// The left end and baseline of a label `width` pixels wide for the mark at `anchor`: the
+    /// first of eight places about `offset` pixels around it ([`label_position`] first, then the
+    /// other corners and sides, each kept inside the drawing) that covers no label placed before
+    /// and no other mark; when every place covers something, the one covering least. Greedy, in
+    /// drawing order, like most map labelling; the place is recorded.
+    fn place(&mut self, frame: &Frame, anchor: (f64, f64), offset: f64, width: f64) -> (f64, f64) {
+        let (ax, ay) = anchor;
+        let side = offset * std::f64::consts::SQRT_2;
+        let half_height = (LABEL_ASCENT_PX - LABEL_DESCENT_PX) / 2.0;
+        let places = [
+            label_position(frame, anchor, offset, width),
+            (ax - offset - width, ay - offset),
+            (ax + offset, ay + offset + LABEL_ASCENT_PX),
+            (ax - offset - width, ay + offset + LABEL_ASCENT_PX),
+            (ax + side, ay + half_height),
+            (ax - side - width, ay + half_height),
+            (ax - width / 2.0, ay - side - LABEL_DESCENT_PX),
+            (ax - width / 2.0, ay + side + LABEL_ASCENT_PX),
+        ];
+        let others = |mark: &&[f64; 4]| !(mark[0] <= ax && ax <= mark[2] && mark[1] <= ay && ay <= mark[3]);
+        let mut best: Option<((f64, f64), [f64; 4], f64)> = None;
+        for place in places {
+            let (x, y) = keep_inside(frame, place, width);
+            let label = [x, y - LABEL_ASCENT_PX, x + width, y + LABEL_DESCENT_PX];
+            let covered: f64 = self
+                .placed
+                .iter()
+                .chain(self.marks.iter().filter(others))
+                .map(|other| overlap(&label, other))
+                .sum();
+            if best.is_none_or(|(_, _, least)| covered < least) {
+                best = Some(((x, y), label, covered));
+            }
+            if covered == 0.0 {
+                break;
+            }
+        }
+        let (at, label, _) = best.expect("eight places were tried");
+        self.placed.push(label);
+        at
+    }
+}
+
+/// Area shared by two boxes [left, top, right, bottom], square pixels.
+fn overlap(a: &[f64; 4], b: &[f64; 4]) -> f64 {
+    let width = a[2].min(b[2]) - a[0].max(b[0]);
+    let height = a[3].min(b[3]) - a[1].max(b[1]);
+    if width > 0.0 && height > 0.0 {
+        width * height
+    } else {
+        0.0
+    }
 }
 
 /// A robot's line in the legend: id, arrival and wait, seconds, or why it has no path.
@@ -913,6 +1045,49 @@ mod tests {
         let svg = plan_svg(&warehouse, &result, &[], &DrawOptions::default());
         assert_labels_inside(&warehouse, &svg, 16);
         assert!(svg.contains(">AMR-05</text>"));
+    }
+
+    #[test]
+    fn labels_of_crowded_robots_do_not_cover_one_another() {
+        let mut scenario = paper_scenario();
+        scenario.workspace.obstacles.clear();
+        // Starts 40 px apart: less than a label's width (48 px), more than two marks.
+        let spacing = 40.0 / Frame::new(scenario.workspace.bounds, &[]).scale;
+        scenario.robots = (0..6)
+            .map(|i| Robot {
+                id: format!("AMR-{:02}", i + 1),
+                start: Point::new(3.0 + spacing * (i % 3) as f64, 4.0 + spacing * (i / 3) as f64),
+                goal: Point::new(9.0, 1.0 + i as f64),
+                radius: 0.2,
+                speed: 1.0,
+                departure: 0.0,
+            })
+            .collect();
+        let result = PlanResult {
+            robots: scenario
+                .robots
+                .iter()
+                .map(|robot| RobotPlan {
+                    waypoints: vec![robot.start, robot.goal],
+                    ..planned(&robot.id)
+                })
+                .collect(),
+            ..PlanResult::default()
+        };
+        let svg = plan_svg(&scenario, &result, &[], &DrawOptions::default());
+        assert_labels_inside(&scenario, &svg, 12);
+        let boxes: Vec<(String, [f64; 4])> = labels(&svg)
+            .into_iter()
+            .map(|(x, y, text)| {
+                let width = label_width(&text);
+                (text, [x, y - LABEL_ASCENT_PX, x + width, y + LABEL_DESCENT_PX])
+            })
+            .collect();
+        for (i, (a, p)) in boxes.iter().enumerate() {
+            for (b, q) in &boxes[i + 1..] {
+                assert_eq!(overlap(p, q), 0.0, "labels {a} {p:?} and {b} {q:?} overlap");
+            }
+        }
     }
 
     #[test]
