@@ -75,15 +75,16 @@ fi
 mkdir -p "$report_dir"
 # use_after_free is excluded on the command line (`--checks all` overrides the configuration's
 # `enabled = false`); its reason is in scripts/schemathesis.toml.
-# One run. Its output is kept so that a run whose only problems are the tool's own errors (no
-# check failed) can be told apart: Hypothesis under CPython 3.11 sometimes crashes while reading a
-# lambda's source ("SystemError: AST constructor recursion depth mismatch", seen on
-# GET /v1/maps/{map_id}/graph in the coverage phase). Such a run is repeated once; a failed check
+# One worker: with two, Hypothesis's threads parse lambda sources at once and CPython 3.11's AST
+# constructor, whose recursion counter the threads share, fails with "SystemError: AST constructor
+# recursion depth mismatch" (CPython gh-106905; seen in the coverage phase, on 2026-12-24 in both
+# the first run and its retry). The output is kept so that a run whose only problems are the
+# tool's own errors (no check failed) can still be told apart and repeated once; a failed check
 # never is.
 run_schemathesis() {
     "$venv/bin/st" --config-file scripts/schemathesis.toml run "$base/openapi.json" \
         --checks all --exclude-checks use_after_free --phases examples,coverage,fuzzing,stateful \
-        --max-examples "$max_examples" --max-time "$max_time" --request-timeout 10 --workers 2 \
+        --max-examples "$max_examples" --max-time "$max_time" --request-timeout 10 --workers 1 \
         --report junit --report-dir "$report_dir" --no-color "${seed[@]}" 2>&1 |
         tee "$scratch/schemathesis.out"
     return "${PIPESTATUS[0]}"
