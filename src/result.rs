@@ -190,6 +190,23 @@ pub struct CcbsSummary {
     /// Robots the search planned together (for `reservations`: the robots prioritized planning
     /// could not place and those whose plans come near their routes; 0 when it did not run).
     pub group_size: usize,
+    /// How the search tree that answered split its conflicts: `against_actions` (the paper's
+    /// split: the least sum of arrival times on these roadmaps) or `against_plans` (tried after
+    /// 1,000 expansions or half of `ccbs_time_limit_ms`: each constraint keeps a robot out of the other's whole planned passage;
+    /// conflict-free, but the sum of arrival times is not proven least). On a failure, the tree
+    /// searched last.
+    pub splitting: CcbsSplitting,
+}
+
+/// How a conflict-based search split its conflicts (see [`CcbsSummary::splitting`]).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, utoipa::ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum CcbsSplitting {
+    /// Against the other robot's conflicting action.
+    #[default]
+    AgainstActions,
+    /// Against the other robot's whole plan.
+    AgainstPlans,
 }
 
 /// λ2 of the communication graph at one instant.

@@ -11,13 +11,13 @@ mod fleet_check;
 use ccbs_oracle::{oracle, OracleLimits, OracleRobot};
 use common::pt;
 use fleet_check::{check_result, exact_approach, GAP_TOLERANCE};
-use fleetplan::coordination::ccbs::{plan_ccbs, CcbsSettings};
+use fleetplan::coordination::ccbs::{plan_ccbs, CcbsSettings, ACTION_SPLIT_EXPANSIONS};
 use fleetplan::coordination::prioritized::{plan_fleet, FleetMember, FleetSettings, SequencePolicy};
 use fleetplan::deadline::NO_DEADLINE;
 use fleetplan::geometry::distance;
 use fleetplan::graph::Roadmap;
 use fleetplan::planner::plan;
-use fleetplan::result::{Objective, PlanResult, RobotStatus, Solver};
+use fleetplan::result::{Objective, PlanResult, RobotStatus, Solver, TrajectoryPoint};
 use fleetplan::scenario::{
     Algorithm, Bounds, Coordination, Obstacle, Parameters, Robot, Scenario, Workspace,
 };
@@ -335,10 +335,10 @@ fn plus_junction(robots: Vec<Robot>) -> Scenario {
 }
 
 /// Four robots at the ends of the arms, each driving to the opposite end: two head-on swaps
-/// through one junction. West and east can only pass with one of them in the pocket; north and
-/// south only with one of them stepping into a side arm at the junction.
+/// through one junction. Each pair can only pass with one of its robots pulled aside, into the
+/// pocket or a crossing arm. The split against actions alone finds no plan within 10 s; the
+/// split against plans after it does (about 1,200 expansions in all).
 #[test]
-#[ignore = "CCBS finds no plan within 10 s (test profile, opt-level 2); at the default 200 ms in release it stops after 5,270 expansions (no disjoint splitting, no high-level heuristic; docs/benchmarks.md)"]
 fn four_robots_cross_a_plus_shaped_junction_of_one_lane_corridors_with_one_pocket() {
     let robots = vec![
         robot("west", (0.5, 4.5), (8.5, 4.5), 0.3),
@@ -347,13 +347,18 @@ fn four_robots_cross_a_plus_shaped_junction_of_one_lane_corridors_with_one_pocke
         robot("north", (4.5, 8.5), (4.5, 0.5), 0.3),
     ];
     let mut scenario = plus_junction(robots);
-    scenario.parameters.ccbs_time_limit_ms = 10_000;
+    scenario.parameters.ccbs_time_limit_ms = 2_000;
     let result = plan_and_check(&scenario);
-    let in_pocket = result
-        .robots
-        .iter()
-        .any(|p| p.trajectory.iter().any(|q| q.y < 4.0 && q.x < 3.5));
-    assert!(in_pocket, "west and east passed without the pocket");
+    // Two robots of one radius 0.3 cannot pass each other in a 1 m arm: in each head-on pair
+    // one of them must leave its own arm's centre line (into the pocket or a crossing arm).
+    let leaves_line = |id: &str, off: fn(&TrajectoryPoint) -> f64| {
+        let robot = result.robots.iter().find(|p| p.id == id).unwrap();
+        robot.trajectory.iter().any(|q| off(q) > 0.3)
+    };
+    let off_west_east = |q: &TrajectoryPoint| (q.y - 4.5).abs();
+    let off_south_north = |q: &TrajectoryPoint| (q.x - 4.5).abs();
+    assert!(leaves_line("west", off_west_east) || leaves_line("east", off_west_east));
+    assert!(leaves_line("south", off_south_north) || leaves_line("north", off_south_north));
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -433,6 +438,7 @@ fn ccbs_and_prioritized(roadmap: &Roadmap, pairs: &[(usize, usize)]) -> (f64, Op
         time_limit: std::time::Duration::from_secs(10),
         max_expansions: 100_000,
         sipp_max_expansions: 100_000,
+        action_split_expansions: ACTION_SPLIT_EXPANSIONS,
     };
     let outcome = plan_ccbs(&fleet, &[], &settings, &NO_DEADLINE);
     assert!(outcome.failures.is_empty(), "{:?}", outcome.failures);
@@ -644,9 +650,9 @@ const FAMILY_CASES: usize = 20;
 
 /// CCBS time limit per member in the tests: five times the default `ccbs_time_limit_ms` (200),
 /// as headroom for a loaded shared machine (the test profile is optimised, opt-level 2, about as
-/// fast as release). `examples/ccbs_bench.rs` measures the family at exactly the default in a
-/// release build (docs/benchmarks.md, "CCBS (issue 12)"): equal radii 19 of 20, independent radii
-/// 8 of 20.
+/// fast as release; the members split against plans are solved after the first 1,000
+/// expansions, some 50 ms on an idle machine). `examples/ccbs_bench.rs` measures the family at
+/// exactly the default in a release build (docs/benchmarks.md, "CCBS (issue 12)").
 const FAMILY_TIME_LIMIT_MS: u32 = 1_000;
 
 /// How a family run went: members solved by `ccbs`, members tried, members skipped because
@@ -703,9 +709,10 @@ fn run_family(equal_radii: bool) -> FamilyRun {
             run.solved += 1;
         }
         println!(
-            "case {case}: {corridor:?}: {} in {} expansions, {:.1} ms",
+            "case {case}: {corridor:?}: {} in {} expansions ({:?}), {:.1} ms",
             if all_planned { "solved" } else { "FAILED" },
             stats.expansions,
+            stats.splitting,
             stats.time_ms
         );
     }
@@ -718,12 +725,6 @@ fn run_family(equal_radii: bool) -> FamilyRun {
 
 /// Issue 12 item 4's family: radii 0.2–0.35 drawn independently. CCBS must solve ≥ 95 %.
 #[test]
-#[ignore = "fails: CCBS solves 8 of 20 (1 s each; 8 of 20 also at 200 ms and at 2 s). With \
-            unequal radii the head-on conflicts on the lanes' long chain edges are resolved in \
-            steps of about 0.11 s (each constraint is against one action of the other robot), so \
-            the tree grows exponentially before the pocket detour becomes cheapest: over 120,000 \
-            expansions in 3 s on one member, which is solved in 23 expansions with the radii \
-            swapped; needs disjoint splitting or a high-level heuristic"]
 fn ccbs_solves_at_least_95_percent_of_random_corridors_where_prioritized_planning_fails() {
     let run = run_family(false);
     assert!(

@@ -2,7 +2,7 @@
 //! aligned table per measure, a column per planner.
 
 use crate::comparison::{Comparison, ComputationTime, PerAlgorithm, PercentDifferences, RobotComparison};
-use crate::result::{CcbsSummary, GraphSize, RobotStatus, Solver};
+use crate::result::{CcbsSplitting, CcbsSummary, GraphSize, RobotStatus, Solver};
 use crate::scenario::Algorithm;
 
 use super::table::coordination_name;
@@ -167,6 +167,13 @@ fn ccbs_rows(comparison: &Comparison) -> Vec<Vec<String>> {
         ),
         planner_row("ccbs expansions", ccbs(|stats| stats.expansions.to_string())),
         planner_row("ccbs time ms", ccbs(|stats| format!("{:.3}", stats.time_ms))),
+        planner_row(
+            "ccbs splitting",
+            ccbs(|stats| match stats.splitting {
+                CcbsSplitting::AgainstActions => "against actions".to_owned(),
+                CcbsSplitting::AgainstPlans => "against plans".to_owned(),
+            }),
+        ),
     ]
 }
 

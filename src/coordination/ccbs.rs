@@ -22,6 +22,18 @@
 //! Not used: disjoint splitting and a high-level heuristic (the open list is ordered by the sum
 //! of arrival times, ties by fewer conflicts). The search stops at a time limit, an expansion
 //! limit and the request deadline.
+//!
+//! Two ways of splitting ([`Splitting`]). Against the other robot's *action* (above, the
+//! paper's) the sum of arrival times of the first conflict-free node is minimal; but where two
+//! robots meet head-on in a one-lane passage each child only shifts one action by the overlap
+//! with one action of the other (often about 0.1 s), the next action then conflicts, and the tree
+//! grows exponentially before pulling into a pocket becomes the cheapest child. Against the
+//! other robot's whole *plan*, a child forbids the action for as long as it would meet any part
+//! of the other's plan (the connected unsafe times around its own), so one split moves a robot
+//! out of the other's whole passage. That split may cut off the optimum, and all solutions where
+//! the other robot's plan is not held (e.g. it parks for ever on the first robot's start), so it
+//! runs second: the action split first for [`CcbsSettings::action_split_expansions`], then a
+//! fresh tree split against plans, and when that one is exhausted the first tree resumes.
 
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
@@ -31,12 +43,13 @@ use std::time::{Duration, Instant};
 use super::motion::linear_closest_approach;
 use super::prioritized::FleetMember;
 use super::safe_intervals::{
-    unsafe_departures_against, unsafe_times_against, Interval, MovingDisc, ReservationIndex, PLANNING_SLACK,
+    merge, unsafe_departures_against, unsafe_times_against, Interval, MovingDisc, ReservationIndex,
+    PLANNING_SLACK,
 };
 use super::sipp::{
     distances_to, plan_earliest_arrival_constrained, Forbidden, SippFailure, SippQuery, TimedPlan,
 };
-use crate::deadline::Deadline;
+use crate::deadline::{Deadline, NO_DEADLINE};
 use crate::geometry::{distance, Point};
 use crate::graph::SpatialGraph;
 
@@ -47,6 +60,9 @@ const COST_TOLERANCE: f64 = 1e-9;
 /// Two discs closer than the required distance by less than this (metres) do not conflict:
 /// rounding, not a collision; the children's constraints keep [`PLANNING_SLACK`] more.
 const CONFLICT_TOLERANCE: f64 = 1e-9;
+/// Unsafe intervals against consecutive actions closer than this (seconds) are joined when
+/// splitting against plans; each is widened by it.
+const JOIN_TOLERANCE: f64 = 1e-6;
 
 /// Limits and tolerances of one CCBS run.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -59,6 +75,26 @@ pub struct CcbsSettings {
     pub max_expansions: usize,
     /// Bound on state expansions of each low-level (SIPP) search.
     pub sipp_max_expansions: usize,
+    /// High-level expansions split against actions before a tree split against plans is tried,
+    /// or half of `time_limit` if that comes first (see the module documentation).
+    pub action_split_expansions: usize,
+}
+
+/// High-level expansions split against actions before splitting against plans, by default. On
+/// the narrow-corridor family of `tests/ccbs.rs` the action split solved 8 of 20 members, none
+/// after 1,301 expansions; splitting against plans solved all 20 in at most 94.
+pub const ACTION_SPLIT_EXPANSIONS: usize = 1_000;
+
+/// How a CCBS node's conflict is split into two constraints (see the module documentation).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub enum Splitting {
+    /// Each child's constraint is the unsafe interval against the other robot's conflicting
+    /// action: the first conflict-free node has the least sum of arrival times.
+    #[default]
+    AgainstActions,
+    /// Each child's constraint is the unsafe interval against the other robot's whole plan:
+    /// conflict-free, but its sum of arrival times is not proven least.
+    AgainstPlans,
 }
 
 /// What a CCBS run did.
@@ -72,6 +108,8 @@ pub struct CcbsStats {
     pub low_level_searches: usize,
     /// Wall-clock time of the run.
     pub elapsed: Duration,
+    /// The splitting of the tree that found the plan (or was searched last).
+    pub splitting: Splitting,
 }
 
 /// Why CCBS did not place a robot.
@@ -235,6 +273,51 @@ pub fn constraint_against(action: &Action, other: &Action, reach: f64, t: f64) -
     }
 }
 
+/// [`constraint_against`] over `others`, the other robot's whole plan: the connected part,
+/// around the action's own start (a move) or `t` (a wait), of the times at which the action
+/// would come within `reach` of any of them. Unsafe intervals of consecutive actions of the
+/// other robot that touch within [`JOIN_TOLERANCE`] are one.
+pub fn constraint_against_plan(action: &Action, others: &[Action], reach: f64, t: f64) -> Constraint {
+    let at = if action.wait {
+        t.clamp(action.t0, action.t1)
+    } else {
+        action.t0
+    };
+    let mut unsafe_times: Vec<Interval> = others
+        .iter()
+        .filter_map(|other| {
+            let (o0, o1) = (other.position(other.t0), other.p1);
+            if action.wait {
+                unsafe_times_against(action.p0, o0, o1, other.t0, other.t1, reach)
+            } else {
+                let duration = action.t1 - action.t0;
+                unsafe_departures_against(action.p0, action.p1, duration, o0, o1, other.t0, other.t1, reach)
+            }
+        })
+        .map(|interval| Interval {
+            start: interval.start - JOIN_TOLERANCE,
+            end: interval.end + JOIN_TOLERANCE,
+        })
+        .collect();
+    unsafe_times.push(Interval { start: at, end: at });
+    let interval = merge(unsafe_times)
+        .into_iter()
+        .find(|interval| interval.start <= at && at <= interval.end)
+        .unwrap_or(Interval { start: at, end: at });
+    if action.wait {
+        Constraint::Vertex {
+            vertex: action.from,
+            interval,
+        }
+    } else {
+        Constraint::Move {
+            from: action.from,
+            to: action.to,
+            interval,
+        }
+    }
+}
+
 /// `interval` (or the single instant) grown to contain `t`.
 fn containing(interval: Option<Interval>, t: f64) -> Interval {
     match interval {
@@ -264,7 +347,7 @@ struct ConstraintLink {
 }
 
 /// A high-level node.
-#[derive(Debug)]
+#[derive(Debug, Clone)]
 struct Node {
     constraints: Option<Rc<ConstraintLink>>,
     plans: Vec<Option<Rc<TimedPlan>>>,
@@ -507,64 +590,121 @@ fn run(search: &mut Search<'_, '_>, stopped: impl Fn() -> CcbsError) -> CcbsOutc
         break plans;
     };
     let conflicts = search.conflicts(&root_plans);
-    let mut nodes = vec![Node {
+    let root = Node {
         constraints: None,
         cost: sum_of_arrivals(&root_plans),
         plans: root_plans,
         conflicts,
-    }];
+    };
     search.stats.generated = 1;
-    let mut open = BinaryHeap::new();
-    open.push(Open {
-        cost: nodes[0].cost,
-        conflicts: nodes[0].conflicts.len(),
-        node: 0,
-    });
-    while let Some(Open { node, .. }) = open.pop() {
-        if search.limit.is_expired() {
-            return fail_all(&unplannable, stopped());
-        }
-        if nodes[node].conflicts.is_empty() {
-            let plans = nodes[node]
-                .plans
-                .iter()
-                .map(|plan| plan.as_ref().map(|plan| TimedPlan::clone(plan)))
-                .collect();
-            return CcbsOutcome {
-                plans,
-                failures: unplannable,
-                stats: CcbsStats::default(),
-            };
-        }
-        if search.stats.expansions >= search.settings.max_expansions {
-            return fail_all(&unplannable, CcbsError::ExpansionLimit(search.stats.expansions));
-        }
-        search.stats.expansions += 1;
-        let Ok(children) = split(search, &nodes[node]) else {
-            return fail_all(&unplannable, stopped());
-        };
-        for child in children.into_iter().flatten() {
-            search.stats.generated += 1;
-            open.push(Open {
-                cost: child.cost,
-                conflicts: child.conflicts.len(),
-                node: nodes.len(),
-            });
-            nodes.push(child);
+    let max_expansions = search.settings.max_expansions;
+    let first_budget = search.settings.action_split_expansions.min(max_expansions);
+    let first_half = search.limit.capped(search.settings.time_limit / 2);
+    let mut by_actions = Tree::new(root.clone(), Splitting::AgainstActions);
+    let mut grown = by_actions.grow(search, first_budget, &first_half);
+    if grown == Grown::Budget && search.stats.expansions < max_expansions {
+        let mut by_plans = Tree::new(root, Splitting::AgainstPlans);
+        search.stats.generated += 1;
+        grown = by_plans.grow(search, max_expansions, &NO_DEADLINE);
+        if grown == Grown::Exhausted {
+            grown = by_actions.grow(search, max_expansions, &NO_DEADLINE);
         }
     }
-    fail_all(&unplannable, CcbsError::Exhausted)
+    match grown {
+        Grown::Solved(plans) => CcbsOutcome {
+            plans,
+            failures: unplannable,
+            stats: CcbsStats::default(),
+        },
+        Grown::Stopped => fail_all(&unplannable, stopped()),
+        Grown::Budget => fail_all(&unplannable, CcbsError::ExpansionLimit(search.stats.expansions)),
+        Grown::Exhausted => fail_all(&unplannable, CcbsError::Exhausted),
+    }
+}
+
+/// How growing a tree ended.
+#[derive(Debug, PartialEq)]
+enum Grown {
+    /// A conflict-free node's plans.
+    Solved(Vec<Option<TimedPlan>>),
+    /// The open list ran empty.
+    Exhausted,
+    /// The run's expansions reached the budget; the tree can grow on.
+    Budget,
+    /// The time limit or the deadline expired.
+    Stopped,
+}
+
+/// A best-first high-level search tree, resumable.
+struct Tree {
+    splitting: Splitting,
+    nodes: Vec<Node>,
+    open: BinaryHeap<Open>,
+}
+
+impl Tree {
+    fn new(root: Node, splitting: Splitting) -> Self {
+        let open = BinaryHeap::from([Open {
+            cost: root.cost,
+            conflicts: root.conflicts.len(),
+            node: 0,
+        }]);
+        Tree {
+            splitting,
+            nodes: vec![root],
+            open,
+        }
+    }
+
+    /// Expands the cheapest open node until one is conflict-free, the open list is empty, the
+    /// run's expansions (all trees) reach `budget` or `pause` expires (both [`Grown::Budget`]),
+    /// or the run's limit expires.
+    fn grow(&mut self, search: &mut Search<'_, '_>, budget: usize, pause: &Deadline) -> Grown {
+        search.stats.splitting = self.splitting;
+        while let Some(&entry) = self.open.peek() {
+            if search.limit.is_expired() {
+                return Grown::Stopped;
+            }
+            let node = &self.nodes[entry.node];
+            if node.conflicts.is_empty() {
+                let plans = node
+                    .plans
+                    .iter()
+                    .map(|plan| plan.as_ref().map(|plan| TimedPlan::clone(plan)))
+                    .collect();
+                return Grown::Solved(plans);
+            }
+            if search.stats.expansions >= budget || pause.is_expired() {
+                return Grown::Budget;
+            }
+            self.open.pop();
+            search.stats.expansions += 1;
+            let Ok(children) = split(search, node, self.splitting) else {
+                return Grown::Stopped;
+            };
+            for child in children.into_iter().flatten() {
+                search.stats.generated += 1;
+                self.open.push(Open {
+                    cost: child.cost,
+                    conflicts: child.conflicts.len(),
+                    node: self.nodes.len(),
+                });
+                self.nodes.push(child);
+            }
+        }
+        Grown::Exhausted
+    }
 }
 
 /// The two children of `node` for the conflict chosen by cardinality among its first
 /// [`CARDINALITY_PROBES`] conflicts; a child without a plan is `None`. `Err` when the time limit
 /// or deadline stopped a low-level search.
-fn split(search: &mut Search<'_, '_>, node: &Node) -> Result<[Option<Node>; 2], ()> {
+fn split(search: &mut Search<'_, '_>, node: &Node, splitting: Splitting) -> Result<[Option<Node>; 2], ()> {
     let mut best: Option<(usize, [Option<Node>; 2])> = None;
     for conflict in node.conflicts.iter().take(CARDINALITY_PROBES) {
         let children = [
-            child(search, node, conflict, true)?,
-            child(search, node, conflict, false)?,
+            child(search, node, conflict, true, splitting)?,
+            child(search, node, conflict, false, splitting)?,
         ];
         let raised = children
             .iter()
@@ -584,12 +724,14 @@ fn split(search: &mut Search<'_, '_>, node: &Node) -> Result<[Option<Node>; 2], 
     Ok(best.map_or([None, None], |(_, children)| children))
 }
 
-/// The child of `node` constraining the first (`first`) or second robot of `conflict`.
+/// The child of `node` constraining the first (`first`) or second robot of `conflict`, split as
+/// `splitting` says.
 fn child(
     search: &mut Search<'_, '_>,
     node: &Node,
     conflict: &Conflict,
     first: bool,
+    splitting: Splitting,
 ) -> Result<Option<Node>, ()> {
     let (robot, other) = if first {
         (conflict.robots.0, conflict.robots.1)
@@ -602,7 +744,13 @@ fn child(
         (conflict.actions.1, conflict.actions.0)
     };
     let reach = search.required(robot, other) + PLANNING_SLACK;
-    let constraint = constraint_against(&action, &against, reach, conflict.t);
+    let constraint = match (splitting, &node.plans[other]) {
+        (Splitting::AgainstPlans, Some(plan)) => {
+            let others = actions(plan, search.members[other].roadmap);
+            constraint_against_plan(&action, &others, reach, conflict.t)
+        }
+        _ => constraint_against(&action, &against, reach, conflict.t),
+    };
     let constraints = Some(Rc::new(ConstraintLink {
         robot,
         constraint,
@@ -628,7 +776,6 @@ fn child(
 mod tests {
     use super::*;
     use crate::coordination::motion::{closest_approach, Motion, TimedPoint};
-    use crate::deadline::NO_DEADLINE;
     use crate::geometry::p;
     use crate::graph::Roadmap;
 
@@ -775,6 +922,7 @@ mod tests {
             time_limit: Duration::from_secs(10),
             max_expansions: 10_000,
             sipp_max_expansions: 100_000,
+            action_split_expansions: ACTION_SPLIT_EXPANSIONS,
         }
     }
 
@@ -793,6 +941,128 @@ mod tests {
         // less than the 2 s it takes the first to climb out of the way.
         let sum: f64 = plans.iter().map(|plan| plan.arrival_time).sum();
         assert!((24.0 - 1e-9..26.0).contains(&sum), "sum of arrivals {sum}");
+    }
+
+    #[test]
+    fn unsafe_departures_against_a_whole_plan_match_sampling_and_cover_the_single_action() {
+        // Head-on along y = 0: the other robot drives from (9, 0) to (1, 0) in two moves of 4 s,
+        // then 3 m out of the way and stays there; the action (0 → 4 m, 4 s) as planned departs
+        // at 2 s.
+        let action = moving(2.0, 6.0, p(0.0, 0.0), p(4.0, 0.0));
+        let others = [
+            moving(0.0, 4.0, p(9.0, 0.0), p(5.0, 0.0)),
+            moving(4.0, 8.0, p(5.0, 0.0), p(1.0, 0.0)),
+            moving(8.0, 11.0, p(1.0, 0.0), p(1.0, -3.0)),
+            waiting(11.0, f64::INFINITY, p(1.0, -3.0)),
+        ];
+        let reach = 0.65;
+        let Constraint::Move { interval, .. } = constraint_against_plan(&action, &others, reach, 2.0) else {
+            panic!("a move gives a move constraint");
+        };
+        let Constraint::Move { interval: single, .. } = constraint_against(&action, &others[0], reach, 2.0)
+        else {
+            panic!("a move gives a move constraint");
+        };
+        assert!(interval.start <= single.start && interval.end >= single.end);
+        assert!(interval.end < 20.0, "{interval:?}");
+        assert!(interval.end > single.end + 1.0, "{interval:?} against {single:?}");
+        let conflicting = |depart: f64| {
+            others
+                .iter()
+                .any(|other| sampled_conflict(&action, depart, other, reach))
+        };
+        let mut depart = interval.start - 3.0;
+        let mut inside = 0;
+        while depart < interval.end + 3.0 {
+            if depart > interval.start + 1e-2 && depart < interval.end - 1e-2 {
+                assert!(
+                    conflicting(depart),
+                    "departure {depart} inside {interval:?} is safe"
+                );
+                inside += 1;
+            }
+            if (depart - interval.start).abs() > 1e-2
+                && (depart - interval.end).abs() > 1e-2
+                && (depart < interval.start || depart > interval.end)
+                && (depart - interval.start).abs() < 0.5
+            {
+                assert!(
+                    !conflicting(depart),
+                    "departure {depart} just outside {interval:?} conflicts"
+                );
+            }
+            depart += 0.01;
+        }
+        assert!(inside > 100, "{interval:?}");
+    }
+
+    /// The corridor with a pocket, its ends reached from spurs 2 m to either side: starts and
+    /// goals are off the other robot's way (0 → 4 below, 0 → 7 above the west end; 2 → 5 below,
+    /// 2 → 6 above the east end).
+    fn corridor_with_spurs() -> Roadmap {
+        let mut roadmap = Roadmap::new(vec![
+            p(0.0, 0.0),
+            p(5.0, 0.0),
+            p(10.0, 0.0),
+            p(5.0, 2.0),
+            p(0.0, -2.0),
+            p(10.0, -2.0),
+            p(10.0, 2.0),
+            p(0.0, 2.0),
+        ]);
+        for (a, b) in [(0, 1), (1, 2), (1, 3), (0, 4), (2, 5), (2, 6), (0, 7)] {
+            let weight = distance(roadmap.point(a), roadmap.point(b));
+            roadmap.add_edge(a, b, weight);
+        }
+        roadmap
+    }
+
+    #[test]
+    fn splitting_against_plans_alone_solves_a_swap_and_says_so() {
+        let roadmap = corridor_with_spurs();
+        let members = [member(&roadmap, 4, 5), member(&roadmap, 6, 7)];
+        let mut sums = Vec::new();
+        for (first_budget, expected) in [
+            (ACTION_SPLIT_EXPANSIONS, Splitting::AgainstActions),
+            (0, Splitting::AgainstPlans),
+        ] {
+            let settings = CcbsSettings {
+                action_split_expansions: first_budget,
+                ..settings()
+            };
+            let outcome = plan_ccbs(&members, &[], &settings, &NO_DEADLINE);
+            assert!(outcome.failures.is_empty(), "{:?}", outcome.failures);
+            assert_eq!(outcome.stats.splitting, expected);
+            let plans: Vec<&TimedPlan> = outcome.plans.iter().map(|p| p.as_ref().unwrap()).collect();
+            let approach = closest_approach(&plans[0].motion, &plans[1].motion);
+            assert!(approach.distance >= 0.9 - 1e-9, "{approach:?}");
+            assert_eq!(plans[0].vertices.last(), Some(&5));
+            assert_eq!(plans[1].vertices.last(), Some(&7));
+            sums.push(plans.iter().map(|plan| plan.arrival_time).sum::<f64>());
+        }
+        // Both at least the free-flow 2 × 14 s; the split against actions is the least.
+        assert!(sums.iter().all(|&sum| sum > 28.0), "{sums:?}");
+        assert!(sums[0] <= sums[1] + 1e-9, "{sums:?}");
+    }
+
+    #[test]
+    fn the_tree_split_against_actions_resumes_when_the_one_against_plans_runs_out() {
+        // Robot 1 parks at the junction, on robot 0's way: against robot 1's plan (parked there
+        // for ever) robot 0 can never pass, so the tree split against plans cuts off every plan.
+        let roadmap = corridor_with_pocket();
+        let members = [member(&roadmap, 0, 2), member(&roadmap, 2, 1)];
+        let settings = CcbsSettings {
+            action_split_expansions: 0,
+            ..settings()
+        };
+        let outcome = plan_ccbs(&members, &[], &settings, &NO_DEADLINE);
+        assert!(outcome.failures.is_empty(), "{:?}", outcome.failures);
+        assert_eq!(outcome.stats.splitting, Splitting::AgainstActions);
+        let plans: Vec<&TimedPlan> = outcome.plans.iter().map(|p| p.as_ref().unwrap()).collect();
+        let approach = closest_approach(&plans[0].motion, &plans[1].motion);
+        assert!(approach.distance >= 0.9 - 1e-9, "{approach:?}");
+        assert_eq!(plans[0].vertices.last(), Some(&2));
+        assert_eq!(plans[1].vertices.last(), Some(&1));
     }
 
     #[test]

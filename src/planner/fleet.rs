@@ -12,7 +12,7 @@
 use super::ccbs_lane::{ccbs_lane, Lane};
 use super::central::{path_is_free, GOAL, START};
 use super::{PreparedScenario, Route};
-use crate::coordination::ccbs::{plan_ccbs, CcbsError, CcbsSettings, CcbsStats};
+use crate::coordination::ccbs::{plan_ccbs, CcbsError, CcbsSettings, CcbsStats, ACTION_SPLIT_EXPANSIONS};
 use crate::coordination::motion::Motion;
 use crate::coordination::prioritized::{
     plan_fleet_among, FleetMember, FleetSettings, SequencePolicy, WiderRoadmap,
@@ -709,6 +709,7 @@ fn ccbs_settings(scenario: &Scenario) -> CcbsSettings {
         time_limit: std::time::Duration::from_millis(u64::from(parameters.ccbs_time_limit_ms)),
         max_expansions: CCBS_MAX_EXPANSIONS,
         sipp_max_expansions: parameters.max_expansions as usize,
+        action_split_expansions: ACTION_SPLIT_EXPANSIONS,
     }
 }
 

@@ -31,9 +31,12 @@ pub use central::EdgeEvaluation;
 pub use prepared::{PreparedSpace, RequestSpaces, SpaceKey, SpaceSource};
 pub use report::Route;
 
+use crate::coordination::ccbs::Splitting;
 use crate::deadline::{Deadline, NO_DEADLINE};
 use crate::error::PlanError;
-use crate::result::{CcbsSummary, Objective, PlanResult, RobotPlan, RobotStatus, Solver, Timings};
+use crate::result::{
+    CcbsSplitting, CcbsSummary, Objective, PlanResult, RobotPlan, RobotStatus, Solver, Timings,
+};
 use crate::scenario::{Algorithm, Coordination, Parameters, Robot, Scenario};
 use crate::validate::validate_scenario;
 
@@ -179,6 +182,10 @@ pub fn plan_validated_until(
         low_level_searches: stats.low_level_searches,
         time_ms: milliseconds(stats.elapsed),
         group_size: run.ccbs_group_size,
+        splitting: match stats.splitting {
+            Splitting::AgainstActions => CcbsSplitting::AgainstActions,
+            Splitting::AgainstPlans => CcbsSplitting::AgainstPlans,
+        },
     });
     let coordination_time = started.elapsed();
     Ok(PlanResult {
