@@ -3,7 +3,7 @@
 //! counts at [`BYTES_PER_UNIT`] each. Checked before each stage from what its input implies and
 //! while it grows, so a hostile map is refused (`limit-exceeded`) instead of exhausting memory.
 
-use crate::error::PlanError;
+use crate::error::{LimitError, PlanError};
 
 /// Estimated bytes per unit of geometry: a ring or piece point, a graph vertex or edge, with their
 /// share of the index structures built around them.
@@ -38,15 +38,16 @@ impl MemoryBudget {
     }
 
     /// [`PlanError::LimitExceeded`] naming `stage` when `units` do not fit.
-    pub fn check(&self, units: usize, stage: &str) -> Result<(), PlanError> {
+    pub fn check(&self, units: usize, stage: &'static str) -> Result<(), PlanError> {
         if *self == Self::UNLIMITED || units <= self.units() {
             return Ok(());
         }
-        Err(PlanError::LimitExceeded(format!(
-            "{stage} would need about {} MiB, more than this request's memory budget of {} MiB",
-            (units as u64).saturating_mul(BYTES_PER_UNIT) >> 20,
-            self.bytes >> 20
-        )))
+        Err(LimitError::Memory {
+            stage,
+            needed_mib: (units as u64).saturating_mul(BYTES_PER_UNIT) >> 20,
+            budget_mib: self.bytes >> 20,
+        }
+        .into())
     }
 }
 
@@ -59,9 +60,18 @@ mod tests {
         let budget = MemoryBudget::mib(1);
         assert_eq!(budget.units(), (1 << 20) / 64);
         assert!(budget.check(budget.units(), "the union").is_ok());
-        let Err(PlanError::LimitExceeded(message)) = budget.check(budget.units() * 3, "the union") else {
+        let Err(PlanError::LimitExceeded(error)) = budget.check(budget.units() * 3, "the union") else {
             panic!("over the budget");
         };
+        assert_eq!(
+            error,
+            LimitError::Memory {
+                stage: "the union",
+                needed_mib: 3,
+                budget_mib: 1
+            }
+        );
+        let message = error.to_string();
         assert!(
             message.starts_with("the union would need about 3 MiB"),
             "{message}"

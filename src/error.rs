@@ -110,17 +110,57 @@ impl InvalidInput {
 pub enum PlanError {
     #[error(transparent)]
     Invalid(#[from] InvalidInput),
-    /// The configuration space could not be computed (for example the polygon library rejected the
-    /// input); the message says what failed.
+    /// The configuration space could not be computed from what was given.
     #[error("geometry failure: {0}")]
-    Geometry(String),
+    Geometry(#[from] GeometryError),
     /// Planning did not finish before its [`crate::deadline::Deadline`].
     #[error("planning did not finish before its deadline")]
     DeadlineExceeded,
-    /// The work would need more memory than the request's budget allows; the message says which
-    /// stage and how much.
-    #[error("{0}")]
-    LimitExceeded(String),
+    /// The work would need more memory than the request's budget allows.
+    #[error(transparent)]
+    LimitExceeded(#[from] LimitError),
+}
+
+/// Why a configuration space or a trajectory could not be built from values that passed (or
+/// skipped) the documents' validation.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum GeometryError {
+    /// An inflation distance (metres) that is negative or not finite.
+    #[error("inflation must be a finite distance of at least 0 m, got {inflation}")]
+    Inflation { inflation: f64 },
+    /// A bounds corner beyond `limit` metres from the origin, or not finite.
+    #[error("bounds must be finite and within ±{limit} m")]
+    BoundsOutOfRange { limit: f64 },
+    /// Vertex `vertex` of obstacle `obstacle` (indices) beyond `limit` metres, or not finite.
+    #[error("obstacle {obstacle} vertex {vertex} must be finite and within ±{limit} m")]
+    VertexOutOfRange {
+        obstacle: usize,
+        vertex: usize,
+        limit: f64,
+    },
+    /// A scheduled trajectory without points, or with times going back.
+    #[error("the scheduled trajectory is empty or out of order")]
+    TrajectoryOutOfOrder,
+}
+
+/// Which stage of a request outgrew its memory budget.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum LimitError {
+    /// `stage` would need `needed_mib` MiB, more than the request's `budget_mib`.
+    #[error("{stage} would need about {needed_mib} MiB, more than this request's memory budget of {budget_mib} MiB")]
+    Memory {
+        stage: &'static str,
+        needed_mib: u64,
+        budget_mib: u64,
+    },
+    /// The visibility graph found more than `max_edges` edges.
+    #[error(
+        "the visibility graph grew past {max_edges} edges, more than this request's memory budget allows"
+    )]
+    VisibilityEdges { max_edges: usize },
+    /// The partial unions of the inflated obstacles held more than `max_points` points at once.
+    #[error("the union of the inflated obstacles grew past {max_points} points, more than this request's memory budget allows")]
+    UnionPoints { max_points: usize },
 }
 
 #[cfg(test)]

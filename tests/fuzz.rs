@@ -152,7 +152,8 @@ fn check_outcome(scenario: &Scenario) -> Result<(), TestCaseError> {
             (Ok(()), Err(PlanError::DeadlineExceeded)) => {
                 prop_assert!(false, "{algorithm:?}: planning without a deadline reports one")
             }
-            (Ok(()), Err(PlanError::LimitExceeded(message))) => {
+            (Ok(()), Err(PlanError::LimitExceeded(limit))) => {
+                let message = limit.to_string();
                 prop_assert!(
                     false,
                     "{algorithm:?}: planning without a budget reports {message}"

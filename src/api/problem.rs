@@ -124,11 +124,12 @@ impl From<PlanError> for ApiError {
     fn from(error: PlanError) -> Self {
         match error {
             PlanError::Invalid(invalid) => ApiError::Invalid(invalid),
-            PlanError::Geometry(message) => ApiError::Internal(message),
+            PlanError::Geometry(error) => ApiError::Internal(error.to_string()),
             PlanError::DeadlineExceeded => ApiError::DeadlineExceeded(0),
-            PlanError::LimitExceeded(message) => {
-                ApiError::OverLimit(InvalidInput::new(FieldPath::root().key("workspace"), message))
-            }
+            PlanError::LimitExceeded(error) => ApiError::OverLimit(InvalidInput::new(
+                FieldPath::root().key("workspace"),
+                error.to_string(),
+            )),
         }
     }
 }

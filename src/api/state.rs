@@ -247,7 +247,12 @@ impl PlanningPool {
             }
         })?;
         drop(admission);
-        outcome
+        // The job's deadline is this request's: its 504 names the budget granted, whatever the
+        // job's own error carried (a core `PlanError` knows no budget).
+        outcome.map_err(|error| match error {
+            ApiError::DeadlineExceeded(_) => ApiError::DeadlineExceeded(granted_ms),
+            error => error,
+        })
     }
 }
 
@@ -306,6 +311,17 @@ mod tests {
         release.send(()).unwrap();
         assert_eq!(busy.await.unwrap(), Ok(()));
         assert_eq!(pool.run(Deadline::none(), 1000, |_| Ok(7)).await, Ok(7));
+    }
+
+    #[tokio::test]
+    async fn a_job_stopped_by_its_deadline_names_the_budget_granted() {
+        let pool = PlanningPool::new(1, 0);
+        let stopped = pool
+            .run(Deadline::none(), 750, |_| {
+                Err::<(), _>(ApiError::from(crate::error::PlanError::DeadlineExceeded))
+            })
+            .await;
+        assert_eq!(stopped, Err(ApiError::DeadlineExceeded(750)));
     }
 
     #[tokio::test]

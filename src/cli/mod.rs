@@ -463,7 +463,9 @@ mod tests {
         assert_eq!(format!("{error:#}"), "map.json: robots: empty");
         let error = anyhow::Error::new(PlanError::Invalid(invalid)).context("map.json");
         assert_eq!(exit_code(&error), 2);
-        let error = anyhow::Error::new(PlanError::Geometry("union failed".to_owned()));
+        let error = anyhow::Error::new(PlanError::Geometry(
+            crate::error::GeometryError::TrajectoryOutOfOrder,
+        ));
         assert_eq!(exit_code(&error), 1);
     }
 

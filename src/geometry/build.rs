@@ -10,7 +10,7 @@ use super::union::{union_of_pieces_until, UnionGrid};
 use super::Point;
 use crate::budget::MemoryBudget;
 use crate::deadline::{Deadline, NO_DEADLINE};
-use crate::error::{FieldPath, InvalidInput, PlanError};
+use crate::error::{FieldPath, GeometryError, InvalidInput, PlanError};
 use crate::scenario::{Bounds, Workspace};
 
 /// Accepted numbers of segments per full circle for round joins.
@@ -63,9 +63,7 @@ impl ConfigurationSpace {
         budget: MemoryBudget,
     ) -> Result<Self, PlanError> {
         if !(inflation.is_finite() && inflation >= 0.0) {
-            return Err(PlanError::Geometry(format!(
-                "inflation must be a finite distance of at least 0 m, got {inflation}"
-            )));
+            return Err(GeometryError::Inflation { inflation }.into());
         }
         if !ARC_SEGMENTS.contains(&arc_segments) {
             return Err(InvalidInput::new(
@@ -140,15 +138,19 @@ fn check_build_coordinates(workspace: &Workspace) -> Result<(), PlanError> {
     let usable = |p: &Point| p.x.abs() <= MAX_BUILD_COORDINATE && p.y.abs() <= MAX_BUILD_COORDINATE;
     let bounds = &workspace.bounds;
     if !usable(&bounds.min) || !usable(&bounds.max) {
-        return Err(PlanError::Geometry(format!(
-            "bounds must be finite and within ±{MAX_BUILD_COORDINATE} m"
-        )));
+        return Err(GeometryError::BoundsOutOfRange {
+            limit: MAX_BUILD_COORDINATE,
+        }
+        .into());
     }
     for (index, obstacle) in workspace.obstacles.iter().enumerate() {
         if let Some(vertex) = obstacle.vertices.iter().position(|v| !usable(v)) {
-            return Err(PlanError::Geometry(format!(
-                "obstacle {index} vertex {vertex} must be finite and within ±{MAX_BUILD_COORDINATE} m"
-            )));
+            return Err(GeometryError::VertexOutOfRange {
+                obstacle: index,
+                vertex,
+                limit: MAX_BUILD_COORDINATE,
+            }
+            .into());
         }
     }
     Ok(())

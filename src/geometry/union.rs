@@ -20,7 +20,7 @@ use super::polygon::{all_collinear, clip_to_box, is_counter_clockwise, Aabb};
 use super::ring::Ring;
 use super::Point;
 use crate::deadline::{Deadline, NO_DEADLINE};
-use crate::error::PlanError;
+use crate::error::{LimitError, PlanError};
 
 /// Bits of integer coordinate used: grid points with |i| ≤ 2⁵² are exact `f64` values.
 const MANTISSA_BITS: i32 = 52;
@@ -183,11 +183,10 @@ impl Merger<'_> {
     fn hold(&mut self, level: u32, shapes: Vec<IntShape<i64>>) -> Result<(), PlanError> {
         self.held_points += points_of(&shapes);
         if self.held_points > self.max_points {
-            return Err(PlanError::LimitExceeded(format!(
-                "the union of the inflated obstacles grew past {} points, more than this \
-                 request's memory budget allows",
-                self.max_points
-            )));
+            return Err(LimitError::UnionPoints {
+                max_points: self.max_points,
+            }
+            .into());
         }
         self.levels.push((level, shapes));
         Ok(())

@@ -35,7 +35,7 @@ use triangulation::{FreeSpaceTriangulation, Location, NONE};
 use super::{GraphSize, Roadmap, SpatialGraph};
 use crate::budget::MemoryBudget;
 use crate::deadline::{Deadline, NO_DEADLINE};
-use crate::error::PlanError;
+use crate::error::{LimitError, PlanError};
 use crate::geometry::{distance, ConfigurationSpace, Point};
 use crate::graph::search::{Search, WeightedGraph};
 
@@ -52,9 +52,7 @@ fn check_edges(edges: usize, max_edges: usize) -> Result<(), PlanError> {
     if edges <= max_edges {
         return Ok(());
     }
-    Err(PlanError::LimitExceeded(format!(
-        "the visibility graph grew past {max_edges} edges, more than this request's memory budget allows"
-    )))
+    Err(LimitError::VisibilityEdges { max_edges }.into())
 }
 
 /// A path through the visibility graph between two free points.

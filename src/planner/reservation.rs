@@ -14,7 +14,7 @@ use crate::coordination::safe_intervals::{unsafe_departures, unsafe_times_at, Mo
 use crate::coordination::separation::motion_box;
 use crate::coordination::sipp::SippFailure;
 use crate::deadline::Deadline;
-use crate::error::{InvalidInput, PlanError};
+use crate::error::{GeometryError, InvalidInput, PlanError};
 use crate::geometry::polygon::Aabb;
 use crate::geometry::{distance, Point};
 use crate::planner::fleet::Coordinated;
@@ -135,7 +135,7 @@ pub fn schedule_robot(
             })
             .collect(),
     )
-    .ok_or_else(|| PlanError::Geometry("the scheduled trajectory is empty or out of order".to_owned()))?;
+    .ok_or(PlanError::Geometry(GeometryError::TrajectoryOutOfOrder))?;
     Ok(Scheduled { plan, motion })
 }
 
