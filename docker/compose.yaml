@@ -1,6 +1,10 @@
-# One fleetplan replica with its database on a named volume (not run here: this machine has no
-# Docker engine; the files are kept exact by hand). API keys come from the
+# One fleetplan replica with its SQLite database on a named volume (not run here: this machine has
+# no Docker engine; the files are kept exact by hand). API keys come from the
 # environment of `docker compose up` (FLEETPLAN_API_KEYS=alpha:KEY,...), never from this file.
+#
+# The `replicas` profile instead runs PostgreSQL and two replicas sharing its schedule behind
+# HAProxy on port 8090 (see README, "Choosing a store"):
+#   POSTGRES_PASSWORD=... docker compose -f docker/compose.yaml --profile replicas up
 services:
   fleetplan:
     build:
@@ -31,5 +35,44 @@ services:
   #   volumes:
   #     - ../loadtests:/scripts:ro
   #     - ../examples:/examples:ro
+  postgres:
+    profiles: [replicas]
+    image: postgres:15-bookworm
+    environment:
+      POSTGRES_USER: fleetplan
+      POSTGRES_DB: fleetplan
+      POSTGRES_PASSWORD: ${POSTGRES_PASSWORD:?set POSTGRES_PASSWORD}
+    volumes:
+      - fleetplan-postgres:/var/lib/postgresql/data
+    healthcheck:
+      test: ["CMD-SHELL", "pg_isready -U fleetplan -d fleetplan"]
+      interval: 2s
+      timeout: 2s
+      retries: 30
+  replica-a: &replica
+    profiles: [replicas]
+    build:
+      context: ..
+      dockerfile: docker/Dockerfile
+    environment:
+      FLEETPLAN_DB: postgres://fleetplan:${POSTGRES_PASSWORD}@postgres:5432/fleetplan
+      FLEETPLAN_API_KEYS: ${FLEETPLAN_API_KEYS:-}
+      FLEETPLAN_SHUTDOWN_DRAIN_MS: "5000"
+    depends_on:
+      postgres:
+        condition: service_healthy
+    stop_grace_period: 75s
+  replica-b: *replica
+  proxy:
+    profiles: [replicas]
+    image: haproxy:2.8
+    ports:
+      - "8090:8090"
+    volumes:
+      - ./haproxy.cfg:/usr/local/etc/haproxy/haproxy.cfg:ro
+    depends_on:
+      - replica-a
+      - replica-b
 volumes:
   fleetplan-data:
+  fleetplan-postgres:

@@ -14,9 +14,14 @@
 //! 0.6 s, the first a minute from now) with the default hold at the goal (30 s), each request
 //! replacing one robot's reservation with the same departure.
 //!
+//! `--db postgres://USER@HOST:PORT/DB` runs on an empty PostgreSQL database instead, and
+//! `--replicas 2` starts two servers (each its own store, locks and caches) on it, the clients
+//! taking turns between them.
+//!
 //! ```sh
 //! cargo run --release --example reservation_load -- --active 100 --connections 4 --duration 20
 //! cargo run --release --example reservation_load -- --steady --connections 1 --duration 20
+//! cargo run --release --example reservation_load -- --db postgres://postgres@127.0.0.1:5433/b1 --replicas 2
 //! ```
 
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -43,6 +48,14 @@ struct Args {
     /// Seconds of measurement, at most 300.
     #[arg(long, default_value_t = 20.0)]
     duration: f64,
+    /// Database: a PostgreSQL URL of an empty database (`postgres://USER@HOST:PORT/DB`), or a
+    /// SQLite file; default a fresh SQLite file in a temporary folder.
+    #[arg(long)]
+    db: Option<String>,
+    /// Servers (replicas) on the database, clients spread over them in turn; more than one
+    /// needs PostgreSQL.
+    #[arg(long, default_value_t = 1)]
+    replicas: usize,
 }
 
 const ROUTE: &str = "/v1/maps/{map_id}/reservations";
@@ -55,9 +68,13 @@ fn percentile(sorted: &[u64], fraction: f64) -> f64 {
     sorted[rank - 1] as f64 / 1e3
 }
 
-/// Sum of the store's operation seconds and of the reservation route's request seconds.
-fn server_seconds(state: &AppState) -> (f64, f64) {
-    let text = state.metrics.render(&state.graphs);
+/// Sum of the store's operation seconds and of the reservation route's request seconds, over
+/// every replica.
+fn server_seconds(states: &[AppState]) -> (f64, f64) {
+    let text: String = states
+        .iter()
+        .map(|state| state.metrics.render(&state.graphs))
+        .collect();
     let mut store = 0.0;
     let mut requests = 0.0;
     for line in text.lines() {
@@ -97,18 +114,34 @@ async fn main() -> anyhow::Result<()> {
     if !(args.duration > 0.0 && args.duration <= 300.0) || args.connections == 0 || active == 0 {
         bail!("--duration must be in (0, 300], --connections and --active at least 1");
     }
+    let postgres = args
+        .db
+        .as_deref()
+        .is_some_and(fleetplan::store::postgres::is_postgres_url);
+    if args.replicas == 0 || (args.replicas > 1 && !postgres) {
+        bail!("--replicas must be at least 1, and more than 1 needs a PostgreSQL --db");
+    }
     let folder = tempfile::tempdir()?;
     let mut config = ServeConfig::for_tests();
-    config.db = folder.path().join("bench.db").display().to_string();
+    config.db = match &args.db {
+        Some(db) => db.clone(),
+        None => folder.path().join("bench.db").display().to_string(),
+    };
     config.planning_queue = 256;
-    let state = AppState::new(config)?;
-    let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await?;
-    let addr = listener.local_addr()?;
-    tokio::spawn(fleetplan::api::run(
-        listener,
-        state.clone(),
-        std::future::pending(),
-    ));
+    let mut states = Vec::new();
+    let mut addrs = Vec::new();
+    for _ in 0..args.replicas {
+        let state = AppState::new(config.clone())?;
+        let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await?;
+        addrs.push(listener.local_addr()?);
+        tokio::spawn(fleetplan::api::run(
+            listener,
+            state.clone(),
+            std::future::pending(),
+        ));
+        states.push(state);
+    }
+    let addr = addrs[0];
     let client = reqwest::Client::builder().no_proxy().build()?;
     let (columns, rows, map_name) = if args.steady {
         (50, 40, "2,000-rack")
@@ -124,7 +157,11 @@ async fn main() -> anyhow::Result<()> {
         .json()
         .await?;
     let map_id = registered["map_id"].as_str().context("no map_id")?.to_owned();
-    let url = format!("http://{addr}/v1/maps/{map_id}/reservations");
+    let urls: Vec<String> = addrs
+        .iter()
+        .map(|addr| format!("http://{addr}/v1/maps/{map_id}/reservations"))
+        .collect();
+    let url = urls[0].clone();
     let now = time::OffsetDateTime::now_utc();
     let departure = |index: usize| -> anyhow::Result<String> {
         let at = if args.steady {
@@ -166,12 +203,13 @@ async fn main() -> anyhow::Result<()> {
     }
     let booked = Arc::new(booked);
     let next = Arc::new(AtomicUsize::new(0));
-    let (store_before, requests_before) = server_seconds(&state);
+    let (store_before, requests_before) = server_seconds(&states);
     let started = Instant::now();
     let stop_at = started + Duration::from_secs_f64(args.duration);
     let mut clients = Vec::new();
-    for _ in 0..args.connections {
-        let (client, url, booked, next) = (client.clone(), url.clone(), booked.clone(), next.clone());
+    for index in 0..args.connections {
+        let url = urls[index % urls.len()].clone();
+        let (client, booked, next) = (client.clone(), booked.clone(), next.clone());
         clients.push(tokio::spawn(async move {
             let mut latencies = Vec::new();
             let mut statuses = std::collections::BTreeMap::<u16, u64>::new();
@@ -202,12 +240,13 @@ async fn main() -> anyhow::Result<()> {
         }
     }
     let elapsed = started.elapsed().as_secs_f64();
-    let (store_after, requests_after) = server_seconds(&state);
+    let (store_after, requests_after) = server_seconds(&states);
     latencies.sort_unstable();
-    let active = state.store.count_active(state.clock.now())?;
+    let (store, clock) = (states[0].store.clone(), states[0].clock.clone());
+    let active = tokio::task::spawn_blocking(move || store.count_active(clock.now())).await??;
     println!(
-        "load:        {} clients for {:.1} s, {} reservations active afterwards",
-        args.connections, args.duration, active
+        "load:        {} clients on {} replica(s) for {:.1} s, {} reservations active afterwards",
+        args.connections, args.replicas, args.duration, active
     );
     println!(
         "throughput:  {} reservations (201) in {elapsed:.2} s = {:.1} per second",

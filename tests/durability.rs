@@ -1,12 +1,14 @@
 //! Crash durability of the reservation store with the real binary: `fleetplan serve --db PATH`
 //! is killed (SIGKILL on unix) while requests are in flight and restarted on the same database;
-//! every reservation it acknowledged must come back unchanged.
+//! every reservation it acknowledged must come back unchanged. On PostgreSQL the same with two
+//! replicas: one is killed, and everything it acknowledged reads back through the other.
 
 mod binary;
+mod postgres_support;
 
 use std::collections::{BTreeMap, BTreeSet};
+use std::ffi::OsStr;
 use std::io::{BufRead, BufReader};
-use std::path::Path;
 use std::process::{Child, Command};
 use std::sync::mpsc;
 use std::time::Duration;
@@ -24,7 +26,7 @@ struct Service {
 impl Service {
     /// Starts the binary on an ephemeral port with the database `db` and waits (bounded) for its
     /// "listening" log line, which names the bound address.
-    fn start(db: &Path) -> Self {
+    fn start(db: &OsStr) -> Self {
         let mut child = binary::as_test_server(&mut Command::new(env!("CARGO_BIN_EXE_fleetplan")))
             .args(["serve", "--addr", "127.0.0.1:0", "--db"])
             .arg(db)
@@ -139,7 +141,29 @@ async fn get(service: &Service, path: &str) -> (u16, Value) {
 async fn acknowledged_reservations_survive_a_kill() {
     let directory = tempfile::tempdir().unwrap();
     let db = directory.path().join("fleet.db");
-    let mut service = Service::start(&db);
+    acknowledged_reservations_survive(db.as_os_str(), Replicas::RestartOnTheSameDatabase).await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_replica_killed_mid_request_loses_nothing_it_acknowledged() {
+    let Some(url) = postgres_support::database() else {
+        return;
+    };
+    acknowledged_reservations_survive(OsStr::new(&url), Replicas::TwoOnOneDatabase).await;
+}
+
+/// Who reads back after the kill.
+#[derive(Clone, Copy, PartialEq)]
+enum Replicas {
+    /// The killed server, started again on its database.
+    RestartOnTheSameDatabase,
+    /// A second replica, running on the same database from the start.
+    TwoOnOneDatabase,
+}
+
+async fn acknowledged_reservations_survive(db: &OsStr, replicas: Replicas) {
+    let mut service = Service::start(db);
+    let other = (replicas == Replicas::TwoOnOneDatabase).then(|| Service::start(db));
 
     let workspace = serde_json::to_value(paper_scenario().workspace).unwrap();
     let (status, registered) = send(service.client.post(service.url("/v1/maps")).json(&workspace))
@@ -214,7 +238,11 @@ async fn acknowledged_reservations_survive_a_kill() {
         let url = service.url(&format!("/v1/maps/{map_id}/reservations"));
         tasks.spawn(async move {
             let body = json!({ "fleet": "gamma", "robot": robot(id, start, goal), "hold_at_goal": 3600.0 });
-            (id, send(client.post(url).json(&body)).await)
+            let request = client
+                .post(url)
+                .json(&body)
+                .header("Idempotency-Key", format!("key-{id}"));
+            (id, send(request).await)
         });
     }
     // Kill without warning as soon as the first of them is answered; the others are queued
@@ -245,7 +273,10 @@ async fn acknowledged_reservations_survive_a_kill() {
         unanswered.len()
     );
 
-    let service = Service::start(&db);
+    let service = match other {
+        Some(other) => other,
+        None => Service::start(db),
+    };
     let (status, map) = get(&service, &format!("/v1/maps/{map_id}")).await;
     assert_eq!(status, 200, "the map is stored: {map}");
     assert_eq!(map["workspace"], workspace);
@@ -294,6 +325,35 @@ async fn acknowledged_reservations_survive_a_kill() {
         "the replaced, cancelled and completed reservations"
     );
     assert!(ended.iter().all(|id| !listed.contains_key(*id)));
+
+    // A retry of an unanswered request, with its idempotency key, answers what was committed:
+    // the stored reservation if the request got that far, else a new plan.
+    for (id, reservation) in &listed {
+        let robot_id = reservation["robot"]["id"].as_str().unwrap();
+        if !unanswered.contains(robot_id) {
+            continue;
+        }
+        let (start, goal) = in_flight_robots
+            .iter()
+            .find(|(name, _, _)| *name == robot_id)
+            .map(|(_, start, goal)| (*start, *goal))
+            .unwrap();
+        let body = json!({ "fleet": "gamma", "robot": robot(robot_id, start, goal), "hold_at_goal": 3600.0 });
+        let retry = send(
+            service
+                .client
+                .post(service.url(&format!("/v1/maps/{map_id}/reservations")))
+                .json(&body)
+                .header("Idempotency-Key", format!("key-{robot_id}")),
+        )
+        .await
+        .expect("the server answers");
+        assert_eq!(
+            retry,
+            (201, (*reservation).clone()),
+            "the retry of {robot_id} answers {id}"
+        );
+    }
 
     // The restarted schedule is the live one: R1 replaced again names its stored reservation.
     let again = granted(reserve(&service, &map_id, "alpha", robot("R1", [0.4, 0.4], [2.4, 0.4])).await);

@@ -79,8 +79,9 @@ pub struct ServeConfig {
     /// Log format.
     #[arg(long, env = "LOG_FORMAT", value_enum, default_value_t = LogFormat::Text)]
     pub log_format: LogFormat,
-    /// SQLite database of maps and reservations (created with its folder if missing; `:memory:`
-    /// keeps everything in memory and loses it at exit).
+    /// Database of maps and reservations: a SQLite file (created with its folder if missing;
+    /// `:memory:` keeps everything in memory and loses it at exit), or a PostgreSQL URL
+    /// `postgres://USER[:PASSWORD]@HOST:PORT/DB` shared by several replicas (migrated at start-up).
     #[arg(long, env = "FLEETPLAN_DB", default_value = "data/fleetplan.db")]
     pub db: String,
     /// API keys as comma-separated `fleet:key` pairs; with keys (here or in the file) every

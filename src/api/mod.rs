@@ -213,7 +213,7 @@ pub fn log_configuration(state: &AppState) {
     let config = &state.config;
     let keys = state.keys.enabled();
     tracing::info!(
-        db = %config.db,
+        db = %crate::store::postgres::redacted(&config.db),
         planning_workers = config.planning_workers,
         planning_queue = config.planning_queue,
         default_deadline_ms = config.default_deadline_ms,

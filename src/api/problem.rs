@@ -138,6 +138,8 @@ impl From<StoreError> for ApiError {
     fn from(error: StoreError) -> Self {
         match error {
             StoreError::IdempotencyKeyTaken(key) => ApiError::IdempotencyKeyReused(key),
+            // Another replica held the map past the wait: busy, try again shortly.
+            StoreError::MapBusy(_) => ApiError::Saturated(1),
             other => ApiError::Internal(format!("store: {other}")),
         }
     }

@@ -17,8 +17,6 @@ use crate::budget::MemoryBudget;
 use crate::deadline::Deadline;
 use crate::fleet::{Clock, Fleet, FleetError, MapLocks, SystemClock};
 use crate::scenario::Workspace;
-use crate::store::cached::ActiveSetCache;
-use crate::store::sqlite::SqliteStore;
 use crate::store::{ReservationStore, StoreError};
 
 /// Shared state of the service.
@@ -51,9 +49,9 @@ impl AppState {
 
     /// [`new`](Self::new) with the schedule on `clock`.
     pub fn with_clock(config: ServeConfig, clock: Arc<dyn Clock>) -> anyhow::Result<Self> {
-        let store = ActiveSetCache::new(SqliteStore::open(&config.db)?);
+        let store = crate::store::open(&config.db)?;
         let keys = ApiKeys::load(config.api_keys.as_deref(), config.api_keys_file.as_deref())?;
-        Ok(Self::around(config, Arc::new(store), keys, clock))
+        Ok(Self::around(config, store, keys, clock))
     }
 
     /// The state around an opened `store`.

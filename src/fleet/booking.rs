@@ -12,7 +12,7 @@ use crate::error::PlanError;
 use crate::planner::reservation::{schedule_robot, ScheduleError};
 use crate::planner::SpaceSource;
 use crate::scenario::{Algorithm, Parameters, Robot, Scenario, Workspace};
-use crate::store::{IdempotencyRecord, Micros, Reservation, ReservationStatus, ReservedRobot};
+use crate::store::{IdempotencyRecord, Micros, Reservation, ReservationStatus, ReservedRobot, StoreError};
 
 /// A validated reservation request.
 #[derive(Debug, Clone)]
@@ -74,6 +74,18 @@ impl Fleet<'_> {
         answer: impl FnOnce(&Reservation) -> AnswerResult,
     ) -> Result<Booked, FleetError> {
         if let Some(key) = &booking.idempotency {
+            if let Some(earlier) = self.replay(key, booking.idempotency_not_before)? {
+                return Ok(Booked::Replayed(earlier));
+            }
+        }
+        let _lease = self
+            .lease(&booking.map_id, deadline.instant())
+            .map_err(|error| match error {
+                FleetError::Store(StoreError::MapBusy(_)) => FleetError::DeadlineExceeded { budget_ms },
+                other => other,
+            })?;
+        if let Some(key) = &booking.idempotency {
+            // Another replica may have answered the same key while this one waited for the lease.
             if let Some(earlier) = self.replay(key, booking.idempotency_not_before)? {
                 return Ok(Booked::Replayed(earlier));
             }
@@ -483,11 +495,11 @@ mod tests {
         let reservation = floor.created(booking("alpha", "R1", [2.0, 2.0], [18.0, 2.0], 0.0));
         floor.clock.advance(Duration::from_secs(3));
         let released = fleet
-            .release(&reservation.id, ReservationStatus::Completed)
+            .release(&reservation.map_id, &reservation.id, ReservationStatus::Completed)
             .unwrap();
         assert_eq!(released.released_at, Some(floor.clock.now()));
         assert!(matches!(
-            fleet.release(&reservation.id, ReservationStatus::Cancelled),
+            fleet.release(&reservation.map_id, &reservation.id, ReservationStatus::Cancelled),
             Err(FleetError::AlreadyEnded {
                 status: ReservationStatus::Completed,
                 ..
@@ -496,14 +508,14 @@ mod tests {
         let expiring = floor.created(booking("alpha", "R2", [2.0, 18.0], [18.0, 18.0], 0.0));
         floor.clock.set(expiring.expires_at);
         let expired = fleet
-            .release(&expiring.id, ReservationStatus::Cancelled)
+            .release(&expiring.map_id, &expiring.id, ReservationStatus::Cancelled)
             .unwrap_err();
         assert_eq!(
             expired.to_string(),
             format!("reservation {} already expired", expiring.id)
         );
         assert!(matches!(
-            fleet.release("nobody", ReservationStatus::Cancelled),
+            fleet.release("room", "nobody", ReservationStatus::Cancelled),
             Err(FleetError::UnknownReservation { id }) if id == "nobody"
         ));
     }

@@ -4,9 +4,11 @@
 //! knows nothing of HTTP: the edges translate requests into [`Booking`]s and [`FleetError`]s into
 //! their answers.
 //!
-//! Bookings and releases on one map are serialised by [`MapLocks`], held from reading the active
-//! reservations until the new one is committed, so no two granted reservations conflict;
-//! different maps proceed in parallel, and reads never wait for a plan in progress.
+//! Bookings and releases on one map are serialised, from reading the active reservations until
+//! the new one is committed, so no two granted reservations conflict: within a process by
+//! [`MapLocks`], among the processes sharing a store by the store's lease on the map
+//! ([`ReservationStore::lease_map`]). Different maps proceed in parallel, and reads never wait
+//! for a plan in progress.
 
 mod booking;
 mod clock;
@@ -23,7 +25,8 @@ pub use idempotency::{IdempotencyKey, RecordedAnswer};
 pub use locks::MapLocks;
 
 use crate::store::{
-    Micros, Release, Reservation, ReservationFilter, ReservationStatus, ReservationStore, StoreError,
+    MapLease, Micros, Release, Reservation, ReservationFilter, ReservationStatus, ReservationStore,
+    StoreError,
 };
 
 /// Where the fleet manager reports how long each store operation took.
@@ -33,6 +36,8 @@ pub trait StoreLatency: Send + Sync {
 
 /// Rows deleted per pruning transaction.
 const PRUNE_BATCH: usize = 500;
+/// How long a release waits for another replica's lease on its map.
+const RELEASE_LEASE_WAIT: Duration = Duration::from_secs(10);
 
 /// The fleet manager at work on `store` at `clock`'s time.
 #[derive(Clone, Copy)]
@@ -70,9 +75,20 @@ impl Fleet<'_> {
         self.timed("count_active", |store| store.count_active(self.now()))
     }
 
-    /// Ends the active reservation `id` now with `status` (Completed or Cancelled); call under its
-    /// map's lock.
-    pub fn release(&self, id: &str, status: ReservationStatus) -> Result<Reservation, FleetError> {
+    /// Leases `map_id`'s schedule from the store (other replicas), waiting at most until `until`.
+    pub fn lease(&self, map_id: &str, until: Option<Instant>) -> Result<MapLease, FleetError> {
+        self.timed("lease_map", |store| store.lease_map(map_id, until))
+    }
+
+    /// Ends the active reservation `id` of map `map_id` now with `status` (Completed or
+    /// Cancelled); call under the map's lock.
+    pub fn release(
+        &self,
+        map_id: &str,
+        id: &str,
+        status: ReservationStatus,
+    ) -> Result<Reservation, FleetError> {
+        let _lease = self.lease(map_id, Some(Instant::now() + RELEASE_LEASE_WAIT))?;
         match self.timed("release", |store| store.release(id, status, self.now()))? {
             Release::Released(reservation) => Ok(reservation),
             Release::AlreadyEnded(reservation) => Err(FleetError::AlreadyEnded {

@@ -13,8 +13,8 @@ use std::collections::HashMap;
 use std::sync::{Mutex, MutexGuard, PoisonError};
 
 use super::{
-    IdempotencyRecord, Micros, Release, Reservation, ReservationFilter, ReservationStatus, ReservationStore,
-    StoreError,
+    IdempotencyRecord, MapLease, Micros, Release, Reservation, ReservationFilter, ReservationStatus,
+    ReservationStore, StoreError,
 };
 use crate::scenario::Workspace;
 
@@ -180,6 +180,10 @@ impl<S: ReservationStore> ReservationStore for ActiveSetCache<S> {
 
     fn count_active(&self, now: Micros) -> Result<u64, StoreError> {
         self.inner.count_active(now)
+    }
+
+    fn lease_map(&self, map_id: &str, until: Option<std::time::Instant>) -> Result<MapLease, StoreError> {
+        self.inner.lease_map(map_id, until)
     }
 }
 

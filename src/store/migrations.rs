@@ -1,7 +1,7 @@
-//! The schema of the SQLite store as an ordered list of migrations. Migration `n` (counting from
-//! one) brings the schema from version `n - 1` to `n`; `PRAGMA user_version` holds the version
-//! reached. Released migrations are never edited: a change of schema is a new migration appended
-//! to [`MIGRATIONS`].
+//! The schemas of the stores as ordered lists of migrations, one list per backend. Migration `n`
+//! (counting from one) brings the schema from version `n - 1` to `n`; SQLite keeps the version
+//! reached in `PRAGMA user_version`, PostgreSQL in the table `fleetplan_schema`. Released
+//! migrations are never edited: a change of schema is a new migration appended to both lists.
 
 /// Version 1: maps, reservations (the whole [`super::Reservation`] as JSON in `document`, with
 /// the columns queries filter on copied beside it) and idempotency records. Times are
@@ -42,5 +42,46 @@ CREATE TABLE idempotency (
 CREATE INDEX idempotency_by_age ON idempotency (created_at);
 ";
 
-/// Every migration in order; the schema version is the number applied.
-pub const MIGRATIONS: &[&str] = &[CREATE_SCHEDULE];
+/// Every SQLite migration in order; the schema version is the number applied.
+pub const SQLITE_MIGRATIONS: &[&str] = &[CREATE_SCHEDULE];
+
+/// PostgreSQL version 1: the same tables as [`CREATE_SCHEDULE`] (times `BIGINT` microseconds,
+/// documents `TEXT` so they read back byte for byte).
+const CREATE_SCHEDULE_POSTGRES: &str = "
+CREATE TABLE maps (
+    map_id TEXT PRIMARY KEY,
+    workspace TEXT NOT NULL,
+    created_at BIGINT
+);
+
+CREATE TABLE reservations (
+    id TEXT PRIMARY KEY,
+    map_id TEXT NOT NULL,
+    fleet TEXT NOT NULL,
+    robot_id TEXT NOT NULL,
+    created_at BIGINT NOT NULL,
+    depart_at BIGINT NOT NULL,
+    expires_at BIGINT NOT NULL,
+    released_at BIGINT NULL,
+    status TEXT NOT NULL,
+    document TEXT NOT NULL
+);
+
+CREATE INDEX reservations_by_map ON reservations (map_id, status, expires_at);
+CREATE INDEX reservations_by_robot ON reservations (fleet, robot_id);
+
+CREATE TABLE idempotency (
+    scope TEXT NOT NULL,
+    key TEXT NOT NULL,
+    request_hash TEXT NOT NULL,
+    status INTEGER NOT NULL,
+    body TEXT NOT NULL,
+    created_at BIGINT NOT NULL,
+    PRIMARY KEY (scope, key)
+);
+
+CREATE INDEX idempotency_by_age ON idempotency (created_at);
+";
+
+/// Every PostgreSQL migration in order, one per SQLite migration.
+pub const POSTGRES_MIGRATIONS: &[&str] = &[CREATE_SCHEDULE_POSTGRES];

@@ -1,8 +1,8 @@
 //! Durable storage of the fleet manager's schedule: registered maps, space-time reservations and
-//! idempotency records. Handlers talk to the [`ReservationStore`] trait only, so a networked
-//! database (PostgreSQL, for several replicas sharing one schedule) can be added beside
-//! [`sqlite::SqliteStore`] without touching them. The store knows nothing of HTTP: an idempotency
-//! record keeps the first answer as an opaque status and body.
+//! idempotency records. Handlers talk to the [`ReservationStore`] trait only; [`open`] picks the
+//! backend from the database name: [`sqlite::SqliteStore`] (embedded, one process) or
+//! [`postgres::PostgresStore`] (several replicas sharing one schedule). The store knows nothing
+//! of HTTP: an idempotency record keeps the first answer as an opaque status and body.
 //!
 //! Times are integers of microseconds since the Unix epoch ([`Micros`]): exact, ordered, and
 //! free of the precision loss of `f64` seconds at today's epoch values. Trajectory times are
@@ -10,7 +10,11 @@
 
 pub mod cached;
 mod migrations;
+pub mod postgres;
 pub mod sqlite;
+
+use std::sync::Arc;
+use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
@@ -183,6 +187,75 @@ pub enum StoreError {
     /// Another process holds the database (one server per database file).
     #[error("the database {0} is in use by another fleetplan process")]
     InUse(String),
+    /// The map's schedule stayed leased to another replica past the wait allowed.
+    #[error("the schedule of map {0} is in use by another replica")]
+    MapBusy(String),
+}
+
+/// Exclusive use of one map's schedule among every process sharing the store, until dropped
+/// (see [`ReservationStore::lease_map`]).
+#[must_use = "the map is leased only while this is held"]
+pub struct MapLease(Option<Box<dyn Send>>);
+
+impl MapLease {
+    /// A lease that holds nothing: the store has one process, which serialises maps itself.
+    pub fn in_process() -> Self {
+        Self(None)
+    }
+
+    /// A lease that lasts as long as `guard`.
+    pub fn held(guard: impl Send + 'static) -> Self {
+        Self(Some(Box::new(guard)))
+    }
+}
+
+impl std::fmt::Debug for MapLease {
+    fn fmt(&self, formatter: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        formatter.write_str(if self.0.is_some() {
+            "MapLease(held)"
+        } else {
+            "MapLease(in process)"
+        })
+    }
+}
+
+/// The stored name of a status, as in the JSON document.
+pub(super) fn status_name(status: ReservationStatus) -> &'static str {
+    match status {
+        ReservationStatus::Active => "active",
+        ReservationStatus::Completed => "completed",
+        ReservationStatus::Cancelled => "cancelled",
+        ReservationStatus::Replaced => "replaced",
+    }
+}
+
+/// A row count for SQL `LIMIT`.
+pub(super) fn to_sql_limit(batch: usize) -> i64 {
+    i64::try_from(batch).unwrap_or(i64::MAX)
+}
+
+/// A reservation as stored: the whole document, JSON.
+pub(super) fn document_of(reservation: &Reservation) -> Result<String, StoreError> {
+    serde_json::to_string(reservation).map_err(|error| {
+        StoreError::Corrupt(format!(
+            "reservation {} cannot be serialised: {error}",
+            reservation.id
+        ))
+    })
+}
+
+/// Opens the store `db` names: a `postgres://USER@HOST:PORT/DB` URL (or `postgresql://`) opens
+/// [`postgres::PostgresStore`]; anything else is a SQLite file path (or `:memory:`), opened with
+/// each map's active set kept in memory ([`cached::ActiveSetCache`]: that process is the file's
+/// only writer).
+pub fn open(db: &str) -> Result<Arc<dyn ReservationStore>, StoreError> {
+    if postgres::is_postgres_url(db) {
+        Ok(Arc::new(postgres::PostgresStore::open(db)?))
+    } else {
+        Ok(Arc::new(cached::ActiveSetCache::new(sqlite::SqliteStore::open(
+            db,
+        )?)))
+    }
 }
 
 /// Durable schedule storage. Every write is durable when it returns (committed and synced);
@@ -234,4 +307,14 @@ pub trait ReservationStore: Send + Sync + std::fmt::Debug {
 
     /// Number of reservations active at `now`, all maps.
     fn count_active(&self, now: Micros) -> Result<u64, StoreError>;
+
+    /// Exclusive use of `map_id`'s schedule among the processes sharing this store, held from
+    /// reading a map's active reservations to committing a booking or release, waiting at most
+    /// until `until` ([`StoreError::MapBusy`] then). Within one process the caller serialises
+    /// a map first (the fleet manager's `MapLocks`), so a store only one process opens needs no
+    /// lease: the default holds nothing.
+    fn lease_map(&self, map_id: &str, until: Option<Instant>) -> Result<MapLease, StoreError> {
+        let _ = (map_id, until);
+        Ok(MapLease::in_process())
+    }
 }

@@ -19,10 +19,10 @@ use std::time::Duration;
 
 use rusqlite::{params, Connection, OpenFlags, OptionalExtension, Row, Transaction, TransactionBehavior};
 
-use super::migrations::MIGRATIONS;
+use super::migrations::SQLITE_MIGRATIONS as MIGRATIONS;
 use super::{
-    IdempotencyRecord, Micros, Release, Reservation, ReservationFilter, ReservationStatus, ReservationStore,
-    StoreError,
+    document_of, status_name, to_sql_limit, IdempotencyRecord, Micros, Release, Reservation,
+    ReservationFilter, ReservationStatus, ReservationStore, StoreError,
 };
 use crate::scenario::Workspace;
 
@@ -201,35 +201,12 @@ fn migrate(connection: &mut Connection) -> Result<(), StoreError> {
     }
 }
 
-/// The stored name of a status, as in the JSON document.
-fn status_name(status: ReservationStatus) -> &'static str {
-    match status {
-        ReservationStatus::Active => "active",
-        ReservationStatus::Completed => "completed",
-        ReservationStatus::Cancelled => "cancelled",
-        ReservationStatus::Replaced => "replaced",
-    }
-}
-
-fn to_sql_limit(batch: usize) -> i64 {
-    i64::try_from(batch).unwrap_or(i64::MAX)
-}
-
 /// Parses a row of `(id, document)`.
 fn reservation_from_row(row: &Row<'_>) -> rusqlite::Result<Result<Reservation, StoreError>> {
     let id: String = row.get(0)?;
     let document: String = row.get(1)?;
     Ok(serde_json::from_str(&document)
         .map_err(|error| StoreError::Corrupt(format!("reservation {id}: {error}"))))
-}
-
-fn document_of(reservation: &Reservation) -> Result<String, StoreError> {
-    serde_json::to_string(reservation).map_err(|error| {
-        StoreError::Corrupt(format!(
-            "reservation {} cannot be serialised: {error}",
-            reservation.id
-        ))
-    })
 }
 
 fn load_reservation(connection: &Connection, id: &str) -> Result<Option<Reservation>, StoreError> {

@@ -375,8 +375,9 @@ async fn release(
         .ok_or_else(|| ApiError::UnknownReservation(reservation_id.clone()))?;
     caller.may_act_for(&reservation.fleet)?;
     let _serialised = state.map_locks.lock(&reservation.map_id).await;
+    let map_id = reservation.map_id;
     let released = state
-        .with_fleet(move |fleet| fleet.release(&reservation_id, status))
+        .with_fleet(move |fleet| fleet.release(&map_id, &reservation_id, status))
         .await?;
     Ok(Json(document(&released)))
 }
