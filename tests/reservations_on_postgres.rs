@@ -244,3 +244,34 @@ fn an_unreachable_database_is_refused_at_start_up_naming_it() {
     assert!(message.contains(&format!("127.0.0.1:{port}")), "{message}");
     assert!(!message.contains("hunter2"), "no password in messages: {message}");
 }
+
+#[test]
+fn a_map_leased_by_one_replica_waits_for_it_and_others_do_not() {
+    use fleetplan::store::{ReservationStore, StoreError};
+    use std::time::{Duration, Instant};
+    let Some(url) = postgres_support::database() else {
+        return;
+    };
+    let (first, second) = (
+        PostgresStore::open(&url).expect("opens"),
+        PostgresStore::open(&url).expect("opens"),
+    );
+    let soon = || Some(Instant::now() + Duration::from_millis(200));
+    let held = first.lease_map("map-a", None).expect("a free map is leased");
+    let waited = Instant::now();
+    let busy = second.lease_map("map-a", soon());
+    assert!(
+        matches!(busy, Err(StoreError::MapBusy(ref map)) if map == "map-a"),
+        "{busy:?}"
+    );
+    assert!(
+        waited.elapsed() >= Duration::from_millis(150),
+        "it waited for its limit"
+    );
+    let other = second.lease_map("map-b", soon()).expect("another map is free");
+    drop(held);
+    let again = second
+        .lease_map("map-a", soon())
+        .expect("free once the first lease ends");
+    drop((other, again));
+}

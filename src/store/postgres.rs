@@ -3,7 +3,7 @@
 //! Every replica opens the same database. What one process did alone with SQLite moves into the
 //! database:
 //! - **Per-map serialisation**: [`lease_map`](ReservationStore::lease_map) takes a session-level
-//!   advisory lock on the map (`pg_try_advisory_lock`, key from the map id's SHA-256) on a
+//!   advisory lock on the map (`pg_advisory_lock`, key from the map id's SHA-256) on a
 //!   connection held for the lease's life, so bookings and releases on one map are serialised
 //!   across replicas from reading the active set to committing. A replica that dies mid-booking
 //!   closes its connections, and the server frees its locks; nothing it did not commit is visible.
@@ -46,8 +46,6 @@ const CONNECT_TIMEOUT: Duration = Duration::from_secs(5);
 /// Advisory lock key held while migrating (map leases use keys from hashes of map ids; a
 /// collision with this one only makes that map wait for a migration).
 const MIGRATION_LOCK: i64 = 0x666c_6565_7470_6c6e; // "fleetpln"
-/// First and longest pause between two tries of a map's advisory lock.
-const LEASE_RETRY: (Duration, Duration) = (Duration::from_millis(1), Duration::from_millis(20));
 
 /// SQL for "when the reservation's space-time ends": `expires_at`, or `released_at` if earlier.
 const ENDS_AT: &str = "LEAST(expires_at, COALESCE(released_at, expires_at))";
@@ -488,24 +486,29 @@ impl ReservationStore for PostgresStore {
         u64::try_from(count).map_err(|_| StoreError::Corrupt(format!("negative count {count}")))
     }
 
-    /// Tries the map's advisory lock until it is free or `until` passes
-    /// ([`StoreError::MapBusy`]).
+    /// Waits for the map's advisory lock in the server's queue (first come, first served) with
+    /// `lock_timeout` set to what is left until `until` ([`StoreError::MapBusy`] when it runs
+    /// out); `None` waits as long as it takes.
     fn lease_map(&self, map_id: &str, until: Option<Instant>) -> Result<MapLease, StoreError> {
         let key = lease_key(map_id);
         let mut client = self.client()?;
-        let mut pause = LEASE_RETRY.0;
-        loop {
-            let taken: bool = client
-                .query_one("SELECT pg_try_advisory_lock($1)", &[&key])?
-                .try_get(0)?;
-            if taken {
-                return Ok(MapLease::held(HeldLease { client }));
+        let wait_ms = until.map(|until| {
+            let left = until.saturating_duration_since(Instant::now()).as_millis();
+            u64::try_from(left).unwrap_or(u64::MAX).max(1)
+        });
+        // `lock_timeout` 0 is "no limit".
+        client.batch_execute(&format!("SET lock_timeout = {}", wait_ms.unwrap_or(0)))?;
+        let locked = client.execute("SELECT pg_advisory_lock($1)", &[&key]);
+        let reset = client.batch_execute("RESET lock_timeout");
+        match locked {
+            Ok(_) => {
+                reset?;
+                Ok(MapLease::held(HeldLease { client }))
             }
-            if until.is_some_and(|until| Instant::now() + pause >= until) {
-                return Err(StoreError::MapBusy(map_id.to_owned()));
+            Err(error) if error.code() == Some(&postgres::error::SqlState::LOCK_NOT_AVAILABLE) => {
+                Err(StoreError::MapBusy(map_id.to_owned()))
             }
-            std::thread::sleep(pause);
-            pause = (pause * 2).min(LEASE_RETRY.1);
+            Err(error) => Err(error.into()),
         }
     }
 }
