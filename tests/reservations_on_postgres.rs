@@ -218,16 +218,17 @@ fn replicas_starting_at_once_migrate_the_schema_once() {
         .iter()
         .map(|row| row.get(0))
         .collect();
-    assert_eq!(versions, vec![1], "each migration applied once");
+    assert_eq!(versions, vec![1, 2], "each migration applied once");
     let tables: i64 = client
         .query_one(
             "SELECT COUNT(*) FROM information_schema.tables
-             WHERE table_schema = 'public' AND table_name IN ('maps', 'reservations', 'idempotency')",
+             WHERE table_schema = 'public'
+               AND table_name IN ('maps', 'reservations', 'idempotency', 'schedule_versions')",
             &[],
         )
         .expect("the tables")
         .get(0);
-    assert_eq!(tables, 3);
+    assert_eq!(tables, 4);
 }
 
 #[test]

@@ -1,13 +1,19 @@
-//! The active reservations of each map kept in memory in front of a store that no other process
-//! writes ([`sqlite::SqliteStore`](super::sqlite::SqliteStore) holds an exclusive lock on its
-//! file). Every reservation request reads its map's whole active set; decoding it from the
-//! database on each request was a quarter of a reservation's CPU time with 100 active.
+//! The active reservations of each map kept in memory in front of a store. Every reservation
+//! request reads its map's whole active set; decoding it from the database on each request was a
+//! quarter of a reservation's CPU time with 100 active (SQLite), and most of a booking's store
+//! time on PostgreSQL.
 //!
 //! Reads of the active set are answered from memory after the first; writes go to the store
 //! first and, once durable, are applied to the kept set (a failed write drops the map's set, to
 //! be read again). A set read from the store is kept only when no write was applied while it was
 //! read (a generation count), and applying a write twice changes nothing, so a write racing a
 //! first read is never lost. Everything else is passed through.
+//!
+//! A store that other processes write too (PostgreSQL with several replicas) numbers each map's
+//! writes ([`ReservationStore::schedule_version`]): a kept set remembers the version it was read
+//! at (or brought to by this process's own write, when the version moved by exactly that one),
+//! and a read first asks the store for the map's version, reading the whole set again when
+//! another process wrote since. A store with one writer answers `None` and is never asked again.
 
 use std::collections::HashMap;
 use std::sync::{Mutex, MutexGuard, PoisonError};
@@ -36,12 +42,20 @@ struct Kept {
     /// Writes applied so far (any map).
     generation: u64,
     /// Per map, its reservations that were active when last looked at, ordered by `created_at`
-    /// then id (the store's order).
-    maps: HashMap<String, Vec<Reservation>>,
+    /// then id (the store's order), and the map's schedule version they reflect.
+    maps: HashMap<String, KeptSet>,
+}
+
+#[derive(Debug)]
+struct KeptSet {
+    /// [`ReservationStore::schedule_version`] when read (or after this process's last write).
+    version: Option<i64>,
+    set: Vec<Reservation>,
 }
 
 impl<S: ReservationStore> ActiveSetCache<S> {
-    /// `inner` must be the only writer of its database.
+    /// `inner` must be the only writer of its database, or number its maps' writes
+    /// ([`ReservationStore::schedule_version`]).
     pub fn new(inner: S) -> Self {
         Self {
             inner,
@@ -59,7 +73,7 @@ impl Kept {
     /// `replaces` there.
     fn apply_insert(&mut self, reservation: &Reservation, replaces: Option<&str>) {
         self.generation += 1;
-        let Some(set) = self.maps.get_mut(&reservation.map_id) else {
+        let Some(KeptSet { set, .. }) = self.maps.get_mut(&reservation.map_id) else {
             return;
         };
         set.retain(|kept| kept.id != reservation.id && Some(kept.id.as_str()) != replaces);
@@ -78,8 +92,41 @@ impl Kept {
         if reservation.status == ReservationStatus::Active {
             return;
         }
-        if let Some(set) = self.maps.get_mut(&reservation.map_id) {
+        if let Some(KeptSet { set, .. }) = self.maps.get_mut(&reservation.map_id) {
             set.retain(|kept| kept.id != reservation.id);
+        }
+    }
+
+    /// After this process wrote `map_id` once: its kept set reflects `after` if it reflected the
+    /// version just before (`after - 1`); else another process wrote too, and the set goes.
+    fn advance(&mut self, map_id: &str, after: Option<i64>) {
+        let Some(kept) = self.maps.get_mut(map_id) else {
+            return;
+        };
+        match (kept.version, after) {
+            (None, None) => {}
+            (Some(before), Some(after)) if before.checked_add(1) == Some(after) => {
+                kept.version = Some(after);
+            }
+            _ => {
+                self.maps.remove(map_id);
+            }
+        }
+    }
+}
+
+impl<S: ReservationStore> ActiveSetCache<S> {
+    /// Applies a successful write of `map_id` to the kept set (by `apply`) and brings its version
+    /// along; with a versioned store, the version is asked for after the write.
+    fn wrote(&self, map_id: &str, apply: impl FnOnce(&mut Kept)) {
+        let after = self.inner.schedule_version(map_id);
+        let mut kept = self.kept();
+        apply(&mut kept);
+        match after {
+            Ok(after) => kept.advance(map_id, after),
+            Err(_) => {
+                kept.maps.remove(map_id);
+            }
         }
     }
 }
@@ -94,15 +141,25 @@ impl<S: ReservationStore> ReservationStore for ActiveSetCache<S> {
     }
 
     fn active_on_map(&self, map_id: &str, now: Micros) -> Result<Vec<Reservation>, StoreError> {
+        // The version before the set: a write between the two reads makes the kept set look
+        // older than it is (read again next time), never newer.
+        let version = self.inner.schedule_version(map_id)?;
         let generation = {
             let mut kept = self.kept();
-            if let Some(set) = kept.maps.get_mut(map_id) {
-                set.retain(|reservation| reservation.expires_at > now.saturating_sub(KEEP_EXPIRED));
-                return Ok(set
-                    .iter()
-                    .filter(|reservation| reservation.is_active_at(now))
-                    .cloned()
-                    .collect());
+            if let Some(KeptSet {
+                version: kept_version,
+                set,
+            }) = kept.maps.get_mut(map_id)
+            {
+                if *kept_version == version {
+                    set.retain(|reservation| reservation.expires_at > now.saturating_sub(KEEP_EXPIRED));
+                    return Ok(set
+                        .iter()
+                        .filter(|reservation| reservation.is_active_at(now))
+                        .cloned()
+                        .collect());
+                }
+                kept.maps.remove(map_id);
             }
             kept.generation
         };
@@ -112,7 +169,13 @@ impl<S: ReservationStore> ReservationStore for ActiveSetCache<S> {
             if kept.maps.len() >= MAX_MAPS {
                 kept.maps.clear();
             }
-            kept.maps.insert(map_id.to_owned(), read.clone());
+            kept.maps.insert(
+                map_id.to_owned(),
+                KeptSet {
+                    version,
+                    set: read.clone(),
+                },
+            );
         }
         Ok(read)
     }
@@ -132,10 +195,12 @@ impl<S: ReservationStore> ReservationStore for ActiveSetCache<S> {
         idempotency: Option<&IdempotencyRecord>,
     ) -> Result<(), StoreError> {
         let written = self.inner.insert(reservation, replaces, idempotency);
-        let mut kept = self.kept();
         match &written {
-            Ok(()) => kept.apply_insert(reservation, replaces),
+            Ok(()) => self.wrote(&reservation.map_id, |kept| {
+                kept.apply_insert(reservation, replaces)
+            }),
             Err(_) => {
+                let mut kept = self.kept();
                 kept.generation += 1;
                 kept.maps.remove(&reservation.map_id);
             }
@@ -145,13 +210,15 @@ impl<S: ReservationStore> ReservationStore for ActiveSetCache<S> {
 
     fn release(&self, id: &str, status: ReservationStatus, at: Micros) -> Result<Release, StoreError> {
         let released = self.inner.release(id, status, at);
-        let mut kept = self.kept();
         match &released {
-            Ok(Release::Released(reservation) | Release::AlreadyEnded(reservation)) => {
-                kept.apply_release(reservation);
+            Ok(Release::Released(reservation)) => {
+                self.wrote(&reservation.map_id, |kept| kept.apply_release(reservation));
             }
+            // Nothing written: the version did not move.
+            Ok(Release::AlreadyEnded(reservation)) => self.kept().apply_release(reservation),
             Ok(Release::NotFound) => {}
             Err(_) => {
+                let mut kept = self.kept();
                 kept.generation += 1;
                 kept.maps.clear();
             }
@@ -184,6 +251,10 @@ impl<S: ReservationStore> ReservationStore for ActiveSetCache<S> {
 
     fn lease_map(&self, map_id: &str, until: Option<std::time::Instant>) -> Result<MapLease, StoreError> {
         self.inner.lease_map(map_id, until)
+    }
+
+    fn schedule_version(&self, map_id: &str) -> Result<Option<i64>, StoreError> {
+        self.inner.schedule_version(map_id)
     }
 }
 

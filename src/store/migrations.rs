@@ -1,7 +1,7 @@
 //! The schemas of the stores as ordered lists of migrations, one list per backend. Migration `n`
 //! (counting from one) brings the schema from version `n - 1` to `n`; SQLite keeps the version
 //! reached in `PRAGMA user_version`, PostgreSQL in the table `fleetplan_schema`. Released
-//! migrations are never edited: a change of schema is a new migration appended to both lists.
+//! migrations are never edited: a change of schema is a new migration appended to its list.
 
 /// Version 1: maps, reservations (the whole [`super::Reservation`] as JSON in `document`, with
 /// the columns queries filter on copied beside it) and idempotency records. Times are
@@ -83,5 +83,14 @@ CREATE TABLE idempotency (
 CREATE INDEX idempotency_by_age ON idempotency (created_at);
 ";
 
-/// Every PostgreSQL migration in order, one per SQLite migration.
-pub const POSTGRES_MIGRATIONS: &[&str] = &[CREATE_SCHEDULE_POSTGRES];
+/// PostgreSQL version 2: each map's schedule version (writes counted, see
+/// `ReservationStore::schedule_version`), which the replicas' in-memory copies check.
+const SCHEDULE_VERSIONS_POSTGRES: &str = "
+CREATE TABLE schedule_versions (
+    map_id TEXT PRIMARY KEY,
+    version BIGINT NOT NULL
+);
+";
+
+/// Every PostgreSQL migration in order.
+pub const POSTGRES_MIGRATIONS: &[&str] = &[CREATE_SCHEDULE_POSTGRES, SCHEDULE_VERSIONS_POSTGRES];

@@ -245,12 +245,14 @@ pub(super) fn document_of(reservation: &Reservation) -> Result<String, StoreErro
 }
 
 /// Opens the store `db` names: a `postgres://USER@HOST:PORT/DB` URL (or `postgresql://`) opens
-/// [`postgres::PostgresStore`]; anything else is a SQLite file path (or `:memory:`), opened with
-/// each map's active set kept in memory ([`cached::ActiveSetCache`]: that process is the file's
-/// only writer).
+/// [`postgres::PostgresStore`]; anything else is a SQLite file path (or `:memory:`). Either way
+/// each map's active set is kept in memory ([`cached::ActiveSetCache`]: SQLite has one writer,
+/// PostgreSQL numbers each map's writes).
 pub fn open(db: &str) -> Result<Arc<dyn ReservationStore>, StoreError> {
     if postgres::is_postgres_url(db) {
-        Ok(Arc::new(postgres::PostgresStore::open(db)?))
+        Ok(Arc::new(cached::ActiveSetCache::new(
+            postgres::PostgresStore::open(db)?,
+        )))
     } else {
         Ok(Arc::new(cached::ActiveSetCache::new(sqlite::SqliteStore::open(
             db,
@@ -316,5 +318,13 @@ pub trait ReservationStore: Send + Sync + std::fmt::Debug {
     fn lease_map(&self, map_id: &str, until: Option<Instant>) -> Result<MapLease, StoreError> {
         let _ = (map_id, until);
         Ok(MapLease::in_process())
+    }
+
+    /// How many times `map_id`'s reservations were written (each insert and each release that
+    /// ended one adds exactly 1, in the same transaction), for caches in other processes to see
+    /// that theirs is stale. `None`: only this process writes the store, so nothing is needed.
+    fn schedule_version(&self, map_id: &str) -> Result<Option<i64>, StoreError> {
+        let _ = map_id;
+        Ok(None)
     }
 }

@@ -16,8 +16,9 @@
 //! back byte for byte), with the columns queries filter on copied beside it, as in SQLite.
 //! Commits are durable when they return (the server's default `synchronous_commit = on`).
 //!
-//! There is no in-memory index in front of this store: every booking reads its map's active set
-//! from the database, which every replica sees the same.
+//! - **Schedule versions**: every write of a map's reservations adds 1 to its row of
+//!   `schedule_versions` in the same transaction, so each replica's in-memory active sets
+//!   ([`ActiveSetCache`](super::cached::ActiveSetCache)) notice another replica's writes.
 
 use std::str::FromStr;
 use std::time::{Duration, Instant};
@@ -277,6 +278,16 @@ fn load_reservation(
         .transpose()
 }
 
+/// Counts one more write of `map_id`'s schedule.
+fn bump_version(transaction: &mut Transaction<'_>, map_id: &str) -> Result<(), StoreError> {
+    transaction.execute(
+        "INSERT INTO schedule_versions (map_id, version) VALUES ($1, 1)
+         ON CONFLICT (map_id) DO UPDATE SET version = schedule_versions.version + 1",
+        &[&map_id],
+    )?;
+    Ok(())
+}
+
 /// Writes a reservation's new status and release time to its columns and document.
 fn update_ending(transaction: &mut Transaction<'_>, reservation: &Reservation) -> Result<(), StoreError> {
     transaction.execute(
@@ -408,7 +419,7 @@ impl ReservationStore for PostgresStore {
                     return Err(StoreError::IdempotencyKeyTaken(record.key.clone()));
                 }
             }
-            Ok(())
+            bump_version(transaction, &reservation.map_id)
         })
     }
 
@@ -423,6 +434,7 @@ impl ReservationStore for PostgresStore {
             reservation.status = status;
             reservation.released_at = Some(at);
             update_ending(transaction, &reservation)?;
+            bump_version(transaction, &reservation.map_id)?;
             Ok(Release::Released(reservation))
         })
     }
@@ -484,6 +496,14 @@ impl ReservationStore for PostgresStore {
             format!("SELECT COUNT(*) FROM reservations WHERE status = 'active' AND expires_at > $1 AND {ENDS_AT} > $1");
         let count: i64 = self.client()?.query_one(&sql, &[&now])?.try_get(0)?;
         u64::try_from(count).map_err(|_| StoreError::Corrupt(format!("negative count {count}")))
+    }
+
+    fn schedule_version(&self, map_id: &str) -> Result<Option<i64>, StoreError> {
+        let row = self.client()?.query_opt(
+            "SELECT version FROM schedule_versions WHERE map_id = $1",
+            &[&map_id],
+        )?;
+        Ok(Some(row.map_or(Ok(0), |row| row.try_get(0))?))
     }
 
     /// Waits for the map's advisory lock in the server's queue (first come, first served) with
