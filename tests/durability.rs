@@ -96,15 +96,44 @@ impl Drop for Service {
     }
 }
 
-/// Status and JSON body of a request (`None` when the connection failed).
-async fn send(request: reqwest::RequestBuilder) -> Option<(u16, Value)> {
+/// An answer's body: its bytes, and its JSON for reading fields (`body["id"]`). Two bodies are
+/// equal when their bytes are: an acknowledged reservation must read back byte for byte.
+#[derive(Debug, Clone)]
+struct Body {
+    json: Value,
+    text: String,
+}
+
+impl std::ops::Deref for Body {
+    type Target = Value;
+
+    fn deref(&self) -> &Value {
+        &self.json
+    }
+}
+
+impl std::fmt::Display for Body {
+    fn fmt(&self, formatter: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        formatter.write_str(&self.text)
+    }
+}
+
+impl PartialEq for Body {
+    fn eq(&self, other: &Self) -> bool {
+        self.text == other.text
+    }
+}
+
+/// Status and body of a request (`None` when the connection failed).
+async fn send(request: reqwest::RequestBuilder) -> Option<(u16, Body)> {
     let response = request.send().await.ok()?;
     let status = response.status().as_u16();
     let text = response.text().await.ok()?;
-    Some((status, serde_json::from_str(&text).unwrap_or(Value::String(text))))
+    let json = serde_json::from_str(&text).unwrap_or(Value::String(text.clone()));
+    Some((status, Body { json, text }))
 }
 
-async fn reserve(service: &Service, map_id: &str, fleet: &str, robot: Value) -> Option<(u16, Value)> {
+async fn reserve(service: &Service, map_id: &str, fleet: &str, robot: Value) -> Option<(u16, Body)> {
     let body = json!({ "fleet": fleet, "robot": robot, "hold_at_goal": 3600.0 });
     send(
         service
@@ -116,12 +145,12 @@ async fn reserve(service: &Service, map_id: &str, fleet: &str, robot: Value) -> 
 }
 
 /// Records `body` as the last acknowledged state of its reservation.
-fn remember(body: &Value, acknowledged: &mut BTreeMap<String, Value>) {
+fn remember(body: &Body, acknowledged: &mut BTreeMap<String, Body>) {
     acknowledged.insert(body["id"].as_str().unwrap().to_owned(), body.clone());
 }
 
 #[track_caller]
-fn granted(outcome: Option<(u16, Value)>) -> Value {
+fn granted(outcome: Option<(u16, Body)>) -> Body {
     let (status, body) = outcome.expect("the server answers");
     assert_eq!(status, 201, "reservation not granted: {body}");
     body
@@ -131,7 +160,7 @@ fn robot(id: &str, start: [f64; 2], goal: [f64; 2]) -> Value {
     json!({ "id": id, "start": start, "goal": goal, "radius": 0.2, "speed": 1.0 })
 }
 
-async fn get(service: &Service, path: &str) -> (u16, Value) {
+async fn get(service: &Service, path: &str) -> (u16, Body) {
     send(service.client.get(service.url(path)))
         .await
         .expect("the server answers")
@@ -173,7 +202,7 @@ async fn acknowledged_reservations_survive(db: &OsStr, replicas: Replicas) {
     let map_id = registered["map_id"].as_str().unwrap().to_owned();
 
     // What the server acknowledged, by id: the last state it answered for each reservation.
-    let mut acknowledged: BTreeMap<String, Value> = BTreeMap::new();
+    let mut acknowledged: BTreeMap<String, Body> = BTreeMap::new();
     let r1 = granted(reserve(&service, &map_id, "alpha", robot("R1", [0.4, 0.4], [9.5, 8.5])).await);
     let r2 = granted(reserve(&service, &map_id, "alpha", robot("R2", [0.4, 8.5], [9.4, 0.6])).await);
     let r3 = granted(reserve(&service, &map_id, "beta", robot("R3", [9.6, 4.5], [0.4, 4.5])).await);
@@ -283,7 +312,10 @@ async fn acknowledged_reservations_survive(db: &OsStr, replicas: Replicas) {
     for (id, body) in &acknowledged {
         let (status, stored) = get(&service, &format!("/v1/reservations/{id}")).await;
         assert_eq!(status, 200, "acknowledged reservation {id} is lost: {stored}");
-        assert_eq!(&stored, body, "acknowledged reservation {id} changed");
+        assert_eq!(
+            &stored, body,
+            "acknowledged reservation {id} changed (bytes compared)"
+        );
     }
     let (status, listing) = get(&service, &format!("/v1/maps/{map_id}/reservations")).await;
     assert_eq!(status, 200, "{listing}");
@@ -300,7 +332,7 @@ async fn acknowledged_reservations_survive(db: &OsStr, replicas: Replicas) {
         .collect();
     for id in &active {
         assert!(listed.contains_key(id), "acknowledged active {id} is not listed");
-        assert_eq!(listed[id], &acknowledged[id]);
+        assert_eq!(listed[id], &acknowledged[id].json);
     }
     // A request that was committed while the answer died with the process may be listed too;
     // nothing else may.
@@ -349,8 +381,8 @@ async fn acknowledged_reservations_survive(db: &OsStr, replicas: Replicas) {
         .await
         .expect("the server answers");
         assert_eq!(
-            retry,
-            (201, (*reservation).clone()),
+            (retry.0, &retry.1.json),
+            (201, *reservation),
             "the retry of {robot_id} answers {id}"
         );
     }

@@ -114,20 +114,35 @@ impl std::fmt::Debug for PostgresStore {
     }
 }
 
-/// `url` with any password replaced by `***`, for logs and messages.
+/// `url` with any password (in the user info or a `password=` option) replaced by `***`, for
+/// logs and messages.
 pub fn redacted(url: &str) -> String {
     let Some((scheme, rest)) = url.split_once("://") else {
         return url.to_owned();
     };
     let authority_end = rest.find(['/', '?']).unwrap_or(rest.len());
     let (authority, tail) = rest.split_at(authority_end);
-    match authority.rsplit_once('@') {
+    let authority = match authority.rsplit_once('@') {
         Some((user_info, host)) => match user_info.split_once(':') {
-            Some((user, _password)) => format!("{scheme}://{user}:***@{host}{tail}"),
-            None => url.to_owned(),
+            Some((user, _password)) => format!("{user}:***@{host}"),
+            None => authority.to_owned(),
         },
-        None => url.to_owned(),
-    }
+        None => authority.to_owned(),
+    };
+    let tail = match tail.split_once('?') {
+        Some((path, query)) => {
+            let options: Vec<String> = query
+                .split('&')
+                .map(|option| match option.split_once('=') {
+                    Some((name, _)) if name.eq_ignore_ascii_case("password") => format!("{name}=***"),
+                    _ => option.to_owned(),
+                })
+                .collect();
+            format!("{path}?{}", options.join("&"))
+        }
+        None => tail.to_owned(),
+    };
+    format!("{scheme}://{authority}{tail}")
 }
 
 /// Whether `db` names a PostgreSQL database (`postgres://` or `postgresql://`).
@@ -549,6 +564,10 @@ mod tests {
         );
         assert_eq!(redacted("postgresql://db/fp"), "postgresql://db/fp");
         assert_eq!(redacted("data/fleetplan.db"), "data/fleetplan.db");
+        assert_eq!(
+            redacted("postgres://fleet@db/fp?sslmode=disable&password=s3cret&connect_timeout=5"),
+            "postgres://fleet@db/fp?sslmode=disable&password=***&connect_timeout=5"
+        );
     }
 
     #[test]
