@@ -25,10 +25,10 @@
 //!   hash maps are cached and stored by), [`decode`] (JSON to documents, errors naming the field
 //!   reached); then [`comparison`] (the three planners side by side),
 //!   [`render`] (SVG drawings as strings), [`sample_maps`] (built-in maps).
-//! - Storage: [`store`] (the durable schedule behind a trait; SQLite, with each map's active set
-//!   kept in memory).
+//! - Storage: [`store`] (the durable schedule behind a trait, with each map's change stream;
+//!   SQLite embedded or PostgreSQL shared by replicas, each map's active set kept in memory).
 //! - Fleet manager: [`fleet`] (booking into a map's schedule, replacement, expiry, releases,
-//!   idempotent replays, per-map locks; on the store it is given, at the time of an injected
+//!   progress reports, idempotent replays, per-map locks; on the store it is given, at the time of an injected
 //!   [`fleet::Clock`]; its own errors, no HTTP).
 //! - Edges: [`api`] (the HTTP service: decoding, limits, the planning pool, problem+json, the
 //!   fleet manager's errors as problems) and [`cli`] (the command line), which translate and call

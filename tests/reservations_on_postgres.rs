@@ -17,8 +17,8 @@ use api_support::Server;
 use fleetplan::api::ServeConfig;
 use fleetplan::store::postgres::PostgresStore;
 use reservation_suite::{
-    assert_separated, created, empty_room, field, ids, list, paper_workspace, register, reservation_body,
-    reserve, robot,
+    assert_separated, cancel, created, empty_room, events, field, ids, list, paper_workspace, register,
+    reservation_body, reserve, robot,
 };
 use serde_json::{json, Value};
 
@@ -157,6 +157,50 @@ async fn an_idempotent_retry_sent_to_the_other_replica_gets_the_first_answer() {
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn every_replicas_changes_reach_every_stream_in_commit_order() {
+    let Some((first, second, _url)) = two_replicas(|_| {}).await else {
+        return;
+    };
+    let map_id = register(&first, &empty_room(20.0), None).await;
+    let mut granted = Vec::new();
+    // Alternating replicas; each change is numbered in the order it committed.
+    for (index, server) in [&first, &second, &first, &second].into_iter().enumerate() {
+        let y = 2.0 + 4.0 * index as f64;
+        let body = reservation_body(
+            "alpha",
+            robot(&format!("R{index}"), [2.0, y], [18.0, y], 0.2),
+            json!({}),
+        );
+        granted.push(created(&reserve(server, &map_id, &body, None, None).await));
+    }
+    let cancelled = cancel(&first, field(&granted[1], "id"), None).await;
+    assert_eq!(cancelled.status, 200, "{}", cancelled.text);
+    let expected: Vec<(i64, String, String)> = granted
+        .iter()
+        .enumerate()
+        .map(|(index, reservation)| {
+            (
+                index as i64 + 1,
+                "granted".to_owned(),
+                field(reservation, "id").to_owned(),
+            )
+        })
+        .chain([(5, "released".to_owned(), field(&granted[1], "id").to_owned())])
+        .collect();
+    for server in [&first, &second] {
+        let told: Vec<(i64, String, String)> = events(server, &map_id, "?follow=false", None)
+            .await
+            .into_iter()
+            .map(|(id, kind, data)| (id, kind, data["reservation"]["id"].as_str().unwrap().to_owned()))
+            .collect();
+        assert_eq!(told, expected);
+    }
+    let resumed = events(&second, &map_id, "?follow=false", Some(3)).await;
+    assert_eq!(resumed.iter().map(|(id, ..)| *id).collect::<Vec<_>>(), vec![4, 5]);
+    assert_eq!(resumed[1].2["reservation"], cancelled.json);
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_cancel_on_one_replica_frees_the_space_for_the_other() {
     let Some((first, second, _url)) = two_replicas(|_| {}).await else {
         return;
@@ -218,17 +262,18 @@ fn replicas_starting_at_once_migrate_the_schema_once() {
         .iter()
         .map(|row| row.get(0))
         .collect();
-    assert_eq!(versions, vec![1, 2], "each migration applied once");
+    assert_eq!(versions, vec![1, 2, 3], "each migration applied once");
     let tables: i64 = client
         .query_one(
             "SELECT COUNT(*) FROM information_schema.tables
              WHERE table_schema = 'public'
-               AND table_name IN ('maps', 'reservations', 'idempotency', 'schedule_versions')",
+               AND table_name IN ('maps', 'reservations', 'idempotency', 'schedule_versions',
+                                  'event_sequences', 'events')",
             &[],
         )
         .expect("the tables")
         .get(0);
-    assert_eq!(tables, 4);
+    assert_eq!(tables, 6);
 }
 
 #[test]

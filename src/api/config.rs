@@ -111,6 +111,12 @@ pub struct ServeConfig {
     /// Most reservations active at once on one map; a new robot beyond that is refused (422).
     #[arg(long, env = "FLEETPLAN_MAX_RESERVATIONS_PER_MAP", default_value_t = 5_000)]
     pub max_reservations_per_map: usize,
+    /// Most change streams (`GET /v1/maps/{map_id}/events`) open at once; beyond, 503.
+    #[arg(long, env = "FLEETPLAN_MAX_EVENT_STREAMS", default_value_t = 64)]
+    pub max_event_streams: usize,
+    /// A change stream closes after this many seconds (clients reconnect with `Last-Event-ID`).
+    #[arg(long, env = "FLEETPLAN_EVENT_STREAM_SECONDS", default_value_t = 300)]
+    pub event_stream_seconds: u64,
 }
 
 fn default_workers() -> usize {
@@ -177,6 +183,8 @@ mod tests {
             retention_seconds: 3_600,
             prune_interval_seconds: 60,
             max_reservations_per_map: 5_000,
+            max_event_streams: 64,
+            event_stream_seconds: 300,
         };
         assert_eq!(ServeConfig::for_tests(), expected);
         let defaults = ServeConfig::defaults();

@@ -154,6 +154,7 @@ pub async fn run(
         shutdown_grace: Duration::from_millis(config.max_deadline_ms) + Duration::from_secs(1),
     };
     let pruning = tokio::spawn(prune_periodically(state.clone()));
+    let expiries = tokio::spawn(record_expiries_periodically(state.clone()));
     let served = server::serve_connections(listener, app(state), limits, async move {
         shutdown.await;
         flag.store(true, Ordering::Relaxed);
@@ -168,6 +169,7 @@ pub async fn run(
     })
     .await;
     pruning.abort();
+    expiries.abort();
     served
 }
 
@@ -189,6 +191,22 @@ async fn prune_periodically(state: AppState) {
             Ok(0) => {}
             Ok(rows) => tracing::info!(rows, "pruned ended reservations and old idempotency answers"),
             Err(error) => tracing::warn!(%error, "pruning failed; retrying at the next interval"),
+        }
+    }
+}
+
+/// How often the expiries of reservations are recorded in their maps' change streams.
+const EXPIRY_INTERVAL: Duration = Duration::from_secs(1);
+
+/// Every [`EXPIRY_INTERVAL`], records an `expired` event for each reservation whose time ran out,
+/// on the blocking pool (with several replicas, each records the rows the others are not).
+async fn record_expiries_periodically(state: AppState) {
+    let mut ticks = tokio::time::interval(EXPIRY_INTERVAL);
+    ticks.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
+    loop {
+        ticks.tick().await;
+        if let Err(error) = state.with_fleet(|fleet| fleet.record_expiries()).await {
+            tracing::warn!(%error, "recording expiries failed; retrying at the next interval");
         }
     }
 }

@@ -8,7 +8,7 @@ use utoipa::{Modify, OpenApi};
 use utoipa_axum::router::OpenApiRouter;
 use utoipa_axum::routes;
 
-use super::routes::{health, maps, plan, reservations};
+use super::routes::{events, health, maps, plan, reservations};
 use super::state::AppState;
 
 #[derive(OpenApi)]
@@ -29,6 +29,7 @@ use super::state::AppState;
                                                against every active reservation of the map"),
         (name = "operations", description = "Health, readiness and metrics"),
     ),
+    components(schemas(crate::api::reservation_types::ScheduleEventDocument)),
     modifiers(&ApiKeyScheme)
 )]
 struct ApiDoc;
@@ -69,6 +70,8 @@ pub fn api_router() -> OpenApiRouter<AppState> {
             reservations::cancel_reservation
         ))
         .routes(routes!(reservations::complete_reservation))
+        .routes(routes!(reservations::report_progress))
+        .routes(routes!(events::map_events))
         .routes(routes!(health::healthz))
         .routes(routes!(health::readyz))
         .routes(routes!(health::metrics))
@@ -198,6 +201,10 @@ fn add_links(document: &mut utoipa::openapi::OpenApi) {
             (
                 "CompleteReservation",
                 by_reservation_id("complete_reservation", "Complete it"),
+            ),
+            (
+                "ReportProgress",
+                by_reservation_id("report_progress", "Report the robot's progress"),
             ),
         ]
     };

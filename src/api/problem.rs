@@ -184,6 +184,12 @@ impl From<FleetError> for ApiError {
             error @ (FleetError::CorruptTrajectory { .. } | FleetError::Answer(_)) => {
                 ApiError::Internal(error.to_string())
             }
+            error @ (FleetError::ProgressInFuture { .. } | FleetError::ProgressBeforeReservation { .. }) => {
+                ApiError::Invalid(InvalidInput::new(FieldPath::root().key("at"), error.to_string()))
+            }
+            error @ (FleetError::OffRoute { .. } | FleetError::NotAtGoal { .. }) => ApiError::Invalid(
+                InvalidInput::new(FieldPath::root().key("position"), error.to_string()),
+            ),
             FleetError::UnknownReservation { id } => ApiError::UnknownReservation(id),
             error @ FleetError::AlreadyEnded { .. } => ApiError::ReservationEnded(error.to_string()),
         }

@@ -10,7 +10,9 @@ use crate::error::{FieldPath, InvalidInput};
 use crate::fleet::{micros_of, seconds_between};
 use crate::geometry::{distance, Point};
 use crate::scenario::{Algorithm, Parameters, PointSchema};
-use crate::store::{Micros, Reservation, ReservationStatus};
+use crate::store::{
+    EventKind, Micros, ProgressOutcome, ProgressState, Reservation, ReservationStatus, ScheduleEvent,
+};
 
 /// The robot a reservation is for.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
@@ -155,6 +157,181 @@ pub struct ReservationDocument {
     pub trajectory: Vec<ReservedPoint>,
     /// The reservation of the same robot that this one replaced, if any.
     pub replaced: Option<String>,
+    /// The robot's last progress report that changed this reservation; `null` if none did.
+    pub progress: Option<ProgressView>,
+    /// Set when another robot's progress report made its route conflict with this one; `null`
+    /// otherwise.
+    pub at_risk: Option<AtRiskView>,
+}
+
+/// What a robot reports doing: `moving` or `waiting` (its route continues), `reached` (at its
+/// goal), `stopped` (stays where it is until further notice).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum ReportedState {
+    Moving,
+    Waiting,
+    Reached,
+    Stopped,
+}
+
+impl From<ReportedState> for ProgressState {
+    fn from(state: ReportedState) -> Self {
+        match state {
+            ReportedState::Moving => ProgressState::Moving,
+            ReportedState::Waiting => ProgressState::Waiting,
+            ReportedState::Reached => ProgressState::Reached,
+            ReportedState::Stopped => ProgressState::Stopped,
+        }
+    }
+}
+
+impl From<ProgressState> for ReportedState {
+    fn from(state: ProgressState) -> Self {
+        match state {
+            ProgressState::Moving => ReportedState::Moving,
+            ProgressState::Waiting => ReportedState::Waiting,
+            ProgressState::Reached => ReportedState::Reached,
+            ProgressState::Stopped => ReportedState::Stopped,
+        }
+    }
+}
+
+/// What a progress report did to the reservation: `on_time` (within 0.5 s of the reserved
+/// trajectory: nothing changed), `shifted` (late or early: the rest of the route moved in time by
+/// `delay`), `reached` (the hold at the goal starts at the report; the rest of the route is
+/// freed), `stopped` (the robot's disc is reserved where it stands until the reservation is
+/// replaced, cancelled or completed).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum ProgressOutcomeName {
+    OnTime,
+    Shifted,
+    Reached,
+    Stopped,
+}
+
+impl From<ProgressOutcome> for ProgressOutcomeName {
+    fn from(outcome: ProgressOutcome) -> Self {
+        match outcome {
+            ProgressOutcome::OnTime => ProgressOutcomeName::OnTime,
+            ProgressOutcome::Shifted => ProgressOutcomeName::Shifted,
+            ProgressOutcome::Reached => ProgressOutcomeName::Reached,
+            ProgressOutcome::Stopped => ProgressOutcomeName::Stopped,
+        }
+    }
+}
+
+/// A robot's report of where it is, from its fleet.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+#[schema(example = json!({"at": "2026-12-12T20:00:05Z", "position": [3.0, 0.4], "state": "moving"}))]
+pub struct ProgressRequest {
+    /// When the robot was there, RFC 3339; at most one second ahead of the server's clock and not
+    /// before the reservation was made.
+    #[schema(format = DateTime)]
+    pub at: String,
+    /// The robot's centre, metres. `moving`, `waiting`: within the robot's radius (at least
+    /// 0.1 m) of the reserved route; `reached`: as near its goal; `stopped`: anywhere.
+    #[schema(value_type = PointSchema)]
+    #[serde(deserialize_with = "crate::scenario::point_form::deserialize")]
+    pub position: Point,
+    pub state: ReportedState,
+}
+
+/// A progress report as kept in the reservation it changed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct ProgressView {
+    #[schema(format = DateTime)]
+    pub at: String,
+    #[schema(value_type = PointSchema)]
+    pub position: Point,
+    pub state: ReportedState,
+    pub outcome: ProgressOutcomeName,
+    /// Seconds behind the reserved trajectory at the report (negative: ahead).
+    pub delay: f64,
+    /// Ids of the other reservations the changed route conflicts with (each marked `at_risk`).
+    pub conflicts: Vec<String>,
+}
+
+/// Why a reservation is at risk.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct AtRiskView {
+    /// The reservation whose progress report conflicts with this one.
+    pub by: String,
+    #[schema(format = DateTime)]
+    pub since: String,
+}
+
+/// Another reservation a progress report conflicts with.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct ConflictingReservation {
+    pub id: String,
+    pub fleet: String,
+    /// Its robot's id.
+    pub robot: String,
+}
+
+/// What a progress report did.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct ProgressAnswer {
+    pub outcome: ProgressOutcomeName,
+    /// Seconds behind the reserved trajectory (negative: ahead).
+    pub delay: f64,
+    /// Active reservations the robot's new space-time comes too close to; each is now marked
+    /// `at_risk` (its fleet should re-plan it). Empty when none.
+    pub conflicts: Vec<ConflictingReservation>,
+    /// The reservation after the report (unchanged when `on_time`).
+    pub reservation: ReservationDocument,
+}
+
+/// What kind of change an event tells.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum EventKindName {
+    Granted,
+    Replaced,
+    Progress,
+    AtRisk,
+    Released,
+    Expired,
+}
+
+impl From<EventKind> for EventKindName {
+    fn from(kind: EventKind) -> Self {
+        match kind {
+            EventKind::Granted => EventKindName::Granted,
+            EventKind::Replaced => EventKindName::Replaced,
+            EventKind::Progress => EventKindName::Progress,
+            EventKind::AtRisk => EventKindName::AtRisk,
+            EventKind::Released => EventKindName::Released,
+            EventKind::Expired => EventKindName::Expired,
+        }
+    }
+}
+
+/// The data of one Server-Sent Event of a map's change stream (its `id:` is `sequence`, its
+/// `event:` is `kind`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+pub struct ScheduleEventDocument {
+    /// Position in the map's stream: 1, 2, 3, ... in commit order.
+    pub sequence: i64,
+    pub kind: EventKindName,
+    /// When the change was made (for `expired`, when the time ran out).
+    #[schema(format = DateTime)]
+    pub at: String,
+    /// The reservation as the change left it.
+    pub reservation: ReservationDocument,
+}
+
+/// The document of a stored event.
+pub fn event_document(event: &ScheduleEvent) -> ScheduleEventDocument {
+    ScheduleEventDocument {
+        sequence: event.sequence,
+        kind: event.kind.into(),
+        at: rfc3339(event.at),
+        reservation: document(&event.reservation),
+    }
 }
 
 /// Active reservations of a map.
@@ -246,6 +423,18 @@ pub fn document(reservation: &Reservation) -> ReservationDocument {
         length,
         trajectory,
         replaced: reservation.replaces.clone(),
+        progress: reservation.progress.as_ref().map(|record| ProgressView {
+            at: rfc3339(record.at),
+            position: record.position,
+            state: record.state.into(),
+            outcome: record.outcome.into(),
+            delay: record.delay,
+            conflicts: record.conflicts.clone(),
+        }),
+        at_risk: reservation.at_risk.as_ref().map(|at_risk| AtRiskView {
+            by: at_risk.by.clone(),
+            since: rfc3339(at_risk.since),
+        }),
     }
 }
 

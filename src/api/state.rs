@@ -38,6 +38,8 @@ pub struct AppState {
     pub map_locks: Arc<MapLocks>,
     /// The schedule's time.
     pub clock: Arc<dyn Clock>,
+    /// Places for open change streams (`--max-event-streams`).
+    pub event_streams: Arc<Semaphore>,
 }
 
 impl AppState {
@@ -72,6 +74,7 @@ impl AppState {
             planning: Arc::new(PlanningPool::new(config.planning_workers, config.planning_queue)),
             metrics: Arc::new(Metrics::new()),
             shutting_down: Arc::default(),
+            event_streams: Arc::new(Semaphore::new(config.max_event_streams)),
             config: Arc::new(config),
         }
     }

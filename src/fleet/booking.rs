@@ -194,6 +194,8 @@ impl Fleet<'_> {
             released_at: None,
             replaces: own.first().map(|previous| previous.id.clone()),
             separation_margin: margin,
+            progress: None,
+            at_risk: None,
         }))
     }
 }
@@ -265,97 +267,10 @@ mod tests {
     use std::time::Duration;
 
     use super::*;
-    use crate::fleet::{Clock, ManualClock, StoreLatency};
+    use crate::fleet::test_floor::{booking, Floor};
+    use crate::fleet::Clock;
     use crate::geometry::Point;
-    use crate::planner::RequestSpaces;
-    use crate::scenario::Bounds;
-    use crate::store::sqlite::SqliteStore;
     use crate::store::{ReservationFilter, ReservationStore};
-
-    struct Unobserved;
-
-    impl StoreLatency for Unobserved {
-        fn observe(&self, _operation: &'static str, _elapsed: Duration) {}
-    }
-
-    /// An empty 20 m room, a fresh store and a clock stopped at 1000 s after the epoch.
-    struct Floor {
-        store: SqliteStore,
-        clock: ManualClock,
-        workspace: Workspace,
-    }
-
-    impl Floor {
-        fn new() -> Self {
-            Self {
-                store: SqliteStore::open(":memory:").unwrap(),
-                clock: ManualClock::at(1_000_000_000),
-                workspace: Workspace {
-                    bounds: Bounds {
-                        min: Point::new(0.0, 0.0),
-                        max: Point::new(20.0, 20.0),
-                    },
-                    obstacles: Vec::new(),
-                },
-            }
-        }
-
-        fn fleet(&self) -> Fleet<'_> {
-            Fleet {
-                store: &self.store,
-                clock: &self.clock,
-                latency: &Unobserved,
-            }
-        }
-
-        fn book(&self, booking: Booking) -> Result<Booked, FleetError> {
-            let answer = |reservation: &Reservation| -> AnswerResult {
-                Ok(RecordedAnswer {
-                    status: 201,
-                    body: reservation.id.clone(),
-                })
-            };
-            self.fleet().book(
-                &RequestSpaces::new(),
-                &self.workspace,
-                booking,
-                &Deadline::none(),
-                1_000,
-                answer,
-            )
-        }
-
-        fn created(&self, booking: Booking) -> Reservation {
-            match self.book(booking) {
-                Ok(Booked::Created { reservation_id, .. }) => {
-                    self.store.get(&reservation_id).unwrap().unwrap()
-                }
-                other => panic!("not created: {other:?}"),
-            }
-        }
-    }
-
-    fn booking(fleet: &str, robot: &str, start: [f64; 2], goal: [f64; 2], hold_at_goal: f64) -> Booking {
-        Booking {
-            map_id: "room".to_owned(),
-            fleet: fleet.to_owned(),
-            robot: ReservedRobot {
-                id: robot.to_owned(),
-                start: Point::new(start[0], start[1]),
-                goal: Point::new(goal[0], goal[1]),
-                radius: 0.2,
-                speed: 1.0,
-            },
-            depart_at: None,
-            algorithm: Algorithm::default(),
-            parameters: Parameters::default(),
-            hold_at_goal,
-            horizon: 60.0,
-            idempotency: None,
-            idempotency_not_before: 0,
-            max_active: 10,
-        }
-    }
 
     #[test]
     fn a_booking_departs_after_the_lead_and_expires_after_its_hold() {

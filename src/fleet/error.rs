@@ -2,7 +2,7 @@
 
 use crate::error::PlanError;
 use crate::geometry::Point;
-use crate::store::{Reservation, ReservationStatus, StoreError};
+use crate::store::{Micros, Reservation, ReservationStatus, StoreError};
 
 /// Errors of the fleet manager.
 #[derive(Debug, thiserror::Error)]
@@ -55,6 +55,42 @@ pub enum FleetError {
     /// No reservation has this id (or it was pruned).
     #[error("no reservation has id {id}")]
     UnknownReservation { id: String },
+    /// A progress report from more than the tolerated clock skew ahead of now (microseconds
+    /// since the epoch).
+    #[error("the report's time lies {} s ahead of the server's clock", (*at - *now) as f64 / 1e6)]
+    ProgressInFuture { at: Micros, now: Micros },
+    /// A progress report from before the reservation was made.
+    #[error("the report's time lies before the reservation was made")]
+    ProgressBeforeReservation { at: Micros, created_at: Micros },
+    /// The reported position is farther than `tolerance` metres from the reserved route
+    /// (`nearest` is its nearest point, `distance` away).
+    #[error(
+        "the position [{:.3}, {:.3}] is {distance:.3} m from the reserved route (nearest point \
+         [{:.3}, {:.3}]), more than the {tolerance} m tolerated; book a new route from there",
+        position.x,
+        position.y,
+        nearest.x,
+        nearest.y
+    )]
+    OffRoute {
+        position: Point,
+        nearest: Point,
+        distance: f64,
+        tolerance: f64,
+    },
+    /// A robot reported `reached` farther than `tolerance` metres from its goal.
+    #[error(
+        "the position [{:.3}, {:.3}] is more than {tolerance} m from the goal [{:.3}, {:.3}]",
+        position.x,
+        position.y,
+        goal.x,
+        goal.y
+    )]
+    NotAtGoal {
+        position: Point,
+        goal: Point,
+        tolerance: f64,
+    },
     /// The reservation already ended; `status` is how (`Active`: it expired).
     #[error("reservation {id} already {}", how_it_ended(*status))]
     AlreadyEnded { id: String, status: ReservationStatus },

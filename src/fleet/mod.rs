@@ -15,6 +15,9 @@ mod clock;
 mod error;
 mod idempotency;
 mod locks;
+mod progress;
+#[cfg(test)]
+mod test_floor;
 
 use std::time::{Duration, Instant};
 
@@ -23,10 +26,14 @@ pub use clock::{micros_in, micros_of, seconds_between, Clock, ManualClock, Syste
 pub use error::FleetError;
 pub use idempotency::{IdempotencyKey, RecordedAnswer};
 pub use locks::MapLocks;
+pub use progress::{
+    come_too_close, ProgressReport, Progressed, FUTURE_TOLERANCE, MIN_POSITION_TOLERANCE, ON_TIME_SECONDS,
+    UNTIL_FURTHER_NOTICE,
+};
 
 use crate::store::{
     MapLease, Micros, Release, Reservation, ReservationFilter, ReservationStatus, ReservationStore,
-    StoreError,
+    ScheduleEvent, StoreError,
 };
 
 /// Where the fleet manager reports how long each store operation took.
@@ -97,6 +104,32 @@ impl Fleet<'_> {
             }),
             Release::NotFound => Err(FleetError::UnknownReservation { id: id.to_owned() }),
         }
+    }
+
+    /// Records in their maps' change streams the expiries of every reservation whose time ran
+    /// out by now; returns how many.
+    pub fn record_expiries(&self) -> Result<usize, FleetError> {
+        let now = self.now();
+        self.timed("record_expiries", |store| {
+            let mut total = 0;
+            loop {
+                let recorded = store.record_expiries(now, PRUNE_BATCH)?;
+                total += recorded;
+                if recorded < PRUNE_BATCH {
+                    return Ok(total);
+                }
+            }
+        })
+    }
+
+    /// The events of `map_id`'s change stream after sequence number `after`, at most `limit`.
+    pub fn events_after(
+        &self,
+        map_id: &str,
+        after: i64,
+        limit: usize,
+    ) -> Result<Vec<ScheduleEvent>, FleetError> {
+        self.timed("events_after", |store| store.events_after(map_id, after, limit))
     }
 
     /// Deletes reservations ended more than `retention` ago and idempotency answers older than

@@ -19,8 +19,8 @@ use std::collections::HashMap;
 use std::sync::{Mutex, MutexGuard, PoisonError};
 
 use super::{
-    IdempotencyRecord, MapLease, Micros, Release, Reservation, ReservationFilter, ReservationStatus,
-    ReservationStore, StoreError,
+    EventKind, IdempotencyRecord, MapLease, Micros, Release, Reservation, ReservationFilter,
+    ReservationStatus, ReservationStore, ScheduleEvent, StoreError,
 };
 use crate::scenario::Workspace;
 
@@ -224,6 +224,35 @@ impl<S: ReservationStore> ReservationStore for ActiveSetCache<S> {
             }
         }
         released
+    }
+
+    fn revise(&self, revised: &[(Reservation, EventKind)], at: Micros) -> Result<(), StoreError> {
+        let Some((first, _)) = revised.first() else {
+            return Ok(());
+        };
+        let written = self.inner.revise(revised, at);
+        match &written {
+            Ok(()) => self.wrote(&first.map_id, |kept| {
+                for (reservation, _) in revised {
+                    kept.apply_insert(reservation, None);
+                }
+            }),
+            Err(_) => {
+                let mut kept = self.kept();
+                kept.generation += 1;
+                kept.maps.remove(&first.map_id);
+            }
+        }
+        written
+    }
+
+    fn events_after(&self, map_id: &str, after: i64, limit: usize) -> Result<Vec<ScheduleEvent>, StoreError> {
+        self.inner.events_after(map_id, after, limit)
+    }
+
+    /// Expiries change no reservation's document or status: the kept sets stay as they are.
+    fn record_expiries(&self, now: Micros, batch: usize) -> Result<usize, StoreError> {
+        self.inner.record_expiries(now, batch)
     }
 
     fn idempotency(

@@ -42,8 +42,32 @@ CREATE TABLE idempotency (
 CREATE INDEX idempotency_by_age ON idempotency (created_at);
 ";
 
+/// Version 2: each map's change stream. `events` holds every change in commit order, numbered
+/// per map by `event_sequences` (the row is written in the change's own transaction);
+/// `expiry_recorded` marks reservations whose expiry is in the stream.
+const CREATE_EVENTS: &str = "
+CREATE TABLE event_sequences (
+    map_id TEXT PRIMARY KEY,
+    last INTEGER NOT NULL
+);
+
+CREATE TABLE events (
+    map_id TEXT NOT NULL,
+    sequence INTEGER NOT NULL,
+    kind TEXT NOT NULL,
+    at INTEGER NOT NULL,
+    document TEXT NOT NULL,
+    PRIMARY KEY (map_id, sequence)
+);
+
+CREATE INDEX events_by_age ON events (at);
+
+ALTER TABLE reservations ADD COLUMN expiry_recorded INTEGER NOT NULL DEFAULT 0;
+CREATE INDEX reservations_to_expire ON reservations (status, expiry_recorded, expires_at);
+";
+
 /// Every SQLite migration in order; the schema version is the number applied.
-pub const SQLITE_MIGRATIONS: &[&str] = &[CREATE_SCHEDULE];
+pub const SQLITE_MIGRATIONS: &[&str] = &[CREATE_SCHEDULE, CREATE_EVENTS];
 
 /// PostgreSQL version 1: the same tables as [`CREATE_SCHEDULE`] (times `BIGINT` microseconds,
 /// documents `TEXT` so they read back byte for byte).
@@ -92,5 +116,33 @@ CREATE TABLE schedule_versions (
 );
 ";
 
+/// PostgreSQL version 3: the change stream, as [`CREATE_EVENTS`]. A change locks its map's
+/// `event_sequences` row until it commits, so one map's sequence numbers follow commit order
+/// whichever replica writes.
+const CREATE_EVENTS_POSTGRES: &str = "
+CREATE TABLE event_sequences (
+    map_id TEXT PRIMARY KEY,
+    last BIGINT NOT NULL
+);
+
+CREATE TABLE events (
+    map_id TEXT NOT NULL,
+    sequence BIGINT NOT NULL,
+    kind TEXT NOT NULL,
+    at BIGINT NOT NULL,
+    document TEXT NOT NULL,
+    PRIMARY KEY (map_id, sequence)
+);
+
+CREATE INDEX events_by_age ON events (at);
+
+ALTER TABLE reservations ADD COLUMN expiry_recorded BOOLEAN NOT NULL DEFAULT FALSE;
+CREATE INDEX reservations_to_expire ON reservations (status, expiry_recorded, expires_at);
+";
+
 /// Every PostgreSQL migration in order.
-pub const POSTGRES_MIGRATIONS: &[&str] = &[CREATE_SCHEDULE_POSTGRES, SCHEDULE_VERSIONS_POSTGRES];
+pub const POSTGRES_MIGRATIONS: &[&str] = &[
+    CREATE_SCHEDULE_POSTGRES,
+    SCHEDULE_VERSIONS_POSTGRES,
+    CREATE_EVENTS_POSTGRES,
+];

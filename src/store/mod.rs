@@ -80,6 +80,120 @@ pub struct Reservation {
     /// later reservations keep the larger of theirs and this one.
     #[serde(default = "default_separation_margin")]
     pub separation_margin: f64,
+    /// The robot's last progress report that changed this reservation, and what it changed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub progress: Option<ProgressRecord>,
+    /// Another robot's report put this reservation in conflict with that robot's new route.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub at_risk: Option<AtRisk>,
+}
+
+/// What a robot reports doing.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ProgressState {
+    /// Driving its route.
+    Moving,
+    /// Standing still for a moment (a planned wait, or held up), then driving on.
+    Waiting,
+    /// At its goal.
+    Reached,
+    /// Stopped where it stands until further notice (a fault, an obstacle, an operator).
+    Stopped,
+}
+
+/// What a progress report did to the robot's reservation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ProgressOutcome {
+    /// Where the reservation says, within the tolerance: nothing changed.
+    OnTime,
+    /// Late (or early): the rest of the route was moved in time by the delay.
+    Shifted,
+    /// At the goal: the hold at the goal starts at the report, the rest of the route is freed.
+    Reached,
+    /// The robot's disc is reserved where it stands until the reservation is replaced or ended.
+    Stopped,
+}
+
+/// A progress report as kept in the reservation it changed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ProgressRecord {
+    /// When the robot was there.
+    pub at: Micros,
+    pub position: Point,
+    pub state: ProgressState,
+    pub outcome: ProgressOutcome,
+    /// Seconds behind the reserved trajectory at `at` (negative: ahead).
+    pub delay: f64,
+    /// Other active reservations the changed route conflicts with (each marked at risk).
+    pub conflicts: Vec<String>,
+}
+
+/// Why a reservation is at risk.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct AtRisk {
+    /// The reservation whose progress report conflicts with this one.
+    pub by: String,
+    /// When that report was made.
+    pub since: Micros,
+}
+
+/// What kind of change of a map's schedule an event tells.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EventKind {
+    /// A new reservation.
+    Granted,
+    /// A reservation ended by its robot's new one.
+    Replaced,
+    /// A progress report changed the reservation.
+    Progress,
+    /// Another robot's progress put the reservation at risk.
+    AtRisk,
+    /// Completed or cancelled.
+    Released,
+    /// Its time ran out.
+    Expired,
+}
+
+impl EventKind {
+    /// The stored (and streamed) name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Granted => "granted",
+            Self::Replaced => "replaced",
+            Self::Progress => "progress",
+            Self::AtRisk => "at_risk",
+            Self::Released => "released",
+            Self::Expired => "expired",
+        }
+    }
+
+    fn from_name(name: &str) -> Option<Self> {
+        [
+            Self::Granted,
+            Self::Replaced,
+            Self::Progress,
+            Self::AtRisk,
+            Self::Released,
+            Self::Expired,
+        ]
+        .into_iter()
+        .find(|kind| kind.name() == name)
+    }
+}
+
+/// One change of a map's schedule, as committed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScheduleEvent {
+    /// Position in the map's change stream: 1, 2, 3, ... in commit order.
+    pub sequence: i64,
+    pub kind: EventKind,
+    /// When the change was made (the expiry time for `Expired`).
+    pub at: Micros,
+    /// The reservation as the change left it.
+    pub reservation: Reservation,
 }
 
 fn default_separation_margin() -> f64 {
@@ -187,6 +301,9 @@ pub enum StoreError {
     /// Another process holds the database (one server per database file).
     #[error("the database {0} is in use by another fleetplan process")]
     InUse(String),
+    /// The reservation to revise is no longer active.
+    #[error("the reservation {0} is no longer active")]
+    NotActive(String),
     /// The map's schedule stayed leased to another replica past the wait allowed.
     #[error("the schedule of map {0} is in use by another replica")]
     MapBusy(String),
@@ -227,6 +344,24 @@ pub(super) fn status_name(status: ReservationStatus) -> &'static str {
         ReservationStatus::Cancelled => "cancelled",
         ReservationStatus::Replaced => "replaced",
     }
+}
+
+/// The event kind stored as `name`.
+pub(super) fn event_kind(name: &str) -> Result<EventKind, StoreError> {
+    EventKind::from_name(name).ok_or_else(|| StoreError::Corrupt(format!("unknown event kind {name:?}")))
+}
+
+/// The events an insert writes: the replaced reservation's, then the new one's.
+pub(super) fn insert_events(
+    reservation: &Reservation,
+    replaced: Option<&Reservation>,
+) -> Vec<(EventKind, Micros, Reservation)> {
+    let mut events = Vec::with_capacity(2);
+    if let Some(replaced) = replaced {
+        events.push((EventKind::Replaced, reservation.created_at, replaced.clone()));
+    }
+    events.push((EventKind::Granted, reservation.created_at, reservation.clone()));
+    events
 }
 
 /// A row count for SQL `LIMIT`.
@@ -319,6 +454,20 @@ pub trait ReservationStore: Send + Sync + std::fmt::Debug {
         let _ = (map_id, until);
         Ok(MapLease::in_process())
     }
+
+    /// In one transaction: overwrites each of `revised` (found by id; every one must be active at
+    /// `at`, else [`StoreError::NotActive`] and nothing is written) and records its event, kind
+    /// as given, in the map's change stream. All must be of one map.
+    fn revise(&self, revised: &[(Reservation, EventKind)], at: Micros) -> Result<(), StoreError>;
+
+    /// The events of `map_id`'s change stream after `after` (a sequence number; 0: from the
+    /// first kept), oldest first, at most `limit`. Every insert, release and revision records
+    /// its events in its own transaction; expiries are recorded by [`Self::record_expiries`].
+    fn events_after(&self, map_id: &str, after: i64, limit: usize) -> Result<Vec<ScheduleEvent>, StoreError>;
+
+    /// Records an `Expired` event for at most `batch` reservations whose time ran out by `now`
+    /// (still active by status) and have none yet; returns how many.
+    fn record_expiries(&self, now: Micros, batch: usize) -> Result<usize, StoreError>;
 
     /// How many times `map_id`'s reservations were written (each insert and each release that
     /// ended one adds exactly 1, in the same transaction), for caches in other processes to see

@@ -29,8 +29,9 @@ use sha2::{Digest, Sha256};
 
 use super::migrations::POSTGRES_MIGRATIONS;
 use super::{
-    document_of, status_name, to_sql_limit, IdempotencyRecord, MapLease, Micros, Release, Reservation,
-    ReservationFilter, ReservationStatus, ReservationStore, StoreError,
+    document_of, event_kind, insert_events, status_name, to_sql_limit, EventKind, IdempotencyRecord,
+    MapLease, Micros, Release, Reservation, ReservationFilter, ReservationStatus, ReservationStore,
+    ScheduleEvent, StoreError,
 };
 use crate::scenario::Workspace;
 
@@ -303,6 +304,68 @@ fn bump_version(transaction: &mut Transaction<'_>, map_id: &str) -> Result<(), S
     Ok(())
 }
 
+/// Appends `events` (kind, time, reservation as left) to `map_id`'s change stream. The map's
+/// `event_sequences` row stays locked until the commit, so sequence numbers follow commit order.
+fn append_events(
+    transaction: &mut Transaction<'_>,
+    map_id: &str,
+    events: &[(EventKind, Micros, Reservation)],
+) -> Result<(), StoreError> {
+    let count = i64::try_from(events.len()).unwrap_or(i64::MAX);
+    let last: i64 = transaction
+        .query_one(
+            "INSERT INTO event_sequences (map_id, last) VALUES ($1, $2)
+             ON CONFLICT (map_id) DO UPDATE SET last = event_sequences.last + $2
+             RETURNING last",
+            &[&map_id, &count],
+        )?
+        .try_get(0)?;
+    for (offset, (kind, at, reservation)) in (1..).zip(events) {
+        transaction.execute(
+            "INSERT INTO events (map_id, sequence, kind, at, document) VALUES ($1, $2, $3, $4, $5)",
+            &[
+                &map_id,
+                &(last - count + offset),
+                &kind.name(),
+                at,
+                &document_of(reservation)?,
+            ],
+        )?;
+    }
+    Ok(())
+}
+
+/// Parses a row of `(sequence, kind, at, document)`.
+fn event_from_row(row: &Row) -> Result<ScheduleEvent, StoreError> {
+    let sequence: i64 = row.try_get(0)?;
+    let kind: String = row.try_get(1)?;
+    let document: String = row.try_get(3)?;
+    Ok(ScheduleEvent {
+        sequence,
+        kind: event_kind(&kind)?,
+        at: row.try_get(2)?,
+        reservation: serde_json::from_str(&document)
+            .map_err(|error| StoreError::Corrupt(format!("event {sequence}: {error}")))?,
+    })
+}
+
+/// Writes a revised reservation's times, status and document.
+fn update_whole(transaction: &mut Transaction<'_>, reservation: &Reservation) -> Result<(), StoreError> {
+    transaction.execute(
+        "UPDATE reservations SET depart_at = $1, expires_at = $2, released_at = $3, status = $4,
+             document = $5 WHERE id = $6",
+        &[
+            &reservation.depart_at,
+            &reservation.expires_at,
+            &reservation.released_at,
+            &status_name(reservation.status),
+            &document_of(reservation)?,
+            &reservation.id,
+        ],
+    )?;
+    Ok(())
+}
+
 /// Writes a reservation's new status and release time to its columns and document.
 fn update_ending(transaction: &mut Transaction<'_>, reservation: &Reservation) -> Result<(), StoreError> {
     transaction.execute(
@@ -388,6 +451,7 @@ impl ReservationStore for PostgresStore {
     ) -> Result<(), StoreError> {
         let document = document_of(reservation)?;
         self.write(|transaction| {
+            let mut ended = None;
             if let Some(replaced_id) = replaces {
                 let mut replaced = load_reservation(transaction, replaced_id, true)?
                     .filter(|replaced| replaced.is_active_at(reservation.created_at))
@@ -395,7 +459,13 @@ impl ReservationStore for PostgresStore {
                 replaced.status = ReservationStatus::Replaced;
                 replaced.released_at = Some(reservation.created_at);
                 update_ending(transaction, &replaced)?;
+                ended = Some(replaced);
             }
+            append_events(
+                transaction,
+                &reservation.map_id,
+                &insert_events(reservation, ended.as_ref()),
+            )?;
             transaction.execute(
                 "INSERT INTO reservations (id, map_id, fleet, robot_id, created_at, depart_at, expires_at,
                      released_at, status, document)
@@ -449,8 +519,77 @@ impl ReservationStore for PostgresStore {
             reservation.status = status;
             reservation.released_at = Some(at);
             update_ending(transaction, &reservation)?;
-            bump_version(transaction, &reservation.map_id)?;
+            let map_id = reservation.map_id.clone();
+            append_events(
+                transaction,
+                &map_id,
+                &[(EventKind::Released, at, reservation.clone())],
+            )?;
+            bump_version(transaction, &map_id)?;
             Ok(Release::Released(reservation))
+        })
+    }
+
+    fn revise(&self, revised: &[(Reservation, EventKind)], at: Micros) -> Result<(), StoreError> {
+        let Some((first, _)) = revised.first() else {
+            return Ok(());
+        };
+        self.write(|transaction| {
+            for (reservation, _) in revised {
+                let stored = load_reservation(transaction, &reservation.id, true)?;
+                if !stored.is_some_and(|stored| stored.is_active_at(at) && stored.map_id == first.map_id) {
+                    return Err(StoreError::NotActive(reservation.id.clone()));
+                }
+                update_whole(transaction, reservation)?;
+            }
+            let events: Vec<_> = revised
+                .iter()
+                .map(|(reservation, kind)| (*kind, at, reservation.clone()))
+                .collect();
+            append_events(transaction, &first.map_id, &events)?;
+            bump_version(transaction, &first.map_id)
+        })
+    }
+
+    fn events_after(&self, map_id: &str, after: i64, limit: usize) -> Result<Vec<ScheduleEvent>, StoreError> {
+        self.client()?
+            .query(
+                "SELECT sequence, kind, at, document FROM events
+                 WHERE map_id = $1 AND sequence > $2 ORDER BY sequence LIMIT $3",
+                &[&map_id, &after, &to_sql_limit(limit)],
+            )?
+            .iter()
+            .map(event_from_row)
+            .collect()
+    }
+
+    /// Rows another replica is recording are skipped (`SKIP LOCKED`); maps are appended to in
+    /// the order of their ids, so two replicas recording at once cannot deadlock.
+    fn record_expiries(&self, now: Micros, batch: usize) -> Result<usize, StoreError> {
+        self.write(|transaction| {
+            let mut expired = transaction
+                .query(
+                    "SELECT id, document FROM reservations
+                     WHERE status = 'active' AND NOT expiry_recorded AND expires_at <= $1
+                     ORDER BY expires_at, id LIMIT $2 FOR UPDATE SKIP LOCKED",
+                    &[&now, &to_sql_limit(batch)],
+                )?
+                .iter()
+                .map(reservation_from_row)
+                .collect::<Result<Vec<_>, _>>()?;
+            expired.sort_by(|a, b| (&a.map_id, a.expires_at, &a.id).cmp(&(&b.map_id, b.expires_at, &b.id)));
+            for reservation in &expired {
+                transaction.execute(
+                    "UPDATE reservations SET expiry_recorded = TRUE WHERE id = $1",
+                    &[&reservation.id],
+                )?;
+                append_events(
+                    transaction,
+                    &reservation.map_id,
+                    &[(EventKind::Expired, reservation.expires_at, reservation.clone())],
+                )?;
+            }
+            Ok(expired.len())
         })
     }
 
@@ -497,13 +636,18 @@ impl ReservationStore for PostgresStore {
         );
         let mut client = self.client()?;
         let reservations = client.execute(&sql, &[&ended_before, &limit])?;
+        let events = client.execute(
+            "DELETE FROM events WHERE (map_id, sequence) IN (
+                 SELECT map_id, sequence FROM events WHERE at < $1 LIMIT $2)",
+            &[&ended_before, &limit],
+        )?;
         let records = client.execute(
             "DELETE FROM idempotency WHERE (scope, key) IN (
                  SELECT scope, key FROM idempotency WHERE created_at < $1 LIMIT $2)",
             &[&idempotency_before, &limit],
         )?;
-        usize::try_from(reservations + records)
-            .map_err(|_| StoreError::Corrupt(format!("{reservations} + {records} rows deleted")))
+        usize::try_from(reservations + events + records)
+            .map_err(|_| StoreError::Corrupt(format!("{reservations} + {events} + {records} rows deleted")))
     }
 
     fn count_active(&self, now: Micros) -> Result<u64, StoreError> {

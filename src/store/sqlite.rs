@@ -21,8 +21,8 @@ use rusqlite::{params, Connection, OpenFlags, OptionalExtension, Row, Transactio
 
 use super::migrations::SQLITE_MIGRATIONS as MIGRATIONS;
 use super::{
-    document_of, status_name, to_sql_limit, IdempotencyRecord, Micros, Release, Reservation,
-    ReservationFilter, ReservationStatus, ReservationStore, StoreError,
+    document_of, event_kind, insert_events, status_name, to_sql_limit, EventKind, IdempotencyRecord, Micros,
+    Release, Reservation, ReservationFilter, ReservationStatus, ReservationStore, ScheduleEvent, StoreError,
 };
 use crate::scenario::Workspace;
 
@@ -220,6 +220,70 @@ fn load_reservation(connection: &Connection, id: &str) -> Result<Option<Reservat
         .transpose()
 }
 
+/// Appends `events` (kind, time, reservation as left) to `map_id`'s change stream.
+fn append_events(
+    transaction: &Transaction,
+    map_id: &str,
+    events: &[(EventKind, Micros, Reservation)],
+) -> Result<(), StoreError> {
+    let count = i64::try_from(events.len()).unwrap_or(i64::MAX);
+    let last: i64 = transaction.query_row(
+        "INSERT INTO event_sequences (map_id, last) VALUES (?1, ?2)
+         ON CONFLICT (map_id) DO UPDATE SET last = event_sequences.last + ?2
+         RETURNING last",
+        params![map_id, count],
+        |row| row.get(0),
+    )?;
+    for (offset, (kind, at, reservation)) in (1..).zip(events) {
+        transaction.execute(
+            "INSERT INTO events (map_id, sequence, kind, at, document) VALUES (?1, ?2, ?3, ?4, ?5)",
+            params![
+                map_id,
+                last - count + offset,
+                kind.name(),
+                at,
+                document_of(reservation)?
+            ],
+        )?;
+    }
+    Ok(())
+}
+
+/// Parses a row of `(sequence, kind, at, document)`.
+fn event_from_row(row: &Row<'_>) -> rusqlite::Result<Result<ScheduleEvent, StoreError>> {
+    let sequence: i64 = row.get(0)?;
+    let kind: String = row.get(1)?;
+    let at: Micros = row.get(2)?;
+    let document: String = row.get(3)?;
+    Ok(event_kind(&kind).and_then(|kind| {
+        let reservation = serde_json::from_str(&document)
+            .map_err(|error| StoreError::Corrupt(format!("event {sequence}: {error}")))?;
+        Ok(ScheduleEvent {
+            sequence,
+            kind,
+            at,
+            reservation,
+        })
+    }))
+}
+
+/// Writes a revised reservation's times, status and document.
+fn update_whole(transaction: &Transaction, reservation: &Reservation) -> Result<(), StoreError> {
+    transaction.execute(
+        "UPDATE reservations SET depart_at = ?1, expires_at = ?2, released_at = ?3, status = ?4,
+             document = ?5 WHERE id = ?6",
+        params![
+            reservation.depart_at,
+            reservation.expires_at,
+            reservation.released_at,
+            status_name(reservation.status),
+            document_of(reservation)?,
+            reservation.id
+        ],
+    )?;
+    Ok(())
+}
+
 /// Writes a reservation's new status and release time to its columns and document.
 fn update_ending(transaction: &Transaction, reservation: &Reservation) -> Result<(), StoreError> {
     transaction.execute(
@@ -317,6 +381,7 @@ impl ReservationStore for SqliteStore {
     ) -> Result<(), StoreError> {
         let document = document_of(reservation)?;
         self.write(|transaction| {
+            let mut ended = None;
             if let Some(replaced_id) = replaces {
                 let mut replaced = load_reservation(transaction, replaced_id)?
                     .filter(|replaced| replaced.is_active_at(reservation.created_at))
@@ -324,7 +389,13 @@ impl ReservationStore for SqliteStore {
                 replaced.status = ReservationStatus::Replaced;
                 replaced.released_at = Some(reservation.created_at);
                 update_ending(transaction, &replaced)?;
+                ended = Some(replaced);
             }
+            append_events(
+                transaction,
+                &reservation.map_id,
+                &insert_events(reservation, ended.as_ref()),
+            )?;
             transaction.execute(
                 "INSERT INTO reservations (id, map_id, fleet, robot_id, created_at, depart_at, expires_at,
                      released_at, status, document)
@@ -378,7 +449,87 @@ impl ReservationStore for SqliteStore {
             reservation.status = status;
             reservation.released_at = Some(at);
             update_ending(transaction, &reservation)?;
+            append_events(
+                transaction,
+                &reservation.map_id.clone(),
+                &[(EventKind::Released, at, reservation.clone())],
+            )?;
             Ok(Release::Released(reservation))
+        })
+    }
+
+    fn revise(&self, revised: &[(Reservation, EventKind)], at: Micros) -> Result<(), StoreError> {
+        let Some((first, _)) = revised.first() else {
+            return Ok(());
+        };
+        self.write(|transaction| {
+            for (reservation, _) in revised {
+                let stored = load_reservation(transaction, &reservation.id)?;
+                if !stored.is_some_and(|stored| stored.is_active_at(at) && stored.map_id == first.map_id) {
+                    return Err(StoreError::NotActive(reservation.id.clone()));
+                }
+                update_whole(transaction, reservation)?;
+            }
+            let events: Vec<_> = revised
+                .iter()
+                .map(|(reservation, kind)| (*kind, at, reservation.clone()))
+                .collect();
+            append_events(transaction, &first.map_id, &events)
+        })
+    }
+
+    fn events_after(&self, map_id: &str, after: i64, limit: usize) -> Result<Vec<ScheduleEvent>, StoreError> {
+        self.read(|connection| {
+            let mut statement = connection.prepare_cached(
+                "SELECT sequence, kind, at, document FROM events
+                 WHERE map_id = ?1 AND sequence > ?2 ORDER BY sequence LIMIT ?3",
+            )?;
+            let rows = statement.query_map(params![map_id, after, to_sql_limit(limit)], event_from_row)?;
+            let mut events = Vec::new();
+            for row in rows {
+                events.push(row??);
+            }
+            Ok(events)
+        })
+    }
+
+    /// Looks on a reader first: the writer is taken only when something expired.
+    fn record_expiries(&self, now: Micros, batch: usize) -> Result<usize, StoreError> {
+        let due: bool = self.read(|connection| {
+            Ok(connection.query_row(
+                "SELECT EXISTS (SELECT 1 FROM reservations
+                     WHERE status = 'active' AND expiry_recorded = 0 AND expires_at <= ?1)",
+                [now],
+                |row| row.get(0),
+            )?)
+        })?;
+        if !due {
+            return Ok(0);
+        }
+        self.write(|transaction| {
+            let mut expired = Vec::new();
+            {
+                let mut statement = transaction.prepare_cached(
+                    "SELECT id, document FROM reservations
+                     WHERE status = 'active' AND expiry_recorded = 0 AND expires_at <= ?1
+                     ORDER BY expires_at, id LIMIT ?2",
+                )?;
+                for row in statement.query_map(params![now, to_sql_limit(batch)], reservation_from_row)? {
+                    expired.push(row??);
+                }
+            }
+            for reservation in &expired {
+                transaction.execute(
+                    "UPDATE reservations SET expiry_recorded = 1 WHERE id = ?1",
+                    [&reservation.id],
+                )?;
+                append_events(
+                    transaction,
+                    &reservation.map_id,
+                    &[(EventKind::Expired, reservation.expires_at, reservation.clone())],
+                )?;
+            }
+            Ok(expired.len())
         })
     }
 
@@ -427,6 +578,12 @@ impl ReservationStore for SqliteStore {
             );
             Ok(transaction.execute(&sql, params![ended_before, limit])?)
         })?;
+        let events = self.write(|transaction| {
+            Ok(transaction.execute(
+                "DELETE FROM events WHERE rowid IN (SELECT rowid FROM events WHERE at < ?1 LIMIT ?2)",
+                params![ended_before, limit],
+            )?)
+        })?;
         let records = self.write(|transaction| {
             Ok(transaction.execute(
                 "DELETE FROM idempotency WHERE rowid IN (
@@ -434,7 +591,7 @@ impl ReservationStore for SqliteStore {
                 params![idempotency_before, limit],
             )?)
         })?;
-        Ok(reservations + records)
+        Ok(reservations + events + records)
     }
 
     fn count_active(&self, now: Micros) -> Result<u64, StoreError> {
@@ -495,6 +652,8 @@ pub(super) mod tests {
             released_at: None,
             replaces: None,
             separation_margin: 0.1,
+            progress: None,
+            at_risk: None,
         }
     }
 
@@ -664,6 +823,121 @@ pub(super) mod tests {
     }
 
     #[test]
+    fn every_change_is_an_event_numbered_per_map_in_commit_order() {
+        let store = memory();
+        let old = reservation("old", "fleet-1", "robot-1", 0, 100 * SECOND);
+        store.insert(&old, None, None).expect("insert");
+        let mut elsewhere = reservation("elsewhere", "fleet-1", "robot-2", SECOND, 100 * SECOND);
+        elsewhere.map_id = "map-b".to_owned();
+        store
+            .insert(&elsewhere, None, None)
+            .expect("insert on another map");
+        let new = reservation("new", "fleet-1", "robot-1", 10 * SECOND, 200 * SECOND);
+        store.insert(&new, Some("old"), None).expect("replace");
+        let mut revised = new.clone();
+        revised.expires_at = 150 * SECOND;
+        store
+            .revise(&[(revised.clone(), EventKind::Progress)], 20 * SECOND)
+            .expect("revise");
+        store
+            .release("new", ReservationStatus::Completed, 30 * SECOND)
+            .expect("release");
+        let events = store.events_after("map-a", 0, 100).expect("events");
+        let told: Vec<(i64, EventKind, &str, Micros)> = events
+            .iter()
+            .map(|event| {
+                (
+                    event.sequence,
+                    event.kind,
+                    event.reservation.id.as_str(),
+                    event.at,
+                )
+            })
+            .collect();
+        assert_eq!(
+            told,
+            vec![
+                (1, EventKind::Granted, "old", 0),
+                (2, EventKind::Replaced, "old", 10 * SECOND),
+                (3, EventKind::Granted, "new", 10 * SECOND),
+                (4, EventKind::Progress, "new", 20 * SECOND),
+                (5, EventKind::Released, "new", 30 * SECOND),
+            ]
+        );
+        assert_eq!(events[1].reservation.status, ReservationStatus::Replaced);
+        assert_eq!(events[3].reservation, revised);
+        assert_eq!(
+            store.get("new").expect("get").map(|kept| kept.status),
+            Some(ReservationStatus::Completed)
+        );
+        assert_eq!(
+            store.events_after("map-a", 3, 1).expect("a page"),
+            events[3..4].to_vec()
+        );
+        let other: Vec<i64> = store
+            .events_after("map-b", 0, 100)
+            .expect("events")
+            .iter()
+            .map(|event| event.sequence)
+            .collect();
+        assert_eq!(other, vec![1], "each map counts its own");
+    }
+
+    #[test]
+    fn a_revision_of_an_ended_reservation_writes_nothing() {
+        let store = memory();
+        let running = reservation("running", "fleet-1", "robot-1", 0, 100 * SECOND);
+        let ended = reservation("ended", "fleet-1", "robot-2", 0, 10 * SECOND);
+        store.insert(&running, None, None).expect("insert");
+        store.insert(&ended, None, None).expect("insert");
+        let mut changed = running.clone();
+        changed.expires_at = 300 * SECOND;
+        let revised = store.revise(
+            &[(changed, EventKind::Progress), (ended.clone(), EventKind::AtRisk)],
+            20 * SECOND,
+        );
+        assert!(matches!(revised, Err(StoreError::NotActive(id)) if id == "ended"));
+        assert_eq!(store.get("running").expect("get"), Some(running));
+        assert_eq!(store.events_after("map-a", 2, 10).expect("events"), Vec::new());
+    }
+
+    #[test]
+    fn expiries_are_recorded_once_at_their_time() {
+        let store = memory();
+        store
+            .insert(
+                &reservation("soon", "fleet-1", "robot-1", 0, 10 * SECOND),
+                None,
+                None,
+            )
+            .expect("insert");
+        store
+            .insert(
+                &reservation("later", "fleet-1", "robot-2", 0, 50 * SECOND),
+                None,
+                None,
+            )
+            .expect("insert");
+        let mut cancelled = reservation("cancelled", "fleet-1", "robot-3", 0, 10 * SECOND);
+        cancelled.status = ReservationStatus::Cancelled;
+        cancelled.released_at = Some(5 * SECOND);
+        store.insert(&cancelled, None, None).expect("insert");
+        assert_eq!(store.record_expiries(9 * SECOND, 10).expect("record"), 0);
+        assert_eq!(store.record_expiries(20 * SECOND, 10).expect("record"), 1);
+        assert_eq!(store.record_expiries(20 * SECOND, 10).expect("record"), 0);
+        let expired: Vec<(EventKind, String, Micros)> = store
+            .events_after("map-a", 3, 10)
+            .expect("events")
+            .into_iter()
+            .map(|event| (event.kind, event.reservation.id, event.at))
+            .collect();
+        assert_eq!(
+            expired,
+            vec![(EventKind::Expired, "soon".to_owned(), 10 * SECOND)]
+        );
+    }
+
+    #[test]
     fn replacing_an_ended_reservation_writes_nothing() {
         let store = memory();
         store
@@ -794,9 +1068,13 @@ pub(super) mod tests {
                 .insert(reservation, None, Some(&record(&key, created_at)))
                 .expect("insert");
         }
-        assert_eq!(store.prune(50 * SECOND, 25 * SECOND, 2).expect("prune"), 4);
-        assert_eq!(store.prune(50 * SECOND, 25 * SECOND, 2).expect("prune"), 2);
-        assert_eq!(store.prune(50 * SECOND, 25 * SECOND, 2).expect("prune"), 0);
+        // Three ended reservations, their five `granted` events (at 0) and three old records,
+        // at most two of each kind per call.
+        let pruned: Vec<usize> = (0..4)
+            .map(|_| store.prune(50 * SECOND, 25 * SECOND, 2).expect("prune"))
+            .collect();
+        assert_eq!(pruned, vec![2 + 2 + 2, 1 + 2 + 1, 1, 0]);
+        assert_eq!(count_rows(&store, "events"), 0);
         assert_eq!(
             store.get("running").expect("get").map(|kept| kept.id),
             Some("running".to_owned())

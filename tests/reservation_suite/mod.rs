@@ -25,6 +25,8 @@ const MAPS: &str = "/v1/maps";
 const RESERVATIONS: &str = "/v1/maps/{map_id}/reservations";
 const RESERVATION: &str = "/v1/reservations/{reservation_id}";
 const COMPLETE: &str = "/v1/reservations/{reservation_id}/complete";
+const PROGRESS: &str = "/v1/reservations/{reservation_id}/progress";
+const EVENTS: &str = "/v1/maps/{map_id}/events";
 
 /// Required gap between two discs beyond the sum of their radii (the default separation margin).
 const MARGIN: f64 = 0.1;
@@ -1629,4 +1631,187 @@ pub(crate) async fn reservations_touching_an_obstacle_at_the_radius_are_granted_
         "{}",
         refused.text
     );
+}
+
+/// The events of a Server-Sent Events body: (id, event, data as JSON) per event.
+pub(crate) fn sse_events(text: &str) -> Vec<(i64, String, Value)> {
+    text.split("\n\n")
+        .filter(|block| block.lines().any(|line| line.starts_with("data:")))
+        .map(|block| {
+            let value = |name: &str| {
+                block
+                    .lines()
+                    .filter_map(|line| line.strip_prefix(name))
+                    .map(|rest| rest.strip_prefix(' ').unwrap_or(rest))
+                    .collect::<Vec<_>>()
+                    .join("\n")
+            };
+            let id = value("id:").parse().expect("a numeric event id");
+            let data = serde_json::from_str(&value("data:")).expect("JSON data");
+            (id, value("event:"), data)
+        })
+        .collect()
+}
+
+/// `GET /v1/maps/{map_id}/events` with `query` and an optional `Last-Event-ID`; asserts 200.
+pub(crate) async fn events(
+    server: &Server,
+    map_id: &str,
+    query: &str,
+    last: Option<i64>,
+) -> Vec<(i64, String, Value)> {
+    let mut request = server
+        .client
+        .get(server.url(&format!("/v1/maps/{map_id}/events{query}")));
+    if let Some(last) = last {
+        request = request.header("Last-Event-ID", last.to_string());
+    }
+    let reply = server.send(Some(EVENTS), request).await;
+    assert_eq!(reply.status, 200, "{}", reply.text);
+    assert_eq!(reply.content_type(), "text/event-stream");
+    sse_events(&reply.text)
+}
+
+/// `POST /v1/reservations/{id}/progress`.
+pub(crate) async fn progress(server: &Server, id: &str, body: &Value) -> Reply {
+    let request = server
+        .client
+        .post(server.url(&format!("/v1/reservations/{id}/progress")))
+        .json(body);
+    server.send(Some(PROGRESS), request).await
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+pub(crate) async fn a_late_robot_puts_the_later_reservation_at_risk_and_the_stream_tells_it_in_order() {
+    let clock = Arc::new(ManualClock::at_system_time());
+    let server =
+        Server::start_with_clock(config(|config| config.event_stream_seconds = 3), clock.clone()).await;
+    let map_id = register(&server, &empty_room(20.0), None).await;
+    let late = created(
+        &reserve(
+            &server,
+            &map_id,
+            &reservation_body(
+                "alpha",
+                robot("R1", [2.0, 10.0], [18.0, 10.0], 0.2),
+                json!({"hold_at_goal": 0.0}),
+            ),
+            None,
+            None,
+        )
+        .await,
+    );
+    // Parks on R1's route for ten minutes, after R1 has passed.
+    let parked = created(
+        &reserve(
+            &server,
+            &map_id,
+            &reservation_body(
+                "beta",
+                robot("R2", [10.0, 2.0], [10.0, 10.0], 0.2),
+                json!({"hold_at_goal": 600.0}),
+            ),
+            None,
+            None,
+        )
+        .await,
+    );
+    assert_separated(&[&late, &parked]);
+
+    // On time: nothing changes.
+    let depart = nanos(&late["depart_at"]);
+    clock.set(i64::try_from((depart + 4_000_000_000) / 1000).expect("micros"));
+    let on_time = progress(
+        &server,
+        field(&late, "id"),
+        &json!({"at": rfc3339(depart + 4_000_000_000), "position": [6.1, 10.0], "state": "moving"}),
+    )
+    .await;
+    assert_eq!(on_time.status, 200, "{}", on_time.text);
+    assert_eq!(on_time.json["outcome"], "on_time");
+    assert_eq!(on_time.json["reservation"], late);
+
+    // Ten seconds late, still at its start: shifted, and now through R2's parking place.
+    clock.set(i64::try_from((depart + 10_000_000_000) / 1000).expect("micros"));
+    let report = json!({"at": rfc3339(depart + 10_000_000_000), "position": [2.0, 10.0], "state": "waiting"});
+    let shifted = progress(&server, field(&late, "id"), &report).await;
+    assert_eq!(shifted.status, 200, "{}", shifted.text);
+    assert_eq!(shifted.json["outcome"], "shifted");
+    assert!((shifted.json["delay"].as_f64().unwrap() - 10.0).abs() < 1e-6);
+    assert_eq!(
+        shifted.json["conflicts"],
+        json!([{"id": parked["id"], "fleet": "beta", "robot": "R2"}])
+    );
+    let now_late = &shifted.json["reservation"];
+    assert_eq!(now_late["progress"]["state"], "waiting");
+    assert_eq!(now_late["progress"]["conflicts"], json!([parked["id"]]));
+    let read_back = get_reservation(&server, field(&late, "id"), None).await;
+    assert_eq!(
+        &read_back.json, now_late,
+        "the report is kept in the stored reservation"
+    );
+    let at_risk = get_reservation(&server, field(&parked, "id"), None).await.json;
+    assert_eq!(at_risk["at_risk"]["by"], late["id"]);
+    // Off its route: refused, naming the field.
+    let off = progress(
+        &server,
+        field(&late, "id"),
+        &json!({"at": rfc3339(depart + 10_000_000_000), "position": [2.0, 12.0], "state": "moving"}),
+    )
+    .await;
+    assert_eq!(
+        off.assert_problem(422, "/problems/validation")["pointer"],
+        "/position"
+    );
+
+    let everything = events(&server, &map_id, "?follow=false", None).await;
+    let told: Vec<(i64, &str, &str)> = everything
+        .iter()
+        .map(|(id, kind, data)| (*id, kind.as_str(), data["reservation"]["id"].as_str().unwrap()))
+        .collect();
+    let (late_id, parked_id) = (field(&late, "id"), field(&parked, "id"));
+    assert_eq!(
+        told,
+        vec![
+            (1, "granted", late_id),
+            (2, "granted", parked_id),
+            (3, "progress", late_id),
+            (4, "at_risk", parked_id),
+        ]
+    );
+    assert_eq!(everything[0].2["reservation"], late);
+    assert_eq!(&everything[2].2["reservation"], now_late);
+    assert_eq!(everything[3].2["reservation"], at_risk);
+    for (id, kind, data) in &everything {
+        assert_eq!(
+            (data["sequence"].as_i64(), data["kind"].as_str()),
+            (Some(*id), Some(kind.as_str()))
+        );
+    }
+
+    // A reconnect resumes after the last event received, with the same events.
+    assert_eq!(
+        events(&server, &map_id, "?follow=false", Some(2)).await,
+        everything[2..].to_vec()
+    );
+    assert_eq!(
+        events(&server, &map_id, "?follow=false&after=3", None).await,
+        everything[3..].to_vec()
+    );
+    // A following stream sends the next change as it is committed.
+    let following = {
+        let server = &server;
+        let map_id = map_id.clone();
+        async move { events(server, &map_id, "", Some(4)).await }
+    };
+    let cancelling = async {
+        tokio::time::sleep(Duration::from_millis(300)).await;
+        assert_eq!(cancel(&server, parked_id, None).await.status, 200);
+    };
+    let (followed, ()) = tokio::join!(following, cancelling);
+    let followed: Vec<(i64, &str)> = followed
+        .iter()
+        .map(|(id, kind, _)| (*id, kind.as_str()))
+        .collect();
+    assert_eq!(followed, vec![(5, "released")]);
 }

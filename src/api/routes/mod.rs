@@ -2,6 +2,7 @@
 //! work to the planning pool, translate the result.
 
 pub mod docs;
+pub mod events;
 pub mod health;
 pub mod maps;
 pub mod plan;

@@ -13,12 +13,15 @@ use crate::api::auth::Caller;
 use crate::api::extract::{parse_query, JsonBody};
 use crate::api::problem::{ApiError, Problem};
 use crate::api::reservation_types::{
-    document, parse_rfc3339, ListQuery, ReservationDocument, ReservationList, ReservationRequest,
+    document, parse_rfc3339, ConflictingReservation, ListQuery, ProgressAnswer, ProgressRequest,
+    ReservationDocument, ReservationList, ReservationRequest,
 };
 use crate::api::routes::plan::check_deadline_ms;
 use crate::api::state::AppState;
 use crate::error::{FieldPath, InvalidInput};
-use crate::fleet::{micros_in, AnswerResult, Booked, Booking, IdempotencyKey, RecordedAnswer};
+use crate::fleet::{
+    micros_in, AnswerResult, Booked, Booking, IdempotencyKey, ProgressReport, RecordedAnswer,
+};
 use crate::store::{ReservationFilter, ReservationStatus, ReservedRobot};
 
 /// Most characters of a fleet name, robot id or idempotency key.
@@ -360,6 +363,83 @@ pub async fn complete_reservation(
     release(state, reservation_id, caller, ReservationStatus::Completed).await
 }
 
+/// Report a robot's progress.
+///
+/// The robot's fleet says where the robot is and what it is doing; the service compares that
+/// with the reservation. On time (within 0.5 s): nothing changes. Late or early: the rest of the
+/// route moves in time by the delay. `reached`: the hold at the goal starts now, freeing the rest
+/// of the route (or holding the goal longer when late). `stopped`: the robot's disc is reserved
+/// where it stands until the reservation is replaced, cancelled or completed. The robot's report
+/// is what the schedule follows, so its reservation changes either way; every other active
+/// reservation its new space-time comes too close to is listed in `conflicts` and marked
+/// `at_risk`. Each change is kept in the stored reservation and sent on the map's event stream.
+#[utoipa::path(
+    post,
+    path = "/v1/reservations/{reservation_id}/progress",
+    tag = "reservations",
+    params(("reservation_id" = String, Path, description = "Id returned when it was made")),
+    request_body = ProgressRequest,
+    security((), ("api_key" = [])),
+    responses(
+        (status = 200, description = "What the report changed (`outcome`), and the reservations now at risk", body = ProgressAnswer),
+        (status = 400, description = "Malformed JSON or wrong types", body = Problem, content_type = "application/problem+json"),
+        (status = 401, description = "API keys are configured and none valid was given", body = Problem, content_type = "application/problem+json"),
+        (status = 403, description = "The reservation belongs to another fleet", body = Problem, content_type = "application/problem+json"),
+        (status = 404, description = "Unknown reservation", body = Problem, content_type = "application/problem+json"),
+        (status = 409, description = "Already ended", body = Problem, content_type = "application/problem+json"),
+        (status = 413, description = "Body too large", body = Problem, content_type = "application/problem+json"),
+        (status = 415, description = "Body is not JSON", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "A time not in RFC 3339, ahead of the server's clock or before the reservation (`at`); a position off the route or, for `reached`, away from the goal (`position`)", body = Problem, content_type = "application/problem+json"),
+        (status = 503, description = "Another replica holds the map's schedule (see Retry-After)", body = Problem, content_type = "application/problem+json"),
+    )
+)]
+pub async fn report_progress(
+    State(state): State<AppState>,
+    Path(reservation_id): Path<String>,
+    caller: Caller,
+    JsonBody(request): JsonBody<ProgressRequest>,
+) -> Result<Json<ProgressAnswer>, ApiError> {
+    let report = ProgressReport {
+        at: parse_rfc3339(&request.at, FieldPath::root().key("at")).map_err(ApiError::Invalid)?,
+        position: request.position,
+        state: request.state.into(),
+    };
+    let reservation = callers_reservation(&state, &reservation_id, &caller).await?;
+    let _serialised = state.map_locks.lock(&reservation.map_id).await;
+    let progressed = state
+        .with_fleet(move |fleet| fleet.report_progress(&reservation_id, report))
+        .await?;
+    Ok(Json(ProgressAnswer {
+        outcome: progressed.outcome.into(),
+        delay: progressed.delay,
+        conflicts: progressed
+            .conflicts
+            .iter()
+            .map(|conflict| ConflictingReservation {
+                id: conflict.id.clone(),
+                fleet: conflict.fleet.clone(),
+                robot: conflict.robot.id.clone(),
+            })
+            .collect(),
+        reservation: document(&progressed.reservation),
+    }))
+}
+
+/// The reservation `reservation_id`, if it belongs to the caller's fleet.
+async fn callers_reservation(
+    state: &AppState,
+    reservation_id: &str,
+    caller: &Caller,
+) -> Result<crate::store::Reservation, ApiError> {
+    let id = reservation_id.to_owned();
+    let reservation = state
+        .with_store("get", move |store| store.get(&id))
+        .await?
+        .ok_or_else(|| ApiError::UnknownReservation(reservation_id.to_owned()))?;
+    caller.may_act_for(&reservation.fleet)?;
+    Ok(reservation)
+}
+
 /// Ends a reservation of the caller's fleet, under its map's lock (a replacement in progress on
 /// that map finishes first).
 async fn release(
@@ -368,12 +448,7 @@ async fn release(
     caller: Caller,
     status: ReservationStatus,
 ) -> Result<Json<ReservationDocument>, ApiError> {
-    let id = reservation_id.clone();
-    let reservation = state
-        .with_store("get", move |store| store.get(&id))
-        .await?
-        .ok_or_else(|| ApiError::UnknownReservation(reservation_id.clone()))?;
-    caller.may_act_for(&reservation.fleet)?;
+    let reservation = callers_reservation(&state, &reservation_id, &caller).await?;
     let _serialised = state.map_locks.lock(&reservation.map_id).await;
     let map_id = reservation.map_id;
     let released = state
