@@ -154,7 +154,11 @@ fn revise(reservation: &Reservation, report: &ProgressReport) -> Result<Revision
             revised.trajectory = shifted(&reservation.trajectory, expected, on_route, delay);
             revised.arrival_time = revised.trajectory.last().map_or(0.0, |point| point.t);
             revised.expires_at = reservation.expires_at.saturating_add(micros_of(delay));
-            Ok(Revision::Changed(Box::new(revised), ProgressOutcome::Shifted, delay))
+            Ok(Revision::Changed(
+                Box::new(revised),
+                ProgressOutcome::Shifted,
+                delay,
+            ))
         }
         ProgressState::Reached => {
             let goal = reservation.robot.goal;
@@ -182,7 +186,11 @@ fn revise(reservation: &Reservation, report: &ProgressReport) -> Result<Revision
             revised.trajectory = history_until(&reservation.trajectory, at, report.position);
             revised.arrival_time = at;
             revised.expires_at = UNTIL_FURTHER_NOTICE;
-            Ok(Revision::Changed(Box::new(revised), ProgressOutcome::Stopped, delay))
+            Ok(Revision::Changed(
+                Box::new(revised),
+                ProgressOutcome::Stopped,
+                delay,
+            ))
         }
     }
 }

@@ -44,7 +44,8 @@ CREATE INDEX idempotency_by_age ON idempotency (created_at);
 
 /// Version 2: each map's change stream. `events` holds every change in commit order, numbered
 /// per map by `event_sequences` (the row is written in the change's own transaction);
-/// `expiry_recorded` marks reservations whose expiry is in the stream.
+/// `expiry_recorded` marks reservations whose expiry is in the stream (those that expired before
+/// the stream existed count as recorded, so an upgrade sends no burst of stale expiries).
 const CREATE_EVENTS: &str = "
 CREATE TABLE event_sequences (
     map_id TEXT PRIMARY KEY,
@@ -63,6 +64,7 @@ CREATE TABLE events (
 CREATE INDEX events_by_age ON events (at);
 
 ALTER TABLE reservations ADD COLUMN expiry_recorded INTEGER NOT NULL DEFAULT 0;
+UPDATE reservations SET expiry_recorded = 1 WHERE expires_at <= CAST(strftime('%s', 'now') AS INTEGER) * 1000000;
 CREATE INDEX reservations_to_expire ON reservations (status, expiry_recorded, expires_at);
 ";
 
@@ -137,6 +139,8 @@ CREATE TABLE events (
 CREATE INDEX events_by_age ON events (at);
 
 ALTER TABLE reservations ADD COLUMN expiry_recorded BOOLEAN NOT NULL DEFAULT FALSE;
+UPDATE reservations SET expiry_recorded = TRUE
+    WHERE expires_at <= (EXTRACT(EPOCH FROM now()) * 1000000)::BIGINT;
 CREATE INDEX reservations_to_expire ON reservations (status, expiry_recorded, expires_at);
 ";
 

@@ -1115,6 +1115,57 @@ pub(super) mod tests {
     }
 
     #[test]
+    fn an_upgraded_database_streams_no_expiries_from_before_the_stream() {
+        let folder = tempfile::tempdir().expect("temporary folder");
+        let path = folder.path().join("schedule.sqlite");
+        let path = path.to_str().expect("utf-8 path");
+        let far = 4_000_000_000 * SECOND;
+        {
+            let connection = Connection::open(path).expect("a version 1 database");
+            connection.execute_batch(MIGRATIONS[0]).expect("version 1");
+            connection
+                .pragma_update(None, "user_version", 1)
+                .expect("version");
+            for stored in [
+                reservation("long-expired", "fleet-1", "robot-1", 0, 100 * SECOND),
+                reservation("still-running", "fleet-1", "robot-2", 0, far),
+            ] {
+                connection
+                    .execute(
+                        "INSERT INTO reservations (id, map_id, fleet, robot_id, created_at, depart_at,
+                             expires_at, released_at, status, document)
+                         VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, NULL, 'active', ?8)",
+                        params![
+                            stored.id,
+                            stored.map_id,
+                            stored.fleet,
+                            stored.robot.id,
+                            stored.created_at,
+                            stored.depart_at,
+                            stored.expires_at,
+                            document_of(&stored).expect("document")
+                        ],
+                    )
+                    .expect("a version 1 row");
+            }
+        }
+        let store = SqliteStore::open(path).expect("migrates to the latest version");
+        assert_eq!(store.record_expiries(200 * SECOND, 10).expect("record"), 0);
+        assert_eq!(
+            store.record_expiries(far, 10).expect("record"),
+            1,
+            "expires later, streamed"
+        );
+        let kinds: Vec<(EventKind, String)> = store
+            .events_after("map-a", 0, 10)
+            .expect("events")
+            .into_iter()
+            .map(|event| (event.kind, event.reservation.id))
+            .collect();
+        assert_eq!(kinds, vec![(EventKind::Expired, "still-running".to_owned())]);
+    }
+
+    #[test]
     fn a_reopened_file_database_keeps_its_data_and_schema_version() {
         let folder = tempfile::tempdir().expect("temporary folder");
         let path = folder.path().join("nested/schedule.sqlite");
