@@ -469,9 +469,9 @@ pub trait ReservationStore: Send + Sync + std::fmt::Debug {
     /// (still active by status) and have none yet; returns how many.
     fn record_expiries(&self, now: Micros, batch: usize) -> Result<usize, StoreError>;
 
-    /// How many times `map_id`'s reservations were written (each insert and each release that
-    /// ended one adds exactly 1, in the same transaction), for caches in other processes to see
-    /// that theirs is stale. `None`: only this process writes the store, so nothing is needed.
+    /// The sequence number of the last event of `map_id`'s change stream (0: none yet), for
+    /// caches in other processes to see that theirs is stale and catch up with
+    /// [`Self::events_after`]. `None`: only this process writes the store, so nothing is needed.
     fn schedule_version(&self, map_id: &str) -> Result<Option<i64>, StoreError> {
         let _ = map_id;
         Ok(None)

@@ -16,9 +16,12 @@
 //! back byte for byte), with the columns queries filter on copied beside it, as in SQLite.
 //! Commits are durable when they return (the server's default `synchronous_commit = on`).
 //!
-//! - **Schedule versions**: every write of a map's reservations adds 1 to its row of
-//!   `schedule_versions` in the same transaction, so each replica's in-memory active sets
-//!   ([`ActiveSetCache`](super::cached::ActiveSetCache)) notice another replica's writes.
+//! - **Schedule versions**: every write of a map's reservations appends its events to the map's
+//!   change stream in the same transaction; the sequence number of the last one is the map's
+//!   version, so each replica's in-memory active sets
+//!   ([`ActiveSetCache`](super::cached::ActiveSetCache)) notice another replica's writes and
+//!   catch up by applying the events since. (Migration 2's `schedule_versions` counted writes
+//!   for this before the stream existed; it is no longer written.)
 
 use std::str::FromStr;
 use std::time::{Duration, Instant};
@@ -294,16 +297,6 @@ fn load_reservation(
         .transpose()
 }
 
-/// Counts one more write of `map_id`'s schedule.
-fn bump_version(transaction: &mut Transaction<'_>, map_id: &str) -> Result<(), StoreError> {
-    transaction.execute(
-        "INSERT INTO schedule_versions (map_id, version) VALUES ($1, 1)
-         ON CONFLICT (map_id) DO UPDATE SET version = schedule_versions.version + 1",
-        &[&map_id],
-    )?;
-    Ok(())
-}
-
 /// Appends `events` (kind, time, reservation as left) to `map_id`'s change stream. The map's
 /// `event_sequences` row stays locked until the commit, so sequence numbers follow commit order.
 fn append_events(
@@ -504,7 +497,7 @@ impl ReservationStore for PostgresStore {
                     return Err(StoreError::IdempotencyKeyTaken(record.key.clone()));
                 }
             }
-            bump_version(transaction, &reservation.map_id)
+            Ok(())
         })
     }
 
@@ -525,7 +518,6 @@ impl ReservationStore for PostgresStore {
                 &map_id,
                 &[(EventKind::Released, at, reservation.clone())],
             )?;
-            bump_version(transaction, &map_id)?;
             Ok(Release::Released(reservation))
         })
     }
@@ -546,8 +538,7 @@ impl ReservationStore for PostgresStore {
                 .iter()
                 .map(|(reservation, kind)| (*kind, at, reservation.clone()))
                 .collect();
-            append_events(transaction, &first.map_id, &events)?;
-            bump_version(transaction, &first.map_id)
+            append_events(transaction, &first.map_id, &events)
         })
     }
 
@@ -658,10 +649,9 @@ impl ReservationStore for PostgresStore {
     }
 
     fn schedule_version(&self, map_id: &str) -> Result<Option<i64>, StoreError> {
-        let row = self.client()?.query_opt(
-            "SELECT version FROM schedule_versions WHERE map_id = $1",
-            &[&map_id],
-        )?;
+        let row = self
+            .client()?
+            .query_opt("SELECT last FROM event_sequences WHERE map_id = $1", &[&map_id])?;
         Ok(Some(row.map_or(Ok(0), |row| row.try_get(0))?))
     }
 

@@ -167,6 +167,24 @@ impl SqliteStore {
     }
 }
 
+#[cfg(test)]
+impl SqliteStore {
+    /// The sequence number of `map_id`'s last event (0: none yet), as PostgreSQL's store answers
+    /// for its version (tests of caches shared by several writers).
+    pub(in crate::store) fn last_event(&self, map_id: &str) -> Result<i64, StoreError> {
+        self.read(|connection| {
+            Ok(connection
+                .query_row(
+                    "SELECT last FROM event_sequences WHERE map_id = ?1",
+                    [map_id],
+                    |row| row.get(0),
+                )
+                .optional()?
+                .unwrap_or(0))
+        })
+    }
+}
+
 fn lock<T>(mutex: &Mutex<T>) -> MutexGuard<'_, T> {
     mutex.lock().unwrap_or_else(PoisonError::into_inner)
 }
