@@ -227,16 +227,7 @@ fn check_replacement_start(
 /// grows by what its own separation margin exceeds `margin` (the new robot's), so every pair keeps
 /// the larger of their two margins.
 fn booked_disc(reservation: &Reservation, now: Micros, margin: f64) -> Result<MovingDisc, FleetError> {
-    let offset = seconds_between(now, reservation.depart_at);
-    let points: Vec<TimedPoint> = reservation
-        .trajectory
-        .iter()
-        .map(|point| TimedPoint {
-            t: point.t + offset,
-            point: point.point,
-        })
-        .collect();
-    let motion = Motion::new(points).ok_or_else(|| FleetError::CorruptTrajectory {
+    let motion = motion_from(reservation, now).ok_or_else(|| FleetError::CorruptTrajectory {
         reservation: reservation.id.clone(),
     })?;
     Ok(MovingDisc {
@@ -244,6 +235,22 @@ fn booked_disc(reservation: &Reservation, now: Micros, margin: f64) -> Result<Mo
         radius: reservation.robot.radius + (reservation.separation_margin - margin).max(0.0),
         until: seconds_between(now, reservation.ends_at()),
     })
+}
+
+/// `reservation`'s trajectory as a motion in seconds from `from`; `None` when it is not a
+/// valid motion.
+pub(super) fn motion_from(reservation: &Reservation, from: Micros) -> Option<Motion> {
+    let offset = seconds_between(from, reservation.depart_at);
+    Motion::new(
+        reservation
+            .trajectory
+            .iter()
+            .map(|point| TimedPoint {
+                t: point.t + offset,
+                point: point.point,
+            })
+            .collect(),
+    )
 }
 
 /// `error` of planning against `others` (the booked motions, in order) within `budget_ms`.

@@ -8,6 +8,7 @@
 
 use std::time::{Duration, Instant};
 
+use super::booking::motion_from;
 use super::clock::{micros_of, seconds_between};
 use super::error::FleetError;
 use super::Fleet;
@@ -53,21 +54,23 @@ pub struct Progressed {
 }
 
 impl Fleet<'_> {
-    /// Applies `report` to the active reservation `id` (call under its map's lock): compares it
+    /// Applies `report` to the active reservation `id` of map `map_id` (call under the map's
+    /// lock): compares it
     /// with the reserved trajectory and, unless it is on time, stores the changed reservation
     /// and marks every active reservation it now conflicts with at risk, in one transaction.
-    pub fn report_progress(&self, id: &str, report: ProgressReport) -> Result<Progressed, FleetError> {
+    pub fn report_progress(
+        &self,
+        map_id: &str,
+        id: &str,
+        report: ProgressReport,
+    ) -> Result<Progressed, FleetError> {
         let now = self.now();
         if report.at > now + FUTURE_TOLERANCE {
             return Err(FleetError::ProgressInFuture { at: report.at, now });
         }
         let unknown = || FleetError::UnknownReservation { id: id.to_owned() };
-        let map_id = self
-            .timed("get", |store| store.get(id))?
-            .ok_or_else(unknown)?
-            .map_id;
-        let _lease = self.lease(&map_id, Some(Instant::now() + PROGRESS_LEASE_WAIT))?;
-        let active = self.timed("active_on_map", |store| store.active_on_map(&map_id, now))?;
+        let _lease = self.lease(map_id, Some(Instant::now() + PROGRESS_LEASE_WAIT))?;
+        let active = self.timed("active_on_map", |store| store.active_on_map(map_id, now))?;
         let Some(reservation) = active.iter().find(|reservation| reservation.id == id) else {
             let reservation = self.timed("get", |store| store.get(id))?.ok_or_else(unknown)?;
             return Err(FleetError::AlreadyEnded {
@@ -313,17 +316,7 @@ pub fn come_too_close(first: &Reservation, second: &Reservation, from: Micros) -
 
 /// `reservation`'s motion over `[0, span]` seconds from `from`.
 fn window(reservation: &Reservation, from: Micros, span: f64) -> Option<Motion> {
-    let offset = seconds_between(from, reservation.depart_at);
-    let motion = Motion::new(
-        reservation
-            .trajectory
-            .iter()
-            .map(|point| TimedPoint {
-                t: point.t + offset,
-                point: point.point,
-            })
-            .collect(),
-    )?;
+    let motion = motion_from(reservation, from)?;
     let mut points = vec![TimedPoint {
         t: 0.0,
         point: motion.position(0.0),
@@ -399,7 +392,7 @@ mod tests {
         let at = floor.clock.now();
         let progressed = floor
             .fleet()
-            .report_progress(&granted.id, report(at, 6.2, 2.05, ProgressState::Moving))
+            .report_progress("room", &granted.id, report(at, 6.2, 2.05, ProgressState::Moving))
             .unwrap();
         assert_eq!(progressed.outcome, ProgressOutcome::OnTime);
         assert!((progressed.delay + 0.2).abs() < 1e-6, "{}", progressed.delay);
@@ -416,7 +409,7 @@ mod tests {
         let at = floor.clock.now();
         let progressed = floor
             .fleet()
-            .report_progress(&late.id, report(at, 4.0, 2.0, ProgressState::Moving))
+            .report_progress("room", &late.id, report(at, 4.0, 2.0, ProgressState::Moving))
             .unwrap();
         assert_eq!(progressed.outcome, ProgressOutcome::Shifted);
         assert!((progressed.delay - 4.0).abs() < 1e-6, "{}", progressed.delay);
@@ -458,7 +451,7 @@ mod tests {
         let at = floor.clock.now();
         let progressed = floor
             .fleet()
-            .report_progress(&late.id, report(at, 2.0, 10.0, ProgressState::Waiting))
+            .report_progress("room", &late.id, report(at, 2.0, 10.0, ProgressState::Waiting))
             .unwrap();
         assert_eq!(progressed.outcome, ProgressOutcome::Shifted);
         assert!((progressed.delay - 10.0).abs() < 1e-6);
@@ -515,7 +508,7 @@ mod tests {
         let at = floor.clock.now();
         let progressed = floor
             .fleet()
-            .report_progress(&early.id, report(at, 18.0, 2.05, ProgressState::Reached))
+            .report_progress("room", &early.id, report(at, 18.0, 2.05, ProgressState::Reached))
             .unwrap();
         assert_eq!(progressed.outcome, ProgressOutcome::Reached);
         assert!((progressed.delay + 6.0).abs() < 1e-6);
@@ -538,7 +531,7 @@ mod tests {
         let at = floor.clock.now();
         let progressed = floor
             .fleet()
-            .report_progress(&stopped.id, report(at, 6.0, 10.0, ProgressState::Stopped))
+            .report_progress("room", &stopped.id, report(at, 6.0, 10.0, ProgressState::Stopped))
             .unwrap();
         assert_eq!(progressed.outcome, ProgressOutcome::Stopped);
         let conflicts: Vec<_> = progressed
@@ -569,28 +562,34 @@ mod tests {
         let fleet = floor.fleet();
         let now = floor.clock.now();
         assert!(matches!(
-            fleet.report_progress(&granted.id, report(now, 6.0, 3.0, ProgressState::Moving)),
+            fleet.report_progress("room", &granted.id, report(now, 6.0, 3.0, ProgressState::Moving)),
             Err(FleetError::OffRoute { tolerance, .. }) if tolerance == 0.2
         ));
         assert!(matches!(
-            fleet.report_progress(&granted.id, report(now, 17.0, 2.0, ProgressState::Reached)),
+            fleet.report_progress(
+                "room",
+                &granted.id,
+                report(now, 17.0, 2.0, ProgressState::Reached)
+            ),
             Err(FleetError::NotAtGoal { .. })
         ));
         assert!(matches!(
             fleet.report_progress(
+                "room",
                 &granted.id,
                 report(now + 2 * SECOND, 2.0, 2.0, ProgressState::Moving)
             ),
             Err(FleetError::ProgressInFuture { .. })
         ));
         assert!(matches!(
-            fleet.report_progress("nobody", report(now, 2.0, 2.0, ProgressState::Moving)),
+            fleet.report_progress("room", "nobody", report(now, 2.0, 2.0, ProgressState::Moving)),
             Err(FleetError::UnknownReservation { .. })
         ));
         assert_eq!(now, granted.depart_at - DEPARTURE_LEAD);
         floor.clock.set(granted.expires_at);
         assert!(matches!(
             fleet.report_progress(
+                "room",
                 &granted.id,
                 report(granted.expires_at, 18.0, 2.0, ProgressState::Reached)
             ),

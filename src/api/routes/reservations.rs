@@ -406,8 +406,9 @@ pub async fn report_progress(
     };
     let reservation = callers_reservation(&state, &reservation_id, &caller).await?;
     let _serialised = state.map_locks.lock(&reservation.map_id).await;
+    let map_id = reservation.map_id;
     let progressed = state
-        .with_fleet(move |fleet| fleet.report_progress(&reservation_id, report))
+        .with_fleet(move |fleet| fleet.report_progress(&map_id, &reservation_id, report))
         .await?;
     Ok(Json(ProgressAnswer {
         outcome: progressed.outcome.into(),
