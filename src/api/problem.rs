@@ -120,12 +120,14 @@ pub enum ApiError {
     IdempotencyKeyReused(String),
 }
 
-impl From<PlanError> for ApiError {
-    fn from(error: PlanError) -> Self {
+impl ApiError {
+    /// A planning failure as the service reports it; `granted_ms` is the request's deadline,
+    /// named by a deadline error.
+    pub fn from_plan(error: PlanError, granted_ms: u64) -> Self {
         match error {
             PlanError::Invalid(invalid) => ApiError::Invalid(invalid),
             PlanError::Geometry(error) => ApiError::Internal(error.to_string()),
-            PlanError::DeadlineExceeded => ApiError::DeadlineExceeded(0),
+            PlanError::DeadlineExceeded => ApiError::DeadlineExceeded(granted_ms),
             PlanError::LimitExceeded(error) => ApiError::OverLimit(InvalidInput::new(
                 FieldPath::root().key("workspace"),
                 error.to_string(),
@@ -166,12 +168,17 @@ impl From<FleetError> for ApiError {
                 field: request_field(&input.field),
                 ..input
             }),
-            FleetError::Plan(other) => ApiError::from(other),
-            FleetError::Unreachable { reason } => {
-                ApiError::Invalid(InvalidInput::new(robot.key("goal"), reason))
+            // The fleet manager reports its deadline errors as `FleetError::DeadlineExceeded`,
+            // with the budget; a `Plan` error never holds one.
+            FleetError::Plan(PlanError::DeadlineExceeded) => {
+                ApiError::Internal("a planning deadline error without its budget".to_owned())
             }
-            FleetError::Conflict { reason, blocking } => ApiError::ReservationConflict {
-                detail: reason,
+            FleetError::Plan(other) => ApiError::from_plan(other, 0),
+            FleetError::Unreachable { cause, .. } => {
+                ApiError::Invalid(InvalidInput::new(robot.key("goal"), cause.to_string()))
+            }
+            FleetError::Conflict { cause, blocking } => ApiError::ReservationConflict {
+                detail: cause.to_string(),
                 blocking: blocking
                     .into_iter()
                     .map(|reservation| BlockingReservation {

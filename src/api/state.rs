@@ -319,7 +319,7 @@ mod tests {
         let pool = PlanningPool::new(1, 0);
         let stopped = pool
             .run(Deadline::none(), 750, |_| {
-                Err::<(), _>(ApiError::from(crate::error::PlanError::DeadlineExceeded))
+                Err::<(), _>(ApiError::DeadlineExceeded(0))
             })
             .await;
         assert_eq!(stopped, Err(ApiError::DeadlineExceeded(750)));

@@ -258,9 +258,9 @@ fn schedule_error(error: ScheduleError, others: &[&Reservation], budget_ms: u64)
     match error {
         ScheduleError::Plan(PlanError::DeadlineExceeded) => FleetError::DeadlineExceeded { budget_ms },
         ScheduleError::Plan(error) => FleetError::Plan(error),
-        ScheduleError::Unreachable(reason) => FleetError::Unreachable { reason },
-        ScheduleError::Conflict { reason, blocking } => FleetError::Conflict {
-            reason,
+        ScheduleError::Unreachable { robot, cause } => FleetError::Unreachable { robot, cause },
+        ScheduleError::Conflict { cause, blocking } => FleetError::Conflict {
+            cause,
             blocking: blocking
                 .into_iter()
                 .filter_map(|index| others.get(index).map(|reservation| (*reservation).clone()))

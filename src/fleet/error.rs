@@ -2,6 +2,7 @@
 
 use crate::error::PlanError;
 use crate::geometry::Point;
+use crate::planner::reservation::{ConflictCause, Unreachable};
 use crate::store::{Micros, Reservation, ReservationStatus, StoreError};
 
 /// Errors of the fleet manager.
@@ -40,13 +41,13 @@ pub enum FleetError {
     #[error(transparent)]
     Plan(PlanError),
     /// No route joins the robot's start and goal on this map.
-    #[error("{reason}")]
-    Unreachable { reason: String },
+    #[error("{cause}")]
+    Unreachable { robot: String, cause: Unreachable },
     /// No conflict-free plan within the horizon; `blocking` are the active reservations whose
     /// space-time touches the robot's direct route.
-    #[error("{reason}")]
+    #[error("{cause}")]
     Conflict {
-        reason: String,
+        cause: ConflictCause,
         blocking: Vec<Reservation>,
     },
     /// The caller's answer to record for the idempotency key could not be made.

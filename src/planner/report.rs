@@ -134,11 +134,9 @@ pub fn robot_plan(robot: &Robot, route: Route, original: &ConfigurationSpace) ->
             refinement_rounds,
             fallback,
             candidate_waypoints,
-            reason: Some(format!(
-                "no collision-free path joins start and goal for a robot of radius {} m: they lie in \
-                 different free regions of the configuration space",
-                robot.radius
-            )),
+            reason: Some(
+                super::reservation::Unreachable::SeparateRegions { radius: robot.radius }.to_string(),
+            ),
             solver: None,
         },
     }

@@ -37,13 +37,47 @@ pub enum ScheduleError {
     #[error(transparent)]
     Plan(#[from] PlanError),
     /// No route joins start and goal in the map for this robot (independent of the schedule).
-    #[error("{0}")]
-    Unreachable(String),
+    #[error("{cause}")]
+    Unreachable { robot: String, cause: Unreachable },
     /// No conflict-free plan arrives within the horizon. `blocking` are the indices (into the
     /// booked motions) of the reservations whose space-time touches the robot's direct route:
     /// its start before departure, the path, or its goal.
-    #[error("{reason}")]
-    Conflict { reason: String, blocking: Vec<usize> },
+    #[error("{cause}")]
+    Conflict {
+        cause: ConflictCause,
+        blocking: Vec<usize>,
+    },
+}
+
+/// Why a robot has no route at all on the map, whatever the schedule holds.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+pub enum Unreachable {
+    /// Start and goal lie in different free regions of the configuration space of a robot of
+    /// `radius` metres.
+    #[error(
+        "no collision-free path joins start and goal for a robot of radius {radius} m: they lie in \
+         different free regions of the configuration space"
+    )]
+    SeparateRegions { radius: f64 },
+    /// The route found cannot be joined to the roadmap coordination plans on.
+    #[error("no collision-free path joins start and goal")]
+    OffRoadmap,
+}
+
+/// Why no conflict-free plan among the booked motions was found.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+pub enum ConflictCause {
+    /// The space-time search failed.
+    #[error("no conflict-free plan among the active reservations: {0}")]
+    Search(SippFailure),
+    /// The search ended without a plan and without a failure.
+    #[error("no conflict-free plan among the active reservations: no plan found")]
+    NoPlan,
+    /// The earliest conflict-free arrival, seconds after the origin, is later than `horizon`.
+    #[error(
+        "the earliest conflict-free arrival, {arrival:.3} s after now, is beyond the horizon of {horizon} s"
+    )]
+    BeyondHorizon { arrival: f64, horizon: f64 },
 }
 
 /// Plans the one robot of `scenario` (its `departure` in seconds from the origin) against
@@ -86,9 +120,15 @@ pub fn schedule_robot(
         route.waypoints.as_deref(),
         robot_roadmap(scenario, &prepared, 0, &route),
     ) else {
-        return Err(ScheduleError::Unreachable(alone.reason.unwrap_or_else(|| {
-            "no collision-free path joins start and goal".to_owned()
-        })));
+        let cause = if route.waypoints.is_none() {
+            Unreachable::SeparateRegions { radius: robot.radius }
+        } else {
+            Unreachable::OffRoadmap
+        };
+        return Err(ScheduleError::Unreachable {
+            robot: robot.id.clone(),
+            cause,
+        });
     };
     if deadline.is_expired() {
         return Err(PlanError::DeadlineExceeded.into());
@@ -107,20 +147,20 @@ pub fn schedule_robot(
         (_, Some(&(_, SippFailure::DeadlineExceeded))) => return Err(PlanError::DeadlineExceeded.into()),
         (Some(plan), None) => plan,
         (_, failure) => {
-            let reason =
-                failure.map_or_else(|| "no plan found".to_owned(), |(_, failure)| failure.to_string());
             return Err(ScheduleError::Conflict {
-                reason: format!("no conflict-free plan among the active reservations: {reason}"),
+                cause: failure.map_or(ConflictCause::NoPlan, |&(_, failure)| {
+                    ConflictCause::Search(failure)
+                }),
                 blocking: blocking(),
             });
         }
     };
     if plan.arrival_time > horizon {
         return Err(ScheduleError::Conflict {
-            reason: format!(
-                "the earliest conflict-free arrival, {:.3} s after now, is beyond the horizon of {horizon} s",
-                plan.arrival_time
-            ),
+            cause: ConflictCause::BeyondHorizon {
+                arrival: plan.arrival_time,
+                horizon,
+            },
             blocking: blocking(),
         });
     }
@@ -269,9 +309,12 @@ mod tests {
         let scenario = one_robot(Point::new(9.0, 1.0), Point::new(9.0, 5.0), 0.0, Algorithm::Mrpp);
         let outcome = schedule(&scenario, &[crossing(20.0)], 10.0);
         match outcome {
-            Err(ScheduleError::Conflict { blocking, reason }) => {
+            Err(ScheduleError::Conflict {
+                blocking,
+                cause: ConflictCause::BeyondHorizon { arrival, horizon },
+            }) => {
                 assert_eq!(blocking, vec![0]);
-                assert!(reason.contains("horizon"), "{reason}");
+                assert!(arrival > horizon && horizon == 10.0, "{arrival} {horizon}");
             }
             other => panic!("{other:?}"),
         }
@@ -309,7 +352,10 @@ mod tests {
         }];
         assert!(matches!(
             schedule(&scenario, &[], 1000.0),
-            Err(ScheduleError::Unreachable(_))
+            Err(ScheduleError::Unreachable {
+                cause: Unreachable::SeparateRegions { radius },
+                ..
+            }) if radius == scenario.robots[0].radius
         ));
         let mut two = one_robot(Point::new(1.0, 1.0), Point::new(3.0, 1.0), 0.0, Algorithm::Mrpp);
         let mut second = two.robots[0].clone();

@@ -282,14 +282,6 @@ pub fn check_vertex_limit(
     Ok(())
 }
 
-/// A planning failure as the service reports it; `granted_ms` is the request's deadline.
-fn planning_error(error: PlanError, granted_ms: u64) -> ApiError {
-    match error {
-        PlanError::DeadlineExceeded => ApiError::DeadlineExceeded(granted_ms),
-        other => ApiError::from(other),
-    }
-}
-
 fn cache_outcome(missed: bool) -> CacheOutcome {
     if missed {
         CacheOutcome::Miss
@@ -476,7 +468,7 @@ pub(crate) async fn on_cached_spaces<P: Send + 'static, T: Send + 'static>(
             }
             let started = Instant::now();
             let spaces = job_state.graphs.source_within(&map_hash, deadline, budget);
-            let value = job(input, &spaces, deadline).map_err(|error| planning_error(error, granted))?;
+            let value = job(input, &spaces, deadline).map_err(|error| ApiError::from_plan(error, granted))?;
             let cache = cache_outcome(spaces.missed());
             Ok(Planned {
                 value,
