@@ -9,9 +9,7 @@
 use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use fleetplan::coordination::prioritized::{
-    plan_fleet, FleetMember, FleetOutcome, FleetSettings, SequencePolicy,
-};
+use fleetplan::coordination::{plan_fleet, FleetMember, FleetOutcome, FleetSettings, SequencePolicy};
 use fleetplan::geometry::ConfigurationSpace;
 use fleetplan::graph::{AttachedQuery, VisibilityGraph};
 use fleetplan::sample_maps::{paper_scenario, warehouse_scenario};

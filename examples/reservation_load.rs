@@ -114,10 +114,7 @@ async fn main() -> anyhow::Result<()> {
     if !(args.duration > 0.0 && args.duration <= 300.0) || args.connections == 0 || active == 0 {
         bail!("--duration must be in (0, 300], --connections and --active at least 1");
     }
-    let postgres = args
-        .db
-        .as_deref()
-        .is_some_and(fleetplan::store::postgres::is_postgres_url);
+    let postgres = args.db.as_deref().is_some_and(fleetplan::store::is_postgres_url);
     if args.replicas == 0 || (args.replicas > 1 && !postgres) {
         bail!("--replicas must be at least 1, and more than 1 needs a PostgreSQL --db");
     }

@@ -7,7 +7,7 @@
 
 use std::time::Instant;
 
-use fleetplan::coordination::prioritized::{plan_fleet, FleetMember, FleetSettings, SequencePolicy};
+use fleetplan::coordination::{plan_fleet, FleetMember, FleetSettings, SequencePolicy};
 use fleetplan::geometry::ConfigurationSpace;
 use fleetplan::graph::{AttachedQuery, VisibilityGraph};
 use fleetplan::sample_maps::warehouse_scenario;

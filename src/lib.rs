@@ -13,6 +13,9 @@
 //!
 //! Lower layers never import higher ones (`tests/layers.rs` checks it; its `DEBT` lists today's
 //! exceptions, mostly the core still reading the documents).
+//! Each layer is one module whose submodules are private to the crate (`pub(crate)`): what the
+//! binary, the tests, the benches and the examples use is re-exported from the layer's `mod.rs`,
+//! so a layer's inside can change without touching its users.
 //!
 //! - Foundation: [`error`] (typed errors with the field they name), [`deadline`] and [`budget`]
 //!   (time and memory bounds of one request).

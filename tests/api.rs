@@ -708,7 +708,7 @@ async fn request_ids_are_echoed_or_generated() {
 
 #[test]
 fn the_committed_openapi_document_is_current() {
-    let generated = fleetplan::api::openapi::openapi_json();
+    let generated = fleetplan::api::openapi_json();
     assert!(
         generated == committed_openapi(),
         "openapi/openapi.json differs from the document the code generates; regenerate it with \
@@ -1014,8 +1014,7 @@ async fn plans_and_comparisons_are_drawn_for_accept_svg() {
     assert_eq!(compared.status, 200, "{}", compared.text);
     let comparison: Comparison = serde_json::from_value(compared.json.clone()).unwrap();
     let drawn = post_accepting(&server, COMPARE, "", "image/svg+xml", &body).await;
-    let expected =
-        render::compare::comparison_drawing(&scenario, &comparison, &DrawOptions::default()).unwrap();
+    let expected = render::comparison_drawing(&scenario, &comparison, &DrawOptions::default()).unwrap();
     assert_eq!(
         assert_svg(&drawn),
         expected,

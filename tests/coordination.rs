@@ -7,8 +7,8 @@
 mod common;
 
 use common::Region;
-use fleetplan::coordination::prioritized::{plan_fleet, FleetMember, FleetSettings, SequencePolicy};
 use fleetplan::coordination::TimedPoint;
+use fleetplan::coordination::{plan_fleet, FleetMember, FleetSettings, SequencePolicy};
 use fleetplan::geometry::{ConfigurationSpace, Point};
 use fleetplan::graph::{shortest_path, QueryRoadmap, Roadmap, VisibilityGraph};
 use fleetplan::sample_maps::paper_scenario;

@@ -3,7 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
-use fleetplan::cli::json::to_pretty_json;
+use fleetplan::cli::to_pretty_json;
 use fleetplan::cli::{example_scenario, ExampleName, WarehouseSize};
 use fleetplan::decode::parse_scenario;
 use fleetplan::planner::plan;

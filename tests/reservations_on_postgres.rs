@@ -15,7 +15,7 @@ use std::sync::Arc;
 
 use api_support::Server;
 use fleetplan::api::ServeConfig;
-use fleetplan::store::postgres::PostgresStore;
+use fleetplan::store::PostgresStore;
 use reservation_suite::{
     assert_separated, cancel, created, empty_room, events, field, ids, list, paper_workspace, register,
     reservation_body, reserve, robot,

@@ -1,6 +1,6 @@
 //! Start-up failures of `fleetplan serve` name what failed.
 
-use fleetplan::api::config::ServeConfig;
+use fleetplan::api::ServeConfig;
 
 #[tokio::test]
 async fn an_address_in_use_is_named_in_the_error() {

@@ -11,7 +11,7 @@ use std::collections::{BTreeSet, VecDeque};
 use std::process::Command;
 
 use api_support::{committed_openapi, config, plan_body, Reply, Server};
-use fleetplan::api::routes::workbench::{ASSETS, INDEX};
+use fleetplan::api::{WORKBENCH_ASSETS as ASSETS, WORKBENCH_INDEX as INDEX};
 use fleetplan::Scenario;
 use serde_json::{json, Value};
 

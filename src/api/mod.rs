@@ -3,20 +3,20 @@
 //! concurrency and a deadline, caches graphs per map hash, and maps every error once to
 //! problem+json ([`problem`]).
 
-pub mod arrival;
-pub mod auth;
-pub mod cache;
-pub mod config;
-pub mod extract;
-pub mod metrics;
-pub mod negotiate;
-pub mod openapi;
-pub mod problem;
-pub mod request_id;
-pub mod reservation_types;
-pub mod routes;
-pub mod server;
-pub mod state;
+pub(crate) mod arrival;
+pub(crate) mod auth;
+pub(crate) mod cache;
+pub(crate) mod config;
+pub(crate) mod extract;
+pub(crate) mod metrics;
+pub(crate) mod negotiate;
+pub(crate) mod openapi;
+pub(crate) mod problem;
+pub(crate) mod request_id;
+pub(crate) mod reservation_types;
+pub(crate) mod routes;
+pub(crate) mod server;
+pub(crate) mod state;
 
 use std::any::Any;
 use std::future::Future;
@@ -37,6 +37,8 @@ use tower_http::sensitive_headers::SetSensitiveRequestHeadersLayer;
 use tower_http::trace::TraceLayer;
 
 pub use config::ServeConfig;
+pub use openapi::openapi_json;
+pub use routes::workbench::{Asset, ASSETS as WORKBENCH_ASSETS, INDEX as WORKBENCH_INDEX};
 pub use state::AppState;
 
 use problem::{problem_response, ApiError, Problem};

@@ -9,8 +9,6 @@ use crate::api::problem::ApiError;
 
 /// Media type of the drawing.
 pub const SVG: &str = "image/svg+xml";
-/// Media type of the document.
-pub const JSON: &str = "application/json";
 
 /// How a planning answer is sent.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -7,10 +7,12 @@
 //! Exit status: 0 on success, 2 for invalid input or usage (the message names the field), 1 for
 //! any other failure (unreadable file, geometry failure).
 
-pub mod args;
+pub(crate) mod args;
 mod compare;
-pub mod json;
-pub mod table;
+pub(crate) mod json;
+pub(crate) mod table;
+
+pub use json::to_pretty_json;
 
 use std::io::Write;
 use std::path::Path;

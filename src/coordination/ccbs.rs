@@ -437,7 +437,6 @@ impl Search<'_, '_> {
             speed: member.speed,
             departure: member.departure,
             margin: self.settings.separation_margin,
-            reserved: &self.parked,
             max_expansions: self.settings.sipp_max_expansions,
             heuristic_weight: 1.0,
             deadline: &self.limit,

@@ -297,7 +297,6 @@ impl<'m, 'a> FleetPlanner<'m, 'a> {
                 speed: fleet_member.speed,
                 departure: fleet_member.departure,
                 margin: self.settings.separation_margin,
-                reserved: &reserved.discs,
                 max_expansions: self.settings.max_expansions,
                 heuristic_weight,
                 deadline: self.deadline,

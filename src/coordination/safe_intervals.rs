@@ -199,6 +199,7 @@ fn push_standing_conflict(piece: &Piece, point: Point, reach: f64, intervals: &m
 }
 
 /// Safe intervals of a point: the complement of [`unsafe_times_at`].
+#[cfg(test)]
 pub fn safe_intervals_at(point: Point, radius: f64, reserved: &[MovingDisc], margin: f64) -> Vec<Interval> {
     complement(&unsafe_times_at(point, radius, reserved, margin))
 }
@@ -324,6 +325,7 @@ const MAX_CELLS_PER_PIECE: i64 = 4096;
 
 impl ReservationIndex {
     /// Indexes every piece of every reserved motion, with cells sized for them.
+    #[cfg(test)]
     pub fn new(reserved: &[MovingDisc]) -> Self {
         let largest = reserved.iter().map(|disc| disc.radius).fold(0.0, f64::max);
         let mut index = Self::with_reach(2.0 * largest);
@@ -486,12 +488,8 @@ impl ReservationIndex {
         merge(intervals)
     }
 
-    /// Same as [`safe_intervals_at`] against the indexed motions.
-    pub fn safe_intervals_at(&self, point: Point, radius: f64, margin: f64) -> Vec<Interval> {
-        complement(&self.unsafe_times_at(point, radius, margin))
-    }
-
     /// Same as [`unsafe_departures`] against the indexed motions.
+    #[cfg(test)]
     pub fn unsafe_departures(
         &self,
         from: Point,

@@ -14,7 +14,7 @@ use std::collections::{BinaryHeap, HashMap};
 use rustc_hash::FxHashMap;
 
 use super::motion::{Motion, TimedPoint};
-use super::safe_intervals::{complement, earliest_free_time, merge, Interval, MovingDisc, ReservationIndex};
+use super::safe_intervals::{complement, earliest_free_time, merge, Interval, ReservationIndex};
 use crate::deadline::Deadline;
 use crate::geometry::distance;
 use crate::graph::SpatialGraph;
@@ -37,8 +37,6 @@ pub struct SippQuery<'a> {
     pub departure: f64,
     /// Extra separation required beyond the sum of radii, metres.
     pub margin: f64,
-    /// Motions of robots planned before this one.
-    pub reserved: &'a [MovingDisc],
     /// Upper bound on state expansions (guards against pathological inputs).
     pub max_expansions: usize,
     /// Weight on the heuristic, ≥ 1: 1 finds the earliest arrival; w > 1 is weighted A*, whose
@@ -127,8 +125,8 @@ struct State {
 }
 
 /// Roadmap distance from every vertex to `goal`, metres (∞ when unreachable): the exact
-/// heuristic of [`plan_earliest_arrival`], which planners that query the same robot repeatedly
-/// compute once and pass to [`plan_earliest_arrival_with_distances`].
+/// heuristic of the space-time search, which planners that query the same robot repeatedly
+/// compute once and pass to [`plan_earliest_arrival_indexed`].
 pub fn distances_to(roadmap: &dyn SpatialGraph, goal: usize) -> Vec<f64> {
     let mut best = vec![f64::INFINITY; roadmap.vertex_count()];
     // Non-negative distances order like their bit patterns, which compare faster than floats.
@@ -154,22 +152,21 @@ pub fn distances_to(roadmap: &dyn SpatialGraph, goal: usize) -> Vec<f64> {
     best
 }
 
-/// Earliest-arrival conflict-free plan for one robot.
-pub fn plan_earliest_arrival(query: &SippQuery<'_>) -> Result<TimedPlan, SippFailure> {
-    plan_earliest_arrival_with_distances(query, &distances_to(query.roadmap, query.goal))
-}
-
-/// [`plan_earliest_arrival`] with the roadmap distances to the goal already computed
-/// (`to_goal` = [`distances_to`]`(query.roadmap, query.goal)`).
-pub fn plan_earliest_arrival_with_distances(
+/// Earliest-arrival conflict-free plan for one robot among `reserved`, the motions of robots
+/// planned before it (the tests' entry: planners keep an index and the distances).
+#[cfg(test)]
+fn plan_earliest_arrival(
     query: &SippQuery<'_>,
-    to_goal: &[f64],
+    reserved: &[super::safe_intervals::MovingDisc],
 ) -> Result<TimedPlan, SippFailure> {
-    plan_earliest_arrival_indexed(query, &ReservationIndex::new(query.reserved), to_goal)
+    let to_goal = distances_to(query.roadmap, query.goal);
+    plan_earliest_arrival_indexed(query, &ReservationIndex::new(reserved), &to_goal)
 }
 
-/// [`plan_earliest_arrival_with_distances`] against `reserved`, an index of exactly the motions
-/// of `query.reserved` (kept by a planner that reserves robot after robot).
+/// Earliest-arrival conflict-free plan for one robot against `reserved`, an index of the motions
+/// of the robots planned before it (kept by a planner that reserves robot after robot), with
+/// the roadmap distances to the goal already computed (`to_goal` =
+/// [`distances_to`]`(query.roadmap, query.goal)`).
 pub fn plan_earliest_arrival_indexed(
     query: &SippQuery<'_>,
     reserved: &ReservationIndex,
@@ -186,13 +183,6 @@ pub struct Forbidden {
     pub vertices: HashMap<usize, Vec<Interval>>,
     /// Per directed edge (from, to), departure times (seconds) at which it may not start along it.
     pub departures: HashMap<(usize, usize), Vec<Interval>>,
-}
-
-impl Forbidden {
-    /// Nothing forbidden.
-    pub fn is_empty(&self) -> bool {
-        self.vertices.is_empty() && self.departures.is_empty()
-    }
 }
 
 /// [`plan_earliest_arrival_indexed`] that also keeps out of the `forbidden` vertex times and edge
@@ -417,6 +407,7 @@ fn reconstruct(query: &SippQuery<'_>, states: &[State], goal_state: usize) -> Ti
 mod tests {
     use super::*;
     use crate::coordination::motion::closest_approach;
+    use crate::coordination::safe_intervals::MovingDisc;
     use crate::deadline::NO_DEADLINE;
     use crate::geometry::p;
     use crate::graph::Roadmap;
@@ -431,12 +422,7 @@ mod tests {
         roadmap
     }
 
-    fn query<'a>(
-        roadmap: &'a Roadmap,
-        start: usize,
-        goal: usize,
-        reserved: &'a [MovingDisc],
-    ) -> SippQuery<'a> {
+    fn query<'a>(roadmap: &'a Roadmap, start: usize, goal: usize) -> SippQuery<'a> {
         SippQuery {
             roadmap,
             start,
@@ -445,7 +431,6 @@ mod tests {
             speed: 1.0,
             departure: 0.0,
             margin: 0.1,
-            reserved,
             max_expansions: 10_000,
             heuristic_weight: 1.0,
             deadline: &NO_DEADLINE,
@@ -455,7 +440,7 @@ mod tests {
     #[test]
     fn alone_the_robot_drives_straight_to_the_goal() {
         let roadmap = corridor_with_pocket();
-        let plan = plan_earliest_arrival(&query(&roadmap, 0, 2, &[])).unwrap();
+        let plan = plan_earliest_arrival(&query(&roadmap, 0, 2), &[]).unwrap();
         assert!((plan.arrival_time - 10.0).abs() < 1e-9);
         assert_eq!(plan.vertices, vec![0, 1, 2]);
         assert_eq!(plan.wait_time, 0.0);
@@ -464,9 +449,9 @@ mod tests {
     #[test]
     fn head_on_swap_steps_into_the_pocket() {
         let roadmap = corridor_with_pocket();
-        let first = plan_earliest_arrival(&query(&roadmap, 0, 2, &[])).unwrap();
+        let first = plan_earliest_arrival(&query(&roadmap, 0, 2), &[]).unwrap();
         let reserved = [MovingDisc::for_ever(first.motion.clone(), 0.4)];
-        let second = plan_earliest_arrival(&query(&roadmap, 2, 0, &reserved)).unwrap();
+        let second = plan_earliest_arrival(&query(&roadmap, 2, 0), &reserved).unwrap();
         assert!(
             second.vertices.contains(&3),
             "must give way in the pocket: {:?}",
@@ -482,7 +467,7 @@ mod tests {
         let roadmap = corridor_with_pocket();
         let parked = [MovingDisc::for_ever(Motion::parked(p(10.0, 0.0)), 0.4)];
         assert_eq!(
-            plan_earliest_arrival(&query(&roadmap, 0, 2, &parked)),
+            plan_earliest_arrival(&query(&roadmap, 0, 2), &parked),
             Err(SippFailure::NoConflictFreePath)
         );
     }
@@ -502,9 +487,12 @@ mod tests {
         ])
         .unwrap();
         let reserved = [MovingDisc::for_ever(passing, 0.4)];
-        let mut late = query(&roadmap, 0, 2, &reserved);
+        let mut late = query(&roadmap, 0, 2);
         late.departure = 5.0;
-        assert_eq!(plan_earliest_arrival(&late), Err(SippFailure::StartOccupied));
+        assert_eq!(
+            plan_earliest_arrival(&late, &reserved),
+            Err(SippFailure::StartOccupied)
+        );
     }
 
     /// A 6 × 6 grid roadmap 1 m apart.
@@ -528,14 +516,17 @@ mod tests {
         let trips = [(0, 35), (35, 0), (5, 30), (30, 5), (2, 33), (12, 17), (20, 15)];
         let mut reserved: Vec<MovingDisc> = Vec::new();
         for (start, goal) in trips {
-            let mut exact = query(&roadmap, start, goal, &reserved);
+            let mut exact = query(&roadmap, start, goal);
             exact.radius = 0.3;
-            let best = plan_earliest_arrival(&exact).expect("an exact plan");
+            let best = plan_earliest_arrival(&exact, &reserved).expect("an exact plan");
             for weight in [1.5, 3.0] {
-                let weighted = plan_earliest_arrival(&SippQuery {
-                    heuristic_weight: weight,
-                    ..exact
-                })
+                let weighted = plan_earliest_arrival(
+                    &SippQuery {
+                        heuristic_weight: weight,
+                        ..exact
+                    },
+                    &reserved,
+                )
                 .expect("a weighted plan");
                 assert!(weighted.arrival_time >= best.arrival_time - 1e-9);
                 assert!(weighted.arrival_time <= weight * best.arrival_time + 1e-9);
@@ -552,11 +543,11 @@ mod tests {
     fn a_goal_taken_for_good_fails_without_a_search() {
         let roadmap = grid();
         let parked = [MovingDisc::for_ever(Motion::parked(p(5.0, 5.0)), 0.3)];
-        let mut blocked = query(&roadmap, 0, 35, &parked);
+        let mut blocked = query(&roadmap, 0, 35);
         blocked.max_expansions = 0;
         // With no expansion allowed, only the up-front check can tell the goal is taken.
         assert_eq!(
-            plan_earliest_arrival(&blocked),
+            plan_earliest_arrival(&blocked, &parked),
             Err(SippFailure::NoConflictFreePath)
         );
     }

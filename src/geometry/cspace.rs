@@ -16,7 +16,7 @@ use super::predicates::{
 use super::ring::Ring;
 use super::{distance, Point};
 
-pub use super::build::{ARC_SEGMENTS, MAX_BUILD_COORDINATE};
+pub use super::build::ARC_SEGMENTS;
 
 /// A convex corner of a configuration-space obstacle: a candidate vertex of shortest paths.
 #[derive(Debug, Clone, Copy, PartialEq)]

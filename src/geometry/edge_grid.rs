@@ -159,11 +159,6 @@ impl EdgeGrid {
         self.cell_size
     }
 
-    /// Widening applied to every registration and query, metres.
-    pub fn tolerance(&self) -> f64 {
-        self.tolerance
-    }
-
     /// Can the grid answer queries about the segment [p, q] (both ends in the served region)?
     pub fn serves(&self, p: Point, q: Point) -> bool {
         let inside = |v: Point| {
@@ -191,6 +186,7 @@ impl EdgeGrid {
     }
 
     /// Number of registrations (edge, cell); a measure of the grid's memory.
+    #[cfg(test)]
     pub fn entry_count(&self) -> usize {
         self.entries.len()
     }

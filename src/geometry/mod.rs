@@ -9,16 +9,16 @@
 //! and queries are filtered by a uniform grid over the ring edges ([`edge_grid`]). [`polygon`] and
 //! [`simplicity`] hold the polygon helpers shared with scenario validation.
 
-pub mod build;
-pub mod cspace;
-pub mod edge_grid;
-pub mod inflate;
-pub mod pinch;
-pub mod polygon;
-pub mod predicates;
-pub mod ring;
-pub mod simplicity;
-pub mod union;
+pub(crate) mod build;
+pub(crate) mod cspace;
+pub(crate) mod edge_grid;
+pub(crate) mod inflate;
+pub(crate) mod pinch;
+pub(crate) mod polygon;
+pub(crate) mod predicates;
+pub(crate) mod ring;
+pub(crate) mod simplicity;
+pub(crate) mod union;
 
 pub use cspace::ConfigurationSpace;
 pub use ring::Ring;

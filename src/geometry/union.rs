@@ -19,7 +19,9 @@ use i_overlay::i_shape::int::shape::IntShape;
 use super::polygon::{all_collinear, clip_to_box, is_counter_clockwise, Aabb};
 use super::ring::Ring;
 use super::Point;
-use crate::deadline::{Deadline, NO_DEADLINE};
+use crate::deadline::Deadline;
+#[cfg(test)]
+use crate::deadline::NO_DEADLINE;
 use crate::error::{LimitError, PlanError};
 
 /// Bits of integer coordinate used: grid points with |i| ≤ 2⁵² are exact `f64` values.
@@ -50,6 +52,7 @@ impl UnionGrid {
     }
 
     /// Metres per integer unit (a power of two).
+    #[cfg(test)]
     pub fn step(&self) -> f64 {
         self.step
     }
@@ -83,6 +86,7 @@ const LEAF_POINTS: usize = 8192;
 /// to the window first, so geometry far outside costs nothing; every coordinate of the window must
 /// be at most the magnitude `grid` was made for. Rings with fewer than three points or no area are
 /// dropped.
+#[cfg(test)]
 pub fn union_of_pieces(pieces: &[Vec<Point>], window: &Aabb, grid: UnionGrid) -> Vec<Ring> {
     union_of_pieces_until(pieces, window, grid, &NO_DEADLINE, usize::MAX)
         .expect("a union without deadline or point limit runs to completion")

@@ -1,11 +1,11 @@
 //! Roadmaps over the configuration space and shortest-path search on them. [`spatial_graph`] is the
 //! view of a roadmap (positions and neighbour lists) that the space-time planners search.
 
-pub mod extended;
-pub mod roadmap;
-pub mod search;
-pub mod spatial_graph;
-pub mod visibility;
+pub(crate) mod extended;
+pub(crate) mod roadmap;
+pub(crate) mod search;
+pub(crate) mod spatial_graph;
+pub(crate) mod visibility;
 
 pub use extended::ExtendedGraph;
 pub use roadmap::Roadmap;

@@ -51,6 +51,7 @@ pub struct Lane {
     /// Vertex of the route's last point.
     pub goal: usize,
     /// Openings found (each with one to four wait points).
+    #[cfg(test)]
     pub wait_points: usize,
 }
 
@@ -71,6 +72,7 @@ pub fn ccbs_lane(path: &[Point], cspace: &ConfigurationSpace, spacing: f64) -> L
     let first = path.first().copied().unwrap_or(Point::new(0.0, 0.0));
     let mut roadmap = Roadmap::new(vec![first]);
     let mut lane_end = 0;
+    #[cfg(test)]
     let mut wait_points = 0;
     if path.len() == 1 && cspace.point_is_free(first) {
         for direction in [
@@ -95,7 +97,10 @@ pub fn ccbs_lane(path: &[Point], cspace: &ConfigurationSpace, spacing: f64) -> L
         }
         let normal = Vector::new(-along.y, along.x) / length;
         let openings = openings(cspace, from, along, normal, spacing);
-        wait_points += openings.len();
+        #[cfg(test)]
+        {
+            wait_points += openings.len();
+        }
         let mut stops = stations(length, spacing);
         // A station closer than a spacing to an opening would hold a robot in the way of one
         // pulling in there: the opening's vertex serves as the station instead.
@@ -142,6 +147,7 @@ pub fn ccbs_lane(path: &[Point], cspace: &ConfigurationSpace, spacing: f64) -> L
         roadmap,
         start: 0,
         goal: lane_end,
+        #[cfg(test)]
         wait_points,
     }
 }

@@ -9,7 +9,9 @@
 
 use std::time::Duration;
 
-pub use super::reduced_graph::{reduced_graph_search, reduced_graph_search_with, ReducedGraph, MAX_VERTICES};
+#[cfg(test)]
+use super::reduced_graph::{reduced_graph_search, MAX_VERTICES};
+pub use super::reduced_graph::{reduced_graph_search_with, ReducedGraph};
 
 use super::prepared::PreparedSpace;
 use super::report::Route;

@@ -7,22 +7,21 @@
 //! for separation and λ2 ([`team`]). Configuration spaces and visibility
 //! graphs come from a [`SpaceSource`], once per distinct inflation: [`plan`] uses a per-call
 //! [`RequestSpaces`]; a service passes a cache keyed by (map hash, [`SpaceKey`]) to [`plan_with`].
-//! Lower layers ([`prepare`], [`plan_robot`], [`central::reduced_graph_search`]) are public for
-//! coordination.
+//! The submodules are the crate's own; what the edges and the tests need is re-exported here.
 
-pub mod baseline;
-pub mod ccbs_lane;
-pub mod central;
-pub mod fleet;
-pub mod mrpp;
-pub mod oca;
-pub mod penalty;
-pub mod placement;
-pub mod prepared;
-pub mod reduced_graph;
-pub mod report;
-pub mod reservation;
-pub mod team;
+pub(crate) mod baseline;
+pub(crate) mod ccbs_lane;
+pub(crate) mod central;
+pub(crate) mod fleet;
+pub(crate) mod mrpp;
+pub(crate) mod oca;
+pub(crate) mod penalty;
+pub(crate) mod placement;
+pub(crate) mod prepared;
+pub(crate) mod reduced_graph;
+pub(crate) mod report;
+pub(crate) mod reservation;
+pub(crate) mod team;
 
 use std::sync::Arc;
 use std::time::{Duration, Instant};

@@ -65,6 +65,7 @@ impl ReducedGraph {
 /// Builds the reduced graph of `query` with edge costs from `cost`, completes it as needed and
 /// searches it. Never falls back: see [`plan_central`](super::central::plan_central) for the
 /// complete planner.
+#[cfg(test)]
 pub fn reduced_graph_search(query: &CentralQuery<'_>, cost: &dyn EdgeCost) -> ReducedGraph {
     reduced_graph_search_with(query, cost, &mut || true)
 }

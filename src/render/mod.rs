@@ -1,8 +1,9 @@
 //! Drawings of scenarios and plans. Pure: functions build strings, the caller writes them.
 
-pub mod compare;
-pub mod svg;
+pub(crate) mod compare;
+pub(crate) mod svg;
 
+pub use compare::comparison_drawing;
 pub use svg::plan_svg;
 
 use std::sync::Arc;

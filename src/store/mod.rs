@@ -8,10 +8,14 @@
 //! free of the precision loss of `f64` seconds at today's epoch values. Trajectory times are
 //! seconds from the reservation's departure.
 
-pub mod cached;
+pub(crate) mod cached;
 mod migrations;
-pub mod postgres;
-pub mod sqlite;
+pub(crate) mod postgres;
+pub(crate) mod sqlite;
+
+pub use cached::ActiveSetCache;
+pub use postgres::{is_postgres_url, PostgresStore};
+pub use sqlite::SqliteStore;
 
 use std::sync::Arc;
 use std::time::Instant;
