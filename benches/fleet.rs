@@ -9,12 +9,12 @@
 use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use fleetplan::planner::{plan_with, RequestSpaces};
+use fleetplan::planner::{plan_with, PlanOptions, RequestSpaces};
 use fleetplan::sample_maps::{paper_scenario, warehouse_scenario};
 use fleetplan::scenario::{Algorithm, Scenario};
 
 fn report(name: &str, scenario: &Scenario, spaces: &RequestSpaces) {
-    let result = plan_with(scenario, spaces).expect("sample scenarios plan");
+    let result = plan_with(scenario, PlanOptions::on(spaces)).expect("sample scenarios plan");
     eprintln!(
         "{name}: {} planned, {} failed, {} restarts, {} conflicts, makespan {:.1} s",
         result.summary.planned,
@@ -36,13 +36,15 @@ fn fleets(c: &mut Criterion) {
         let spaces = RequestSpaces::new();
         let name = format!("paper_5_{}", algorithm.name());
         report(&name, &scenario, &spaces);
-        group.bench_function(&name, |b| b.iter(|| plan_with(black_box(&scenario), &spaces)));
+        group.bench_function(&name, |b| {
+            b.iter(|| plan_with(black_box(&scenario), PlanOptions::on(&spaces)))
+        });
     }
     let warehouse = warehouse_scenario(25, 20, 50);
     let spaces = RequestSpaces::new();
     report("warehouse_500_50_mrpp", &warehouse, &spaces);
     group.bench_function("warehouse_500_50_mrpp", |b| {
-        b.iter(|| plan_with(black_box(&warehouse), &spaces))
+        b.iter(|| plan_with(black_box(&warehouse), PlanOptions::on(&spaces)))
     });
     group.finish();
 }

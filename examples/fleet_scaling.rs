@@ -11,7 +11,7 @@
 use std::time::Instant;
 
 use fleetplan::geometry::Point;
-use fleetplan::planner::{plan_with, RequestSpaces};
+use fleetplan::planner::{plan_with, PlanOptions, RequestSpaces};
 use fleetplan::result::{PlanResult, RobotStatus, Solver};
 use fleetplan::sample_maps::{paper_scenario, warehouse_scenario};
 use fleetplan::scenario::{Algorithm, Scenario};
@@ -131,12 +131,12 @@ struct Row {
 
 fn measure(scenario: &Scenario, repetitions: usize) -> Row {
     let spaces = RequestSpaces::new();
-    let warm = plan_with(scenario, &spaces).expect("sample scenarios plan");
+    let warm = plan_with(scenario, PlanOptions::on(&spaces)).expect("sample scenarios plan");
     let mut best = f64::INFINITY;
     let mut result = warm;
     for _ in 0..repetitions {
         let started = Instant::now();
-        result = plan_with(scenario, &spaces).expect("sample scenarios plan");
+        result = plan_with(scenario, PlanOptions::on(&spaces)).expect("sample scenarios plan");
         best = best.min(started.elapsed().as_secs_f64());
     }
     Row {

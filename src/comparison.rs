@@ -18,7 +18,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::deadline::Deadline;
 use crate::error::PlanError;
-use crate::planner::{plan_validated_until, RequestSpaces, SpaceSource};
+use crate::planner::{plan_with, PlanOptions, RequestSpaces, SpaceSource};
 use crate::result::{GraphSize, PlanResult, RobotPlan, RobotStatus, Timings};
 use crate::scenario::{Algorithm, Coordination, Scenario};
 use crate::validate::validate_scenario;
@@ -265,7 +265,7 @@ fn plan_algorithm(
         algorithm,
         ..scenario.clone()
     };
-    plan_validated_until(&scenario, spaces, deadline)
+    plan_with(&scenario, PlanOptions::on(spaces).validated().until(deadline))
 }
 
 /// The comparison of three results planned for `scenario`; `shared_build_ms` is the time spent on

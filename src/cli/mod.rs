@@ -30,7 +30,7 @@ use crate::budget::MemoryBudget;
 use crate::comparison::compare_validated;
 use crate::deadline::Deadline;
 use crate::error::{FieldPath, InvalidInput, PlanError};
-use crate::planner::{plan_with, RequestSpaces};
+use crate::planner::{plan_with, PlanOptions, RequestSpaces};
 use crate::render;
 use crate::sample_maps::{paper_scenario, warehouse_robot_capacity, warehouse_scenario, MAX_WAREHOUSE_RACKS};
 use crate::scenario::Scenario;
@@ -118,7 +118,7 @@ fn run_plan(args: &PlanArgs, stdout: &mut dyn Write) -> anyhow::Result<()> {
     let spaces = RequestSpaces::within(MemoryBudget::mib(args.limits.memory_mib));
     let result = {
         let _progress = Progress::start(format!("planning {source}"));
-        plan_with(&scenario, &spaces)
+        plan_with(&scenario, PlanOptions::on(&spaces))
     }
     .map_err(planning_error)
     .with_context(|| source.clone())?;

@@ -17,7 +17,6 @@ use std::collections::BinaryHeap;
 
 use super::safe_intervals::{segment_distance, PLANNING_SLACK};
 use crate::geometry::{distance, Point};
-use crate::graph::search::WeightedGraph;
 use crate::graph::SpatialGraph;
 
 /// Discs standing still for ever (robots at their goals), bucketed in a uniform grid.
@@ -123,6 +122,7 @@ impl SpatialGraph for Restricted<'_> {
 
 /// The roadmap with the edges a disc of `radius` cannot drive past the parked discs, as the
 /// static searches see it (costs = lengths).
+#[derive(Debug)]
 struct AroundParked<'a> {
     roadmap: &'a dyn SpatialGraph,
     parked: &'a ParkedDiscs,
@@ -143,12 +143,12 @@ impl<'a> AroundParked<'a> {
     }
 }
 
-impl WeightedGraph for AroundParked<'_> {
+impl SpatialGraph for AroundParked<'_> {
     fn vertex_count(&self) -> usize {
         self.roadmap.vertex_count()
     }
 
-    fn position(&self, vertex: usize) -> Point {
+    fn point(&self, vertex: usize) -> Point {
         self.roadmap.point(vertex)
     }
 
@@ -162,6 +162,11 @@ impl WeightedGraph for AroundParked<'_> {
                 visit(next, distance(here, there));
             }
         }
+    }
+
+    fn neighbours_into(&self, vertex: usize, out: &mut Vec<(usize, f64)>) {
+        out.clear();
+        self.for_each_neighbour(vertex, |neighbour, cost| out.push((neighbour, cost)));
     }
 }
 

@@ -14,7 +14,8 @@ mod heap;
 use heap::IndexedHeap;
 
 use super::Roadmap;
-use crate::geometry::{distance, Point};
+use super::SpatialGraph;
+use crate::geometry::distance;
 
 /// Which search a shortest-path query runs. The scenario document names it as
 /// [`crate::scenario::Search`], which converts into this.
@@ -32,34 +33,6 @@ pub enum Search {
 pub struct PathSearch {
     pub vertices: Vec<usize>,
     pub cost: f64,
-}
-
-/// A graph whose vertices are points of the plane, as seen by the searches: the arcs leaving
-/// each vertex with their costs (a [`Roadmap`] offers every edge in both directions).
-pub trait WeightedGraph {
-    fn vertex_count(&self) -> usize;
-
-    /// Position of `vertex`, metres (used by the A* heuristic).
-    fn position(&self, vertex: usize) -> Point;
-
-    /// Calls `visit(neighbour, cost)` for every arc leaving `vertex`.
-    fn for_each_neighbour<F: FnMut(usize, f64)>(&self, vertex: usize, visit: F);
-}
-
-impl WeightedGraph for Roadmap {
-    fn vertex_count(&self) -> usize {
-        Roadmap::vertex_count(self)
-    }
-
-    fn position(&self, vertex: usize) -> Point {
-        self.point(vertex)
-    }
-
-    fn for_each_neighbour<F: FnMut(usize, f64)>(&self, vertex: usize, mut visit: F) {
-        for &(neighbour, cost) in self.neighbours(vertex) {
-            visit(neighbour, cost);
-        }
-    }
 }
 
 /// Cheapest path from `start` to `goal`, or `None` when the goal is not reachable (or either index
@@ -81,8 +54,8 @@ pub fn shortest_path(
 /// (each computed separately) can never make it exceed the true remaining length.
 const HEURISTIC_SHRINK: f64 = 1e-12;
 
-/// [`shortest_path`] on any [`WeightedGraph`].
-pub fn search_graph<G: WeightedGraph>(
+/// [`shortest_path`] on any [`SpatialGraph`].
+pub fn search_graph<G: SpatialGraph>(
     graph: &G,
     start: usize,
     goal: usize,
@@ -103,9 +76,9 @@ pub fn search_graph<G: WeightedGraph>(
     if heuristic_scale == 0.0 {
         return search_with(graph, start, goal, |_| 0.0);
     }
-    let goal_point = graph.position(goal);
+    let goal_point = graph.point(goal);
     search_with(graph, start, goal, |vertex| {
-        heuristic_scale * distance(graph.position(vertex), goal_point)
+        heuristic_scale * distance(graph.point(vertex), goal_point)
     })
 }
 
@@ -115,7 +88,7 @@ pub fn search_graph<G: WeightedGraph>(
 /// not exactly consistent (rounding, landmark tables) still gives the cheapest path. Non-finite or
 /// negative heuristic values count as 0. `None` when the goal is unreachable or an index is out of
 /// range; edges with a negative or NaN cost are ignored.
-pub fn search_with<G: WeightedGraph, H: Fn(usize) -> f64>(
+pub fn search_with<G: SpatialGraph, H: Fn(usize) -> f64>(
     graph: &G,
     start: usize,
     goal: usize,
@@ -169,7 +142,7 @@ pub fn search_with<G: WeightedGraph, H: Fn(usize) -> f64>(
 
 /// Cost of the cheapest path from `source` to every vertex (infinity where unreachable), by a
 /// full Dijkstra.
-pub fn distances_from<G: WeightedGraph>(graph: &G, source: usize) -> Vec<f64> {
+pub fn distances_from<G: SpatialGraph>(graph: &G, source: usize) -> Vec<f64> {
     let vertex_count = graph.vertex_count();
     let mut cost = vec![f64::INFINITY; vertex_count];
     if source >= vertex_count {

@@ -37,7 +37,7 @@ use crate::budget::MemoryBudget;
 use crate::deadline::{Deadline, NO_DEADLINE};
 use crate::error::{LimitError, PlanError};
 use crate::geometry::{distance, ConfigurationSpace, Point};
-use crate::graph::search::{Search, WeightedGraph};
+use crate::graph::search::Search;
 
 /// Corners expanded between two deadline checks of [`VisibilityGraph::build_until`]: one
 /// expansion costs microseconds, a check (reading the clock) tens of nanoseconds.
@@ -188,12 +188,12 @@ pub struct VisibilityGraph {
 
 /// The corner graph alone (vertex i = corner i), for whole-graph searches such as the landmark
 /// Dijkstras.
-impl WeightedGraph for VisibilityGraph {
+impl SpatialGraph for VisibilityGraph {
     fn vertex_count(&self) -> usize {
         self.corners.len()
     }
 
-    fn position(&self, vertex: usize) -> Point {
+    fn point(&self, vertex: usize) -> Point {
         self.corners.point(vertex)
     }
 
@@ -201,6 +201,11 @@ impl WeightedGraph for VisibilityGraph {
         for (neighbour, length) in self.neighbours_of(vertex) {
             visit(neighbour, length);
         }
+    }
+
+    fn neighbours_into(&self, vertex: usize, out: &mut Vec<(usize, f64)>) {
+        out.clear();
+        self.for_each_neighbour(vertex, |neighbour, cost| out.push((neighbour, cost)));
     }
 }
 

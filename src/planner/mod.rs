@@ -6,7 +6,8 @@
 //! [`reservation`]), the paper's edge penalties ([`penalty`]) or none; every result is measured
 //! for separation and λ2 ([`team`]). Configuration spaces and visibility
 //! graphs come from a [`SpaceSource`], once per distinct inflation: [`plan`] uses a per-call
-//! [`RequestSpaces`]; a service passes a cache keyed by (map hash, [`SpaceKey`]) to [`plan_with`].
+//! [`RequestSpaces`]; a service passes a cache keyed by (map hash, [`SpaceKey`]) to [`plan_with`]
+//! in its [`PlanOptions`].
 //! The submodules are the crate's own; what the edges and the tests need is re-exported here.
 
 pub(crate) mod baseline;
@@ -65,32 +66,57 @@ impl RobotSpaces {
 
 /// Plans every robot of `scenario` alone, building each configuration space once.
 pub fn plan(scenario: &Scenario) -> Result<PlanResult, PlanError> {
-    plan_with(scenario, &RequestSpaces::new())
+    plan_with(scenario, PlanOptions::on(&RequestSpaces::new()))
 }
 
-/// [`plan`] with configuration spaces and visibility graphs from `spaces`. `graph_build` counts the
-/// time spent obtaining them (near zero on a cache hit) and building a visibility graph on demand;
-/// `search` counts the per-robot work, including CA/OCA reduced graphs, which belong to the query.
-pub fn plan_with(scenario: &Scenario, spaces: &dyn SpaceSource) -> Result<PlanResult, PlanError> {
-    validate_scenario(scenario)?;
-    plan_validated(scenario, spaces)
+/// How [`plan_with`] runs, beyond its scenario.
+#[derive(Clone, Copy)]
+pub struct PlanOptions<'a> {
+    /// Where configuration spaces and visibility graphs come from: a per-call
+    /// [`RequestSpaces`], or a service's cache keyed by (map hash, [`SpaceKey`]).
+    pub spaces: &'a dyn SpaceSource,
+    /// The scenario already passed [`validate_scenario`] (a service may validate before it
+    /// queues the work). Unvalidated input then gives errors or meaningless numbers, never a
+    /// panic. Start and goal placement is checked either way: it needs the configuration space.
+    pub validated: bool,
+    /// Planning gives up with [`PlanError::DeadlineExceeded`] once this expires (checked while
+    /// visibility graphs are built, between robots and during the space-time searches).
+    pub deadline: &'a Deadline,
 }
 
-/// [`plan_with`] for a scenario that already passed [`validate_scenario`] (a service may validate
-/// before it queues the work). Unvalidated input gives errors or meaningless numbers, never a
-/// panic. Start and goal placement is still checked here: it needs the configuration space.
-pub fn plan_validated(scenario: &Scenario, spaces: &dyn SpaceSource) -> Result<PlanResult, PlanError> {
-    plan_validated_until(scenario, spaces, &Deadline::none())
+impl<'a> PlanOptions<'a> {
+    /// Spaces from `spaces`, the scenario validated by [`plan_with`], no deadline.
+    pub fn on(spaces: &'a dyn SpaceSource) -> Self {
+        Self {
+            spaces,
+            validated: false,
+            deadline: &NO_DEADLINE,
+        }
+    }
+
+    /// The scenario already passed [`validate_scenario`].
+    pub fn validated(self) -> Self {
+        Self {
+            validated: true,
+            ..self
+        }
+    }
+
+    /// Gives up once `deadline` expires.
+    pub fn until(self, deadline: &'a Deadline) -> Self {
+        Self { deadline, ..self }
+    }
 }
 
-/// [`plan_validated`] that gives up with [`PlanError::DeadlineExceeded`] once `deadline`
-/// expires (checked while visibility graphs are built, between robots and during the space-time
-/// searches).
-pub fn plan_validated_until(
-    scenario: &Scenario,
-    spaces: &dyn SpaceSource,
-    deadline: &Deadline,
-) -> Result<PlanResult, PlanError> {
+/// Plans every robot of `scenario` as `options` say, then coordinates the fleet. `graph_build`
+/// counts the time spent obtaining the spaces (near zero on a cache hit) and building a
+/// visibility graph on demand; `search` counts the per-robot work, including CA/OCA reduced
+/// graphs, which belong to the query.
+pub fn plan_with(scenario: &Scenario, options: PlanOptions<'_>) -> Result<PlanResult, PlanError> {
+    if !options.validated {
+        validate_scenario(scenario)?;
+    }
+    let PlanOptions { spaces, deadline, .. } = options;
     let prepared = prepare_until(scenario, spaces, deadline)?;
     let touching = scenario;
     let planned = prepared.escapes.planned_scenario(touching);
@@ -522,7 +548,7 @@ mod tests {
             let mut scenario = paper(Algorithm::Mrpp);
             scenario.parameters.coordination = coordination;
             let expired = Deadline::within(Duration::ZERO);
-            let outcome = plan_validated_until(&scenario, &RequestSpaces::new(), &expired);
+            let outcome = plan_with(&scenario, PlanOptions::on(&RequestSpaces::new()).until(&expired));
             assert_eq!(outcome, Err(PlanError::DeadlineExceeded), "{coordination:?}");
         }
     }
@@ -530,9 +556,9 @@ mod tests {
     #[test]
     fn spaces_are_built_once_per_distinct_inflation() {
         let spaces = RequestSpaces::new();
-        plan_with(&paper(Algorithm::Mrpp), &spaces).unwrap();
+        plan_with(&paper(Algorithm::Mrpp), PlanOptions::on(&spaces)).unwrap();
         assert_eq!(spaces.len(), 2, "radius 0.2 m and the original obstacles");
-        plan_with(&paper(Algorithm::Oca), &spaces).unwrap();
+        plan_with(&paper(Algorithm::Oca), PlanOptions::on(&spaces)).unwrap();
         assert_eq!(spaces.len(), 3, "and radius + safety distance 0.4 m");
     }
 

@@ -11,7 +11,7 @@ use crate::deadline::Deadline;
 use crate::error::PlanError;
 use crate::geometry::cspace::segment_distance;
 use crate::geometry::{distance, Point};
-use crate::graph::search::{search_graph, Search, WeightedGraph};
+use crate::graph::search::{search_graph, Search};
 use crate::graph::SpatialGraph;
 use crate::scenario::{Robot, Scenario, Sequence};
 
@@ -60,6 +60,7 @@ impl EarlierPath {
 
 /// A robot's roadmap with edge costs raised near the paths of robots planned before it:
 /// cost × (1 + `weight` × number of earlier paths within r + r_j + margin of the edge).
+#[derive(Debug)]
 struct PenalisedRoadmap<'a> {
     roadmap: &'a dyn SpatialGraph,
     earlier: &'a [EarlierPath],
@@ -68,12 +69,12 @@ struct PenalisedRoadmap<'a> {
     weight: f64,
 }
 
-impl WeightedGraph for PenalisedRoadmap<'_> {
+impl SpatialGraph for PenalisedRoadmap<'_> {
     fn vertex_count(&self) -> usize {
         self.roadmap.vertex_count()
     }
 
-    fn position(&self, vertex: usize) -> Point {
+    fn point(&self, vertex: usize) -> Point {
         self.roadmap.point(vertex)
     }
 
@@ -90,6 +91,11 @@ impl WeightedGraph for PenalisedRoadmap<'_> {
                 .count();
             visit(neighbour, cost * (1.0 + self.weight * crowding as f64));
         }
+    }
+
+    fn neighbours_into(&self, vertex: usize, out: &mut Vec<(usize, f64)>) {
+        out.clear();
+        self.for_each_neighbour(vertex, |neighbour, cost| out.push((neighbour, cost)));
     }
 }
 

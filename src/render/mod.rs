@@ -172,7 +172,7 @@ mod tests {
     fn a_robot_that_fell_back_is_outlined_at_its_radius_and_the_others_with_safety() {
         let scenario = gap_scenario();
         let spaces = RequestSpaces::new();
-        let result = crate::planner::plan_with(&scenario, &spaces).unwrap();
+        let result = crate::planner::plan_with(&scenario, crate::planner::PlanOptions::on(&spaces)).unwrap();
         let through = result.robots.iter().find(|plan| plan.id == "through").unwrap();
         assert!(through.fallback, "the gap is closed in the safety space");
         let used = inflations_used(&scenario, &result, &spaces).unwrap();
@@ -188,7 +188,7 @@ mod tests {
 
         let mut mrpp = scenario.clone();
         mrpp.algorithm = Algorithm::Mrpp;
-        let result = crate::planner::plan_with(&mrpp, &spaces).unwrap();
+        let result = crate::planner::plan_with(&mrpp, crate::planner::PlanOptions::on(&spaces)).unwrap();
         let used = inflations_used(&mrpp, &result, &spaces).unwrap();
         assert_eq!(used, vec![(0.3, vec!["through".to_owned(), "aside".to_owned()])]);
     }
@@ -197,7 +197,7 @@ mod tests {
     fn outlines_keep_the_inflation_from_the_obstacles() {
         let scenario = gap_scenario();
         let spaces = RequestSpaces::new();
-        let result = crate::planner::plan_with(&scenario, &spaces).unwrap();
+        let result = crate::planner::plan_with(&scenario, crate::planner::PlanOptions::on(&spaces)).unwrap();
         let outlines = configuration_space_outlines(&scenario, &result, &spaces).unwrap();
         assert_eq!(outlines.len(), 2);
         let arc_segments = f64::from(scenario.parameters.arc_segments);

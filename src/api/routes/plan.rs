@@ -19,7 +19,7 @@ use crate::comparison::{compare_validated, Comparison};
 use crate::deadline::Deadline;
 use crate::error::{FieldPath, InvalidInput, PlanError};
 use crate::map_hash::map_hash;
-use crate::planner::{plan_validated_until, SpaceSource};
+use crate::planner::{plan_with, PlanOptions, SpaceSource};
 use crate::render::{self, DrawOptions};
 use crate::result::{ConfigurationSpaceOutline, PlanResult};
 use crate::scenario::{Algorithm, Parameters, Robot, Scenario, Workspace};
@@ -336,7 +336,7 @@ pub async fn plan(
         arrived,
         move || validated(scenario, map_id),
         move |scenario, spaces, deadline| {
-            let result = plan_validated_until(&scenario, spaces, deadline)?;
+            let result = plan_with(&scenario, PlanOptions::on(spaces).validated().until(deadline))?;
             let drawing = answer
                 .drawing
                 .map(|options| render::plan_drawing(&scenario, &result, &options, spaces))

@@ -19,7 +19,8 @@
 //! bound of what follows the start.
 
 use crate::deadline::Deadline;
-use crate::graph::search::{distances_from, WeightedGraph};
+use crate::graph::search::distances_from;
+use crate::graph::SpatialGraph;
 
 /// Landmarks prepared per graph unless asked otherwise: on the inflated 2,000-rack warehouse
 /// (64,000 corners) 16 cut a cross-floor query several-fold against 8, at 4 MB of table.
@@ -96,7 +97,7 @@ impl GoalBounds {
 impl Landmarks {
     /// Chooses up to `count` landmarks of `graph` (its vertices are the corners) and computes
     /// their distance tables. `None` once `deadline` expires (checked before every landmark).
-    pub(super) fn select<G: WeightedGraph>(graph: &G, count: usize, deadline: &Deadline) -> Option<Self> {
+    pub(super) fn select<G: SpatialGraph>(graph: &G, count: usize, deadline: &Deadline) -> Option<Self> {
         let vertex_count = graph.vertex_count();
         let count = count.min(vertex_count);
         let mut corners = Vec::with_capacity(count);

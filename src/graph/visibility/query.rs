@@ -9,7 +9,8 @@ use super::chains::Rows;
 use super::triangulation::NONE;
 use super::{Connections, VisibilityGraph};
 use crate::geometry::{distance, Point};
-use crate::graph::search::{search_graph, search_with, Search, WeightedGraph};
+use crate::graph::search::{search_graph, search_with, Search};
+use crate::graph::SpatialGraph;
 
 /// Landmarks an A* query evaluates at most: those whose bound at the start is largest.
 const ACTIVE_LANDMARKS: usize = 4;
@@ -28,6 +29,7 @@ struct ChainRun {
 }
 
 /// The corner graph with a query's start (index n) and goal (index n + 1) attached.
+#[derive(Debug)]
 pub(super) struct QueryGraph<'g> {
     graph: &'g VisibilityGraph,
     start: Point,
@@ -85,7 +87,7 @@ impl<'g> QueryGraph<'g> {
                     waypoints.push(self.graph.corners.point(corner as usize))
                 });
             }
-            waypoints.push(self.position(to));
+            waypoints.push(self.point(to));
         }
         Some((waypoints, found.cost))
     }
@@ -233,12 +235,12 @@ impl<'g> QueryGraph<'g> {
     }
 }
 
-impl WeightedGraph for QueryGraph<'_> {
+impl SpatialGraph for QueryGraph<'_> {
     fn vertex_count(&self) -> usize {
         self.graph.corners.len() + 2
     }
 
-    fn position(&self, vertex: usize) -> Point {
+    fn point(&self, vertex: usize) -> Point {
         let corner_count = self.graph.corners.len();
         match vertex {
             v if v < corner_count => self.graph.corners.point(v),
@@ -251,5 +253,10 @@ impl WeightedGraph for QueryGraph<'_> {
     /// the start and out of the goal are never needed and not offered.
     fn for_each_neighbour<F: FnMut(usize, f64)>(&self, vertex: usize, mut visit: F) {
         self.steps_from(vertex, |target, length, _| visit(target, length));
+    }
+
+    fn neighbours_into(&self, vertex: usize, out: &mut Vec<(usize, f64)>) {
+        out.clear();
+        self.for_each_neighbour(vertex, |neighbour, cost| out.push((neighbour, cost)));
     }
 }
