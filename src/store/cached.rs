@@ -407,6 +407,39 @@ mod tests {
         format!("map-{map}")
     }
 
+    /// The reservation step `index`, a `Step::Insert` of `robot` on `map` at `created` lasting
+    /// `life` seconds, adds.
+    fn step_reservation(index: usize, map: u8, robot: u8, created: Micros, life: u8) -> Reservation {
+        let mut new = reservation(
+            &format!("r{index}"),
+            "fleet",
+            &format!("robot-{robot}"),
+            created,
+            created + i64::from(life) * SECOND,
+        );
+        new.map_id = map_name(map);
+        new
+    }
+
+    /// The id of the reservation of `new`'s robot active on its map in `store` when `new` is
+    /// created: the one a replacement ends.
+    fn own_active(store: &impl ReservationStore, new: &Reservation) -> Option<String> {
+        store
+            .active_on_map(&new.map_id, new.created_at)
+            .expect("read")
+            .into_iter()
+            .find(|active| active.robot.id == new.robot.id)
+            .map(|active| active.id)
+    }
+
+    fn release_status(complete: bool) -> ReservationStatus {
+        if complete {
+            ReservationStatus::Completed
+        } else {
+            ReservationStatus::Cancelled
+        }
+    }
+
     /// One database written by several processes, as PostgreSQL is: every replica's store
     /// shares it and answers the map's version (its last event's sequence number).
     #[derive(Debug, Clone)]
@@ -519,25 +552,8 @@ mod tests {
             for (index, step) in steps.into_iter().enumerate() {
                 match step {
                     Step::Insert { map, robot, at, life, replace } => {
-                        let created = tick(at);
-                        let mut new = reservation(
-                            &format!("r{index}"),
-                            "fleet",
-                            &format!("robot-{robot}"),
-                            created,
-                            created + i64::from(life) * SECOND,
-                        );
-                        new.map_id = map_name(map);
-                        let replaces = if replace {
-                            plain
-                                .active_on_map(&new.map_id, created)
-                                .expect("read")
-                                .into_iter()
-                                .find(|active| active.robot.id == new.robot.id)
-                                .map(|active| active.id)
-                        } else {
-                            None
-                        };
+                        let new = step_reservation(index, map, robot, tick(at), life);
+                        let replaces = if replace { own_active(&plain, &new) } else { None };
                         let a = plain.insert(&new, replaces.as_deref(), None).map_err(|e| e.to_string());
                         let b = cached.insert(&new, replaces.as_deref(), None).map_err(|e| e.to_string());
                         prop_assert_eq!(&a, &b);
@@ -547,7 +563,7 @@ mod tests {
                     }
                     Step::Release { nth, at, complete } => {
                         let Some(id) = inserted.get(usize::from(nth)) else { continue };
-                        let status = if complete { ReservationStatus::Completed } else { ReservationStatus::Cancelled };
+                        let status = release_status(complete);
                         let at = tick(at);
                         let a = plain.release(id, status, at).expect("release");
                         let b = cached.release(id, status, at).expect("release");
@@ -585,32 +601,15 @@ mod tests {
                         let replica = &replicas[usize::from(via)];
                         match step {
                             Step::Insert { map, robot, at, life, replace } => {
-                                let created = tick(at);
-                                let mut new = reservation(
-                                    &format!("r{index}"),
-                                    "fleet",
-                                    &format!("robot-{robot}"),
-                                    created,
-                                    created + i64::from(life) * SECOND,
-                                );
-                                new.map_id = map_name(map);
-                                let replaces = replace
-                                    .then(|| {
-                                        replica
-                                            .active_on_map(&new.map_id, created)
-                                            .expect("read")
-                                            .into_iter()
-                                            .find(|active| active.robot.id == new.robot.id)
-                                            .map(|active| active.id)
-                                    })
-                                    .flatten();
+                                let new = step_reservation(index, map, robot, tick(at), life);
+                                let replaces = if replace { own_active(replica, &new) } else { None };
                                 if replica.insert(&new, replaces.as_deref(), None).is_ok() {
                                     inserted.push(new.id);
                                 }
                             }
                             Step::Release { nth, at, complete } => {
                                 let Some(id) = inserted.get(usize::from(nth)) else { continue };
-                                let status = if complete { ReservationStatus::Completed } else { ReservationStatus::Cancelled };
+                                let status = release_status(complete);
                                 replica.release(id, status, tick(at)).expect("release");
                             }
                             Step::Read { map, at } => {
