@@ -23,6 +23,7 @@ fn settings(sequence: SequencePolicy) -> FleetSettings {
         communication_range: 5.0,
         lambda2_step: 1.0,
         max_expansions: 500_000,
+        goal_hold: f64::INFINITY,
     }
 }
 

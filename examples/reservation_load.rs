@@ -12,7 +12,12 @@
 //! With `--steady`, a fleet manager's steady state instead: the 2,000-rack warehouse, `--active`
 //! (default 1,000) reservations whose departures are spread over the next ten minutes (one every
 //! 0.6 s, the first a minute from now) with the default hold at the goal (30 s), each request
-//! replacing one robot's reservation with the same departure.
+//! replacing one robot's reservation with the same departure. The robots standing deepest in
+//! the floor leave first (the aisle starts, then the inner wall ring, the outer ring last), and
+//! the set-up books the last departure first: a reservation holds its start only once granted,
+//! so each robot is planned knowing every robot that still stands while it drives (booked in
+//! departure order, a robot's route runs through the places of robots not yet booked, which are
+//! then refused).
 //!
 //! `--db postgres://USER@HOST:PORT/DB` runs on an empty PostgreSQL database instead, and
 //! `--replicas 2` starts two servers (each its own store, locks and caches) on it, the clients
@@ -162,7 +167,8 @@ async fn main() -> anyhow::Result<()> {
     let now = time::OffsetDateTime::now_utc();
     let departure = |index: usize| -> anyhow::Result<String> {
         let at = if args.steady {
-            now + time::Duration::seconds(60) + time::Duration::milliseconds(600 * index as i64)
+            now + time::Duration::seconds(60)
+                + time::Duration::milliseconds(600 * (active - 1 - index) as i64)
         } else {
             now + time::Duration::seconds(600)
         };

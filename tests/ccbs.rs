@@ -471,6 +471,7 @@ fn ccbs_and_prioritized(roadmap: &Roadmap, pairs: &[(usize, usize)]) -> (f64, Op
             communication_range: 10.0,
             lambda2_step: 0.5,
             max_expansions: 100_000,
+            goal_hold: f64::INFINITY,
         },
     );
     let prioritized = prioritized.failures.is_empty().then(|| {

@@ -167,6 +167,7 @@ proptest! {
             communication_range: 3.0,
             lambda2_step: 0.5,
             max_expansions: 20_000,
+            goal_hold: f64::INFINITY,
         };
         let outcome = plan_fleet(&members, &settings);
         prop_assert_eq!(outcome.plans.iter().filter(|p| p.is_some()).count() + outcome.failures.len(), members.len());
@@ -251,6 +252,7 @@ fn paper_fleet_on_visibility_roadmaps_keeps_clear_of_walls_and_of_each_other() {
         communication_range: 4.0,
         lambda2_step: 0.5,
         max_expansions: 200_000,
+        goal_hold: f64::INFINITY,
     };
     let outcome = plan_fleet(&members, &settings);
     assert!(outcome.failures.is_empty(), "{:?}", outcome.failures);

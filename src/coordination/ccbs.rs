@@ -436,6 +436,7 @@ impl Search<'_, '_> {
             radius: member.radius,
             speed: member.speed,
             departure: member.departure,
+            goal_hold: f64::INFINITY,
             margin: self.settings.separation_margin,
             max_expansions: self.settings.sipp_max_expansions,
             heuristic_weight: 1.0,

@@ -122,6 +122,23 @@ pub struct FleetSettings {
     pub lambda2_step: f64,
     /// SIPP expansion bound per robot.
     pub max_expansions: usize,
+    /// How long each robot must be able to stay at its goal after arriving, seconds:
+    /// `f64::INFINITY` for a fleet plan (robots park there for good), a reservation's hold at the
+    /// goal when one robot is fitted into a schedule. A planned robot is reserved at its goal
+    /// for as long for the robots planned after it.
+    pub goal_hold: f64,
+}
+
+impl FleetSettings {
+    /// The reservation a planned robot makes for those planned after it: its motion, then its
+    /// goal for [`Self::goal_hold`] seconds.
+    fn planned(&self, motion: Motion, radius: f64) -> MovingDisc {
+        MovingDisc {
+            until: motion.end_time() + self.goal_hold,
+            motion,
+            radius,
+        }
+    }
 }
 
 /// Outcome of planning a fleet.
@@ -296,6 +313,7 @@ impl<'m, 'a> FleetPlanner<'m, 'a> {
                 radius: fleet_member.radius,
                 speed: fleet_member.speed,
                 departure: fleet_member.departure,
+                goal_hold: self.settings.goal_hold,
                 margin: self.settings.separation_margin,
                 max_expansions: self.settings.max_expansions,
                 heuristic_weight,
@@ -521,7 +539,7 @@ fn resume_point(
         group.iter().all(|&member| match planner.plan(member, &reserved) {
             Ok(plan) => {
                 let radius = planner.members[member].radius;
-                reserved.push(MovingDisc::for_ever(plan.motion, radius));
+                reserved.push(planner.settings.planned(plan.motion, radius));
                 true
             }
             Err(_) => false,
@@ -624,7 +642,11 @@ fn reserved_before(
     }
     for &member in picks {
         if let Some(plan) = &plans[member] {
-            reserved.push(MovingDisc::for_ever(plan.motion.clone(), members[member].radius));
+            reserved.push(
+                planner
+                    .settings
+                    .planned(plan.motion.clone(), members[member].radius),
+            );
         }
     }
     reserved
@@ -720,11 +742,11 @@ fn plan_in_order(
             (member, planned)
         };
         sequence.push(member);
-        let motion = match &planned {
-            Ok(plan) => plan.motion.clone(),
-            Err(_) => parked_at_start(&members[member]),
+        let radius = members[member].radius;
+        let disc = match &planned {
+            Ok(plan) => settings.planned(plan.motion.clone(), radius),
+            Err(_) => MovingDisc::for_ever(parked_at_start(&members[member]), radius),
         };
-        let disc = MovingDisc::for_ever(motion, members[member].radius);
         candidates.forget_conflicting(members, &disc, settings.separation_margin);
         reserved.push(disc);
         match planned {
@@ -1015,6 +1037,7 @@ mod tests {
             communication_range: 5.0,
             lambda2_step: 0.5,
             max_expansions: 50_000,
+            goal_hold: f64::INFINITY,
         }
     }
 

@@ -35,6 +35,10 @@ pub struct SippQuery<'a> {
     pub speed: f64,
     /// Time the robot leaves its start, seconds; it sits there from t = 0 until then.
     pub departure: f64,
+    /// How long the robot must be able to stay at its goal after arriving, seconds:
+    /// `f64::INFINITY` for good (a fleet plan's robots park there), a reservation's hold at the
+    /// goal otherwise (its reservation ends then, so later motions may pass).
+    pub goal_hold: f64,
     /// Extra separation required beyond the sum of radii, metres.
     pub margin: f64,
     /// Upper bound on state expansions (guards against pathological inputs).
@@ -216,11 +220,11 @@ pub fn plan_earliest_arrival_constrained(
         .into_iter()
         .find(|interval| interval.start <= 0.0 && interval.end >= query.departure)
         .ok_or(SippFailure::StartOccupied)?;
-    // A goal taken for good (no safe interval lasting for ever) can only end in an exhausted
-    // search; saying so at once spares flooding the roadmap.
+    // A goal never free for the hold can only end in an exhausted search; saying so at once
+    // spares flooding the roadmap.
     if !intervals_of(query.goal)
         .iter()
-        .any(|interval| interval.end == f64::INFINITY)
+        .any(|interval| holds_goal(interval, interval.start, query.goal_hold))
     {
         return Err(SippFailure::NoConflictFreePath);
     }
@@ -328,7 +332,7 @@ pub fn plan_earliest_arrival_constrained(
         }
         closed[state] = true;
         let current = states[state];
-        if current.vertex == query.goal && current.interval.end == f64::INFINITY {
+        if current.vertex == query.goal && holds_goal(&current.interval, current.arrival, query.goal_hold) {
             return Ok(reconstruct(query, &states, state));
         }
         expansions += 1;
@@ -354,6 +358,12 @@ pub fn plan_earliest_arrival_constrained(
         }
     }
     Err(SippFailure::NoConflictFreePath)
+}
+
+/// Whether a robot arriving at `arrival` in the safe `interval` can stay `hold` seconds
+/// (`f64::INFINITY`: for good).
+fn holds_goal(interval: &Interval, arrival: f64, hold: f64) -> bool {
+    interval.end == f64::INFINITY || interval.end - arrival >= hold
 }
 
 fn reconstruct(query: &SippQuery<'_>, states: &[State], goal_state: usize) -> TimedPlan {
@@ -430,6 +440,7 @@ mod tests {
             radius: 0.4,
             speed: 1.0,
             departure: 0.0,
+            goal_hold: f64::INFINITY,
             margin: 0.1,
             max_expansions: 10_000,
             heuristic_weight: 1.0,

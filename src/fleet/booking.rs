@@ -164,8 +164,15 @@ impl Fleet<'_> {
             algorithm: booking.algorithm,
             parameters: booking.parameters.clone(),
         };
-        let scheduled = schedule_robot(&scenario, spaces, &booked, departure + booking.horizon, deadline)
-            .map_err(|error| schedule_error(error, &others, budget_ms))?;
+        let scheduled = schedule_robot(
+            &scenario,
+            spaces,
+            &booked,
+            departure + booking.horizon,
+            booking.hold_at_goal,
+            deadline,
+        )
+        .map_err(|error| schedule_error(error, &others, budget_ms))?;
         if self.now() + COMMIT_ALLOWANCE > depart_at {
             return Ok(None);
         }

@@ -119,6 +119,7 @@ pub fn fleet_settings(scenario: &Scenario) -> FleetSettings {
         communication_range: parameters.communication_range,
         lambda2_step: parameters.lambda2_step,
         max_expansions: parameters.max_expansions as usize,
+        goal_hold: f64::INFINITY,
     }
 }
 

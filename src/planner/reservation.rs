@@ -9,7 +9,7 @@
 use super::fleet::{fleet_settings, robot_roadmap, CoordinationRoadmaps, SIDE_STEP_SLACK};
 use super::{plan_robot_with, prepare_until, report, EdgeEvaluation, SpaceSource};
 use crate::coordination::motion::{Motion, TimedPoint};
-use crate::coordination::prioritized::plan_fleet_among;
+use crate::coordination::prioritized::{plan_fleet_among, FleetSettings};
 use crate::coordination::safe_intervals::{unsafe_departures, unsafe_times_at, MovingDisc, PLANNING_SLACK};
 use crate::coordination::separation::motion_box;
 use crate::coordination::sipp::SippFailure;
@@ -82,8 +82,9 @@ pub enum ConflictCause {
 
 /// Plans the one robot of `scenario` (its `departure` in seconds from the origin) against
 /// `booked`, the motions of the reservations already granted (seconds from the origin), so that
-/// it keeps r_i + r_j + `separation_margin` from each while they last and arrives at most
-/// `horizon` seconds after the origin.
+/// it keeps r_i + r_j + `separation_margin` from each while they last, arrives at most
+/// `horizon` seconds after the origin and can then stay at its goal for `hold_at_goal` seconds
+/// (its own reservation ends then, so only that long need the goal be clear of the others).
 ///
 /// The workspace is a registered map's, validated when it was registered
 /// ([`crate::validate::validate_workspace`]); only the robot and the parameters are checked here.
@@ -92,6 +93,7 @@ pub fn schedule_robot(
     spaces: &dyn SpaceSource,
     booked: &[MovingDisc],
     horizon: f64,
+    hold_at_goal: f64,
     deadline: &Deadline,
 ) -> Result<Scheduled, ScheduleError> {
     validate_fleet(scenario).map_err(PlanError::from)?;
@@ -138,7 +140,11 @@ pub fn schedule_robot(
     let spacing = SIDE_STEP_SLACK * (robot.radius + largest_radius + margin);
     let graphs = CoordinationRoadmaps::new(&roadmap, path, prepared.robots[0].robot.cspace(), spacing);
     let (member, wider) = graphs.member(robot);
-    let outcome = plan_fleet_among(&[member], &[wider], booked, &fleet_settings(scenario), deadline);
+    let settings = FleetSettings {
+        goal_hold: hold_at_goal,
+        ..fleet_settings(scenario)
+    };
+    let outcome = plan_fleet_among(&[member], &[wider], booked, &settings, deadline);
     let blocking = || in_the_way(scenario, path, booked);
     let plan = match (
         outcome.plans.into_iter().next().flatten(),
@@ -242,16 +248,27 @@ mod tests {
         }
     }
 
+    /// [`schedule_robot`] holding the goal for good.
     fn schedule(
         scenario: &Scenario,
         booked: &[MovingDisc],
         horizon: f64,
+    ) -> Result<Scheduled, ScheduleError> {
+        schedule_holding(scenario, booked, horizon, f64::INFINITY)
+    }
+
+    fn schedule_holding(
+        scenario: &Scenario,
+        booked: &[MovingDisc],
+        horizon: f64,
+        hold_at_goal: f64,
     ) -> Result<Scheduled, ScheduleError> {
         schedule_robot(
             scenario,
             &RequestSpaces::new(),
             booked,
             horizon,
+            hold_at_goal,
             &Deadline::none(),
         )
     }
@@ -302,6 +319,64 @@ mod tests {
             "{:?}",
             scheduled.motion
         );
+    }
+
+    /// A robot of radius 0.2 standing at (9, 3) until `leaves`, then driving to (9, 7) at 1 m/s
+    /// and parked there until 100 s.
+    fn passing_the_goal_at(leaves: f64) -> MovingDisc {
+        let motion = Motion::new(vec![
+            TimedPoint {
+                t: leaves,
+                point: Point::new(9.0, 3.0),
+            },
+            TimedPoint {
+                t: leaves + 4.0,
+                point: Point::new(9.0, 7.0),
+            },
+        ])
+        .unwrap();
+        MovingDisc {
+            motion,
+            radius: 0.2,
+            until: 100.0,
+        }
+    }
+
+    /// The independent check of a fitted robot: from its arrival until `hold` seconds later it
+    /// stands at its goal at least r + r' + margin from `other` (sampled every millisecond and at
+    /// the other's way points).
+    fn goal_stays_clear(scheduled: &Scheduled, goal: Point, other: &MovingDisc, hold: f64) -> bool {
+        let arrival = scheduled.motion.end_time();
+        let clearance = 0.2 + other.radius + Parameters::default().separation_margin;
+        let mut times: Vec<f64> = (0..=(hold * 1000.0) as usize)
+            .map(|step| arrival + step as f64 / 1000.0)
+            .collect();
+        times.extend(other.motion.points().iter().map(|point| point.t));
+        times
+            .into_iter()
+            .filter(|&t| t >= arrival && t <= (arrival + hold).min(other.until))
+            .all(|t| distance(goal, other.motion.position(t)) >= clearance - 1e-9)
+    }
+
+    #[test]
+    fn a_goal_need_be_clear_only_for_the_hold() {
+        // The robot from (3, 5) reaches (9, 5) after 6 s at the earliest; the other robot drives
+        // through (9, 5) (from (9, 3) to (9, 7)) leaving at `leaves`.
+        let goal = Point::new(9.0, 5.0);
+        let scenario = one_robot(Point::new(3.0, 5.0), goal, 0.0, Algorithm::Mrpp);
+        // Passing 30 s after the earliest arrival: a 10 s hold does not wait for it, holding for
+        // good does.
+        let late = passing_the_goal_at(36.0);
+        let held = schedule_holding(&scenario, std::slice::from_ref(&late), 1000.0, 10.0).unwrap();
+        assert!((held.motion.end_time() - 6.0).abs() < 1e-6, "{:?}", held.motion);
+        assert!(goal_stays_clear(&held, goal, &late, 10.0));
+        let for_good = schedule(&scenario, std::slice::from_ref(&late), 1000.0).unwrap();
+        assert!(for_good.motion.end_time() > 36.0, "{:?}", for_good.motion);
+        // Passing 5 s after the earliest arrival: a 10 s hold must wait until it has gone by.
+        let soon = passing_the_goal_at(11.0);
+        let held = schedule_holding(&scenario, std::slice::from_ref(&soon), 1000.0, 10.0).unwrap();
+        assert!(held.motion.end_time() > 11.0, "{:?}", held.motion);
+        assert!(goal_stays_clear(&held, goal, &soon, 10.0));
     }
 
     #[test]
