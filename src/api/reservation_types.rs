@@ -80,7 +80,8 @@ pub struct ReservationRequest {
     /// The scenario parameters (separation margin, inflation, edge costs, search limits).
     #[serde(default)]
     pub parameters: Parameters,
-    /// Seconds the robot stays parked at its goal after arriving, an obstacle for everyone else;
+    /// Seconds the robot stays parked at its goal after arriving, an obstacle for everyone else
+    /// (and only this long must its goal be clear of the other reservations);
     /// 0–86400; default: the server's `--hold-at-goal-seconds` (30).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     #[schema(minimum = 0.0, maximum = 86400.0)]

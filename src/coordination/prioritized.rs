@@ -630,10 +630,7 @@ fn reserved_before(
         .map(|member| member.radius)
         .chain(planner.parked.iter().map(|disc| disc.radius))
         .fold(0.0, f64::max);
-    let mut reserved = Reserved::new(2.0 * largest + planner.settings.separation_margin);
-    for disc in planner.parked {
-        reserved.push(disc.clone());
-    }
+    let mut reserved = Reserved::holding(2.0 * largest + planner.settings.separation_margin, planner.parked);
     for &(member, _) in given_up {
         reserved.push(MovingDisc::for_ever(
             parked_at_start(&members[member]),
@@ -778,33 +775,41 @@ const DETOUR_REGIONS: [(f64, f64); 2] = [(4.0, 8.0), (12.0, 24.0)];
 /// earliest arrival there.
 const WHOLE_ROADMAP_WEIGHT: f64 = 1.5;
 
-/// The motions reserved so far, with their index for the space-time searches and the places
-/// where they stay for ever.
+/// The motions reserved so far: their index for the space-time searches and the places where
+/// they stay for ever.
 struct Reserved {
-    discs: Vec<MovingDisc>,
     index: ReservationIndex,
     parked: ParkedDiscs,
 }
 
 impl Reserved {
-    /// Nothing reserved yet; searches will reach about `reach` metres (two radii and the margin).
-    fn new(reach: f64) -> Self {
-        Self {
-            discs: Vec::new(),
+    /// `discs` reserved (indexed, not copied); searches will reach about `reach` metres (two
+    /// radii and the margin).
+    fn holding(reach: f64, discs: &[MovingDisc]) -> Self {
+        let mut reserved = Self {
             index: ReservationIndex::with_reach(reach),
             parked: ParkedDiscs::with_reach(reach),
+        };
+        for disc in discs {
+            reserved.index.push(disc);
+            reserved.park(disc);
         }
+        reserved
     }
 
     fn push(&mut self, disc: MovingDisc) {
         self.index.push(&disc);
+        self.park(&disc);
+    }
+
+    /// Records where `disc` stays for ever, if it does.
+    fn park(&mut self, disc: &MovingDisc) {
         if disc.until == f64::INFINITY {
             let end = disc.motion.points().last().map(|point| point.point);
             if let Some(end) = end {
                 self.parked.push(end, disc.radius);
             }
         }
-        self.discs.push(disc);
     }
 }
 
