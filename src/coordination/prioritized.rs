@@ -1090,6 +1090,45 @@ mod tests {
     }
 
     #[test]
+    fn a_goal_held_for_a_while_frees_the_way_after_its_hold() {
+        // One lane x = 0..5: A drives from x = 0 to its goal x = 2 (arriving at t = 2), B from
+        // x = 5 to x = 0 through A's goal, planned after A.
+        let mut roadmap = Roadmap::new((0..6).map(|x| Point::new(x as f64, 0.0)).collect());
+        for x in 0..5 {
+            roadmap.add_edge(x, x + 1, 1.0);
+        }
+        let member = |id, start, goal| FleetMember {
+            id,
+            roadmap: &roadmap,
+            start,
+            goal,
+            radius: 0.3,
+            speed: 1.0,
+            departure: 0.0,
+        };
+        let members = [member("A", 0, 2), member("B", 5, 0)];
+        let for_good = plan_fleet(&members, &settings(SequencePolicy::Given));
+        assert!(for_good.plans[1].is_none(), "{for_good:?}");
+        let held = FleetSettings {
+            goal_hold: 3.0,
+            ..settings(SequencePolicy::Given)
+        };
+        let outcome = plan_fleet(&members, &held);
+        assert!(outcome.failures.is_empty(), "{:?}", outcome.failures);
+        let a = &outcome.plans[0].as_ref().unwrap().motion;
+        let b = &outcome.plans[1].as_ref().unwrap().motion;
+        assert!((a.end_time() - 2.0).abs() < 1e-9, "{a:?}");
+        // While A's reservation lasts (until 2 + 3 s), B keeps 0.3 + 0.3 + 0.1 m from it,
+        // sampled every millisecond; B passes x = 2 only after it.
+        for step in 0..=5000 {
+            let t = step as f64 / 1000.0;
+            let gap = distance(a.position(t), b.position(t));
+            assert!(gap >= 0.7 - 1e-9, "t = {t}: {gap}");
+        }
+        assert!(b.end_time() > 5.0 + 2.0, "{b:?}");
+    }
+
+    #[test]
     fn a_blocked_robot_is_reported_and_the_others_planned() {
         let roadmap = grid_roadmap(3, 1.0);
         let members = [
