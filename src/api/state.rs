@@ -15,7 +15,7 @@ use super::metrics::Metrics;
 use super::problem::ApiError;
 use crate::budget::MemoryBudget;
 use crate::deadline::Deadline;
-use crate::fleet::{Clock, Fleet, FleetError, MapLocks, SystemClock};
+use crate::fleet::{Clock, Fleet, FleetError, KeptIndexes, MapLocks, SystemClock};
 use crate::scenario::Workspace;
 use crate::store::{ReservationStore, StoreError};
 
@@ -40,6 +40,8 @@ pub struct AppState {
     pub clock: Arc<dyn Clock>,
     /// Places for open change streams (`--max-event-streams`).
     pub event_streams: Arc<Semaphore>,
+    /// The reservation index of each map, kept between bookings.
+    pub kept_indexes: Arc<KeptIndexes>,
 }
 
 impl AppState {
@@ -75,6 +77,7 @@ impl AppState {
             metrics: Arc::new(Metrics::new()),
             shutting_down: Arc::default(),
             event_streams: Arc::new(Semaphore::new(config.max_event_streams)),
+            kept_indexes: Arc::new(KeptIndexes::default()),
             config: Arc::new(config),
         }
     }
@@ -99,6 +102,7 @@ impl AppState {
             store: self.store.as_ref(),
             clock: self.clock.as_ref(),
             latency: self.metrics.as_ref(),
+            indexes: self.kept_indexes.as_ref(),
         }
     }
 
@@ -117,11 +121,13 @@ impl AppState {
         operation: impl FnOnce(Fleet<'_>) -> Result<T, FleetError> + Send + 'static,
     ) -> Result<T, ApiError> {
         let (store, clock, metrics) = (self.store.clone(), self.clock.clone(), self.metrics.clone());
+        let indexes = self.kept_indexes.clone();
         tokio::task::spawn_blocking(move || {
             let fleet = Fleet {
                 store: store.as_ref(),
                 clock: clock.as_ref(),
                 latency: metrics.as_ref(),
+                indexes: indexes.as_ref(),
             };
             operation(fleet).map_err(ApiError::from)
         })

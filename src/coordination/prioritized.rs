@@ -19,7 +19,7 @@ use super::detour::{path_is_clear, region_around, static_detour, ParkedDiscs};
 use super::history::sample_times;
 use super::motion::{closest_approach, Motion};
 use super::safe_intervals::ReservationIndex;
-use super::safe_intervals::{MovingDisc, PLANNING_SLACK};
+use super::safe_intervals::{MovingDisc, ShiftedIndex, PLANNING_SLACK};
 use super::separation::motion_box;
 use super::sipp::{distances_to, plan_earliest_arrival_indexed, SippFailure, SippQuery, TimedPlan};
 use crate::deadline::{Deadline, NO_DEADLINE};
@@ -171,6 +171,8 @@ struct FleetPlanner<'m, 'a> {
     settings: &'m FleetSettings,
     /// Bodies standing still all along that every member avoids.
     parked: &'m [MovingDisc],
+    /// An index of exactly `parked`, kept by the caller.
+    parked_index: Option<&'m ShiftedIndex>,
     /// When planning gives up.
     deadline: &'m Deadline,
     /// Per member, a wider roadmap to plan on when its own has no plan (empty: none for anyone).
@@ -199,6 +201,7 @@ impl<'m, 'a> FleetPlanner<'m, 'a> {
             members,
             settings,
             parked: &[],
+            parked_index: None,
             deadline: &NO_DEADLINE,
             wider: &[],
             to_goal: members.iter().map(|_| OnceCell::new()).collect(),
@@ -450,17 +453,21 @@ pub fn plan_fleet(members: &[FleetMember<'_>], settings: &FleetSettings) -> Flee
 /// (robots that cannot reach their goals, standing at their starts), giving up at `deadline`:
 /// then the outcome's failures include [`SippFailure::DeadlineExceeded`] and planning stopped.
 /// A member with a `wider` roadmap (same index; the slice may be empty) is planned there when
-/// its own roadmap has no conflict-free plan.
+/// its own roadmap has no conflict-free plan. `parked_index`, when given, is an index kept
+/// elsewhere of exactly the `parked` motions (none of them staying for ever), searched instead
+/// of indexing them again.
 pub fn plan_fleet_among<'a>(
     members: &[FleetMember<'a>],
     wider: &[Option<WiderRoadmap<'a>>],
     parked: &[MovingDisc],
+    parked_index: Option<&ShiftedIndex>,
     settings: &FleetSettings,
     deadline: &Deadline,
 ) -> FleetOutcome {
     let mut planner = FleetPlanner::new(members, settings);
     planner.wider = wider;
     planner.parked = parked;
+    planner.parked_index = parked_index;
     planner.deadline = deadline;
     plan_fleet_with(&planner)
 }
@@ -630,7 +637,11 @@ fn reserved_before(
         .map(|member| member.radius)
         .chain(planner.parked.iter().map(|disc| disc.radius))
         .fold(0.0, f64::max);
-    let mut reserved = Reserved::holding(2.0 * largest + planner.settings.separation_margin, planner.parked);
+    let reach = 2.0 * largest + planner.settings.separation_margin;
+    let mut reserved = match planner.parked_index {
+        Some(kept) => Reserved::on(reach, kept, planner.parked),
+        None => Reserved::holding(reach, planner.parked),
+    };
     for &(member, _) in given_up {
         reserved.push(MovingDisc::for_ever(
             parked_at_start(&members[member]),
@@ -792,6 +803,18 @@ impl Reserved {
         };
         for disc in discs {
             reserved.index.push(disc);
+            reserved.park(disc);
+        }
+        reserved
+    }
+
+    /// `discs` reserved and already indexed in `kept`.
+    fn on(reach: f64, kept: &ShiftedIndex, discs: &[MovingDisc]) -> Self {
+        let mut reserved = Self {
+            index: ReservationIndex::on_base(reach, kept.clone()),
+            parked: ParkedDiscs::with_reach(reach),
+        };
+        for disc in discs {
             reserved.park(disc);
         }
         reserved

@@ -52,6 +52,18 @@ pub struct Interval {
     pub end: f64,
 }
 
+impl Interval {
+    /// The part from t = 0 on of the same interval `by` seconds later (infinite ends stay
+    /// infinite); `None` when it ends before 0.
+    fn shifted(self, by: f64) -> Option<Self> {
+        let end = self.end + by;
+        (end >= 0.0).then(|| Self {
+            start: (self.start + by).max(0.0),
+            end,
+        })
+    }
+}
+
 /// One linear piece of a reserved motion: from `from` at `t0` to `to` at `t1` (t0 may be −∞ and
 /// t1 +∞ for the parked pieces before departure and after arrival, with `from == to`).
 #[derive(Debug, Clone, Copy)]
@@ -317,6 +329,18 @@ pub struct ReservationIndex {
     cells: FxHashMap<(i64, i64), Vec<CellEntry>>,
     /// Largest reserved radius, metres.
     largest_radius: f64,
+    /// Another index answered as part of this one, its times shifted ([`Self::on_base`]).
+    base: Option<ShiftedIndex>,
+}
+
+/// An index kept between searches whose times count from another origin: a time t of the
+/// searches is t + `shift` seconds in `index` (a fleet manager keeps one index per map from
+/// one origin and plans each request from its own "now").
+#[derive(Debug, Clone)]
+pub struct ShiftedIndex {
+    pub index: std::sync::Arc<ReservationIndex>,
+    /// Seconds from the index's origin to the searches' origin.
+    pub shift: f64,
 }
 
 /// Most cells one piece is filed under; a piece whose box covers more is filed under the
@@ -343,11 +367,52 @@ impl ReservationIndex {
             cell_size: (4.0 * reach).max(0.5),
             cells: FxHashMap::default(),
             largest_radius: 0.0,
+            base: None,
         }
     }
 
-    /// Adds every piece of `disc`'s motion.
-    pub fn push(&mut self, disc: &MovingDisc) {
+    /// [`Self::with_reach`] that also answers for every motion of `base` (nothing of it is
+    /// copied; motions pushed later go into this index only).
+    pub fn on_base(reach: f64, base: ShiftedIndex) -> Self {
+        Self {
+            base: Some(base),
+            ..Self::with_reach(reach)
+        }
+    }
+
+    /// Takes the pieces `numbers` (as [`Self::push`] returned them) out of every answer: their
+    /// time spans become empty, so no query meets them (the storage stays until the index is
+    /// made again).
+    pub fn retire(&mut self, numbers: std::ops::Range<u32>) {
+        const GONE: (f64, f64) = (f64::INFINITY, f64::NEG_INFINITY);
+        for number in numbers {
+            let Some(reserved) = self.pieces.get_mut(number as usize) else {
+                continue;
+            };
+            (reserved.piece.t0, reserved.piece.t1) = GONE;
+            let (min, max) = (reserved.min, reserved.max);
+            let (columns, rows) = self.cell_range(min, max);
+            for row in rows {
+                for column in columns.clone() {
+                    let Some(entries) = self.cells.get_mut(&(column, row)) else {
+                        continue;
+                    };
+                    for entry in entries.iter_mut().filter(|entry| entry.number == number) {
+                        (entry.t0, entry.t1) = GONE;
+                    }
+                }
+            }
+        }
+    }
+
+    /// Pieces filed so far (live or retired), the measure of when to make the index again.
+    pub fn piece_count(&self) -> usize {
+        self.pieces.len()
+    }
+
+    /// Adds every piece of `disc`'s motion; returns their numbers (for [`Self::retire`]).
+    pub fn push(&mut self, disc: &MovingDisc) -> std::ops::Range<u32> {
+        let first = self.pieces.len() as u32;
         self.largest_radius = self.largest_radius.max(disc.radius);
         for piece in pieces(disc) {
             let min = Point::new(piece.from.x.min(piece.to.x), piece.from.y.min(piece.to.y));
@@ -372,6 +437,7 @@ impl ReservationIndex {
             }
             self.pieces.push(reserved);
         }
+        first..self.pieces.len() as u32
     }
 
     /// Cell coordinate of `value` metres.
@@ -485,6 +551,14 @@ impl ReservationIndex {
                 push_standing_conflict(&reserved.piece, point, reach, &mut intervals);
             },
         );
+        if let Some(base) = &self.base {
+            let shifted = base.index.unsafe_times_at(point, radius, margin);
+            intervals.extend(
+                shifted
+                    .into_iter()
+                    .filter_map(|interval| interval.shifted(-base.shift)),
+            );
+        }
         merge(intervals)
     }
 
@@ -545,6 +619,23 @@ impl ReservationIndex {
                 intervals.extend(departure_conflict(piece, from, to, duration, reach));
             }
         });
+        if let Some(base) = &self.base {
+            let (shift, base) = (base.shift, &base.index);
+            let shifted = base.unsafe_departures_within(
+                from,
+                to,
+                duration,
+                radius,
+                margin,
+                earliest + shift,
+                latest + shift,
+            );
+            intervals.extend(
+                shifted
+                    .into_iter()
+                    .filter_map(|interval| interval.shifted(-shift)),
+            );
+        }
         merge(intervals)
     }
 }
@@ -989,6 +1080,87 @@ mod tests {
                     within(index.unsafe_departures(from, to, duration, radius, margin))
                 );
             }
+        }
+    }
+
+    /// `disc` with every time `by` seconds later.
+    fn later(disc: &MovingDisc, by: f64) -> MovingDisc {
+        let points = disc
+            .motion
+            .points()
+            .iter()
+            .map(|point| TimedPoint {
+                t: point.t + by,
+                point: point.point,
+            })
+            .collect();
+        MovingDisc {
+            motion: Motion::new(points).unwrap(),
+            radius: disc.radius,
+            until: disc.until + by,
+        }
+    }
+
+    /// The same intervals up to `tolerance` seconds at each end.
+    fn nearly_equal(first: &[Interval], second: &[Interval], tolerance: f64) -> bool {
+        let close = |a: f64, b: f64| a == b || (a - b).abs() <= tolerance;
+        first.len() == second.len()
+            && first
+                .iter()
+                .zip(second)
+                .all(|(a, b)| close(a.start, b.start) && close(a.end, b.end))
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig { cases: 256, ..Default::default() })]
+
+        /// An index kept from another origin, with motions retired from it, answers like the
+        /// full scan of the motions still in it, after the shift.
+        #[test]
+        fn a_shifted_base_with_retired_motions_answers_like_the_full_scan(
+            reserved in reserved_discs(),
+            retired in reserved_discs(),
+            shift in 0.0..5000.0f64,
+            kept_in_base in 0..13usize,
+            from in (-9.0..9.0f64, -9.0..9.0f64),
+            to in (-9.0..9.0f64, -9.0..9.0f64),
+            radius in 0.1..0.6f64,
+            margin in 0.0..0.3f64,
+            earliest in 0.0..40.0f64,
+            window in 0.0..40.0f64,
+        ) {
+            // The base holds the first `kept_in_base` motions (and the retired ones, taken out
+            // again) from an origin `shift` seconds earlier; the rest are pushed on top.
+            let split = kept_in_base.min(reserved.len());
+            let mut base = ReservationIndex::with_reach(1.3);
+            let mut numbers = Vec::new();
+            for (index, disc) in reserved[..split].iter().enumerate() {
+                if let Some(gone) = retired.get(index) {
+                    numbers.push(base.push(&later(gone, shift)));
+                }
+                base.push(&later(disc, shift));
+            }
+            for disc in retired.iter().skip(split) {
+                numbers.push(base.push(&later(disc, shift)));
+            }
+            for range in numbers {
+                base.retire(range);
+            }
+            let base = ShiftedIndex { index: std::sync::Arc::new(base), shift };
+            let mut index = ReservationIndex::on_base(1.3, base);
+            for disc in &reserved[split..] {
+                index.push(disc);
+            }
+            let (from, to) = (p(from.0, from.1), p(to.0, to.1));
+            let duration = distance(from, to);
+            for point in [from, to] {
+                let (kept, scanned) = (index.unsafe_times_at(point, radius, margin), unsafe_times_at(point, radius, &reserved, margin));
+                proptest::prop_assert!(nearly_equal(&kept, &scanned, 1e-6), "{kept:?} {scanned:?}");
+            }
+            let latest = earliest + window;
+            let kept = index.unsafe_departures_within(from, to, duration, radius, margin, earliest, latest);
+            let scanned = ReservationIndex::new(&reserved).unsafe_departures_within(from, to, duration, radius, margin, earliest, latest);
+            proptest::prop_assert!(nearly_equal(&kept, &scanned, 1e-6), "{kept:?} {scanned:?}");
         }
     }
 

@@ -149,6 +149,13 @@ impl Fleet<'_> {
             .iter()
             .map(|reservation| booked_disc(reservation, now, margin))
             .collect::<Result<_, _>>()?;
+        let largest = booked
+            .iter()
+            .map(|disc| disc.radius)
+            .fold(booking.robot.radius, f64::max);
+        let kept = self
+            .indexes
+            .index_of(&booking.map_id, &others, now, margin, 2.0 * largest + margin)?;
         let departure = seconds_between(now, depart_at);
         let robot = &booking.robot;
         let scenario = Scenario {
@@ -168,6 +175,7 @@ impl Fleet<'_> {
             &scenario,
             spaces,
             &booked,
+            Some(&kept),
             departure + booking.horizon,
             booking.hold_at_goal,
             deadline,
@@ -233,7 +241,11 @@ fn check_replacement_start(
 /// A granted reservation as the planner sees it: seconds from `now`, gone when it ends. Its disc
 /// grows by what its own separation margin exceeds `margin` (the new robot's), so every pair keeps
 /// the larger of their two margins.
-fn booked_disc(reservation: &Reservation, now: Micros, margin: f64) -> Result<MovingDisc, FleetError> {
+pub(super) fn booked_disc(
+    reservation: &Reservation,
+    now: Micros,
+    margin: f64,
+) -> Result<MovingDisc, FleetError> {
     let motion = motion_from(reservation, now).ok_or_else(|| FleetError::CorruptTrajectory {
         reservation: reservation.id.clone(),
     })?;

@@ -14,6 +14,7 @@ mod booking;
 mod clock;
 mod error;
 mod idempotency;
+mod kept_index;
 mod locks;
 mod progress;
 #[cfg(test)]
@@ -25,6 +26,7 @@ pub use booking::{AnswerResult, Booked, Booking, DEPARTURE_LEAD};
 pub use clock::{micros_in, micros_of, seconds_between, Clock, ManualClock, SystemClock};
 pub use error::FleetError;
 pub use idempotency::{IdempotencyKey, RecordedAnswer};
+pub use kept_index::KeptIndexes;
 pub use locks::MapLocks;
 pub use progress::{
     come_too_close, ProgressReport, Progressed, FUTURE_TOLERANCE, MIN_POSITION_TOLERANCE, ON_TIME_SECONDS,
@@ -52,6 +54,8 @@ pub struct Fleet<'a> {
     pub store: &'a dyn ReservationStore,
     pub clock: &'a dyn Clock,
     pub latency: &'a dyn StoreLatency,
+    /// The reservation index of each map, kept between bookings.
+    pub indexes: &'a KeptIndexes,
 }
 
 impl Fleet<'_> {

@@ -3,7 +3,9 @@
 
 use std::time::Duration;
 
-use super::{AnswerResult, Booked, Booking, Fleet, FleetError, ManualClock, RecordedAnswer, StoreLatency};
+use super::{
+    AnswerResult, Booked, Booking, Fleet, FleetError, KeptIndexes, ManualClock, RecordedAnswer, StoreLatency,
+};
 use crate::deadline::Deadline;
 use crate::geometry::Point;
 use crate::planner::RequestSpaces;
@@ -22,6 +24,7 @@ pub struct Floor {
     pub store: SqliteStore,
     pub clock: ManualClock,
     pub workspace: Workspace,
+    pub indexes: KeptIndexes,
 }
 
 impl Floor {
@@ -29,6 +32,7 @@ impl Floor {
         Self {
             store: SqliteStore::open(":memory:").unwrap(),
             clock: ManualClock::at(1_000_000_000),
+            indexes: KeptIndexes::default(),
             workspace: Workspace {
                 bounds: Bounds {
                     min: Point::new(0.0, 0.0),
@@ -44,6 +48,7 @@ impl Floor {
             store: &self.store,
             clock: &self.clock,
             latency: &Unobserved,
+            indexes: &self.indexes,
         }
     }
 

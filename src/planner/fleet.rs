@@ -456,7 +456,14 @@ pub fn reserve(
             None => parked.push(MovingDisc::for_ever(Motion::parked(robot.start), robot.radius)),
         }
     }
-    let outcome = plan_fleet_among(&members, &wider, &parked, &fleet_settings(scenario), deadline);
+    let outcome = plan_fleet_among(
+        &members,
+        &wider,
+        &parked,
+        None,
+        &fleet_settings(scenario),
+        deadline,
+    );
     if outcome
         .failures
         .iter()

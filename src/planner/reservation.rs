@@ -10,7 +10,9 @@ use super::fleet::{fleet_settings, robot_roadmap, CoordinationRoadmaps, SIDE_STE
 use super::{plan_robot_with, prepare_until, report, EdgeEvaluation, SpaceSource};
 use crate::coordination::motion::{Motion, TimedPoint};
 use crate::coordination::prioritized::{plan_fleet_among, FleetSettings};
-use crate::coordination::safe_intervals::{unsafe_departures, unsafe_times_at, MovingDisc, PLANNING_SLACK};
+use crate::coordination::safe_intervals::{
+    unsafe_departures, unsafe_times_at, MovingDisc, ShiftedIndex, PLANNING_SLACK,
+};
 use crate::coordination::separation::motion_box;
 use crate::coordination::sipp::SippFailure;
 use crate::deadline::Deadline;
@@ -85,6 +87,7 @@ pub enum ConflictCause {
 /// it keeps r_i + r_j + `separation_margin` from each while they last, arrives at most
 /// `horizon` seconds after the origin and can then stay at its goal for `hold_at_goal` seconds
 /// (its own reservation ends then, so only that long need the goal be clear of the others).
+/// `booked_index`, when given, indexes exactly `booked` (kept between requests).
 ///
 /// The workspace is a registered map's, validated when it was registered
 /// ([`crate::validate::validate_workspace`]); only the robot and the parameters are checked here.
@@ -92,6 +95,7 @@ pub fn schedule_robot(
     scenario: &Scenario,
     spaces: &dyn SpaceSource,
     booked: &[MovingDisc],
+    booked_index: Option<&ShiftedIndex>,
     horizon: f64,
     hold_at_goal: f64,
     deadline: &Deadline,
@@ -144,7 +148,7 @@ pub fn schedule_robot(
         goal_hold: hold_at_goal,
         ..fleet_settings(scenario)
     };
-    let outcome = plan_fleet_among(&[member], &[wider], booked, &settings, deadline);
+    let outcome = plan_fleet_among(&[member], &[wider], booked, booked_index, &settings, deadline);
     let blocking = || in_the_way(scenario, path, booked);
     let plan = match (
         outcome.plans.into_iter().next().flatten(),
@@ -267,6 +271,7 @@ mod tests {
             scenario,
             &RequestSpaces::new(),
             booked,
+            None,
             horizon,
             hold_at_goal,
             &Deadline::none(),
