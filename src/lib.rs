@@ -31,7 +31,8 @@
 //! - Storage: [`store`] (the durable schedule behind a trait, with each map's change stream;
 //!   SQLite embedded or PostgreSQL shared by replicas, each map's active set kept in memory).
 //! - Fleet manager: [`fleet`] (booking into a map's schedule, replacement, expiry, releases,
-//!   progress reports, idempotent replays, per-map locks; on the store it is given, at the time of an injected
+//!   progress reports, idempotent replays, per-map locks, each map's reservation index kept in
+//!   memory; on the store it is given, at the time of an injected
 //!   [`fleet::Clock`]; its own errors, no HTTP).
 //! - Edges: [`api`] (the HTTP service: decoding, limits, the planning pool, problem+json, the
 //!   fleet manager's errors as problems) and [`cli`] (the command line), which translate and call
