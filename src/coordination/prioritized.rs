@@ -1057,6 +1057,19 @@ mod tests {
         roadmap
     }
 
+    /// Robot `id` of radius 0.3 m at 1 m/s from `start` to `goal` on `roadmap`, leaving at once.
+    fn member<'a>(id: &'a str, roadmap: &'a Roadmap, start: usize, goal: usize) -> FleetMember<'a> {
+        FleetMember {
+            id,
+            roadmap,
+            start,
+            goal,
+            radius: 0.3,
+            speed: 1.0,
+            departure: 0.0,
+        }
+    }
+
     fn settings(sequence: SequencePolicy) -> FleetSettings {
         FleetSettings {
             separation_margin: 0.1,
@@ -1077,15 +1090,7 @@ mod tests {
         let members: Vec<FleetMember<'_>> = ids
             .iter()
             .zip(pairs)
-            .map(|(id, (start, goal))| FleetMember {
-                id,
-                roadmap: &roadmap,
-                start,
-                goal,
-                radius: 0.3,
-                speed: 1.0,
-                departure: 0.0,
-            })
+            .map(|(id, (start, goal))| member(id, &roadmap, start, goal))
             .collect();
         for policy in [
             SequencePolicy::Given,
@@ -1120,16 +1125,7 @@ mod tests {
         for x in 0..5 {
             roadmap.add_edge(x, x + 1, 1.0);
         }
-        let member = |id, start, goal| FleetMember {
-            id,
-            roadmap: &roadmap,
-            start,
-            goal,
-            radius: 0.3,
-            speed: 1.0,
-            departure: 0.0,
-        };
-        let members = [member("A", 0, 2), member("B", 5, 0)];
+        let members = [member("A", &roadmap, 0, 2), member("B", &roadmap, 5, 0)];
         let for_good = plan_fleet(&members, &settings(SequencePolicy::Given));
         assert!(for_good.plans[1].is_none(), "{for_good:?}");
         let held = FleetSettings {
@@ -1154,26 +1150,7 @@ mod tests {
     #[test]
     fn a_blocked_robot_is_reported_and_the_others_planned() {
         let roadmap = grid_roadmap(3, 1.0);
-        let members = [
-            FleetMember {
-                id: "A",
-                roadmap: &roadmap,
-                start: 0,
-                goal: 8,
-                radius: 0.3,
-                speed: 1.0,
-                departure: 0.0,
-            },
-            FleetMember {
-                id: "B",
-                roadmap: &roadmap,
-                start: 2,
-                goal: 8,
-                radius: 0.3,
-                speed: 1.0,
-                departure: 0.0,
-            },
-        ];
+        let members = [member("A", &roadmap, 0, 8), member("B", &roadmap, 2, 8)];
         let outcome = plan_fleet(&members, &settings(SequencePolicy::Given));
         assert_eq!(outcome.failures.len(), 1);
         assert_eq!(outcome.plans.iter().filter(|p| p.is_some()).count(), 1);
@@ -1203,16 +1180,11 @@ mod tests {
 
     /// `C`, `A` and `B` of [`line_with_pocket`], radius 0.3 m, 1 m/s, in that order.
     fn pocket_fleet(roadmap: &Roadmap) -> [FleetMember<'_>; 3] {
-        let member = |id, start, goal| FleetMember {
-            id,
-            roadmap,
-            start,
-            goal,
-            radius: 0.3,
-            speed: 1.0,
-            departure: 0.0,
-        };
-        [member("C", 8, 9), member("A", 0, 6), member("B", 3, 7)]
+        [
+            member("C", roadmap, 8, 9),
+            member("A", roadmap, 0, 6),
+            member("B", roadmap, 3, 7),
+        ]
     }
 
     fn assert_separated(outcome: &FleetOutcome, members: &[FleetMember<'_>], margin: f64) {
@@ -1287,15 +1259,7 @@ mod tests {
         let members: Vec<FleetMember<'_>> = ids
             .iter()
             .zip(pairs)
-            .map(|(id, (start, goal))| FleetMember {
-                id,
-                roadmap: &roadmap,
-                start,
-                goal,
-                radius: 0.3,
-                speed: 1.0,
-                departure: 0.0,
-            })
+            .map(|(id, (start, goal))| member(id, &roadmap, start, goal))
             .collect();
         for range in [2.0, 5.0, 100.0] {
             let mut settings = settings(SequencePolicy::Lambda2);
