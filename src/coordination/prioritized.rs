@@ -638,10 +638,7 @@ fn reserved_before(
         .chain(planner.parked.iter().map(|disc| disc.radius))
         .fold(0.0, f64::max);
     let reach = 2.0 * largest + planner.settings.separation_margin;
-    let mut reserved = match planner.parked_index {
-        Some(kept) => Reserved::on(reach, kept, planner.parked),
-        None => Reserved::holding(reach, planner.parked),
-    };
+    let mut reserved = Reserved::holding(reach, planner.parked, planner.parked_index);
     for &(member, _) in given_up {
         reserved.push(MovingDisc::for_ever(
             parked_at_start(&members[member]),
@@ -794,27 +791,20 @@ struct Reserved {
 }
 
 impl Reserved {
-    /// `discs` reserved (indexed, not copied); searches will reach about `reach` metres (two
-    /// radii and the margin).
-    fn holding(reach: f64, discs: &[MovingDisc]) -> Self {
+    /// `discs` reserved (indexed here, not copied, unless `kept` indexes exactly them already);
+    /// searches will reach about `reach` metres (two radii and the margin).
+    fn holding(reach: f64, discs: &[MovingDisc], kept: Option<&ShiftedIndex>) -> Self {
         let mut reserved = Self {
-            index: ReservationIndex::with_reach(reach),
+            index: kept.map_or_else(
+                || ReservationIndex::with_reach(reach),
+                |kept| ReservationIndex::on_base(reach, kept.clone()),
+            ),
             parked: ParkedDiscs::with_reach(reach),
         };
         for disc in discs {
-            reserved.index.push(disc);
-            reserved.park(disc);
-        }
-        reserved
-    }
-
-    /// `discs` reserved and already indexed in `kept`.
-    fn on(reach: f64, kept: &ShiftedIndex, discs: &[MovingDisc]) -> Self {
-        let mut reserved = Self {
-            index: ReservationIndex::on_base(reach, kept.clone()),
-            parked: ParkedDiscs::with_reach(reach),
-        };
-        for disc in discs {
+            if kept.is_none() {
+                reserved.index.push(disc);
+            }
             reserved.park(disc);
         }
         reserved

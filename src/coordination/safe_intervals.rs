@@ -913,6 +913,18 @@ pub fn earliest_free_time(blocked: &[Interval], earliest: f64, latest: f64) -> O
     (candidate <= latest).then_some(candidate)
 }
 
+/// The same intervals up to `tolerance` seconds at each end (the tests' comparison of answers
+/// from indexes whose times were shifted).
+#[cfg(test)]
+pub(crate) fn nearly_equal(first: &[Interval], second: &[Interval], tolerance: f64) -> bool {
+    let close = |a: f64, b: f64| a == b || (a - b).abs() <= tolerance;
+    first.len() == second.len()
+        && first
+            .iter()
+            .zip(second)
+            .all(|(a, b)| close(a.start, b.start) && close(a.end, b.end))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -1099,16 +1111,6 @@ mod tests {
             radius: disc.radius,
             until: disc.until + by,
         }
-    }
-
-    /// The same intervals up to `tolerance` seconds at each end.
-    fn nearly_equal(first: &[Interval], second: &[Interval], tolerance: f64) -> bool {
-        let close = |a: f64, b: f64| a == b || (a - b).abs() <= tolerance;
-        first.len() == second.len()
-            && first
-                .iter()
-                .zip(second)
-                .all(|(a, b)| close(a.start, b.start) && close(a.end, b.end))
     }
 
     proptest::proptest! {

@@ -131,6 +131,7 @@ mod tests {
     use std::time::Duration;
 
     use super::*;
+    use crate::coordination::safe_intervals::nearly_equal;
     use crate::fleet::test_floor::{booking, Floor};
     use crate::geometry::{distance, p};
     use crate::store::{ReservationStatus, ReservationStore};
@@ -148,14 +149,7 @@ mod tests {
             fresh.push(disc);
         }
         let kept = ReservationIndex::on_base(1.0, kept.clone());
-        let close = |a: &[crate::coordination::safe_intervals::Interval],
-                     b: &[crate::coordination::safe_intervals::Interval]| {
-            a.len() == b.len()
-                && a.iter().zip(b).all(|(a, b)| {
-                    (a.start == b.start || (a.start - b.start).abs() < 1e-6)
-                        && (a.end == b.end || (a.end - b.end).abs() < 1e-6)
-                })
-        };
+        let close = |a: &[_], b: &[_]| nearly_equal(a, b, 1e-6);
         for x in 0..20 {
             for y in 0..20 {
                 let point = p(x as f64 + 0.5, y as f64 + 0.5);
