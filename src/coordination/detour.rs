@@ -41,10 +41,6 @@ impl ParkedDiscs {
         }
     }
 
-    pub fn is_empty(&self) -> bool {
-        self.discs.is_empty()
-    }
-
     /// Adds a disc of `radius` metres standing at `centre`.
     pub fn push(&mut self, centre: Point, radius: f64) {
         if !centre.x.is_finite() || !centre.y.is_finite() {

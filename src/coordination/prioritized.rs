@@ -216,8 +216,11 @@ impl<'m, 'a> FleetPlanner<'m, 'a> {
 
     /// Plan of `member` against `reserved`: the earliest arrival on its own roadmap or, when that
     /// has no conflict-free plan, on its wider roadmap: first the earliest arrival in the region
-    /// of a static detour around the robots parked for ever ([`Self::plan_around_parked`]), then
-    /// on the whole of it by weighted A* ([`WHOLE_ROADMAP_WEIGHT`]).
+    /// of a static detour around the robots parked for ever ([`Self::plan_around_parked`]; the
+    /// shortest path when none is), then on the whole of it by weighted A*
+    /// ([`WHOLE_ROADMAP_WEIGHT`]). The regions also hold the places near the goal where a robot
+    /// whose goal is busy waits: searched on the whole roadmap, such a wait expands every state
+    /// the robot could reach before its goal frees (seconds on a busy 2,000-rack warehouse).
     fn plan(&self, member: usize, reserved: &Reserved) -> Result<TimedPlan, SippFailure> {
         let fleet_member = &self.members[member];
         let own = WiderRoadmap {
@@ -231,11 +234,9 @@ impl<'m, 'a> FleetPlanner<'m, 'a> {
         else {
             return planned;
         };
-        if !reserved.parked.is_empty() {
-            for (near, ends) in DETOUR_REGIONS {
-                if let Some(planned) = self.plan_around_parked(member, &wider, reserved, near, ends) {
-                    return planned;
-                }
+        for (near, ends) in DETOUR_REGIONS {
+            if let Some(planned) = self.plan_around_parked(member, &wider, reserved, near, ends) {
+                return planned;
             }
         }
         self.plan_on(
