@@ -191,11 +191,16 @@ pub fn schedule_robot(
 
 /// Indices of the `booked` motions whose space-time touches the robot's direct route: its start
 /// between t = 0 and its departure, any segment of `path` at any time, or its goal at any time.
+/// Only the segments near one of a motion's pieces are tested against it ([`SegmentGrid`]): a
+/// route and a motion across a warehouse have a hundred and more segments each.
 fn in_the_way(scenario: &Scenario, path: &[crate::geometry::Point], booked: &[MovingDisc]) -> Vec<usize> {
     let robot = &scenario.robots[0];
     let margin = scenario.parameters.separation_margin;
     let route_box = Aabb::of_points(path.iter().chain([&robot.start, &robot.goal]));
-    let touches = |disc: &MovingDisc| {
+    let largest = booked.iter().map(|disc| disc.radius).fold(0.0, f64::max);
+    let segments = SegmentGrid::new(path, robot.radius + largest + margin + PLANNING_SLACK + 1e-9);
+    let mut near = Vec::new();
+    let mut touches = |disc: &MovingDisc| {
         let reach = robot.radius + disc.radius + margin + PLANNING_SLACK;
         if route_box.distance_to(&motion_box(&disc.motion)) > reach + 1e-9 {
             return false;
@@ -204,11 +209,24 @@ fn in_the_way(scenario: &Scenario, path: &[crate::geometry::Point], booked: &[Mo
         let at_start = unsafe_times_at(robot.start, robot.radius, one, margin)
             .iter()
             .any(|interval| interval.start <= robot.departure);
-        let on_path = path.windows(2).any(|segment| {
-            let duration = distance(segment[0], segment[1]) / robot.speed;
-            !unsafe_departures(segment[0], segment[1], duration, robot.radius, one, margin).is_empty()
-        });
-        at_start || on_path || !unsafe_times_at(robot.goal, robot.radius, one, margin).is_empty()
+        if at_start || !unsafe_times_at(robot.goal, robot.radius, one, margin).is_empty() {
+            return true;
+        }
+        near.clear();
+        let points = disc.motion.points();
+        for piece in points.windows(2) {
+            segments.near(&Aabb::of_points([&piece[0].point, &piece[1].point]), &mut near);
+        }
+        if let [only] = points {
+            segments.near(&Aabb::of_points([&only.point]), &mut near);
+        }
+        near.sort_unstable();
+        near.dedup();
+        near.iter().any(|&segment| {
+            let (from, to) = (path[segment], path[segment + 1]);
+            let duration = distance(from, to) / robot.speed;
+            !unsafe_departures(from, to, duration, robot.radius, one, margin).is_empty()
+        })
     };
     booked
         .iter()
@@ -216,6 +234,72 @@ fn in_the_way(scenario: &Scenario, path: &[crate::geometry::Point], booked: &[Mo
         .filter(|(_, disc)| touches(disc))
         .map(|(index, _)| index)
         .collect()
+}
+
+/// The segments of a path filed by the cells of a uniform grid that their boxes, grown by a
+/// reach, overlap: the segments a piece of motion may come within that reach of.
+struct SegmentGrid {
+    /// Cell side, metres: at least four reaches, and at least a [`GRID_SIDE`]th of the path's
+    /// extent, so no box covers more than about `GRID_SIDE`² cells of the grid.
+    cell: f64,
+    /// The first and last cells the grown segments cover.
+    extent: ((i64, i64), (i64, i64)),
+    cells: rustc_hash::FxHashMap<(i64, i64), Vec<usize>>,
+}
+
+/// Cells along the longer side of a [`SegmentGrid`] at the most.
+const GRID_SIDE: f64 = 64.0;
+
+impl SegmentGrid {
+    /// `path`'s segments (segment i joins points i and i + 1), grown by `reach` metres.
+    fn new(path: &[Point], reach: f64) -> Self {
+        let bounds = Aabb::of_points(path).expanded(reach);
+        let longer = (bounds.max.x - bounds.min.x).max(bounds.max.y - bounds.min.y);
+        let mut grid = Self {
+            cell: (4.0 * reach).max(longer / GRID_SIDE).max(1e-3),
+            extent: ((0, 0), (-1, -1)),
+            cells: rustc_hash::FxHashMap::default(),
+        };
+        if path.len() < 2 {
+            return grid;
+        }
+        grid.extent = ((i64::MIN, i64::MIN), (i64::MAX, i64::MAX));
+        grid.extent = grid.span(&bounds);
+        for (index, segment) in path.windows(2).enumerate() {
+            let grown = Aabb::of_points([&segment[0], &segment[1]]).expanded(reach);
+            let (low, high) = grid.span(&grown);
+            for x in low.0..=high.0 {
+                for y in low.1..=high.1 {
+                    grid.cells.entry((x, y)).or_default().push(index);
+                }
+            }
+        }
+        grid
+    }
+
+    /// Appends to `near` the segments whose grown boxes share a cell with `piece` (every one
+    /// within the reach of it, some farther; repeats possible).
+    fn near(&self, piece: &Aabb, near: &mut Vec<usize>) {
+        let (low, high) = self.span(piece);
+        for x in low.0..=high.0 {
+            for y in low.1..=high.1 {
+                if let Some(segments) = self.cells.get(&(x, y)) {
+                    near.extend_from_slice(segments);
+                }
+            }
+        }
+    }
+
+    /// The first and last cells of the grid's extent a box overlaps (the first beyond the last
+    /// when none).
+    fn span(&self, area: &Aabb) -> ((i64, i64), (i64, i64)) {
+        let cell = |value: f64| (value / self.cell).floor() as i64;
+        let ((left, bottom), (right, top)) = self.extent;
+        (
+            (cell(area.min.x).max(left), cell(area.min.y).max(bottom)),
+            (cell(area.max.x).min(right), cell(area.max.y).min(top)),
+        )
+    }
 }
 
 #[cfg(test)]
@@ -447,5 +531,66 @@ mod tests {
             schedule(&two, &[], 1000.0),
             Err(ScheduleError::Plan(PlanError::Invalid(_)))
         ));
+    }
+
+    /// [`in_the_way`] tested segment by segment against every motion, as it was before the grid.
+    fn in_the_way_by_full_scan(scenario: &Scenario, path: &[Point], booked: &[MovingDisc]) -> Vec<usize> {
+        let robot = &scenario.robots[0];
+        let margin = scenario.parameters.separation_margin;
+        let touches = |disc: &MovingDisc| {
+            let one = std::slice::from_ref(disc);
+            unsafe_times_at(robot.start, robot.radius, one, margin)
+                .iter()
+                .any(|interval| interval.start <= robot.departure)
+                || path.windows(2).any(|segment| {
+                    let duration = distance(segment[0], segment[1]) / robot.speed;
+                    !unsafe_departures(segment[0], segment[1], duration, robot.radius, one, margin).is_empty()
+                })
+                || !unsafe_times_at(robot.goal, robot.radius, one, margin).is_empty()
+        };
+        (0..booked.len())
+            .filter(|&index| touches(&booked[index]))
+            .collect()
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig { cases: 256, ..Default::default() })]
+
+        #[test]
+        fn the_reservations_in_the_way_are_those_the_full_scan_finds(
+            path in proptest::collection::vec((0.0..40.0f64, 0.0..40.0f64), 2..12),
+            motions in proptest::collection::vec(
+                (
+                    proptest::collection::vec((0.0..4.0f64, 0.0..40.0f64, 0.0..40.0f64), 1..8),
+                    0.1..1.5f64,
+                    0.0..60.0f64,
+                ),
+                0..16,
+            ),
+            departure in 0.0..10.0f64,
+            margin in 0.0..0.5f64,
+        ) {
+            let path: Vec<Point> = path.into_iter().map(|(x, y)| Point::new(x, y)).collect();
+            let booked: Vec<MovingDisc> = motions
+                .into_iter()
+                .map(|(steps, radius, until)| {
+                    let mut t = 0.0;
+                    let points = steps
+                        .into_iter()
+                        .map(|(dt, x, y)| {
+                            t += dt;
+                            TimedPoint { t, point: Point::new(x, y) }
+                        })
+                        .collect();
+                    MovingDisc { motion: Motion::new(points).unwrap(), radius, until }
+                })
+                .collect();
+            let mut scenario = one_robot(path[0], *path.last().unwrap(), departure, Algorithm::Mrpp);
+            scenario.parameters.separation_margin = margin;
+            proptest::prop_assert_eq!(
+                in_the_way(&scenario, &path, &booked),
+                in_the_way_by_full_scan(&scenario, &path, &booked)
+            );
+        }
     }
 }
