@@ -20,7 +20,13 @@ use crate::geometry::{distance, Point};
 /// Extra reach added in planning so that float rounding cannot turn a plan into a touching
 /// conflict, metres.
 pub const PLANNING_SLACK: f64 = 1e-7;
-/// Widening of computed unsafe departure intervals, seconds (covers bisection tolerance).
+/// Widening of computed unsafe departure intervals, seconds: a search's bisection tolerance on
+/// both sides; in closed form only the end is widened, so a robot planned to leave right after
+/// another's conflicting departures keeps this much time clear of them. Widening the start too
+/// would leave a robot planned between two others that were planned against it (a convoy) a
+/// window of zero width around its own departure, which rounding closes: re-booking its own
+/// feasible route would then be refused. The start needs no widening for safety, as every
+/// reach holds [`PLANNING_SLACK`] beyond the separation.
 const DEPARTURE_SLACK: f64 = 1e-6;
 
 /// A reserved motion of another robot of radius `radius` metres. Before its first point the
@@ -665,10 +671,11 @@ pub fn unsafe_times_against(
     })
 }
 
-/// Departure times (≥ 0, widened by 1e-6 s) at which traversing `from` → `to` in `duration`
-/// seconds comes within `reach` metres of a disc moving linearly from `other_from` at `t0` to
-/// `other_to` at `t1` seconds (`t1` may be infinite for a parked disc), in closed form; `None`
-/// when no departure does. The conflicting departures of one linear piece form one interval.
+/// Departure times (≥ 0, the end widened by 1e-6 s) at which traversing `from` → `to` in
+/// `duration` seconds comes within `reach` metres of a disc moving linearly from `other_from`
+/// at `t0` to `other_to` at `t1` seconds (`t1` may be infinite for a parked disc), in closed
+/// form; `None` when no departure does. The conflicting departures of one linear piece form
+/// one interval.
 #[allow(clippy::too_many_arguments)]
 pub fn unsafe_departures_against(
     from: Point,
@@ -715,17 +722,17 @@ fn window_gap(piece: &Piece, from: Point, to: Point, duration: f64, reach: f64, 
     Some(approach.distance * approach.distance - reach * reach)
 }
 
-/// Departure times (≥ 0, widened by [`DEPARTURE_SLACK`]) at which traversing `from` → `to` in
-/// `duration` seconds comes within `reach` metres of `piece` (closure of the conflict set, so a
-/// grazing contact counts), in closed form ([`conflicting_departures`]); edges of zero duration
-/// fall back to [`departure_conflict_by_search`].
+/// Departure times (≥ 0, the end widened by [`DEPARTURE_SLACK`]) at which traversing `from` →
+/// `to` in `duration` seconds comes within `reach` metres of `piece` (closure of the conflict
+/// set, so a grazing contact counts), in closed form ([`conflicting_departures`]); edges of zero
+/// duration fall back to [`departure_conflict_by_search`].
 fn departure_conflict(piece: &Piece, from: Point, to: Point, duration: f64, reach: f64) -> Option<Interval> {
     if duration <= 0.0 || !duration.is_finite() {
         return departure_conflict_by_search(piece, from, to, duration, reach);
     }
     let (first, last) = conflicting_departures(piece, from, to, duration, reach)?;
     (last >= 0.0).then(|| Interval {
-        start: (first - DEPARTURE_SLACK).max(0.0),
+        start: first.max(0.0),
         end: last + DEPARTURE_SLACK,
     })
 }

@@ -506,6 +506,37 @@ mod tests {
         );
     }
 
+    #[test]
+    fn a_robot_planned_between_two_planned_against_it_finds_its_own_route_again() {
+        // One lane, vertices 1 m apart; reach 0.9 m. The leader stands at x = 4 until t = 2, the
+        // middle robot queues behind it and follows it as closely as allowed, the last one
+        // queues behind the middle one and follows it as closely: the middle robot's window is
+        // its own departures and nothing more.
+        let mut lane = Roadmap::new((0..=12).map(|x| p(f64::from(x), 0.0)).collect());
+        for x in 0..12 {
+            lane.add_edge(x, x + 1, 1.0);
+        }
+        let mut leader_query = query(&lane, 4, 12);
+        leader_query.departure = 2.0;
+        let leader = plan_earliest_arrival(&leader_query, &[]).unwrap();
+        let leader = MovingDisc::for_ever(leader.motion, 0.4);
+        let middle = plan_earliest_arrival(&query(&lane, 2, 11), std::slice::from_ref(&leader)).unwrap();
+        assert!(middle.wait_time > 0.5, "the middle robot queues: {middle:?}");
+        let middle_disc = MovingDisc::for_ever(middle.motion.clone(), 0.4);
+        let last = plan_earliest_arrival(&query(&lane, 1, 10), &[leader.clone(), middle_disc]).unwrap();
+        assert!(last.wait_time > 0.5, "the last robot queues: {last:?}");
+        let last = MovingDisc::for_ever(last.motion, 0.4);
+
+        let again = plan_earliest_arrival(&query(&lane, 2, 11), &[leader, last]);
+        let again = again.expect("its own route is still free");
+        assert!(
+            (again.arrival_time - middle.arrival_time).abs() < 1e-5,
+            "{} against {}",
+            again.arrival_time,
+            middle.arrival_time
+        );
+    }
+
     /// A 6 × 6 grid roadmap 1 m apart.
     fn grid() -> Roadmap {
         let mut roadmap = Roadmap::new((0..36).map(|i| p((i % 6) as f64, (i / 6) as f64)).collect());
