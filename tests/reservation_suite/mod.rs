@@ -1523,7 +1523,7 @@ pub(crate) async fn query_and_header_errors_name_the_parameter() {
         assert!(problem.get("field").is_none(), "{query}: {problem}");
     }
     let body = reservation_body("alpha", robot("R1", [0.4, 0.4], [9.5, 8.5], 0.2), json!({}));
-    for bad_key in ["k".repeat(201), String::new(), " ".to_owned()] {
+    for bad_key in ["k".repeat(201), String::new(), " ".to_owned(), "a\tb".to_owned()] {
         let reply = reserve(&server, &map_id, &body, None, Some(&bad_key)).await;
         let problem = reply.assert_problem(400, "/problems/malformed-request");
         assert_eq!(problem["parameter"], "Idempotency-Key", "{bad_key:?}: {problem}");

@@ -76,10 +76,13 @@ fn idempotency_key(
     let key = value
         .to_str()
         .ok()
-        .filter(|key| !key.is_empty() && key.len() <= MAX_NAME)
+        .filter(|key| is_idempotency_key(key))
         .ok_or_else(|| ApiError::MalformedParameter {
             parameter: "Idempotency-Key".to_owned(),
-            message: format!("the header must be 1 to {MAX_NAME} visible ASCII characters"),
+            message: format!(
+                "the header must be 1 to {MAX_NAME} printable ASCII characters (no tabs), \
+                 neither starting nor ending with a space"
+            ),
         })?;
     let mut canonical = format!("{path}\n").into_bytes();
     canonical.extend(serde_json::to_vec(request).unwrap_or_default());
@@ -88,6 +91,18 @@ fn idempotency_key(
         key.to_owned(),
         &canonical,
     )))
+}
+
+/// Whether `key` is what the OpenAPI document allows: 1 to [`MAX_NAME`] characters of printable
+/// ASCII (space included) that neither start nor end with a space (`^[!-~]([ -~]*[!-~])?$`).
+/// A header value may also hold tabs, which the pattern excludes.
+fn is_idempotency_key(key: &str) -> bool {
+    let printable = |byte: &u8| (b' '..=b'~').contains(byte);
+    !key.is_empty()
+        && key.len() <= MAX_NAME
+        && key.bytes().all(|byte| printable(&byte))
+        && !key.starts_with(' ')
+        && !key.ends_with(' ')
 }
 
 /// Reserve a robot's route.
