@@ -53,7 +53,9 @@ pub struct ServeConfig {
     /// Drop a cached graph after this many seconds without use; unset: only the budget evicts.
     #[arg(long, env = "FLEETPLAN_CACHE_IDLE_SECONDS")]
     pub cache_idle_seconds: Option<u64>,
-    /// Most registered maps kept (least recently used ones go first).
+    /// Most registered maps kept in memory, and most maps whose reservation index is kept between
+    /// bookings (least recently used ones go first; a dropped one is read or made again when next
+    /// needed).
     #[arg(long, env = "FLEETPLAN_MAX_MAPS", default_value_t = 1000)]
     pub max_maps: u64,
     /// On SIGTERM or ctrl-c, how long `/readyz` answers 503 while requests are still served

@@ -77,7 +77,7 @@ impl AppState {
             metrics: Arc::new(Metrics::new()),
             shutting_down: Arc::default(),
             event_streams: Arc::new(Semaphore::new(config.max_event_streams)),
-            kept_indexes: Arc::new(KeptIndexes::default()),
+            kept_indexes: Arc::new(KeptIndexes::new(config.max_maps)),
             config: Arc::new(config),
         }
     }

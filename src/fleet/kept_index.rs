@@ -1,12 +1,16 @@
 //! The index of each map's active reservations, kept in memory between requests and brought up
 //! to date from the active set each request reads (reservations granted, replaced, released or
 //! expired since), so that a request does not index every other reservation of its map again.
-//! Each replica keeps its own, from the active set its store gives it.
+//! Each replica keeps its own, from the active set its store gives it, for a bounded number of
+//! maps (the least recently used go first; an index dropped is made again at its map's next
+//! request), and each map's behind its own lock, so that bookings on different maps do not wait
+//! for each other.
 
 use std::hash::{Hash, Hasher};
 use std::ops::Range;
 use std::sync::{Arc, Mutex, PoisonError};
 
+use moka::sync::Cache;
 use rustc_hash::{FxHashMap, FxHasher};
 
 use super::booking::booked_disc;
@@ -22,9 +26,9 @@ const NEW_ORIGIN_AFTER_SECONDS: f64 = 3600.0;
 const RETIRED_PIECES_ALLOWED: usize = 100_000;
 
 /// The kept indexes, per map id.
-#[derive(Debug, Default)]
+#[derive(Debug)]
 pub struct KeptIndexes {
-    maps: Mutex<FxHashMap<String, MapIndex>>,
+    maps: Cache<String, Arc<Mutex<MapIndex>>>,
 }
 
 /// One map's index: the discs of its reservations (as [`booked_disc`] makes them at `margin`),
@@ -69,6 +73,19 @@ fn fingerprint(reservation: &Reservation) -> u64 {
 }
 
 impl KeptIndexes {
+    /// Indexes kept for at most `max_maps` maps at a time.
+    pub fn new(max_maps: u64) -> Self {
+        Self {
+            maps: Cache::new(max_maps),
+        }
+    }
+
+    /// How many maps have an index kept now (after pending evictions).
+    pub fn map_count(&self) -> u64 {
+        self.maps.run_pending_tasks();
+        self.maps.entry_count()
+    }
+
     /// An index of exactly `others`, the active reservations of `map_id` a new robot is planned
     /// around (their discs at the new robot's `margin`), as seen from `now`. `reach` (metres)
     /// sizes the cells of a new index.
@@ -80,10 +97,11 @@ impl KeptIndexes {
         margin: f64,
         reach: f64,
     ) -> Result<ShiftedIndex, FleetError> {
-        let mut maps = self.maps.lock().unwrap_or_else(PoisonError::into_inner);
-        let map = maps
-            .entry(map_id.to_owned())
-            .or_insert_with(|| MapIndex::new(now, margin, reach));
+        let kept = self
+            .maps
+            .get_with_by_ref(map_id, || Arc::new(Mutex::new(MapIndex::new(now, margin, reach))));
+        let mut map = kept.lock().unwrap_or_else(PoisonError::into_inner);
+        let map = &mut *map;
         let live = map.index.piece_count() - map.retired;
         if map.margin.to_bits() != margin.to_bits()
             || now < map.origin
@@ -170,9 +188,29 @@ mod tests {
     }
 
     #[test]
+    fn indexes_are_kept_for_a_bounded_number_of_maps_each_its_own_and_made_again_when_dropped() {
+        let floor = Floor::new();
+        floor.created(booking("f", "a", [1.0, 1.0], [19.0, 19.0], 30.0));
+        let now = floor.fleet().now();
+        let active = floor.store.active_on_map("room", now).unwrap();
+        let booked: Vec<&Reservation> = active.iter().collect();
+        let indexes = KeptIndexes::new(2);
+        for (map, others) in [
+            ("one", &booked[..]),
+            ("two", &[]),
+            ("three", &booked),
+            ("one", &booked),
+        ] {
+            let kept = indexes.index_of(map, others, now, 0.1, 1.0).unwrap();
+            answers_match(&kept, others, now);
+        }
+        assert!(indexes.map_count() <= 2, "{} maps kept", indexes.map_count());
+    }
+
+    #[test]
     fn the_kept_index_follows_bookings_replacements_and_releases() {
         let floor = Floor::new();
-        let indexes = KeptIndexes::default();
+        let indexes = KeptIndexes::new(16);
         let a = floor.created(booking("f", "a", [1.0, 1.0], [19.0, 19.0], 30.0));
         floor.created(booking("f", "b", [19.0, 1.0], [1.0, 19.0], 30.0));
         let check = |indexes: &KeptIndexes| {

@@ -32,7 +32,7 @@ impl Floor {
         Self {
             store: SqliteStore::open(":memory:").unwrap(),
             clock: ManualClock::at(1_000_000_000),
-            indexes: KeptIndexes::default(),
+            indexes: KeptIndexes::new(16),
             workspace: Workspace {
                 bounds: Bounds {
                     min: Point::new(0.0, 0.0),
