@@ -7,13 +7,13 @@
 
 use std::ops::ControlFlow;
 
-use super::edge_grid::EdgeGrid;
 use super::pinch;
 use super::polygon::Aabb;
 use super::predicates::{
     on_closed_segment, on_open_segment, orient, segments_cross_properly, segments_intersect, Orientation,
 };
 use super::ring::Ring;
+use super::segment_grid::EdgeGrid;
 use super::{distance, Point};
 
 pub use super::build::ARC_SEGMENTS;
@@ -93,7 +93,7 @@ impl ConfigurationSpace {
         };
         let ray = index.shortest_ray(point);
         let mut winding = 0;
-        for edge in index.edges_on_ray(point, ray) {
+        for edge in index.on_ray(point, ray) {
             match self.rings[edge.ring as usize].edge_winding(edge.edge as usize, point, ray) {
                 None => return true,
                 Some(w) => winding += w,
@@ -129,7 +129,7 @@ impl ConfigurationSpace {
             return self.segment_is_free_by_scan(p, q);
         };
         index
-            .visit_edges_near_segment(p, q, 0.0, |edge| {
+            .visit_near_segment(p, q, 0.0, |edge| {
                 if edge_blocks_segment(&self.rings[edge.ring as usize], edge.edge as usize, p, q)
                     && !self.blocked_only_at_a_pinch(edge.ring as usize, edge.edge as usize, p, q)
                 {
@@ -156,7 +156,7 @@ impl ConfigurationSpace {
         };
         let (mut touched, mut ends_on_boundary) = (false, false);
         let blocked = index
-            .visit_edges_near_segment(p, q, 0.0, |edge| {
+            .visit_near_segment(p, q, 0.0, |edge| {
                 let ring = &self.rings[edge.ring as usize];
                 let (a, b) = (ring.point(edge.edge as usize), ring.next(edge.edge as usize));
                 if !segments_intersect(p, q, a, b) {
@@ -217,7 +217,7 @@ impl ConfigurationSpace {
         };
         match self.index_for(point, point) {
             Some(index) => {
-                let _ = index.visit_edges_near_segment(point, point, 0.0, |edge| {
+                let _ = index.visit_near_segment(point, point, 0.0, |edge| {
                     record(edge.ring as usize, edge.edge as usize);
                     ControlFlow::Continue(())
                 });
@@ -275,7 +275,7 @@ impl ConfigurationSpace {
                 return self.clearance_by_scan(p, q);
             }
             let mut best = f64::INFINITY;
-            let _ = index.visit_edges_near_segment(p, q, reach, |edge| {
+            let _ = index.visit_near_segment(p, q, reach, |edge| {
                 let ring = &self.rings[edge.ring as usize];
                 let a = ring.point(edge.edge as usize);
                 let b = ring.next(edge.edge as usize);

@@ -6,17 +6,17 @@
 //!
 //! The configuration space ([`cspace`]) is made by [`build`]: each obstacle is grown
 //! conservatively ([`inflate`]), the pieces are merged by i_overlay on an exact grid ([`union`]),
-//! and queries are filtered by a uniform grid over the ring edges ([`edge_grid`]). [`polygon`] and
+//! and queries are filtered by a uniform grid over the ring edges ([`segment_grid`]). [`polygon`] and
 //! [`simplicity`] hold the polygon helpers shared with scenario validation.
 
 pub(crate) mod build;
 pub(crate) mod cspace;
-pub(crate) mod edge_grid;
 pub(crate) mod inflate;
 pub(crate) mod pinch;
 pub(crate) mod polygon;
 pub(crate) mod predicates;
 pub(crate) mod ring;
+pub(crate) mod segment_grid;
 pub(crate) mod simplicity;
 pub(crate) mod union;
 

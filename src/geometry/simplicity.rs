@@ -7,10 +7,10 @@
 
 use std::ops::ControlFlow;
 
-use super::edge_grid::EdgeGrid;
 use super::polygon::{all_collinear, Aabb};
 use super::predicates::{orient, segments_intersect, strictly_between_collinear, Orientation};
 use super::ring::Ring;
+use super::segment_grid::EdgeGrid;
 use super::Point;
 
 /// Why a polygon is not simple. Indices refer to the vertex list given to
@@ -71,7 +71,7 @@ pub fn find_simplicity_defect(points: &[Point]) -> Option<SimplicityDefect> {
     let mut defect = None;
     for first in 0..n {
         let (a, b) = (points[first], points[(first + 1) % n]);
-        let _ = grid.visit_edges_near_segment(a, b, 0.0, |edge| {
+        let _ = grid.visit_near_segment(a, b, 0.0, |edge| {
             let second = edge.edge as usize;
             if second <= first || consecutive(first, second) || last_checked_by[second] == first {
                 return ControlFlow::Continue(());

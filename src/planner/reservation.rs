@@ -6,6 +6,8 @@
 //! Times are seconds from the schedule's origin (the request's "now"): the robot stands at its
 //! start from t = 0 and leaves at its `departure`.
 
+use std::ops::ControlFlow;
+
 use super::fleet::{fleet_settings, robot_roadmap, CoordinationRoadmaps, SIDE_STEP_SLACK};
 use super::{plan_robot_with, prepare_until, report, EdgeEvaluation, SpaceSource};
 use crate::coordination::motion::{Motion, TimedPoint};
@@ -18,6 +20,7 @@ use crate::coordination::sipp::SippFailure;
 use crate::deadline::Deadline;
 use crate::error::{GeometryError, InvalidInput, PlanError};
 use crate::geometry::polygon::Aabb;
+use crate::geometry::segment_grid::SegmentGrid;
 use crate::geometry::{distance, Point};
 use crate::planner::fleet::Coordinated;
 use crate::result::RobotPlan;
@@ -191,14 +194,20 @@ pub fn schedule_robot(
 
 /// Indices of the `booked` motions whose space-time touches the robot's direct route: its start
 /// between t = 0 and its departure, any segment of `path` at any time, or its goal at any time.
-/// Only the segments near one of a motion's pieces are tested against it ([`SegmentGrid`]): a
-/// route and a motion across a warehouse have a hundred and more segments each.
+/// Only the segments near one of a motion's pieces are tested against it (a [`SegmentGrid`] over
+/// the route): a route and a motion across a warehouse have a hundred and more segments each.
 fn in_the_way(scenario: &Scenario, path: &[crate::geometry::Point], booked: &[MovingDisc]) -> Vec<usize> {
     let robot = &scenario.robots[0];
     let margin = scenario.parameters.separation_margin;
     let route_box = Aabb::of_points(path.iter().chain([&robot.start, &robot.goal]));
     let largest = booked.iter().map(|disc| disc.radius).fold(0.0, f64::max);
-    let segments = SegmentGrid::new(path, robot.radius + largest + margin + PLANNING_SLACK + 1e-9);
+    let grown = robot.radius + largest + margin + PLANNING_SLACK + 1e-9;
+    let segments = SegmentGrid::over(|| {
+        path.windows(2)
+            .enumerate()
+            .map(|(index, segment)| (index, segment[0], segment[1]))
+    });
+    let every_segment: Vec<usize> = (0..path.len().saturating_sub(1)).collect();
     let mut near = Vec::new();
     let mut touches = |disc: &MovingDisc| {
         let reach = robot.radius + disc.radius + margin + PLANNING_SLACK;
@@ -214,11 +223,25 @@ fn in_the_way(scenario: &Scenario, path: &[crate::geometry::Point], booked: &[Mo
         }
         near.clear();
         let points = disc.motion.points();
-        for piece in points.windows(2) {
-            segments.near(&Aabb::of_points([&piece[0].point, &piece[1].point]), &mut near);
-        }
-        if let [only] = points {
-            segments.near(&Aabb::of_points([&only.point]), &mut near);
+        let pieces = points
+            .windows(2)
+            .map(|piece| (piece[0].point, piece[1].point))
+            .chain(
+                points
+                    .first()
+                    .filter(|_| points.len() == 1)
+                    .map(|only| (only.point, only.point)),
+            );
+        for (from, to) in pieces {
+            match segments.as_ref().filter(|grid| grid.serves(from, to)) {
+                Some(grid) => {
+                    let _ = grid.visit_near_segment(from, to, grown, |segment| {
+                        near.push(segment);
+                        ControlFlow::Continue(())
+                    });
+                }
+                None => near.extend_from_slice(&every_segment),
+            }
         }
         near.sort_unstable();
         near.dedup();
@@ -234,72 +257,6 @@ fn in_the_way(scenario: &Scenario, path: &[crate::geometry::Point], booked: &[Mo
         .filter(|(_, disc)| touches(disc))
         .map(|(index, _)| index)
         .collect()
-}
-
-/// The segments of a path filed by the cells of a uniform grid that their boxes, grown by a
-/// reach, overlap: the segments a piece of motion may come within that reach of.
-struct SegmentGrid {
-    /// Cell side, metres: at least four reaches, and at least a [`GRID_SIDE`]th of the path's
-    /// extent, so no box covers more than about `GRID_SIDE`² cells of the grid.
-    cell: f64,
-    /// The first and last cells the grown segments cover.
-    extent: ((i64, i64), (i64, i64)),
-    cells: rustc_hash::FxHashMap<(i64, i64), Vec<usize>>,
-}
-
-/// Cells along the longer side of a [`SegmentGrid`] at the most.
-const GRID_SIDE: f64 = 64.0;
-
-impl SegmentGrid {
-    /// `path`'s segments (segment i joins points i and i + 1), grown by `reach` metres.
-    fn new(path: &[Point], reach: f64) -> Self {
-        let bounds = Aabb::of_points(path).expanded(reach);
-        let longer = (bounds.max.x - bounds.min.x).max(bounds.max.y - bounds.min.y);
-        let mut grid = Self {
-            cell: (4.0 * reach).max(longer / GRID_SIDE).max(1e-3),
-            extent: ((0, 0), (-1, -1)),
-            cells: rustc_hash::FxHashMap::default(),
-        };
-        if path.len() < 2 {
-            return grid;
-        }
-        grid.extent = ((i64::MIN, i64::MIN), (i64::MAX, i64::MAX));
-        grid.extent = grid.span(&bounds);
-        for (index, segment) in path.windows(2).enumerate() {
-            let grown = Aabb::of_points([&segment[0], &segment[1]]).expanded(reach);
-            let (low, high) = grid.span(&grown);
-            for x in low.0..=high.0 {
-                for y in low.1..=high.1 {
-                    grid.cells.entry((x, y)).or_default().push(index);
-                }
-            }
-        }
-        grid
-    }
-
-    /// Appends to `near` the segments whose grown boxes share a cell with `piece` (every one
-    /// within the reach of it, some farther; repeats possible).
-    fn near(&self, piece: &Aabb, near: &mut Vec<usize>) {
-        let (low, high) = self.span(piece);
-        for x in low.0..=high.0 {
-            for y in low.1..=high.1 {
-                if let Some(segments) = self.cells.get(&(x, y)) {
-                    near.extend_from_slice(segments);
-                }
-            }
-        }
-    }
-
-    /// The first and last cells of the grid's extent a box overlaps (the first beyond the last
-    /// when none).
-    fn span(&self, area: &Aabb) -> ((i64, i64), (i64, i64)) {
-        let cell = |value: f64| (value / self.cell).floor() as i64;
-        let ((left, bottom), (right, top)) = self.extent;
-        (
-            (cell(area.min.x).max(left), cell(area.min.y).max(bottom)),
-            (cell(area.max.x).min(right), cell(area.max.y).min(top)),
-        )
-    }
 }
 
 #[cfg(test)]
@@ -558,10 +515,10 @@ mod tests {
 
         #[test]
         fn the_reservations_in_the_way_are_those_the_full_scan_finds(
-            path in proptest::collection::vec((0.0..40.0f64, 0.0..40.0f64), 2..12),
+            path in proptest::collection::vec((0.0..40.0f64, 0.0..40.0f64), 2..40),
             motions in proptest::collection::vec(
                 (
-                    proptest::collection::vec((0.0..4.0f64, 0.0..40.0f64, 0.0..40.0f64), 1..8),
+                    proptest::collection::vec((0.0..4.0f64, -20.0..60.0f64, -20.0..60.0f64), 1..8),
                     0.1..1.5f64,
                     0.0..60.0f64,
                 ),

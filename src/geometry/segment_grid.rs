@@ -1,12 +1,14 @@
-//! A uniform grid over the edges of the configuration-space rings, so that segment, point and
-//! clearance queries look only at edges near the query instead of every edge.
+//! A uniform grid over segments, so that queries near a segment or along a ray look only at the
+//! segments near it instead of every one: over the edges of the configuration-space rings
+//! ([`EdgeGrid`], for segment, point and clearance queries) and over a route's segments (which
+//! reserved motions come near a new route).
 //!
-//! The grid is only a conservative filter: every edge is registered in every cell that contains a
-//! point within a small tolerance of it, and a query visits every cell that contains a point within
-//! the tolerance (plus any requested reach) of the query. Two segments that share a point therefore
-//! always meet in a visited cell; the decision about a candidate edge is then made by the caller
-//! with the exact predicates. Cell lookups are floating point; the tolerance (10⁻¹² of the largest
-//! coordinate served) is far above their rounding error and far below a cell.
+//! The grid is only a conservative filter: every segment is registered in every cell that contains
+//! a point within a small tolerance of it, and a query visits every cell that contains a point
+//! within the tolerance (plus any requested reach) of the query. Two segments that share a point
+//! therefore always meet in a visited cell; the decision about a candidate is then made by the
+//! caller with the exact predicates. Cell lookups are floating point; the tolerance (10⁻¹² of the
+//! largest coordinate served) is far above their rounding error and far below a cell.
 
 use std::ops::ControlFlow;
 
@@ -21,36 +23,39 @@ pub struct EdgeRef {
     pub edge: u32,
 }
 
+/// The grid over the edges of rings, each filed as its [`EdgeRef`].
+pub type EdgeGrid = SegmentGrid<EdgeRef>;
+
 /// Largest number of cells along one axis.
 const MAX_CELLS_PER_AXIS: usize = 2048;
-/// Cells per edge aimed for (a cell then holds about one or two edges).
+/// Cells per segment aimed for (a cell then holds about one or two segments).
 const CELLS_PER_EDGE: f64 = 1.0;
-/// Registrations allowed per edge on average before the grid is judged useless (very long edges
-/// crossing the whole map); the queries then scan all edges instead.
+/// Registrations allowed per segment on average before the grid is judged useless (very long
+/// segments crossing the whole map); the queries then scan all segments instead.
 const MAX_ENTRIES_PER_EDGE: usize = 64;
 
-/// Uniform grid of edge registrations in compressed rows: the edges of cell `c` are
-/// `entries[cell_start[c]..cell_start[c + 1]]`.
+/// Uniform grid of segment registrations in compressed rows: the segments of cell `c` are
+/// `entries[cell_start[c]..cell_start[c + 1]]`, each filed as the `T` it was given with.
 #[derive(Clone)]
-pub struct EdgeGrid {
+pub struct SegmentGrid<T> {
     origin: Point,
     cell_size: f64,
     columns: usize,
     rows: usize,
     cell_start: Vec<u32>,
-    entries: Vec<EdgeRef>,
+    entries: Vec<T>,
     /// Widening of every registration and query, metres.
     tolerance: f64,
-    /// Box of all ring points.
+    /// Box of all segment ends.
     extent: Aabb,
     /// Queries are answered by the grid only inside this box (the extent grown by its size), where
     /// coordinates are small enough for the tolerance to dominate rounding.
     served: Aabb,
 }
 
-impl std::fmt::Debug for EdgeGrid {
+impl<T> std::fmt::Debug for SegmentGrid<T> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("EdgeGrid")
+        f.debug_struct("SegmentGrid")
             .field("columns", &self.columns)
             .field("rows", &self.rows)
             .field("cell_size", &self.cell_size)
@@ -63,15 +68,37 @@ impl EdgeGrid {
     /// The grid over all edges of `rings`, or `None` when there are no edges, a coordinate is not
     /// finite, or the edges are too long for a grid to help.
     pub fn new(rings: &[Ring]) -> Option<Self> {
-        let edge_count: usize = rings.iter().map(Ring::len).sum();
-        if edge_count == 0 || rings.len() > u32::MAX as usize {
+        if rings.len() > u32::MAX as usize {
             return None;
         }
-        let all_finite = rings
-            .iter()
-            .flat_map(|ring| ring.points())
-            .all(|point| point.x.is_finite() && point.y.is_finite());
-        let extent = Aabb::of_points(rings.iter().flat_map(|ring| ring.points()));
+        Self::over(|| {
+            rings.iter().enumerate().flat_map(|(ring_index, ring)| {
+                ring.edges().enumerate().map(move |(edge_index, (a, b))| {
+                    let edge = EdgeRef {
+                        ring: ring_index as u32,
+                        edge: edge_index as u32,
+                    };
+                    (edge, a, b)
+                })
+            })
+        })
+    }
+}
+
+impl<T: Copy> SegmentGrid<T> {
+    /// The grid over the segments `segments()` yields (each as (what it is filed as, one end,
+    /// the other end); called twice, it must yield the same each time), or `None` when there are
+    /// none, a coordinate is not finite, or the segments are too long for a grid to help.
+    pub fn over<I: Iterator<Item = (T, Point, Point)>>(segments: impl Fn() -> I) -> Option<Self> {
+        let (first, _, _) = segments().next()?;
+        let edge_count = segments().count();
+        let all_finite = segments()
+            .all(|(_, a, b)| a.x.is_finite() && a.y.is_finite() && b.x.is_finite() && b.y.is_finite());
+        let mut extent = Aabb::empty();
+        for (_, a, b) in segments() {
+            extent.include(a);
+            extent.include(b);
+        }
         if !all_finite || extent.is_empty() || !extent.max_abs_coordinate().is_finite() {
             return None;
         }
@@ -110,20 +137,18 @@ impl EdgeGrid {
             .saturating_add(1 << 20);
         let mut counts = vec![0usize; columns * rows];
         let mut total = 0usize;
-        for ring in rings {
-            for (a, b) in ring.edges() {
-                let _ = grid.visit_cells(a, b, tolerance, |cell| {
-                    counts[cell] += 1;
-                    total += 1;
-                    if total > limit {
-                        ControlFlow::Break(())
-                    } else {
-                        ControlFlow::Continue(())
-                    }
-                });
+        for (_, a, b) in segments() {
+            let _ = grid.visit_cells(a, b, tolerance, |cell| {
+                counts[cell] += 1;
+                total += 1;
                 if total > limit {
-                    return None;
+                    ControlFlow::Break(())
+                } else {
+                    ControlFlow::Continue(())
                 }
+            });
+            if total > limit {
+                return None;
             }
         }
         if total > u32::MAX as usize {
@@ -136,19 +161,13 @@ impl EdgeGrid {
         }
         grid.cell_start[columns * rows] = running as u32;
         let mut fill: Vec<u32> = grid.cell_start[..columns * rows].to_vec();
-        let mut entries = vec![EdgeRef { ring: 0, edge: 0 }; total];
-        for (ring_index, ring) in rings.iter().enumerate() {
-            for (edge_index, (a, b)) in ring.edges().enumerate() {
-                let edge = EdgeRef {
-                    ring: ring_index as u32,
-                    edge: edge_index as u32,
-                };
-                let _ = grid.visit_cells(a, b, tolerance, |cell| {
-                    entries[fill[cell] as usize] = edge;
-                    fill[cell] += 1;
-                    ControlFlow::Continue(())
-                });
-            }
+        let mut entries = vec![first; total];
+        for (segment, a, b) in segments() {
+            let _ = grid.visit_cells(a, b, tolerance, |cell| {
+                entries[fill[cell] as usize] = segment;
+                fill[cell] += 1;
+                ControlFlow::Continue(())
+            });
         }
         grid.entries = entries;
         Some(grid)
@@ -170,7 +189,7 @@ impl EdgeGrid {
         inside(p) && inside(q)
     }
 
-    /// Does the region within `reach` of [p, q] cover the whole box of the ring points?
+    /// Does the region within `reach` of [p, q] cover the whole box of the segment ends?
     pub fn reach_covers_everything(&self, p: Point, q: Point, reach: f64) -> bool {
         let size = (self.extent.max - self.extent.min).norm();
         let far_corner = [
@@ -185,7 +204,7 @@ impl EdgeGrid {
         reach >= far_corner.max(size)
     }
 
-    /// Number of registrations (edge, cell); a measure of the grid's memory.
+    /// Number of registrations (segment, cell); a measure of the grid's memory.
     #[cfg(test)]
     pub fn entry_count(&self) -> usize {
         self.entries.len()
@@ -267,15 +286,15 @@ impl EdgeGrid {
         ControlFlow::Continue(())
     }
 
-    /// Calls `visit` with every edge registered in a cell within `reach` of [p, q]; an edge may
-    /// be visited more than once. Every edge with a point within `reach` of the segment is
+    /// Calls `visit` with every segment registered in a cell within `reach` of [p, q]; a segment
+    /// may be visited more than once. Every segment with a point within `reach` of [p, q] is
     /// visited. Stops early when `visit` breaks.
-    pub fn visit_edges_near_segment(
+    pub fn visit_near_segment(
         &self,
         p: Point,
         q: Point,
         reach: f64,
-        mut visit: impl FnMut(EdgeRef) -> ControlFlow<()>,
+        mut visit: impl FnMut(T) -> ControlFlow<()>,
     ) -> ControlFlow<()> {
         self.visit_cells(p, q, reach + self.tolerance, |cell| {
             let range = self.cell_start[cell] as usize..self.cell_start[cell + 1] as usize;
@@ -286,7 +305,7 @@ impl EdgeGrid {
         })
     }
 
-    /// The axis-parallel ray from `point` that leaves the box of the ring points soonest.
+    /// The axis-parallel ray from `point` that leaves the box of the segment ends soonest.
     pub fn shortest_ray(&self, point: Point) -> Ray {
         let lengths = [
             (self.extent.max.x - point.x, Ray::PositiveX),
@@ -300,9 +319,12 @@ impl EdgeGrid {
             .map_or(Ray::PositiveX, |(_, ray)| ray)
     }
 
-    /// Every edge (once, sorted) that may meet `ray` from `point`, including every edge through
-    /// `point`.
-    pub fn edges_on_ray(&self, point: Point, ray: Ray) -> Vec<EdgeRef> {
+    /// Every segment (once, sorted) that may meet `ray` from `point`, including every segment
+    /// through `point`.
+    pub fn on_ray(&self, point: Point, ray: Ray) -> Vec<T>
+    where
+        T: Ord,
+    {
         let far = match ray {
             Ray::PositiveX => Point::new(self.extent.max.x.max(point.x), point.y),
             Ray::NegativeX => Point::new(self.extent.min.x.min(point.x), point.y),
@@ -310,7 +332,7 @@ impl EdgeGrid {
             Ray::NegativeY => Point::new(point.x, self.extent.min.y.min(point.y)),
         };
         let mut edges = Vec::new();
-        let _ = self.visit_edges_near_segment(point, far, 0.0, |edge| {
+        let _ = self.visit_near_segment(point, far, 0.0, |edge| {
             edges.push(edge);
             ControlFlow::Continue(())
         });
@@ -337,7 +359,7 @@ mod tests {
 
     fn edges_near(grid: &EdgeGrid, a: Point, b: Point, reach: f64) -> Vec<EdgeRef> {
         let mut edges = Vec::new();
-        let _ = grid.visit_edges_near_segment(a, b, reach, |edge| {
+        let _ = grid.visit_near_segment(a, b, reach, |edge| {
             edges.push(edge);
             ControlFlow::Continue(())
         });
@@ -382,7 +404,7 @@ mod tests {
         let grid = EdgeGrid::new(&rings).unwrap();
         assert_eq!(grid.shortest_ray(p(0.5, 0.5)), Ray::NegativeX);
         assert_eq!(grid.shortest_ray(p(14.0, 26.5)), Ray::PositiveY);
-        let edges = grid.edges_on_ray(p(0.5, 0.5), Ray::PositiveX);
+        let edges = grid.on_ray(p(0.5, 0.5), Ray::PositiveX);
         for i in 0..10u32 {
             assert!(edges.contains(&EdgeRef { ring: i, edge: 1 }));
             assert!(edges.contains(&EdgeRef { ring: i, edge: 3 }));
