@@ -181,7 +181,7 @@ struct FleetPlanner<'m, 'a> {
     to_goal: Vec<OnceCell<Vec<f64>>>,
     /// The same on each member's wider roadmap.
     wider_to_goal: Vec<OnceCell<Vec<f64>>>,
-    /// Each member's last static detour on its wider roadmap ([`Self::plan_around_parked`]).
+    /// Each member's last static detour on its wider roadmap ([`Self::plan_in_detour_region`]).
     detours: RefCell<Vec<Option<Vec<usize>>>>,
     /// Every member parked at its start, for the λ2 of teams whose members are not all planned.
     at_start: Vec<Motion>,
@@ -216,7 +216,7 @@ impl<'m, 'a> FleetPlanner<'m, 'a> {
 
     /// Plan of `member` against `reserved`: the earliest arrival on its own roadmap or, when that
     /// has no conflict-free plan, on its wider roadmap: first the earliest arrival in the region
-    /// of a static detour around the robots parked for ever ([`Self::plan_around_parked`]; the
+    /// of a static detour around the robots parked for ever ([`Self::plan_in_detour_region`]; the
     /// shortest path when none is), then on the whole of it by weighted A*
     /// ([`WHOLE_ROADMAP_WEIGHT`]). The regions also hold the places near the goal where a robot
     /// whose goal is busy waits: searched on the whole roadmap, such a wait expands every state
@@ -235,7 +235,7 @@ impl<'m, 'a> FleetPlanner<'m, 'a> {
             return planned;
         };
         for (near, ends) in DETOUR_REGIONS {
-            if let Some(planned) = self.plan_around_parked(member, &wider, reserved, near, ends) {
+            if let Some(planned) = self.plan_in_detour_region(member, &wider, reserved, near, ends) {
                 return planned;
             }
         }
@@ -248,10 +248,12 @@ impl<'m, 'a> FleetPlanner<'m, 'a> {
         )
     }
 
-    /// The plan of `member` in the region of its static detour around the robots parked for
-    /// ever on `wider` ([`region_around`]), or `None` when there is no such detour or no plan in
-    /// its region. The detour is kept between calls while the discs parked since leave it clear.
-    fn plan_around_parked(
+    /// The plan of `member` in the region of its static detour on `wider` ([`region_around`]):
+    /// the shortest path around the robots parked for ever, which is the shortest path itself
+    /// when none is in the way, with the vertices `near` and the balls at its `ends` (both in
+    /// reaches, [`DETOUR_REGIONS`]); `None` when there is no such detour or no plan in its
+    /// region. The detour is kept between calls while the discs parked since leave it clear.
+    fn plan_in_detour_region(
         &self,
         member: usize,
         wider: &WiderRoadmap<'_>,
