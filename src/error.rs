@@ -128,6 +128,13 @@ pub enum GeometryError {
     /// An inflation distance (metres) that is negative or not finite.
     #[error("inflation must be a finite distance of at least 0 m, got {inflation}")]
     Inflation { inflation: f64 },
+    /// A number of segments per full circle for round joins outside `range` (the scenario's
+    /// validation names the request field; this is the geometry's own check).
+    #[error("arc segments must be between {} and {}, got {arc_segments}", range.start(), range.end())]
+    ArcSegments {
+        arc_segments: u32,
+        range: std::ops::RangeInclusive<u32>,
+    },
     /// A bounds corner beyond `limit` metres from the origin, or not finite.
     #[error("bounds must be finite and within ±{limit} m")]
     BoundsOutOfRange { limit: f64 },

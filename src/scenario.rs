@@ -214,6 +214,16 @@ pub struct Workspace {
     pub obstacles: Vec<Obstacle>,
 }
 
+impl crate::geometry::ObstacleMap for Workspace {
+    fn bounds(&self) -> crate::geometry::polygon::Aabb {
+        self.bounds.into()
+    }
+
+    fn polygons(&self) -> impl Iterator<Item = &[Point]> {
+        self.obstacles.iter().map(|obstacle| obstacle.vertices.as_slice())
+    }
+}
+
 /// A disc-shaped robot moving at constant speed from `start` to `goal`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]

@@ -59,9 +59,6 @@ const ROOT_REEXPORTS: &[(&str, &str)] = &[
 /// Most are the core reading the scenario document and writing the result document; they go as
 /// the core gets its own types and the documents convert to and from them.
 const DEBT: &[(&str, &str)] = &[
-    // debt: the configuration space is built from the scenario's Workspace and Bounds and names
-    // request fields (`parameters.arc_segments`) in its errors.
-    ("src/geometry/build.rs", "scenario"),
     // debt: the central algorithm reads the scenario's Parameters.
     ("src/planner/central.rs", "scenario"),
     // debt: the fleet planner reads the Scenario (algorithm, robots, sequence).

@@ -10,8 +10,7 @@ use super::union::{union_of_pieces_until, UnionGrid};
 use super::Point;
 use crate::budget::MemoryBudget;
 use crate::deadline::{Deadline, NO_DEADLINE};
-use crate::error::{FieldPath, GeometryError, InvalidInput, PlanError};
-use crate::scenario::{Bounds, Workspace};
+use crate::error::{GeometryError, PlanError};
 
 /// Accepted numbers of segments per full circle for round joins.
 pub const ARC_SEGMENTS: RangeInclusive<u32> = 4..=1024;
@@ -23,6 +22,16 @@ pub const VERTICES_PER_DEADLINE_CHECK: usize = 4096;
 /// Largest coordinate magnitude [`ConfigurationSpace::build`] accepts, metres. Validation limits
 /// scenarios to ±1e6 m; this wider limit only keeps `build` total on unvalidated input.
 pub const MAX_BUILD_COORDINATE: f64 = 1e12;
+
+/// A map a configuration space is built from: the rectangle the robots must stay inside and the
+/// obstacles, simple polygons in either orientation (metres). The scenario's workspace is one;
+/// geometry needs no more of it.
+pub trait ObstacleMap {
+    /// The rectangle the robots must stay inside.
+    fn bounds(&self) -> Aabb;
+    /// Each obstacle's vertices, in the map's order (errors name obstacles by their index in it).
+    fn polygons(&self) -> impl Iterator<Item = &[Point]>;
+}
 
 impl ConfigurationSpace {
     /// The configuration space of a disc of radius `inflation` (metres) in `workspace`: every
@@ -41,7 +50,7 @@ impl ConfigurationSpace {
     ///
     /// Errors: a negative or non-finite `inflation`, `arc_segments` outside [`ARC_SEGMENTS`], or a
     /// coordinate that is not finite or beyond [`MAX_BUILD_COORDINATE`].
-    pub fn build(workspace: &Workspace, inflation: f64, arc_segments: u32) -> Result<Self, PlanError> {
+    pub fn build(workspace: &impl ObstacleMap, inflation: f64, arc_segments: u32) -> Result<Self, PlanError> {
         Self::build_within(
             workspace,
             inflation,
@@ -56,7 +65,7 @@ impl ConfigurationSpace {
     /// between the union's engine calls) and with [`PlanError::LimitExceeded`] when the inflation
     /// pieces or the partial unions would not fit in `budget`.
     pub fn build_within(
-        workspace: &Workspace,
+        workspace: &impl ObstacleMap,
         inflation: f64,
         arc_segments: u32,
         deadline: &Deadline,
@@ -66,20 +75,16 @@ impl ConfigurationSpace {
             return Err(GeometryError::Inflation { inflation }.into());
         }
         if !ARC_SEGMENTS.contains(&arc_segments) {
-            return Err(InvalidInput::new(
-                FieldPath::root().key("parameters").key("arc_segments"),
-                format!(
-                    "must be between {} and {}, got {arc_segments}",
-                    ARC_SEGMENTS.start(),
-                    ARC_SEGMENTS.end()
-                ),
-            )
+            return Err(GeometryError::ArcSegments {
+                arc_segments,
+                range: ARC_SEGMENTS,
+            }
             .into());
         }
         check_build_coordinates(workspace)?;
-        let original = workspace.bounds;
+        let original = workspace.bounds();
         let shift = nalgebra::Vector2::new(inflation, inflation);
-        let bounds = Bounds {
+        let bounds = Aabb {
             min: original.min + shift,
             max: original.max - shift,
         };
@@ -111,17 +116,17 @@ impl ConfigurationSpace {
         let mut pieces = Vec::new();
         let mut piece_points = 0;
         let mut unchecked_vertices = 0;
-        for obstacle in &workspace.obstacles {
-            unchecked_vertices += obstacle.vertices.len();
+        for vertices in workspace.polygons() {
+            unchecked_vertices += vertices.len();
             if unchecked_vertices >= VERTICES_PER_DEADLINE_CHECK {
                 unchecked_vertices = 0;
                 if deadline.is_expired() {
                     return Err(PlanError::DeadlineExceeded);
                 }
             }
-            if Aabb::of_points(&obstacle.vertices).intersects(&reach) {
+            if Aabb::of_points(vertices).intersects(&reach) {
                 let before = pieces.len();
-                inflation_pieces(&obstacle.vertices, grown, arc_segments, &mut pieces);
+                inflation_pieces(vertices, grown, arc_segments, &mut pieces);
                 piece_points += pieces[before..].iter().map(Vec::len).sum::<usize>();
                 budget.check(piece_points, "inflating the obstacles")?;
             }
@@ -134,17 +139,17 @@ impl ConfigurationSpace {
 
 /// Rejects workspaces `build` cannot handle: non-finite coordinates or coordinates beyond
 /// [`MAX_BUILD_COORDINATE`].
-fn check_build_coordinates(workspace: &Workspace) -> Result<(), PlanError> {
+fn check_build_coordinates(workspace: &impl ObstacleMap) -> Result<(), PlanError> {
     let usable = |p: &Point| p.x.abs() <= MAX_BUILD_COORDINATE && p.y.abs() <= MAX_BUILD_COORDINATE;
-    let bounds = &workspace.bounds;
+    let bounds = workspace.bounds();
     if !usable(&bounds.min) || !usable(&bounds.max) {
         return Err(GeometryError::BoundsOutOfRange {
             limit: MAX_BUILD_COORDINATE,
         }
         .into());
     }
-    for (index, obstacle) in workspace.obstacles.iter().enumerate() {
-        if let Some(vertex) = obstacle.vertices.iter().position(|v| !usable(v)) {
+    for (index, vertices) in workspace.polygons().enumerate() {
+        if let Some(vertex) = vertices.iter().position(|v| !usable(v)) {
             return Err(GeometryError::VertexOutOfRange {
                 obstacle: index,
                 vertex,
@@ -164,7 +169,7 @@ mod tests {
     use crate::geometry::cspace::point_segment_distance;
     use crate::geometry::p;
     use crate::geometry::ring::twice_signed_area;
-    use crate::scenario::Obstacle;
+    use crate::scenario::{Bounds, Obstacle, Workspace};
 
     fn polygon(vertices: &[(f64, f64)]) -> Vec<Point> {
         vertices.iter().map(|&(x, y)| p(x, y)).collect()

@@ -20,6 +20,7 @@ pub(crate) mod segment_grid;
 pub(crate) mod simplicity;
 pub(crate) mod union;
 
+pub use build::ObstacleMap;
 pub use cspace::ConfigurationSpace;
 pub use ring::Ring;
 
