@@ -219,8 +219,12 @@ impl crate::geometry::ObstacleMap for Workspace {
         self.bounds.into()
     }
 
-    fn polygons(&self) -> impl Iterator<Item = &[Point]> {
-        self.obstacles.iter().map(|obstacle| obstacle.vertices.as_slice())
+    fn obstacle_count(&self) -> usize {
+        self.obstacles.len()
+    }
+
+    fn obstacle(&self, index: usize) -> &[Point] {
+        &self.obstacles[index].vertices
     }
 }
 

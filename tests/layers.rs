@@ -77,8 +77,6 @@ const DEBT: &[(&str, &str)] = &[
     ("src/planner/placement.rs", "result"),
     // debt: placement reads the Scenario's robots.
     ("src/planner/placement.rs", "scenario"),
-    // debt: the prepared map is built from the scenario's Workspace.
-    ("src/planner/prepared.rs", "scenario"),
     // debt: the report builds the result document's RobotPlan, Summary and Objective.
     ("src/planner/report.rs", "result"),
     // debt: the report reads the scenario's Robot.

@@ -11,8 +11,8 @@ use moka::sync::Cache;
 use crate::budget::{MemoryBudget, BYTES_PER_UNIT};
 use crate::deadline::{Deadline, NO_DEADLINE};
 use crate::error::PlanError;
+use crate::geometry::ObstacleMap;
 use crate::planner::{PreparedSpace, SpaceKey, SpaceSource};
-use crate::scenario::Workspace;
 
 /// Estimated bytes per unit of [`PreparedSpace::weight`] (a ring point, a graph vertex or edge,
 /// with their index structures).
@@ -110,7 +110,7 @@ impl CachedSpaces<'_> {
 impl SpaceSource for CachedSpaces<'_> {
     fn prepared_space(
         &self,
-        workspace: &Workspace,
+        workspace: &dyn ObstacleMap,
         inflation: f64,
         arc_segments: u32,
     ) -> Result<Arc<PreparedSpace>, PlanError> {

@@ -29,8 +29,15 @@ pub const MAX_BUILD_COORDINATE: f64 = 1e12;
 pub trait ObstacleMap {
     /// The rectangle the robots must stay inside.
     fn bounds(&self) -> Aabb;
-    /// Each obstacle's vertices, in the map's order (errors name obstacles by their index in it).
-    fn polygons(&self) -> impl Iterator<Item = &[Point]>;
+    /// How many obstacles there are.
+    fn obstacle_count(&self) -> usize;
+    /// The vertices of obstacle `index` (errors name obstacles by this index).
+    fn obstacle(&self, index: usize) -> &[Point];
+}
+
+/// Each obstacle's vertices, in order.
+fn polygons<M: ObstacleMap + ?Sized>(map: &M) -> impl Iterator<Item = &[Point]> {
+    (0..map.obstacle_count()).map(|index| map.obstacle(index))
 }
 
 impl ConfigurationSpace {
@@ -50,7 +57,11 @@ impl ConfigurationSpace {
     ///
     /// Errors: a negative or non-finite `inflation`, `arc_segments` outside [`ARC_SEGMENTS`], or a
     /// coordinate that is not finite or beyond [`MAX_BUILD_COORDINATE`].
-    pub fn build(workspace: &impl ObstacleMap, inflation: f64, arc_segments: u32) -> Result<Self, PlanError> {
+    pub fn build(
+        workspace: &(impl ObstacleMap + ?Sized),
+        inflation: f64,
+        arc_segments: u32,
+    ) -> Result<Self, PlanError> {
         Self::build_within(
             workspace,
             inflation,
@@ -65,7 +76,7 @@ impl ConfigurationSpace {
     /// between the union's engine calls) and with [`PlanError::LimitExceeded`] when the inflation
     /// pieces or the partial unions would not fit in `budget`.
     pub fn build_within(
-        workspace: &impl ObstacleMap,
+        workspace: &(impl ObstacleMap + ?Sized),
         inflation: f64,
         arc_segments: u32,
         deadline: &Deadline,
@@ -116,7 +127,7 @@ impl ConfigurationSpace {
         let mut pieces = Vec::new();
         let mut piece_points = 0;
         let mut unchecked_vertices = 0;
-        for vertices in workspace.polygons() {
+        for vertices in polygons(workspace) {
             unchecked_vertices += vertices.len();
             if unchecked_vertices >= VERTICES_PER_DEADLINE_CHECK {
                 unchecked_vertices = 0;
@@ -139,7 +150,7 @@ impl ConfigurationSpace {
 
 /// Rejects workspaces `build` cannot handle: non-finite coordinates or coordinates beyond
 /// [`MAX_BUILD_COORDINATE`].
-fn check_build_coordinates(workspace: &impl ObstacleMap) -> Result<(), PlanError> {
+fn check_build_coordinates(workspace: &(impl ObstacleMap + ?Sized)) -> Result<(), PlanError> {
     let usable = |p: &Point| p.x.abs() <= MAX_BUILD_COORDINATE && p.y.abs() <= MAX_BUILD_COORDINATE;
     let bounds = workspace.bounds();
     if !usable(&bounds.min) || !usable(&bounds.max) {
@@ -148,7 +159,7 @@ fn check_build_coordinates(workspace: &impl ObstacleMap) -> Result<(), PlanError
         }
         .into());
     }
-    for (index, vertices) in workspace.polygons().enumerate() {
+    for (index, vertices) in polygons(workspace).enumerate() {
         if let Some(vertex) = vertices.iter().position(|v| !usable(v)) {
             return Err(GeometryError::VertexOutOfRange {
                 obstacle: index,

@@ -9,9 +9,8 @@ use std::time::{Duration, Instant};
 use crate::budget::MemoryBudget;
 use crate::deadline::{Deadline, NO_DEADLINE};
 use crate::error::PlanError;
-use crate::geometry::ConfigurationSpace;
+use crate::geometry::{ConfigurationSpace, ObstacleMap};
 use crate::graph::VisibilityGraph;
-use crate::scenario::Workspace;
 
 /// A configuration space with the roadmaps derived from it. The visibility graph is built on first
 /// use, so CA and OCA requests that never fall back do not pay for it.
@@ -42,7 +41,7 @@ impl PreparedSpace {
 
     /// Builds the configuration space of `workspace` for a disc of radius `inflation` metres, with
     /// round joins approximated by `arc_segments` segments per full circle.
-    pub fn build(workspace: &Workspace, inflation: f64, arc_segments: u32) -> Result<Self, PlanError> {
+    pub fn build(workspace: &dyn ObstacleMap, inflation: f64, arc_segments: u32) -> Result<Self, PlanError> {
         Self::build_within(
             workspace,
             inflation,
@@ -56,7 +55,7 @@ impl PreparedSpace {
     /// ([`ConfigurationSpace::build_within`]); the visibility graph, built later, is held to the
     /// same `budget`.
     pub fn build_within(
-        workspace: &Workspace,
+        workspace: &dyn ObstacleMap,
         inflation: f64,
         arc_segments: u32,
         deadline: &Deadline,
@@ -172,7 +171,7 @@ pub trait SpaceSource {
     /// The space of `workspace` inflated by `inflation` metres with `arc_segments` per circle.
     fn prepared_space(
         &self,
-        workspace: &Workspace,
+        workspace: &dyn ObstacleMap,
         inflation: f64,
         arc_segments: u32,
     ) -> Result<Arc<PreparedSpace>, PlanError>;
@@ -217,7 +216,7 @@ impl RequestSpaces {
 impl SpaceSource for RequestSpaces {
     fn prepared_space(
         &self,
-        workspace: &Workspace,
+        workspace: &dyn ObstacleMap,
         inflation: f64,
         arc_segments: u32,
     ) -> Result<Arc<PreparedSpace>, PlanError> {

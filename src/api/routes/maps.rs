@@ -237,7 +237,7 @@ pub async fn get_graph(
         arrived,
         move || Ok((workspace, map_id)),
         move |workspace, spaces, deadline| {
-            let space = spaces.prepared_space(&workspace, inflation, arc_segments)?;
+            let space = spaces.prepared_space(workspace.as_ref(), inflation, arc_segments)?;
             let (graph, _) = space.visibility_graph_until(deadline)?;
             let edges: Vec<[usize; 2]> = graph.edges().map(|(a, b)| [a, b]).collect();
             Ok((graph.corners().to_vec(), edges))
