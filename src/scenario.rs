@@ -332,6 +332,26 @@ impl From<Search> for crate::graph::search::Search {
     }
 }
 
+impl From<&Parameters> for crate::planner::central::CentralSettings {
+    fn from(parameters: &Parameters) -> Self {
+        Self {
+            clearance: parameters.clearance,
+            max_refinement_rounds: parameters.max_refinement_rounds,
+            search: parameters.search.into(),
+        }
+    }
+}
+
+impl From<&Parameters> for crate::planner::oca::OcaSettings {
+    fn from(parameters: &Parameters) -> Self {
+        Self {
+            central: parameters.into(),
+            alpha: parameters.alpha,
+            beta: parameters.beta,
+        }
+    }
+}
+
 /// How the robots of a fleet keep clear of each other.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(rename_all = "snake_case")]

@@ -59,8 +59,6 @@ const ROOT_REEXPORTS: &[(&str, &str)] = &[
 /// Most are the core reading the scenario document and writing the result document; they go as
 /// the core gets its own types and the documents convert to and from them.
 const DEBT: &[(&str, &str)] = &[
-    // debt: the central algorithm reads the scenario's Parameters.
-    ("src/planner/central.rs", "scenario"),
     // debt: the fleet planner reads the Scenario (algorithm, robots, sequence).
     ("src/planner/fleet.rs", "scenario"),
     // debt: the planner's entry point returns the PlanResult document and its parts.
@@ -69,8 +67,6 @@ const DEBT: &[(&str, &str)] = &[
     ("src/planner/mod.rs", "scenario"),
     // debt: the planner's entry point validates the scenario itself (validate_scenario).
     ("src/planner/mod.rs", "validate"),
-    // debt: OCA reads the scenario's Parameters.
-    ("src/planner/oca.rs", "scenario"),
     // debt: penalty coordination reads the Scenario (robots, parameters, sequence).
     ("src/planner/penalty.rs", "scenario"),
     // debt: placement builds result::RobotPlan values (status, trajectory points).

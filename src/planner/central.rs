@@ -18,7 +18,6 @@ use super::report::Route;
 use crate::geometry::{distance, ConfigurationSpace, Point};
 use crate::graph::search::Search;
 use crate::graph::GraphSize;
-use crate::scenario::Parameters;
 
 /// Reduced-graph vertex of the start.
 pub const START: usize = 0;
@@ -54,6 +53,19 @@ pub struct CentralQuery<'a> {
     pub edges: EdgeEvaluation,
 }
 
+/// The central planners' settings (CA and OCA), as the request's parameters of the same names
+/// set them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CentralSettings {
+    /// δ, the waypoints' offset beyond the obstacle's extent, metres.
+    pub clearance: f64,
+    /// Most rounds of adding waypoints for obstacles that block candidate edges before falling
+    /// back to the visibility graph.
+    pub max_refinement_rounds: u32,
+    /// The search on the reduced graph.
+    pub search: Search,
+}
+
 /// Cost of reduced-graph edges.
 pub trait EdgeCost {
     /// Cost of the visible edge from→to, or `None` to leave it out of the graph.
@@ -82,7 +94,7 @@ pub fn plan_ca(
     start: Point,
     goal: Point,
     space: &PreparedSpace,
-    parameters: &Parameters,
+    settings: &CentralSettings,
     edges: EdgeEvaluation,
 ) -> Route {
     let query = CentralQuery {
@@ -90,9 +102,9 @@ pub fn plan_ca(
         endpoint_space: space.cspace(),
         start,
         goal,
-        clearance: parameters.clearance,
-        max_refinement_rounds: parameters.max_refinement_rounds,
-        search: parameters.search.into(),
+        clearance: settings.clearance,
+        max_refinement_rounds: settings.max_refinement_rounds,
+        search: settings.search,
         edges,
     };
     plan_central(&query, &LengthCost, &[space])
@@ -220,10 +232,10 @@ mod tests {
         PreparedSpace::new(ConfigurationSpace::from_rings(bounds, 0.0, rings))
     }
 
-    fn parameters(clearance: f64) -> Parameters {
-        Parameters {
+    fn parameters(clearance: f64) -> CentralSettings {
+        CentralSettings {
             clearance,
-            ..Parameters::default()
+            ..CentralSettings::from(&crate::scenario::Parameters::default())
         }
     }
 
@@ -295,7 +307,7 @@ mod tests {
         );
         assert_eq!((route.refinement_rounds, route.fallback), (1, false));
         assert_free(&space, &route);
-        let without_refinement = Parameters {
+        let without_refinement = CentralSettings {
             max_refinement_rounds: 0,
             ..parameters(0.5)
         };
@@ -408,8 +420,8 @@ mod tests {
             &parameters(0.3),
             EdgeEvaluation::Lazy,
         );
-        let astar = Parameters {
-            search: crate::scenario::Search::Astar,
+        let astar = CentralSettings {
+            search: Search::Astar,
             ..parameters(0.3)
         };
         let astar = plan_ca(p(2.0, 10.0), p(18.0, 10.2), &space, &astar, EdgeEvaluation::Lazy);

@@ -322,10 +322,10 @@ pub fn plan_robot_with(
     let (start, goal) = (robot.start, robot.goal);
     match algorithm {
         Algorithm::Mrpp => mrpp::plan_mrpp(start, goal, &spaces.robot, parameters.search.into()),
-        Algorithm::Ca => central::plan_ca(start, goal, &spaces.robot, parameters, edges),
+        Algorithm::Ca => central::plan_ca(start, goal, &spaces.robot, &parameters.into(), edges),
         Algorithm::Oca => {
             let safety = spaces.safety.as_deref().unwrap_or(&spaces.robot);
-            oca::plan_oca(start, goal, &spaces.robot, safety, parameters, edges)
+            oca::plan_oca(start, goal, &spaces.robot, safety, &parameters.into(), edges)
         }
     }
 }

@@ -54,7 +54,7 @@ mod tests {
             p(1.0, 5.0),
             p(9.0, 5.0),
             &space,
-            &Parameters::default(),
+            &(&Parameters::default()).into(),
             EdgeEvaluation::Lazy,
         );
         assert!(path_length(&ca.waypoints.unwrap()) > 2.0 * 10.0_f64.sqrt() + 2.0);

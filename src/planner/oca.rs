@@ -8,11 +8,10 @@
 //! graph of the safety space first and then that of the radius space, so OCA reaches every goal
 //! MRPP reaches; the reported `fallback` says when the safety margin could not be kept.
 
-use super::central::{plan_central, CentralQuery, EdgeCost, EdgeEvaluation};
+use super::central::{plan_central, CentralQuery, CentralSettings, EdgeCost, EdgeEvaluation};
 use super::prepared::PreparedSpace;
 use super::report::Route;
 use crate::geometry::{distance, ConfigurationSpace, Point};
-use crate::scenario::Parameters;
 
 /// δ below this many metres counts as this much in β/δ: an edge touching the radius-inflated
 /// obstacles (δ = 0) gets a large but finite weight (β·10⁶ per edge), so that Dijkstra's sums
@@ -57,6 +56,16 @@ impl EdgeCost for ClearanceCost<'_> {
     }
 }
 
+/// OCA's settings: the central planner's and the weights of its edge cost w = α·d + β/δ.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OcaSettings {
+    pub central: CentralSettings,
+    /// α, the weight of edge length, per metre, ≥ 0.
+    pub alpha: f64,
+    /// β, the weight of inverse clearance, metres, ≥ 0.
+    pub beta: f64,
+}
+
 /// OCA for one robot from `start` to `goal` (free points of `robot`, its radius space) with
 /// `safety` the space inflated by radius + D_s.
 pub fn plan_oca(
@@ -64,7 +73,7 @@ pub fn plan_oca(
     goal: Point,
     robot: &PreparedSpace,
     safety: &PreparedSpace,
-    parameters: &Parameters,
+    settings: &OcaSettings,
     edges: EdgeEvaluation,
 ) -> Route {
     let query = CentralQuery {
@@ -72,15 +81,15 @@ pub fn plan_oca(
         endpoint_space: robot.cspace(),
         start,
         goal,
-        clearance: parameters.clearance,
-        max_refinement_rounds: parameters.max_refinement_rounds,
-        search: parameters.search.into(),
+        clearance: settings.central.clearance,
+        max_refinement_rounds: settings.central.max_refinement_rounds,
+        search: settings.central.search,
         edges,
     };
     let cost = ClearanceCost {
         robot_space: robot.cspace(),
-        alpha: parameters.alpha,
-        beta: parameters.beta,
+        alpha: settings.alpha,
+        beta: settings.beta,
     };
     plan_central(&query, &cost, &[safety, robot])
 }
@@ -109,12 +118,15 @@ mod tests {
         prepared(vec![block, Ring::rectangle(6.0, 12.7, 14.0, 14.0)], 0.0)
     }
 
-    fn parameters(beta: f64) -> Parameters {
-        Parameters {
-            clearance: 0.5,
+    fn parameters(beta: f64) -> OcaSettings {
+        let defaults = crate::scenario::Parameters::default();
+        OcaSettings {
+            central: CentralSettings {
+                clearance: 0.5,
+                ..CentralSettings::from(&defaults)
+            },
             alpha: 1.0,
             beta,
-            ..Parameters::default()
         }
     }
 
