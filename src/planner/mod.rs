@@ -13,6 +13,7 @@
 pub(crate) mod baseline;
 pub(crate) mod ccbs_lane;
 pub(crate) mod central;
+pub(crate) mod central_query;
 pub(crate) mod fleet;
 pub(crate) mod mrpp;
 pub(crate) mod oca;
@@ -22,6 +23,7 @@ pub(crate) mod prepared;
 pub(crate) mod reduced_graph;
 pub(crate) mod report;
 pub(crate) mod reservation;
+pub(crate) mod route;
 pub(crate) mod team;
 
 use std::sync::Arc;
@@ -29,7 +31,7 @@ use std::time::{Duration, Instant};
 
 pub use central::EdgeEvaluation;
 pub use prepared::{PreparedSpace, RequestSpaces, SpaceKey, SpaceSource};
-pub use report::Route;
+pub use route::Route;
 
 use crate::coordination::ccbs::Splitting;
 use crate::deadline::{Deadline, NO_DEADLINE};

@@ -3,7 +3,7 @@
 //! is the shortest collision-free path, the yardstick for CA and OCA.
 
 use super::prepared::PreparedSpace;
-use super::report::Route;
+use super::route::Route;
 use crate::geometry::Point;
 use crate::graph::search::Search;
 

@@ -10,7 +10,7 @@
 
 use super::central::{plan_central, CentralQuery, CentralSettings, EdgeCost, EdgeEvaluation};
 use super::prepared::PreparedSpace;
-use super::report::Route;
+use super::route::Route;
 use crate::geometry::{distance, ConfigurationSpace, Point};
 
 /// δ below this many metres counts as this much in β/δ: an edge touching the radius-inflated

@@ -18,7 +18,7 @@ use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
 use super::baseline::BaselineStep;
-use super::central::{CentralQuery, EdgeCost, EdgeEvaluation, GOAL, START};
+use super::central_query::{CentralQuery, EdgeCost, EdgeEvaluation, GOAL, START};
 use crate::geometry::{distance, Point};
 use crate::graph::search::Search;
 use crate::graph::{GraphSize, Roadmap};

@@ -1,51 +1,13 @@
-//! A robot's route as the planners produce it, and its conversion into the result document:
-//! length, clearance from the original obstacles, and the timed trajectory of a robot planned
-//! alone (time = distance / speed).
+//! A robot's route ([`Route`]) converted into the result document: length, clearance from the
+//! original obstacles, and the timed trajectory of a robot planned alone (time = distance /
+//! speed).
 
-use std::time::Duration;
-
-use super::central::ReducedGraph;
 use super::fleet::{Coordinated, FleetRun};
+use super::route::Route;
 use super::team::TeamReport;
 use crate::geometry::{distance, ConfigurationSpace, Point};
-use crate::graph::GraphSize;
 use crate::result::{Objective, RobotPlan, RobotStatus, Summary, TrajectoryPoint};
 use crate::scenario::Robot;
-
-/// What a single-robot planner found.
-#[derive(Debug, Clone, Default)]
-pub struct Route {
-    /// Path corners from start to goal (metres); `None` when no path joins them.
-    pub waypoints: Option<Vec<Point>>,
-    /// Roadmap the final search ran on (the reduced graph, or the visibility graph on fallback).
-    pub graph: GraphSize,
-    /// CA/OCA: completion rounds that added waypoints.
-    pub refinement_rounds: u32,
-    /// CA/OCA: the reduced graph found no path and the visibility graph was searched instead.
-    pub fallback: bool,
-    /// CA/OCA: every detour waypoint that entered the reduced graph.
-    pub candidate_waypoints: Vec<Point>,
-    /// Time spent building a shared roadmap (a lazily built visibility graph) while planning this
-    /// robot; belongs to `graph_build`, not to `search`.
-    pub graph_build: Duration,
-    /// CA/OCA: the reduced graph (also when the path came from the fallback), the roadmap on
-    /// which coordination can plan this robot in space-time.
-    pub reduced_graph: Option<ReducedGraph>,
-}
-
-impl Route {
-    /// The trivial route of a robot whose start is its goal.
-    pub fn stationary(point: Point) -> Self {
-        Self {
-            waypoints: Some(vec![point]),
-            graph: GraphSize {
-                vertices: 1,
-                edges: 0,
-            },
-            ..Self::default()
-        }
-    }
-}
 
 /// Euclidean length of a polyline, metres.
 pub fn path_length(waypoints: &[Point]) -> f64 {
