@@ -3,7 +3,7 @@
 //! speed).
 
 use super::fleet::{Coordinated, FleetRun};
-use super::route::Route;
+use super::route::{Route, Unreachable};
 use super::team::TeamReport;
 use crate::geometry::{distance, ConfigurationSpace, Point};
 use crate::result::{Objective, RobotPlan, RobotStatus, Summary, TrajectoryPoint};
@@ -96,9 +96,7 @@ pub fn robot_plan(robot: &Robot, route: Route, original: &ConfigurationSpace) ->
             refinement_rounds,
             fallback,
             candidate_waypoints,
-            reason: Some(
-                super::reservation::Unreachable::SeparateRegions { radius: robot.radius }.to_string(),
-            ),
+            reason: Some(Unreachable::SeparateRegions { radius: robot.radius }.to_string()),
             solver: None,
         },
     }

@@ -9,6 +9,7 @@
 use std::ops::ControlFlow;
 
 use super::fleet::{fleet_settings, robot_roadmap, CoordinationRoadmaps, SIDE_STEP_SLACK};
+pub use super::route::Unreachable;
 use super::{plan_robot_with, prepare_until, report, EdgeEvaluation, SpaceSource};
 use crate::coordination::motion::{Motion, TimedPoint};
 use crate::coordination::prioritized::{plan_fleet_among, FleetSettings};
@@ -52,21 +53,6 @@ pub enum ScheduleError {
         cause: ConflictCause,
         blocking: Vec<usize>,
     },
-}
-
-/// Why a robot has no route at all on the map, whatever the schedule holds.
-#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
-pub enum Unreachable {
-    /// Start and goal lie in different free regions of the configuration space of a robot of
-    /// `radius` metres.
-    #[error(
-        "no collision-free path joins start and goal for a robot of radius {radius} m: they lie in \
-         different free regions of the configuration space"
-    )]
-    SeparateRegions { radius: f64 },
-    /// The route found cannot be joined to the roadmap coordination plans on.
-    #[error("no collision-free path joins start and goal")]
-    OffRoadmap,
 }
 
 /// Why no conflict-free plan among the booked motions was found.

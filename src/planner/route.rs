@@ -1,5 +1,5 @@
 //! What a single-robot planner (MRPP, CA, OCA) found for one robot: the path, the roadmap it was
-//! found on, and what CA/OCA's completion did.
+//! found on, and what CA/OCA's completion did; and why a robot has no route.
 
 use std::time::Duration;
 
@@ -40,4 +40,19 @@ impl Route {
             ..Self::default()
         }
     }
+}
+
+/// Why a robot has no route at all on the map, whatever the schedule holds.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+pub enum Unreachable {
+    /// Start and goal lie in different free regions of the configuration space of a robot of
+    /// `radius` metres.
+    #[error(
+        "no collision-free path joins start and goal for a robot of radius {radius} m: they lie in \
+         different free regions of the configuration space"
+    )]
+    SeparateRegions { radius: f64 },
+    /// The route found cannot be joined to the roadmap coordination plans on.
+    #[error("no collision-free path joins start and goal")]
+    OffRoadmap,
 }
