@@ -81,6 +81,7 @@ impl KeptIndexes {
     }
 
     /// How many maps have an index kept now (after pending evictions).
+    #[cfg(test)]
     pub fn map_count(&self) -> u64 {
         self.maps.run_pending_tasks();
         self.maps.entry_count()

@@ -87,8 +87,9 @@ impl EdgeGrid {
 
 impl<T: Copy> SegmentGrid<T> {
     /// The grid over the segments `segments()` yields (each as (what it is filed as, one end,
-    /// the other end); called twice, it must yield the same each time), or `None` when there are
-    /// none, a coordinate is not finite, or the segments are too long for a grid to help.
+    /// the other end); called several times, it must yield the same each time), or `None` when
+    /// there are none, a coordinate is not finite, or the segments are too long for a grid to
+    /// help.
     pub fn over<I: Iterator<Item = (T, Point, Point)>>(segments: impl Fn() -> I) -> Option<Self> {
         let (first, _, _) = segments().next()?;
         let edge_count = segments().count();
