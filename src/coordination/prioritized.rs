@@ -457,8 +457,8 @@ pub fn plan_fleet(members: &[FleetMember<'_>], settings: &FleetSettings) -> Flee
 /// then the outcome's failures include [`SippFailure::DeadlineExceeded`] and planning stopped.
 /// A member with a `wider` roadmap (same index; the slice may be empty) is planned there when
 /// its own roadmap has no conflict-free plan. `parked_index`, when given, is an index kept
-/// elsewhere of exactly the `parked` motions (none of them staying for ever), searched instead
-/// of indexing them again.
+/// elsewhere of motions none of which stays for ever, searched as well: `parked` is then either
+/// exactly those motions (not indexed again) or empty.
 pub fn plan_fleet_among<'a>(
     members: &[FleetMember<'a>],
     wider: &[Option<WiderRoadmap<'a>>],

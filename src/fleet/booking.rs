@@ -1,6 +1,8 @@
 //! Booking one robot into its map's schedule: planned in space and time against every other
 //! active reservation of the map, replacing the robot's own previous one.
 
+use std::sync::Arc;
+
 use super::clock::{micros_of, seconds_between};
 use super::error::FleetError;
 use super::idempotency::{IdempotencyKey, RecordedAnswer};
@@ -9,7 +11,7 @@ use crate::coordination::motion::{Motion, TimedPoint};
 use crate::coordination::safe_intervals::MovingDisc;
 use crate::deadline::Deadline;
 use crate::error::PlanError;
-use crate::planner::reservation::{schedule_robot, ScheduleError};
+use crate::planner::reservation::{schedule_robot, Granted, ScheduleError};
 use crate::planner::SpaceSource;
 use crate::scenario::{Algorithm, Parameters, Robot, Scenario, Workspace};
 use crate::store::{IdempotencyRecord, Micros, Reservation, ReservationStatus, ReservedRobot, StoreError};
@@ -135,9 +137,10 @@ impl Fleet<'_> {
     ) -> Result<Option<Reservation>, FleetError> {
         let depart_at = booking.depart_at.unwrap_or(now).max(now + DEPARTURE_LEAD);
         let active = self.timed("active_on_map", |store| store.active_on_map(&booking.map_id, now))?;
-        let (own, others): (Vec<&Reservation>, Vec<&Reservation>) = active.iter().partition(|reservation| {
-            reservation.fleet == booking.fleet && reservation.robot.id == booking.robot.id
-        });
+        let (own, others): (Vec<&Arc<Reservation>>, Vec<&Arc<Reservation>>) =
+            active.iter().partition(|reservation| {
+                reservation.fleet == booking.fleet && reservation.robot.id == booking.robot.id
+            });
         if others.len() >= booking.max_active {
             return Err(FleetError::MapFull { active: others.len() });
         }
@@ -145,17 +148,23 @@ impl Fleet<'_> {
             check_replacement_start(previous, &booking.robot, now)?;
         }
         let margin = booking.parameters.separation_margin;
-        let booked: Vec<MovingDisc> = others
+        let largest_booked = others
             .iter()
-            .map(|reservation| booked_disc(reservation, now, margin))
-            .collect::<Result<_, _>>()?;
-        let largest = booked
-            .iter()
-            .map(|disc| disc.radius)
-            .fold(booking.robot.radius, f64::max);
+            .map(|reservation| booked_radius(reservation, margin))
+            .fold(0.0, f64::max);
+        let largest = largest_booked.max(booking.robot.radius);
         let kept = self
             .indexes
             .index_of(&booking.map_id, &others, now, margin, 2.0 * largest + margin)?;
+        // Made only to name the reservations in the way of a refused robot (the index holds
+        // every one of them, so each is a valid motion).
+        let motions = || -> Vec<(usize, MovingDisc)> {
+            others
+                .iter()
+                .enumerate()
+                .filter_map(|(place, reservation)| Some((place, booked_disc(reservation, now, margin).ok()?)))
+                .collect()
+        };
         let departure = seconds_between(now, depart_at);
         let robot = &booking.robot;
         let scenario = Scenario {
@@ -174,8 +183,11 @@ impl Fleet<'_> {
         let scheduled = schedule_robot(
             &scenario,
             spaces,
-            &booked,
-            Some(&kept),
+            Granted {
+                index: &kept,
+                largest_radius: largest_booked,
+                motions: &motions,
+            },
             departure + booking.horizon,
             booking.hold_at_goal,
             deadline,
@@ -251,9 +263,15 @@ pub(super) fn booked_disc(
     })?;
     Ok(MovingDisc {
         motion,
-        radius: reservation.robot.radius + (reservation.separation_margin - margin).max(0.0),
+        radius: booked_radius(reservation, margin),
         until: seconds_between(now, reservation.ends_at()),
     })
+}
+
+/// The radius of `reservation`'s disc for a new robot of separation margin `margin`, metres
+/// ([`booked_disc`]).
+fn booked_radius(reservation: &Reservation, margin: f64) -> f64 {
+    reservation.robot.radius + (reservation.separation_margin - margin).max(0.0)
 }
 
 /// `reservation`'s trajectory as a motion in seconds from `from`; `None` when it is not a
@@ -273,7 +291,7 @@ pub(super) fn motion_from(reservation: &Reservation, from: Micros) -> Option<Mot
 }
 
 /// `error` of planning against `others` (the booked motions, in order) within `budget_ms`.
-fn schedule_error(error: ScheduleError, others: &[&Reservation], budget_ms: u64) -> FleetError {
+fn schedule_error(error: ScheduleError, others: &[&Arc<Reservation>], budget_ms: u64) -> FleetError {
     match error {
         ScheduleError::Plan(PlanError::DeadlineExceeded) => FleetError::DeadlineExceeded { budget_ms },
         ScheduleError::Plan(error) => FleetError::Plan(error),
@@ -282,7 +300,11 @@ fn schedule_error(error: ScheduleError, others: &[&Reservation], budget_ms: u64)
             cause,
             blocking: blocking
                 .into_iter()
-                .filter_map(|index| others.get(index).map(|reservation| (*reservation).clone()))
+                .filter_map(|index| {
+                    others
+                        .get(index)
+                        .map(|reservation| Reservation::clone(reservation))
+                })
                 .collect(),
         },
     }

@@ -38,9 +38,26 @@ struct MapIndex {
     origin: Micros,
     margin: f64,
     index: Arc<ReservationIndex>,
-    /// Per reservation id, the fingerprint of what its disc was made from and its pieces.
-    entries: FxHashMap<String, (u64, Range<u32>)>,
+    /// Per reservation id, what its disc was made from and its pieces.
+    entries: FxHashMap<String, Entry>,
     retired: usize,
+}
+
+/// One reservation's part of a [`MapIndex`].
+#[derive(Debug)]
+struct Entry {
+    /// The reservation as indexed: held, so that an unchanged one given again (the same
+    /// allocation, as a store keeping its active set hands it out) is known without hashing.
+    made_from: Arc<Reservation>,
+    fingerprint: u64,
+    pieces: Range<u32>,
+}
+
+impl Entry {
+    /// Whether `reservation` makes the same disc as this entry's.
+    fn indexes(&self, reservation: &Arc<Reservation>) -> bool {
+        Arc::ptr_eq(&self.made_from, reservation) || self.fingerprint == fingerprint(reservation)
+    }
 }
 
 impl MapIndex {
@@ -93,7 +110,7 @@ impl KeptIndexes {
     pub fn index_of(
         &self,
         map_id: &str,
-        others: &[&Reservation],
+        others: &[&Arc<Reservation>],
         now: Micros,
         margin: f64,
         reach: f64,
@@ -119,24 +136,31 @@ impl KeptIndexes {
             ..
         } = map;
         let index = Arc::make_mut(index);
-        let wanted: FxHashMap<&str, u64> = others
+        let wanted: FxHashMap<&str, &Arc<Reservation>> = others
             .iter()
-            .map(|reservation| (reservation.id.as_str(), fingerprint(reservation)))
+            .map(|reservation| (reservation.id.as_str(), *reservation))
             .collect();
-        entries.retain(|id, (made_from, pieces)| {
-            let keep = wanted.get(id.as_str()) == Some(made_from);
+        entries.retain(|id, entry| {
+            let keep = wanted
+                .get(id.as_str())
+                .is_some_and(|reservation| entry.indexes(reservation));
             if !keep {
-                index.retire(pieces.clone());
-                *retired += pieces.len();
+                index.retire(entry.pieces.clone());
+                *retired += entry.pieces.len();
             }
             keep
         });
-        for reservation in others {
+        for &reservation in others {
             if entries.contains_key(&reservation.id) {
                 continue;
             }
             let pieces = index.push(&booked_disc(reservation, *origin, margin)?);
-            entries.insert(reservation.id.clone(), (wanted[reservation.id.as_str()], pieces));
+            let entry = Entry {
+                made_from: Arc::clone(reservation),
+                fingerprint: fingerprint(reservation),
+                pieces,
+            };
+            entries.insert(reservation.id.clone(), entry);
         }
         Ok(ShiftedIndex {
             index: map.index.clone(),
@@ -157,7 +181,7 @@ mod tests {
 
     /// The kept index's answers (from `now`) at a grid of points and along a few edges, against
     /// an index made afresh from the same reservations.
-    fn answers_match(kept: &ShiftedIndex, others: &[&Reservation], now: Micros) {
+    fn answers_match(kept: &ShiftedIndex, others: &[&Arc<Reservation>], now: Micros) {
         let margin = 0.1;
         let fresh_discs: Vec<_> = others
             .iter()
@@ -194,7 +218,7 @@ mod tests {
         floor.created(booking("f", "a", [1.0, 1.0], [19.0, 19.0], 30.0));
         let now = floor.fleet().now();
         let active = floor.store.active_on_map("room", now).unwrap();
-        let booked: Vec<&Reservation> = active.iter().collect();
+        let booked: Vec<&Arc<Reservation>> = active.iter().collect();
         let indexes = KeptIndexes::new(2);
         for (map, others) in [
             ("one", &booked[..]),
@@ -217,7 +241,7 @@ mod tests {
         let check = |indexes: &KeptIndexes| {
             let now = floor.fleet().now();
             let active = floor.store.active_on_map("room", now).unwrap();
-            let others: Vec<&Reservation> = active.iter().collect();
+            let others: Vec<&Arc<Reservation>> = active.iter().collect();
             let kept = indexes.index_of("room", &others, now, 0.1, 1.0).unwrap();
             answers_match(&kept, &others, now);
             active.len()
@@ -236,5 +260,33 @@ mod tests {
         // Past every hold: nothing left, nothing answered.
         floor.clock.advance(Duration::from_secs(600));
         assert_eq!(check(&indexes), 0);
+    }
+
+    #[test]
+    fn a_reservation_given_again_unchanged_is_kept_and_a_changed_one_is_indexed_again() {
+        let floor = Floor::new();
+        floor.created(booking("f", "a", [1.0, 1.0], [19.0, 19.0], 30.0));
+        let now = floor.fleet().now();
+        let active = floor.store.active_on_map("room", now).unwrap();
+        let indexes = KeptIndexes::new(4);
+        let pieces = |others: &[&Arc<Reservation>]| {
+            let kept = indexes.index_of("room", others, now, 0.1, 1.0).unwrap();
+            answers_match(&kept, others, now);
+            kept.index.piece_count()
+        };
+        let first = pieces(&[&active[0]]);
+        assert!(first > 0);
+        assert_eq!(pieces(&[&active[0]]), first, "the same allocation");
+        let copy = Arc::new(Reservation::clone(&active[0]));
+        assert_eq!(pieces(&[&copy]), first, "an equal copy");
+        let mut later = Reservation::clone(&active[0]);
+        later.depart_at += 1_000_000;
+        later.expires_at += 1_000_000;
+        let later = Arc::new(later);
+        assert_eq!(
+            pieces(&[&later]),
+            2 * first,
+            "the old pieces retired, the new ones added"
+        );
     }
 }

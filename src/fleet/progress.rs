@@ -87,7 +87,7 @@ impl Fleet<'_> {
         let (revised, outcome, delay) = match revise(reservation, &report)? {
             Revision::OnTime { delay } => {
                 return Ok(Progressed {
-                    reservation: reservation.clone(),
+                    reservation: (**reservation).clone(),
                     outcome: ProgressOutcome::OnTime,
                     delay,
                     conflicts: Vec::new(),
@@ -100,7 +100,7 @@ impl Fleet<'_> {
         let mut conflicts: Vec<Reservation> = active
             .iter()
             .filter(|other| other.id != revised.id && come_too_close(&revised, other, from))
-            .cloned()
+            .map(|other| (**other).clone())
             .collect();
         for conflict in &mut conflicts {
             conflict.at_risk = Some(AtRisk {

@@ -37,6 +37,31 @@ pub struct Scheduled {
     pub motion: Motion,
 }
 
+/// The reservations already granted that a robot is fitted among, as planning needs them: an
+/// index of their motions (seconds from the origin, each ending at its own time), kept between
+/// requests, and their largest radius (metres). `motions` makes the motions themselves, each
+/// with its place among the granted, only when a refusal must name those in the way. (A motion
+/// that stays for ever is kept clear of by the space-time search, but the search for detours
+/// does not know it as a fixed obstacle; a granted reservation always ends.)
+#[derive(Clone, Copy)]
+pub struct Granted<'a> {
+    pub index: &'a ShiftedIndex,
+    pub largest_radius: f64,
+    pub motions: &'a dyn Fn() -> Vec<(usize, MovingDisc)>,
+}
+
+impl Granted<'_> {
+    /// The places among the granted of the motions whose space-time touches the robot's direct
+    /// route ([`in_the_way`]).
+    fn in_the_way(&self, scenario: &Scenario, path: &[Point]) -> Vec<usize> {
+        let (places, motions): (Vec<usize>, Vec<MovingDisc>) = (self.motions)().into_iter().unzip();
+        in_the_way(scenario, path, &motions)
+            .into_iter()
+            .map(|index| places[index])
+            .collect()
+    }
+}
+
 /// Why a robot could not be fitted into the schedule.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ScheduleError {
@@ -71,20 +96,18 @@ pub enum ConflictCause {
     BeyondHorizon { arrival: f64, horizon: f64 },
 }
 
-/// Plans the one robot of `scenario` (its `departure` in seconds from the origin) against
-/// `booked`, the motions of the reservations already granted (seconds from the origin), so that
-/// it keeps r_i + r_j + `separation_margin` from each while they last, arrives at most
-/// `horizon` seconds after the origin and can then stay at its goal for `hold_at_goal` seconds
-/// (its own reservation ends then, so only that long need the goal be clear of the others).
-/// `booked_index`, when given, indexes exactly `booked` (kept between requests).
+/// Plans the one robot of `scenario` (its `departure` in seconds from the origin) among
+/// `booked`, the reservations already granted, so that it keeps r_i + r_j +
+/// `separation_margin` from each while they last, arrives at most `horizon` seconds after the
+/// origin and can then stay at its goal for `hold_at_goal` seconds (its own reservation ends
+/// then, so only that long need the goal be clear of the others).
 ///
 /// The workspace is a registered map's, validated when it was registered
 /// ([`crate::validate::validate_workspace`]); only the robot and the parameters are checked here.
 pub fn schedule_robot(
     scenario: &Scenario,
     spaces: &dyn SpaceSource,
-    booked: &[MovingDisc],
-    booked_index: Option<&ShiftedIndex>,
+    booked: Granted<'_>,
     horizon: f64,
     hold_at_goal: f64,
     deadline: &Deadline,
@@ -129,7 +152,7 @@ pub fn schedule_robot(
         return Err(PlanError::DeadlineExceeded.into());
     }
     let margin = scenario.parameters.separation_margin;
-    let largest_radius = booked.iter().map(|disc| disc.radius).fold(robot.radius, f64::max);
+    let largest_radius = booked.largest_radius.max(robot.radius);
     let spacing = SIDE_STEP_SLACK * (robot.radius + largest_radius + margin);
     let graphs = CoordinationRoadmaps::new(&roadmap, path, prepared.robots[0].robot.cspace(), spacing);
     let (member, wider) = graphs.member(robot);
@@ -137,8 +160,9 @@ pub fn schedule_robot(
         goal_hold: hold_at_goal,
         ..fleet_settings(scenario)
     };
-    let outcome = plan_fleet_among(&[member], &[wider], booked, booked_index, &settings, deadline);
-    let blocking = || in_the_way(scenario, path, booked);
+    // None of the granted stays for ever, so none needs to be listed besides the index.
+    let outcome = plan_fleet_among(&[member], &[wider], &[], Some(booked.index), &settings, deadline);
+    let blocking = || booked.in_the_way(scenario, path);
     let plan = match (
         outcome.plans.into_iter().next().flatten(),
         outcome.failures.first(),
@@ -248,7 +272,10 @@ fn in_the_way(scenario: &Scenario, path: &[crate::geometry::Point], booked: &[Mo
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::sync::Arc;
+
     use crate::coordination::motion::{closest_approach, TimedPoint};
+    use crate::coordination::safe_intervals::ReservationIndex;
     use crate::geometry::Point;
     use crate::planner::RequestSpaces;
     use crate::scenario::{Algorithm, Bounds, Parameters, Robot, Workspace};
@@ -294,11 +321,21 @@ mod tests {
         horizon: f64,
         hold_at_goal: f64,
     ) -> Result<Scheduled, ScheduleError> {
+        let mut index = ReservationIndex::with_reach(1.0);
+        for disc in booked {
+            index.push(disc);
+        }
         schedule_robot(
             scenario,
             &RequestSpaces::new(),
-            booked,
-            None,
+            Granted {
+                index: &ShiftedIndex {
+                    index: Arc::new(index),
+                    shift: 0.0,
+                },
+                largest_radius: booked.iter().map(|disc| disc.radius).fold(0.0, f64::max),
+                motions: &|| booked.iter().cloned().enumerate().collect(),
+            },
             horizon,
             hold_at_goal,
             &Deadline::none(),

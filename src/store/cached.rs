@@ -20,7 +20,7 @@
 //! answers `None` and is never asked again.
 
 use std::collections::HashMap;
-use std::sync::{Mutex, MutexGuard, PoisonError};
+use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
 
 use super::{
     EventKind, IdempotencyRecord, MapLease, Micros, Release, Reservation, ReservationFilter,
@@ -56,7 +56,7 @@ struct Kept {
 struct KeptSet {
     /// [`ReservationStore::schedule_version`] when read (or after this process's last write).
     version: Option<i64>,
-    set: Vec<Reservation>,
+    set: Vec<Arc<Reservation>>,
 }
 
 impl<S: ReservationStore> ActiveSetCache<S> {
@@ -123,19 +123,24 @@ impl Kept {
 
 /// Puts `reservation` in `set` in the store's order (replacing one of the same id), or takes
 /// it out when its status ended it.
-fn put(set: &mut Vec<Reservation>, reservation: &Reservation) {
+fn put(set: &mut Vec<Arc<Reservation>>, reservation: &Reservation) {
     set.retain(|kept| kept.id != reservation.id);
     if reservation.status != ReservationStatus::Active {
         return;
     }
     let at =
         set.partition_point(|kept| (kept.created_at, &kept.id) < (reservation.created_at, &reservation.id));
-    set.insert(at, reservation.clone());
+    set.insert(at, Arc::new(reservation.clone()));
 }
 
 /// Applies `events`, the change stream after `version`, to `set`; the version reached, or `None`
 /// when they do not follow on from `version` one by one up to at least `wanted`.
-fn catch_up(set: &mut Vec<Reservation>, version: i64, wanted: i64, events: &[ScheduleEvent]) -> Option<i64> {
+fn catch_up(
+    set: &mut Vec<Arc<Reservation>>,
+    version: i64,
+    wanted: i64,
+    events: &[ScheduleEvent],
+) -> Option<i64> {
     let follows = (version + 1..)
         .zip(events)
         .all(|(next, event)| event.sequence == next);
@@ -171,7 +176,7 @@ impl<S: ReservationStore> ActiveSetCache<S> {
 
 /// The reservations of a kept set active at `now`; those expired longer than [`KEEP_EXPIRED`]
 /// ago leave the set.
-fn active_in(set: &mut Vec<Reservation>, now: Micros) -> Vec<Reservation> {
+fn active_in(set: &mut Vec<Arc<Reservation>>, now: Micros) -> Vec<Arc<Reservation>> {
     set.retain(|reservation| reservation.expires_at > now.saturating_sub(KEEP_EXPIRED));
     set.iter()
         .filter(|reservation| reservation.is_active_at(now))
@@ -188,7 +193,7 @@ impl<S: ReservationStore> ReservationStore for ActiveSetCache<S> {
         self.inner.load_map(map_id)
     }
 
-    fn active_on_map(&self, map_id: &str, now: Micros) -> Result<Vec<Reservation>, StoreError> {
+    fn active_on_map(&self, map_id: &str, now: Micros) -> Result<Vec<Arc<Reservation>>, StoreError> {
         // The version before the set: a write between the two reads makes the kept set look
         // older than it is (read again next time), never newer.
         let version = self.inner.schedule_version(map_id)?;
@@ -429,7 +434,7 @@ mod tests {
             .expect("read")
             .into_iter()
             .find(|active| active.robot.id == new.robot.id)
-            .map(|active| active.id)
+            .map(|active| active.id.clone())
     }
 
     fn release_status(complete: bool) -> ReservationStatus {
@@ -452,7 +457,7 @@ mod tests {
         fn load_map(&self, map_id: &str) -> Result<Option<Workspace>, StoreError> {
             self.0.load_map(map_id)
         }
-        fn active_on_map(&self, map_id: &str, now: Micros) -> Result<Vec<Reservation>, StoreError> {
+        fn active_on_map(&self, map_id: &str, now: Micros) -> Result<Vec<Arc<Reservation>>, StoreError> {
             self.0.active_on_map(map_id, now)
         }
         fn list(&self, filter: &ReservationFilter, now: Micros) -> Result<Vec<Reservation>, StoreError> {

@@ -408,8 +408,10 @@ pub trait ReservationStore: Send + Sync + std::fmt::Debug {
     fn save_map(&self, map_id: &str, workspace: &Workspace, registered_at: Micros) -> Result<(), StoreError>;
     fn load_map(&self, map_id: &str) -> Result<Option<Workspace>, StoreError>;
 
-    /// Every reservation on `map_id` active at `now` (all fleets), oldest first.
-    fn active_on_map(&self, map_id: &str, now: Micros) -> Result<Vec<Reservation>, StoreError>;
+    /// Every reservation on `map_id` active at `now` (all fleets), oldest first. Shared, so that
+    /// a store keeping the active set in memory hands it out without copying every trajectory,
+    /// and a reader can tell an unchanged reservation by its allocation ([`Arc::ptr_eq`]).
+    fn active_on_map(&self, map_id: &str, now: Micros) -> Result<Vec<Arc<Reservation>>, StoreError>;
     /// Reservations active at `now` matching `filter`, ordered by `created_at` then id.
     fn list(&self, filter: &ReservationFilter, now: Micros) -> Result<Vec<Reservation>, StoreError>;
     fn get(&self, id: &str) -> Result<Option<Reservation>, StoreError>;

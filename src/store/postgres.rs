@@ -24,6 +24,7 @@
 //!   for this before the stream existed; it is no longer written.)
 
 use std::str::FromStr;
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use postgres::{GenericClient, NoTls, Row, Transaction};
@@ -397,12 +398,12 @@ impl ReservationStore for PostgresStore {
         .transpose()
     }
 
-    fn active_on_map(&self, map_id: &str, now: Micros) -> Result<Vec<Reservation>, StoreError> {
+    fn active_on_map(&self, map_id: &str, now: Micros) -> Result<Vec<Arc<Reservation>>, StoreError> {
         let filter = ReservationFilter {
             map_id: map_id.to_owned(),
             ..ReservationFilter::default()
         };
-        self.list(&filter, now)
+        Ok(self.list(&filter, now)?.into_iter().map(Arc::new).collect())
     }
 
     fn list(&self, filter: &ReservationFilter, now: Micros) -> Result<Vec<Reservation>, StoreError> {

@@ -14,7 +14,7 @@
 //! held dropped its [`Transaction`], which rolls back, so the connection holds no half-done write.
 
 use std::path::{Path, PathBuf};
-use std::sync::{Mutex, MutexGuard, PoisonError};
+use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
 use std::time::Duration;
 
 use rusqlite::{params, Connection, OpenFlags, OptionalExtension, Row, Transaction, TransactionBehavior};
@@ -346,12 +346,12 @@ impl ReservationStore for SqliteStore {
             .transpose()
     }
 
-    fn active_on_map(&self, map_id: &str, now: Micros) -> Result<Vec<Reservation>, StoreError> {
+    fn active_on_map(&self, map_id: &str, now: Micros) -> Result<Vec<Arc<Reservation>>, StoreError> {
         let filter = ReservationFilter {
             map_id: map_id.to_owned(),
             ..ReservationFilter::default()
         };
-        self.list(&filter, now)
+        Ok(self.list(&filter, now)?.into_iter().map(Arc::new).collect())
     }
 
     fn list(&self, filter: &ReservationFilter, now: Micros) -> Result<Vec<Reservation>, StoreError> {
@@ -717,10 +717,10 @@ pub(super) mod tests {
         SqliteStore::open(":memory:").expect("in-memory database")
     }
 
-    fn ids(reservations: &[Reservation]) -> Vec<&str> {
+    fn ids<R: std::borrow::Borrow<Reservation>>(reservations: &[R]) -> Vec<&str> {
         reservations
             .iter()
-            .map(|reservation| reservation.id.as_str())
+            .map(|reservation| reservation.borrow().id.as_str())
             .collect()
     }
 
