@@ -10,7 +10,7 @@
 //! [`ReservationIndex`] buckets the reserved pieces in a grid so that a query only looks at the
 //! pieces that can come within reach of it.
 
-use rustc_hash::FxHashMap;
+use rustc_hash::{FxHashMap, FxHashSet};
 
 use nalgebra::Vector2;
 
@@ -387,11 +387,12 @@ impl ReservationIndex {
     }
 
     /// Takes the pieces `numbers` (as [`Self::push`] returned them) out of every answer: their
-    /// time spans become empty, so no query meets them (the storage stays until the index is
-    /// made again).
+    /// time spans become empty and they leave the cells, so no query meets or steps over them
+    /// (their records stay until the index is made again).
     pub fn retire(&mut self, numbers: std::ops::Range<u32>) {
         const GONE: (f64, f64) = (f64::INFINITY, f64::NEG_INFINITY);
-        for number in numbers {
+        let mut cells = FxHashSet::default();
+        for number in numbers.clone() {
             let Some(reserved) = self.pieces.get_mut(number as usize) else {
                 continue;
             };
@@ -400,12 +401,15 @@ impl ReservationIndex {
             let (columns, rows) = self.cell_range(min, max);
             for row in rows {
                 for column in columns.clone() {
-                    let Some(entries) = self.cells.get_mut(&(column, row)) else {
-                        continue;
-                    };
-                    for entry in entries.iter_mut().filter(|entry| entry.number == number) {
-                        (entry.t0, entry.t1) = GONE;
-                    }
+                    cells.insert((column, row));
+                }
+            }
+        }
+        for cell in cells {
+            if let Some(entries) = self.cells.get_mut(&cell) {
+                entries.retain(|entry| !numbers.contains(&entry.number));
+                if entries.is_empty() {
+                    self.cells.remove(&cell);
                 }
             }
         }
