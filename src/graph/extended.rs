@@ -1,7 +1,7 @@
 //! A borrowed [`SpatialGraph`] with extra vertices and edges laid over it, without copying it:
 //! how a robot's roadmap gets the side-step vertices where it can give way to others.
 
-use std::collections::HashMap;
+use rustc_hash::FxHashMap;
 
 use super::SpatialGraph;
 use crate::geometry::Point;
@@ -13,7 +13,7 @@ pub struct ExtendedGraph<'g> {
     base: &'g dyn SpatialGraph,
     base_count: usize,
     points: Vec<Point>,
-    extra: HashMap<usize, Vec<(usize, f64)>>,
+    extra: FxHashMap<usize, Vec<(usize, f64)>>,
 }
 
 impl<'g> ExtendedGraph<'g> {
@@ -22,7 +22,7 @@ impl<'g> ExtendedGraph<'g> {
             base,
             base_count: base.vertex_count(),
             points: Vec::new(),
-            extra: HashMap::new(),
+            extra: FxHashMap::default(),
         }
     }
 
