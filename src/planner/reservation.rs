@@ -160,7 +160,7 @@ pub fn schedule_robot(
         goal_hold: hold_at_goal,
         ..fleet_settings(scenario)
     };
-    // None of the granted stays for ever, so none needs to be listed besides the index.
+    // The granted are searched in their index only, not listed as parked (see [`Granted`]).
     let outcome = plan_fleet_among(&[member], &[wider], &[], Some(booked.index), &settings, deadline);
     let blocking = || booked.in_the_way(scenario, path);
     let plan = match (
