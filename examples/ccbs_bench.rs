@@ -46,7 +46,8 @@ fn scenario(max: (f64, f64), obstacles: Vec<Obstacle>, robots: Vec<Robot>, limit
                 max: Point::new(max.0, max.1),
             },
             obstacles,
-        },
+        }
+        .into(),
         robots,
         algorithm: Algorithm::Mrpp,
         parameters: Parameters {

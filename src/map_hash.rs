@@ -85,7 +85,7 @@ mod tests {
 
     #[test]
     fn rewriting_the_same_map_keeps_its_hash() {
-        let workspace = paper_scenario().workspace;
+        let workspace = std::sync::Arc::unwrap_or_clone(paper_scenario().workspace);
         let original = map_hash(&workspace);
         assert_eq!(original.len(), 64);
         let mut rewritten = workspace.clone();
@@ -105,7 +105,7 @@ mod tests {
 
     #[test]
     fn a_moved_vertex_a_renamed_obstacle_or_other_bounds_change_the_hash() {
-        let workspace = paper_scenario().workspace;
+        let workspace = std::sync::Arc::unwrap_or_clone(paper_scenario().workspace);
         let original = map_hash(&workspace);
         let mut moved = workspace.clone();
         moved.obstacles[2].vertices[1].x += 1e-9;
@@ -123,7 +123,7 @@ mod tests {
 
     #[test]
     fn negative_zero_is_zero() {
-        let mut workspace = paper_scenario().workspace;
+        let mut workspace = std::sync::Arc::unwrap_or_clone(paper_scenario().workspace);
         let original = map_hash(&workspace);
         workspace.bounds.min.x = -0.0;
         assert_eq!(map_hash(&workspace), original);

@@ -81,7 +81,8 @@ pub fn paper_scenario() -> Scenario {
                 max: pt(10.0, 9.0),
             },
             obstacles,
-        },
+        }
+        .into(),
         robots: vec![
             robot("R1", (0.4, 0.4), (9.5, 8.5)),
             robot("R2", (0.4, 8.5), (9.4, 0.6)),
@@ -396,7 +397,7 @@ pub fn warehouse_scenario(columns: usize, rows: usize, robots: usize) -> Scenari
         })
         .collect();
     Scenario {
-        workspace,
+        workspace: workspace.into(),
         robots,
         algorithm: Algorithm::Mrpp,
         parameters: Parameters::default(),

@@ -2,6 +2,7 @@
 //! This is also the body of `POST /v1/plan`; field names are a public contract (snake_case).
 
 use std::borrow::Cow;
+use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
 use utoipa::openapi::schema::{ArrayBuilder, KnownFormat, ObjectBuilder, SchemaFormat, Type};
@@ -512,7 +513,9 @@ impl Parameters {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Scenario {
-    pub workspace: Workspace,
+    // Shared, so that planning a registered map's scenario does not copy the map.
+    #[schema(value_type = Workspace)]
+    pub workspace: Arc<Workspace>,
     /// At least one robot (a server also caps the number: `FLEETPLAN_MAX_ROBOTS`).
     #[schema(min_items = 1)]
     pub robots: Vec<Robot>,

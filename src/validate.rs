@@ -453,11 +453,13 @@ mod tests {
 
     #[test]
     fn non_finite_and_out_of_range_numbers_name_their_field() {
-        let error = error_after(|s| s.workspace.obstacles[3].vertices[2].x = f64::NAN);
+        let error =
+            error_after(|s| std::sync::Arc::make_mut(&mut s.workspace).obstacles[3].vertices[2].x = f64::NAN);
         assert!(error.starts_with("workspace.obstacles[3].vertices[2]: coordinates must be finite"));
-        let error = error_after(|s| s.workspace.bounds.max.y = f64::INFINITY);
+        let error = error_after(|s| std::sync::Arc::make_mut(&mut s.workspace).bounds.max.y = f64::INFINITY);
         assert!(error.starts_with("workspace.bounds.max: "), "{error}");
-        let error = error_after(|s| s.workspace.obstacles[0].vertices[0].y = -2e6);
+        let error =
+            error_after(|s| std::sync::Arc::make_mut(&mut s.workspace).obstacles[0].vertices[0].y = -2e6);
         assert!(error.contains("within ±1000000 m"), "{error}");
         let error = error_after(|s| s.robots[1].goal = p(f64::NAN, 1.0));
         assert!(
@@ -468,38 +470,44 @@ mod tests {
 
     #[test]
     fn bounds_must_not_be_empty_or_inverted() {
-        let error = error_after(|s| s.workspace.bounds.max.x = 0.0);
+        let error = error_after(|s| std::sync::Arc::make_mut(&mut s.workspace).bounds.max.x = 0.0);
         assert!(
             error.starts_with("workspace.bounds: min must be less than max"),
             "{error}"
         );
-        let error = error_after(|s| s.workspace.bounds.min.y = 20.0);
+        let error = error_after(|s| std::sync::Arc::make_mut(&mut s.workspace).bounds.min.y = 20.0);
         assert!(error.starts_with("workspace.bounds: "), "{error}");
     }
 
     #[test]
     fn degenerate_and_self_intersecting_polygons_are_rejected() {
-        let error = error_after(|s| s.workspace.obstacles[3].vertices = vec![p(1.0, 1.0), p(2.0, 2.0)]);
+        let error = error_after(|s| {
+            std::sync::Arc::make_mut(&mut s.workspace).obstacles[3].vertices = vec![p(1.0, 1.0), p(2.0, 2.0)]
+        });
         assert_eq!(
             error,
             "workspace.obstacles[3].vertices: polygon needs at least 3 distinct vertices, got 2"
         );
         let error = error_after(|s| {
-            s.workspace.obstacles[3].vertices = vec![p(1.0, 1.0), p(1.0, 1.0), p(2.0, 2.0), p(1.0, 1.0)]
+            std::sync::Arc::make_mut(&mut s.workspace).obstacles[3].vertices =
+                vec![p(1.0, 1.0), p(1.0, 1.0), p(2.0, 2.0), p(1.0, 1.0)]
         });
         assert!(error.contains("at least 3 distinct vertices, got 2"), "{error}");
-        let error =
-            error_after(|s| s.workspace.obstacles[0].vertices = vec![p(1.0, 1.0), p(2.0, 2.0), p(3.0, 3.0)]);
+        let error = error_after(|s| {
+            std::sync::Arc::make_mut(&mut s.workspace).obstacles[0].vertices =
+                vec![p(1.0, 1.0), p(2.0, 2.0), p(3.0, 3.0)]
+        });
         assert!(error.contains("zero area"), "{error}");
         let error = error_after(|s| {
-            s.workspace.obstacles[3].vertices = vec![p(1.0, 1.0), p(3.0, 1.0), p(1.0, 3.0), p(3.0, 3.0)]
+            std::sync::Arc::make_mut(&mut s.workspace).obstacles[3].vertices =
+                vec![p(1.0, 1.0), p(3.0, 1.0), p(1.0, 3.0), p(3.0, 3.0)]
         });
         assert_eq!(
             error,
             "workspace.obstacles[3].vertices: polygon self-intersects at vertex 3: edge 3→0 meets edge 1→2"
         );
         let error = error_after(|s| {
-            s.workspace.obstacles[5].vertices = vec![
+            std::sync::Arc::make_mut(&mut s.workspace).obstacles[5].vertices = vec![
                 p(1.0, 1.0),
                 p(2.0, 1.0),
                 p(2.0, 2.0),
@@ -519,7 +527,7 @@ mod tests {
     #[test]
     fn consecutive_duplicates_are_tolerated_and_reported_with_original_indices() {
         let error = error_after(|s| {
-            s.workspace.obstacles[0].vertices = vec![
+            std::sync::Arc::make_mut(&mut s.workspace).obstacles[0].vertices = vec![
                 p(1.0, 1.0),
                 p(1.0, 1.0),
                 p(3.0, 3.0),
@@ -534,7 +542,9 @@ mod tests {
             "workspace.obstacles[0].vertices: polygon self-intersects at vertex 3: edge 3→5 meets edge 0→2"
         );
         assert_eq!(
-            error_after(|s| s.workspace.obstacles[0].vertices.push(p(1.0, 1.0))),
+            error_after(|s| std::sync::Arc::make_mut(&mut s.workspace).obstacles[0]
+                .vertices
+                .push(p(1.0, 1.0))),
             "ok",
             "closing vertex repeated"
         );
@@ -542,7 +552,8 @@ mod tests {
 
     #[test]
     fn ids_must_be_unique_and_present() {
-        let error = error_after(|s| s.workspace.obstacles[4].id = "O1".to_owned());
+        let error =
+            error_after(|s| std::sync::Arc::make_mut(&mut s.workspace).obstacles[4].id = "O1".to_owned());
         assert_eq!(
             error,
             "workspace.obstacles[4].id: duplicate id \"O1\", already used by workspace.obstacles[0]"
@@ -587,7 +598,8 @@ mod tests {
         let error = error_after(|s| s.robots[2].id = "r".repeat(201));
         assert_eq!(error, "robots[2].id: must be at most 200 characters, got 201");
         assert_eq!(error_after(|s| s.robots[2].id = "é".repeat(200)), "ok");
-        let error = error_after(|s| s.workspace.obstacles[0].vertices[0].x = 1e308);
+        let error =
+            error_after(|s| std::sync::Arc::make_mut(&mut s.workspace).obstacles[0].vertices[0].x = 1e308);
         assert!(error.ends_with("got [1e308, 1]"), "{error}");
         let error = error_after(|s| s.robots[1].start = p(11.0, 3.0));
         assert_eq!(
@@ -694,10 +706,12 @@ mod tests {
             })
             .collect();
         assert_eq!(
-            error_after(|s| s.workspace.obstacles = vec![Obstacle {
-                id: "C".into(),
-                vertices: circle
-            }]),
+            error_after(
+                |s| std::sync::Arc::make_mut(&mut s.workspace).obstacles = vec![Obstacle {
+                    id: "C".into(),
+                    vertices: circle
+                }]
+            ),
             "ok"
         );
     }

@@ -389,7 +389,9 @@ async fn server_limits_are_enforced() {
     problem.assert_problem(413, "/problems/body-too-large");
 
     let mut small_map = paper_scenario();
-    small_map.workspace.obstacles.truncate(2);
+    std::sync::Arc::make_mut(&mut small_map.workspace)
+        .obstacles
+        .truncate(2);
     let too_many_robots = plan_body(&small_map, json!({}));
     assert!(too_many_robots.to_string().len() < 2_000);
     let problem = server.post_json(PLAN, PLAN, &too_many_robots).await;
@@ -414,7 +416,7 @@ async fn server_limits_are_enforced() {
             ]
         })
         .collect();
-    many_vertices.workspace.obstacles[1].vertices = ring
+    std::sync::Arc::make_mut(&mut many_vertices.workspace).obstacles[1].vertices = ring
         .iter()
         .map(|&[x, y]| fleetplan::geometry::Point::new(x, y))
         .collect();

@@ -53,7 +53,8 @@ fn corridor_with_pocket(robots: Vec<Robot>, algorithm: Algorithm) -> Scenario {
                 rectangle("left", 0.0, 0.0, 4.5, 2.0),
                 rectangle("right", 5.5, 0.0, 10.0, 2.0),
             ],
-        },
+        }
+        .into(),
         robots,
         algorithm,
         parameters: Parameters {
@@ -178,7 +179,8 @@ fn small_crossing(coordination: Coordination) -> Scenario {
                 max: pt(6.0, 6.0),
             },
             obstacles: vec![rectangle("block", 2.5, 2.5, 3.5, 3.5)],
-        },
+        }
+        .into(),
         robots: vec![
             robot("a", (0.5, 3.0), (5.5, 3.0), 0.25),
             robot("b", (3.0, 0.5), (3.0, 5.5), 0.25),
@@ -255,7 +257,8 @@ fn one_lane_loop(robots: Vec<Robot>) -> Scenario {
                 max: pt(5.0, 5.0),
             },
             obstacles: vec![rectangle("block", 1.0, 1.0, 4.0, 4.0)],
-        },
+        }
+        .into(),
         robots,
         algorithm: Algorithm::Mrpp,
         parameters: Parameters {
@@ -323,7 +326,8 @@ fn plus_junction(robots: Vec<Robot>) -> Scenario {
                 rectangle("nw", 0.0, 5.0, 4.0, 9.0),
                 rectangle("ne", 5.0, 5.0, 9.0, 9.0),
             ],
-        },
+        }
+        .into(),
         robots,
         algorithm: Algorithm::Mrpp,
         parameters: Parameters {
@@ -635,7 +639,8 @@ fn corridor_scenario(corridor: &Corridor, coordination: Coordination) -> Scenari
                 rectangle("left", 0.0, 0.0, pocket_x, 2.0),
                 rectangle("right", pocket_x + width, 0.0, length, 2.0),
             ],
-        },
+        }
+        .into(),
         robots,
         algorithm: Algorithm::Mrpp,
         parameters: Parameters {

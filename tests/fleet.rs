@@ -52,7 +52,8 @@ fn scenario(bounds: (f64, f64, f64, f64), obstacles: Vec<Obstacle>, robots: Vec<
                 max: pt(bounds.2, bounds.3),
             },
             obstacles,
-        },
+        }
+        .into(),
         robots,
         algorithm: Algorithm::Mrpp,
         parameters: Parameters::default(),
@@ -312,7 +313,7 @@ fn random_scenario_with_hub(seed: u64, kind: MapKind, coordination: Coordination
         parameters.separation_margin = rng.range(0.0, 0.2);
     }
     Scenario {
-        workspace,
+        workspace: workspace.into(),
         robots,
         algorithm,
         parameters,
@@ -594,7 +595,7 @@ fn corridor_swap() -> Scenario {
 /// inside it, so its interior has no roadmap vertex.
 fn corridor_swap_plain_pocket() -> Scenario {
     let mut swap = corridor_swap();
-    swap.workspace.obstacles = vec![
+    std::sync::Arc::make_mut(&mut swap.workspace).obstacles = vec![
         rectangle("low-left", 0.0, 0.0, 4.0, 1.2),
         rectangle("low-right", 6.0, 0.0, 10.0, 1.2),
         rectangle("pocket-floor", 4.0, 0.0, 6.0, 0.2),

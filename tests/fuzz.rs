@@ -445,7 +445,8 @@ fn garbage_scenario() -> impl Strategy<Value = Scenario> {
                         vertices,
                     })
                     .collect(),
-            },
+            }
+            .into(),
             robots,
             algorithm,
             parameters,
@@ -483,7 +484,8 @@ fn degenerate_geometry_scenario() -> impl Strategy<Value = Scenario> {
                         vertices,
                     })
                     .collect(),
-            },
+            }
+            .into(),
             robots: robots
                 .into_iter()
                 .enumerate()
@@ -527,11 +529,11 @@ fn scaled_paper_scenario() -> impl Strategy<Value = Scenario> {
         .prop_map(|(scale, offset, algorithm, robot_indices)| {
             let mut s = fleetplan::sample_maps::paper_scenario();
             let sc = |p: Point| pt(p.x * scale + offset, p.y * scale + offset);
-            s.workspace.bounds = Bounds {
+            std::sync::Arc::make_mut(&mut s.workspace).bounds = Bounds {
                 min: sc(s.workspace.bounds.min),
                 max: sc(s.workspace.bounds.max),
             };
-            for o in &mut s.workspace.obstacles {
+            for o in &mut std::sync::Arc::make_mut(&mut s.workspace).obstacles {
                 for v in &mut o.vertices {
                     *v = sc(*v);
                 }
@@ -608,7 +610,8 @@ fn base_scenario() -> Scenario {
                 rectangle("O1", 1.0, 1.0, 2.0, 2.0),
                 rectangle("O2", 5.0, 5.0, 6.0, 7.0),
             ],
-        },
+        }
+        .into(),
         robots: vec![
             Robot {
                 id: "R1".into(),
@@ -639,20 +642,20 @@ fn invalid_cases() -> Vec<(&'static str, Edit, &'static str, bool)> {
     vec![
         (
             "NaN vertex",
-            |s| s.workspace.obstacles[1].vertices[2].x = f64::NAN,
+            |s| std::sync::Arc::make_mut(&mut s.workspace).obstacles[1].vertices[2].x = f64::NAN,
             "workspace.obstacles[1].vertices",
             true,
         ),
         (
             "infinite vertex",
-            |s| s.workspace.obstacles[1].vertices[0].y = f64::INFINITY,
+            |s| std::sync::Arc::make_mut(&mut s.workspace).obstacles[1].vertices[0].y = f64::INFINITY,
             "workspace.obstacles[1].vertices",
             true,
         ),
         (
             "two distinct vertices",
             |s| {
-                s.workspace.obstacles[1].vertices =
+                std::sync::Arc::make_mut(&mut s.workspace).obstacles[1].vertices =
                     vec![pt(5.0, 5.0), pt(6.0, 6.0), pt(5.0, 5.0), pt(6.0, 6.0)]
             },
             "workspace.obstacles[1].vertices",
@@ -660,20 +663,27 @@ fn invalid_cases() -> Vec<(&'static str, Edit, &'static str, bool)> {
         ),
         (
             "two vertices",
-            |s| s.workspace.obstacles[0].vertices.truncate(2),
+            |s| {
+                std::sync::Arc::make_mut(&mut s.workspace).obstacles[0]
+                    .vertices
+                    .truncate(2)
+            },
             "workspace.obstacles[0].vertices",
             true,
         ),
         (
             "zero area",
-            |s| s.workspace.obstacles[1].vertices = vec![pt(5.0, 5.0), pt(6.0, 6.0), pt(7.0, 7.0)],
+            |s| {
+                std::sync::Arc::make_mut(&mut s.workspace).obstacles[1].vertices =
+                    vec![pt(5.0, 5.0), pt(6.0, 6.0), pt(7.0, 7.0)]
+            },
             "workspace.obstacles[1].vertices",
             true,
         ),
         (
             "bow-tie",
             |s| {
-                s.workspace.obstacles[1].vertices =
+                std::sync::Arc::make_mut(&mut s.workspace).obstacles[1].vertices =
                     vec![pt(5.0, 5.0), pt(6.0, 7.0), pt(6.0, 5.0), pt(5.0, 7.0)]
             },
             "workspace.obstacles[1].vertices",
@@ -682,7 +692,7 @@ fn invalid_cases() -> Vec<(&'static str, Edit, &'static str, bool)> {
         (
             "self-touching vertex",
             |s| {
-                s.workspace.obstacles[1].vertices = vec![
+                std::sync::Arc::make_mut(&mut s.workspace).obstacles[1].vertices = vec![
                     pt(5.0, 5.0),
                     pt(7.0, 5.0),
                     pt(6.0, 6.0),
@@ -696,25 +706,25 @@ fn invalid_cases() -> Vec<(&'static str, Edit, &'static str, bool)> {
         ),
         (
             "NaN bounds",
-            |s| s.workspace.bounds.min.x = f64::NAN,
+            |s| std::sync::Arc::make_mut(&mut s.workspace).bounds.min.x = f64::NAN,
             "workspace.bounds",
             true,
         ),
         (
             "infinite bounds",
-            |s| s.workspace.bounds.max.y = f64::INFINITY,
+            |s| std::sync::Arc::make_mut(&mut s.workspace).bounds.max.y = f64::INFINITY,
             "workspace.bounds",
             true,
         ),
         (
             "inverted bounds",
-            |s| s.workspace.bounds.min.x = 11.0,
+            |s| std::sync::Arc::make_mut(&mut s.workspace).bounds.min.x = 11.0,
             "workspace.bounds",
             true,
         ),
         (
             "empty bounds",
-            |s| s.workspace.bounds.max.y = 0.0,
+            |s| std::sync::Arc::make_mut(&mut s.workspace).bounds.max.y = 0.0,
             "workspace.bounds",
             true,
         ),
@@ -762,7 +772,7 @@ fn invalid_cases() -> Vec<(&'static str, Edit, &'static str, bool)> {
         ),
         (
             "duplicate obstacle id",
-            |s| s.workspace.obstacles[1].id = "O1".into(),
+            |s| std::sync::Arc::make_mut(&mut s.workspace).obstacles[1].id = "O1".into(),
             "workspace.obstacles[1].id",
             true,
         ),
@@ -979,7 +989,7 @@ fn empty_fleet_is_not_a_failure_of_the_library() {
 /// R1's goal is inside a closed box of four touching walls; R2 can reach its goal.
 fn boxed_goal_scenario() -> Scenario {
     let mut s = base_scenario();
-    s.workspace.obstacles = vec![
+    std::sync::Arc::make_mut(&mut s.workspace).obstacles = vec![
         rectangle("south", 6.0, 6.0, 9.0, 6.5),
         rectangle("north", 6.0, 8.0, 9.0, 8.5),
         rectangle("west", 6.0, 6.5, 6.5, 8.0),
@@ -1021,7 +1031,7 @@ fn gap_narrower_than_the_robot_is_unreachable_but_wide_enough_for_a_point() {
     // start at one place, so they are planned independently.
     let mut s = base_scenario();
     s.parameters.coordination = Coordination::None;
-    s.workspace.obstacles = vec![
+    std::sync::Arc::make_mut(&mut s.workspace).obstacles = vec![
         rectangle("left", -1.0, 4.0, 5.0, 4.5),
         rectangle("right", 5.3, 4.0, 11.0, 4.5),
     ];

@@ -133,7 +133,8 @@ fn random_scenario() -> impl Strategy<Value = Scenario> {
                     .enumerate()
                     .map(|(i, (x, y, w, h))| rectangle(i, x, y, w, h))
                     .collect(),
-            },
+            }
+            .into(),
             robots,
             algorithm: Algorithm::Oca,
             parameters: Default::default(),
@@ -178,7 +179,8 @@ fn corridor_swap(radius: f64, safety: f64) -> Scenario {
                 max: pt(10.0, 3.0),
             },
             obstacles: vec![wall(0, 0.0, 4.5), wall(1, 5.5, 10.0)],
-        },
+        }
+        .into(),
         robots: vec![
             robot("a", pt(0.5, 2.5), pt(9.5, 2.5)),
             robot("b", pt(9.5, 2.5), pt(0.5, 2.5)),

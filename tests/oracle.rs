@@ -892,7 +892,7 @@ fn check_planners(
         .collect();
     for algorithm in Algorithm::ALL {
         let scenario = Scenario {
-            workspace: maps[0].workspace.clone(),
+            workspace: maps[0].workspace.clone().into(),
             robots: robots.clone(),
             algorithm,
             parameters: parameters.clone(),

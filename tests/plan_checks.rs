@@ -268,7 +268,8 @@ fn scenario_of(obstacles: Vec<Obstacle>, queries: &[(Point, Point)], radius: f64
                 max: pt(12.0, 10.0),
             },
             obstacles,
-        },
+        }
+        .into(),
         robots: queries
             .iter()
             .enumerate()
@@ -531,11 +532,11 @@ fn ca_falls_back_to_the_visibility_graph_when_nothing_can_be_added() {
 fn transformed(scenario: &Scenario, scale: f64, offset: f64) -> Scenario {
     let mut s = scenario.clone();
     let t = |p: Point| pt(p.x * scale + offset, p.y * scale + offset);
-    s.workspace.bounds = Bounds {
+    std::sync::Arc::make_mut(&mut s.workspace).bounds = Bounds {
         min: t(s.workspace.bounds.min),
         max: t(s.workspace.bounds.max),
     };
-    for o in &mut s.workspace.obstacles {
+    for o in &mut std::sync::Arc::make_mut(&mut s.workspace).obstacles {
         for v in &mut o.vertices {
             *v = t(*v);
         }
@@ -608,7 +609,7 @@ fn two_rooms_touching_at_a_single_point_are_connected() {
         &[(pt(1.0, 1.0), pt(3.0, 3.0)), (pt(0.5, 1.5), pt(3.5, 2.5))],
         0.0,
     );
-    scenario.workspace.bounds = Bounds {
+    std::sync::Arc::make_mut(&mut scenario.workspace).bounds = Bounds {
         min: pt(0.0, 0.0),
         max: pt(4.0, 4.0),
     };

@@ -69,7 +69,7 @@ impl Fleet<'_> {
     pub fn book(
         &self,
         spaces: &dyn SpaceSource,
-        workspace: &Workspace,
+        workspace: &Arc<Workspace>,
         booking: Booking,
         deadline: &Deadline,
         budget_ms: u64,
@@ -129,7 +129,7 @@ impl Fleet<'_> {
     fn plan_booking(
         &self,
         spaces: &dyn SpaceSource,
-        workspace: &Workspace,
+        workspace: &Arc<Workspace>,
         booking: &Booking,
         now: Micros,
         deadline: &Deadline,
@@ -168,7 +168,7 @@ impl Fleet<'_> {
         let departure = seconds_between(now, depart_at);
         let robot = &booking.robot;
         let scenario = Scenario {
-            workspace: workspace.clone(),
+            workspace: Arc::clone(workspace),
             robots: vec![Robot {
                 id: robot.id.clone(),
                 start: robot.start,

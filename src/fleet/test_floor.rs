@@ -23,7 +23,7 @@ impl StoreLatency for Unobserved {
 pub struct Floor {
     pub store: SqliteStore,
     pub clock: ManualClock,
-    pub workspace: Workspace,
+    pub workspace: std::sync::Arc<Workspace>,
     pub indexes: KeptIndexes,
 }
 
@@ -39,7 +39,8 @@ impl Floor {
                     max: Point::new(20.0, 20.0),
                 },
                 obstacles: Vec::new(),
-            },
+            }
+            .into(),
         }
     }
 

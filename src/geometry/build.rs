@@ -35,6 +35,19 @@ pub trait ObstacleMap {
     fn obstacle(&self, index: usize) -> &[Point];
 }
 
+/// A shared map is the map (documents hold their workspace shared).
+impl<M: ObstacleMap + ?Sized> ObstacleMap for std::sync::Arc<M> {
+    fn bounds(&self) -> Aabb {
+        (**self).bounds()
+    }
+    fn obstacle_count(&self) -> usize {
+        (**self).obstacle_count()
+    }
+    fn obstacle(&self, index: usize) -> &[Point] {
+        (**self).obstacle(index)
+    }
+}
+
 /// Each obstacle's vertices, in order.
 fn polygons<M: ObstacleMap + ?Sized>(map: &M) -> impl Iterator<Item = &[Point]> {
     (0..map.obstacle_count()).map(|index| map.obstacle(index))

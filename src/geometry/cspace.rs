@@ -570,8 +570,14 @@ mod tests {
     #[test]
     fn the_index_answers_exactly_like_the_scan() {
         let maps = [
-            (crate::sample_maps::paper_scenario().workspace, 0.0),
-            (crate::sample_maps::paper_scenario().workspace, 0.4),
+            (
+                std::sync::Arc::unwrap_or_clone(crate::sample_maps::paper_scenario().workspace),
+                0.0,
+            ),
+            (
+                std::sync::Arc::unwrap_or_clone(crate::sample_maps::paper_scenario().workspace),
+                0.4,
+            ),
             (crate::sample_maps::warehouse_workspace(6, 5), 0.0),
             (crate::sample_maps::warehouse_workspace(6, 5), 0.3),
         ];

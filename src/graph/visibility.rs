@@ -1233,7 +1233,7 @@ mod tests {
         let mut scenario = crate::sample_maps::paper_scenario();
         let mut spaces = vec![ConfigurationSpace::build(&scenario.workspace, 0.2, 16).unwrap()];
         for _ in 0..12 {
-            scenario.workspace.obstacles = (0..4)
+            std::sync::Arc::make_mut(&mut scenario.workspace).obstacles = (0..4)
                 .map(|i| {
                     let (x, y) = (
                         1.0 + random.below(70) as f64 / 10.0,

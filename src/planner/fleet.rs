@@ -894,7 +894,8 @@ mod tests {
                         max: Point::new(10.0, 10.0),
                     },
                     obstacles: Vec::new(),
-                },
+                }
+                .into(),
                 robots: vec![
                     robot("A", Point::new(1.0, 5.0), Point::new(9.0, 5.0)),
                     robot("B", Point::new(9.0, 5.0), Point::new(1.0, 5.0)),

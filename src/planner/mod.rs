@@ -388,7 +388,8 @@ mod tests {
                     max: p(10.0, 10.0),
                 },
                 obstacles,
-            },
+            }
+            .into(),
             robots,
             algorithm,
             parameters: Parameters::default(),

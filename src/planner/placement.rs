@@ -417,7 +417,8 @@ mod tests {
                     max: p(10.0, 10.0),
                 },
                 obstacles: vec![square("left", 2.0), square("right", 6.0)],
-            },
+            }
+            .into(),
             robots: vec![Robot {
                 id: "R1".to_owned(),
                 start,
@@ -489,7 +490,8 @@ mod tests {
     #[test]
     fn a_start_on_the_edge_two_obstacles_share_is_on_their_boundaries_not_inside() {
         let mut shared = scenario(p(4.0, 5.0), p(9.0, 9.0));
-        shared.workspace.obstacles[1].vertices = vec![p(4.0, 4.0), p(6.0, 4.0), p(6.0, 6.0), p(4.0, 6.0)];
+        std::sync::Arc::make_mut(&mut shared.workspace).obstacles[1].vertices =
+            vec![p(4.0, 4.0), p(6.0, 4.0), p(6.0, 6.0), p(4.0, 6.0)];
         let error = check_placement(&shared, 0, &space()).unwrap_err();
         assert_eq!(error.field.to_string(), "robots[0].start");
         assert!(

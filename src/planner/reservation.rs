@@ -292,7 +292,7 @@ mod tests {
 
     fn one_robot(start: Point, goal: Point, departure: f64, algorithm: Algorithm) -> Scenario {
         Scenario {
-            workspace: room(),
+            workspace: room().into(),
             robots: vec![Robot {
                 id: "new".to_owned(),
                 start,
@@ -485,7 +485,7 @@ mod tests {
     #[test]
     fn a_robot_walled_in_is_unreachable_and_two_robots_are_invalid() {
         let mut scenario = one_robot(Point::new(1.0, 1.0), Point::new(9.0, 9.0), 0.0, Algorithm::Mrpp);
-        scenario.workspace.obstacles = vec![crate::scenario::Obstacle {
+        Arc::make_mut(&mut scenario.workspace).obstacles = vec![crate::scenario::Obstacle {
             id: "wall".to_owned(),
             vertices: vec![
                 Point::new(5.0, 0.0),

@@ -1050,7 +1050,9 @@ mod tests {
     #[test]
     fn labels_of_crowded_robots_do_not_cover_one_another() {
         let mut scenario = paper_scenario();
-        scenario.workspace.obstacles.clear();
+        std::sync::Arc::make_mut(&mut scenario.workspace)
+            .obstacles
+            .clear();
         // Starts 40 px apart: less than a label's width (48 px), more than two marks.
         let spacing = 40.0 / Frame::new(scenario.workspace.bounds, &[]).scale;
         scenario.robots = (0..6)

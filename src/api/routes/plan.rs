@@ -197,8 +197,8 @@ async fn resolve(state: &AppState, request: PlanRequest) -> Result<Resolved, Api
                 "a workspace or the map_id of a registered map is required",
             )))
         }
-        (Some(workspace), None) => (workspace, None),
-        (None, Some(id)) => (Arc::unwrap_or_clone(state.workspace(&id).await?), Some(id)),
+        (Some(workspace), None) => (Arc::new(workspace), None),
+        (None, Some(id)) => (state.workspace(&id).await?, Some(id)),
     };
     let (workspace, map_id) = workspace;
     let config = &state.config;
