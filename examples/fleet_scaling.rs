@@ -10,6 +10,8 @@
 
 use std::time::Instant;
 
+use clap::Parser;
+
 use fleetplan::geometry::Point;
 use fleetplan::planner::{plan_with, PlanOptions, RequestSpaces};
 use fleetplan::result::{PlanResult, RobotStatus, Solver};
@@ -179,18 +181,41 @@ fn print_row(name: &str, algorithm: Algorithm, robots: usize, row: &Row) {
     );
 }
 
+/// What to measure; `--only` runs one case for profiling.
+#[derive(Debug, Parser)]
+struct Args {
+    /// Fewer repetitions (one per row, 50 of the paper map) and fleet sizes up to 200 only.
+    #[arg(long)]
+    quick: bool,
+    /// Draw the scaling curve into this SVG file.
+    #[arg(long, value_name = "FILE")]
+    svg: Option<String>,
+    /// `paper`: the paper map 2,000 times; a number N: N robots on the 2,000-rack map once.
+    #[arg(long, value_name = "paper|N", value_parser = parse_only)]
+    only: Option<Only>,
+}
+
+#[derive(Debug, Clone, Copy)]
+enum Only {
+    Paper,
+    Robots(usize),
+}
+
+fn parse_only(value: &str) -> Result<Only, String> {
+    match value {
+        "paper" => Ok(Only::Paper),
+        number => match number.parse::<usize>() {
+            Ok(robots) if robots > 0 => Ok(Only::Robots(robots)),
+            _ => Err(format!(
+                "expected `paper` or a robot count above 0, got `{number}`"
+            )),
+        },
+    }
+}
+
 fn main() {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    let quick = args.iter().any(|a| a == "--quick");
-    let svg = args
-        .iter()
-        .position(|a| a == "--svg")
-        .and_then(|i| args.get(i + 1).cloned());
-    let only = args
-        .iter()
-        .position(|a| a == "--only")
-        .and_then(|i| args.get(i + 1));
-    if only.is_some_and(|name| name == "paper") {
+    let Args { quick, svg, only } = Args::parse();
+    if let Some(Only::Paper) = only {
         let repetitions = if quick { 50 } else { 2_000 };
         print_row(
             "paper",
@@ -200,7 +225,7 @@ fn main() {
         );
         return;
     }
-    if let Some(robots) = only.and_then(|n| n.parse::<usize>().ok()) {
+    if let Some(Only::Robots(robots)) = only {
         let scenario = warehouse_scenario(50, 40, robots);
         print_row("2,000 racks", Algorithm::Mrpp, robots, &measure(&scenario, 1));
         return;
