@@ -9,6 +9,8 @@
 //! each robot's arrival time on that roadmap, so a CA/OCA robot may leave its single-robot path
 //! for another route of the same reduced graph when that one arrives earlier.
 
+use std::sync::OnceLock;
+
 use super::ccbs_lane::{ccbs_lane, Lane};
 use super::central::{path_is_free, GOAL, START};
 use super::{PreparedScenario, Route};
@@ -319,9 +321,16 @@ pub fn corridor(path: &[Point], cspace: &ConfigurationSpace, spacing: f64) -> Ro
 
 /// The roadmaps one robot is coordinated on: `first` (with its start and goal) and, for a robot
 /// on a shared visibility graph, the whole graph with side steps beside its route as `wider`.
+/// The whole graph is glued together on first use: most robots find their plan in the corridor.
+#[derive(Debug)]
 pub struct CoordinationRoadmaps<'g> {
     corridor: Option<RobotRoadmap<'static>>,
-    whole: ExtendedGraph<'g>,
+    /// The graph the whole roadmap extends.
+    graph: &'g dyn SpatialGraph,
+    /// The corridor's route vertices on `graph`, in corridor numbering (empty without corridor).
+    on_route: Vec<usize>,
+    /// `graph` with the corridor's side steps; set at once when there is no corridor.
+    whole: OnceLock<ExtendedGraph<'g>>,
     start: usize,
     goal: usize,
 }
@@ -329,7 +338,7 @@ pub struct CoordinationRoadmaps<'g> {
 impl<'g> CoordinationRoadmaps<'g> {
     /// The roadmaps of a robot on `roadmap` with its route `path`, side steps `spacing` metres
     /// apart in `cspace`. On a shared visibility graph the side steps are placed once, in the
-    /// corridor, and laid over the whole graph at the route's vertices.
+    /// corridor, and laid over the whole graph at the route's vertices when it is first needed.
     pub fn new(
         roadmap: &'g RobotRoadmap<'_>,
         path: &[Point],
@@ -341,46 +350,59 @@ impl<'g> CoordinationRoadmaps<'g> {
             RoadmapBase::Attached(_) => path_vertices(graph, roadmap.start, path),
             RoadmapBase::Owned(_) => None,
         };
-        let Some(on_route) = glued else {
-            return Self {
-                corridor: None,
-                whole: with_side_steps(roadmap, path, cspace, spacing),
-                start: roadmap.start,
-                goal: roadmap.goal,
-            };
+        let (corridor, on_route, whole) = match glued {
+            Some(on_route) => (Some(corridor(path, cspace, spacing)), on_route, OnceLock::new()),
+            None => (
+                None,
+                Vec::new(),
+                OnceLock::from(with_side_steps(roadmap, path, cspace, spacing)),
+            ),
         };
-        let corridor = corridor(path, cspace, spacing);
-        let mut whole = ExtendedGraph::new(graph);
-        let lane = corridor.graph();
-        let in_whole: Vec<usize> = (0..lane.vertex_count())
-            .map(|vertex| match on_route.get(vertex) {
-                Some(&shared) => shared,
-                None => whole.add_vertex(lane.point(vertex)),
-            })
-            .collect();
-        let mut neighbours = Vec::new();
-        for vertex in 0..lane.vertex_count() {
-            lane.neighbours_into(vertex, &mut neighbours);
-            for &(next, weight) in &neighbours {
-                let both_on_route = vertex < on_route.len() && next < on_route.len();
-                if vertex < next && !both_on_route {
-                    whole.add_edge(in_whole[vertex], in_whole[next], weight);
-                }
-            }
-        }
         Self {
-            corridor: Some(corridor),
+            corridor,
+            graph,
+            on_route,
             whole,
             start: roadmap.start,
             goal: roadmap.goal,
         }
     }
 
+    /// The whole roadmap: the corridor's side steps laid over the shared graph, made on first use.
+    fn whole(&self) -> &ExtendedGraph<'g> {
+        self.whole.get_or_init(|| {
+            let mut whole = ExtendedGraph::new(self.graph);
+            // Without a corridor `whole` was set in `new`.
+            let Some(corridor) = &self.corridor else {
+                return whole;
+            };
+            let lane = corridor.graph();
+            let on_route = &self.on_route;
+            let in_whole: Vec<usize> = (0..lane.vertex_count())
+                .map(|vertex| match on_route.get(vertex) {
+                    Some(&shared) => shared,
+                    None => whole.add_vertex(lane.point(vertex)),
+                })
+                .collect();
+            let mut neighbours = Vec::new();
+            for vertex in 0..lane.vertex_count() {
+                lane.neighbours_into(vertex, &mut neighbours);
+                for &(next, weight) in &neighbours {
+                    let both_on_route = vertex < on_route.len() && next < on_route.len();
+                    if vertex < next && !both_on_route {
+                        whole.add_edge(in_whole[vertex], in_whole[next], weight);
+                    }
+                }
+            }
+            whole
+        })
+    }
+
     /// The member planned first on its corridor (or its own small roadmap) and, where there is
     /// one, the wider roadmap it falls back to.
     pub fn member<'a>(&'a self, robot: &'a Robot) -> (FleetMember<'a>, Option<WiderRoadmap<'a>>) {
-        let whole = WiderRoadmap {
-            roadmap: &self.whole,
+        let whole = |roadmap: &'a dyn SpatialGraph| WiderRoadmap {
+            roadmap,
             start: self.start,
             goal: self.goal,
         };
@@ -391,9 +413,9 @@ impl<'g> CoordinationRoadmaps<'g> {
                     start: corridor.start,
                     goal: corridor.goal,
                 },
-                Some(whole),
+                Some(whole(self)),
             ),
-            None => (whole, None),
+            None => (whole(self.whole()), None),
         };
         let member = FleetMember {
             id: &robot.id,
@@ -405,6 +427,22 @@ impl<'g> CoordinationRoadmaps<'g> {
             departure: robot.departure,
         };
         (member, wider)
+    }
+}
+
+/// The whole roadmap ([`CoordinationRoadmaps::whole`]), so a robot's wider roadmap is glued only
+/// when its corridor has no plan.
+impl SpatialGraph for CoordinationRoadmaps<'_> {
+    fn vertex_count(&self) -> usize {
+        self.whole().vertex_count()
+    }
+
+    fn point(&self, vertex: usize) -> Point {
+        self.whole().point(vertex)
+    }
+
+    fn neighbours_into(&self, vertex: usize, out: &mut Vec<(usize, f64)>) {
+        self.whole().neighbours_into(vertex, out)
     }
 }
 
