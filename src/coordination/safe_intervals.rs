@@ -549,20 +549,23 @@ impl ReservationIndex {
 
     /// Same as [`unsafe_times_at`] against the indexed motions.
     pub fn unsafe_times_at(&self, point: Point, radius: f64, margin: f64) -> Vec<Interval> {
+        self.unsafe_times_from(point, radius, margin, f64::NEG_INFINITY)
+    }
+
+    /// [`Self::unsafe_times_at`] as far as times from `earliest` seconds on go: intervals that end
+    /// before `earliest` may be missing (pieces over by then are not looked at). A space-time
+    /// search knows the earliest time a robot can reach a point and asks only from then.
+    pub fn unsafe_times_from(&self, point: Point, radius: f64, margin: f64, earliest: f64) -> Vec<Interval> {
         let mut intervals = Vec::new();
         let grow = radius + self.largest_radius + margin + PLANNING_SLACK;
-        self.for_each_near(
-            point,
-            point,
-            grow,
-            (f64::NEG_INFINITY, f64::INFINITY),
-            |reserved| {
-                let reach = radius + reserved.radius + margin + PLANNING_SLACK;
-                push_standing_conflict(&reserved.piece, point, reach, &mut intervals);
-            },
-        );
+        self.for_each_near(point, point, grow, (earliest, f64::INFINITY), |reserved| {
+            let reach = radius + reserved.radius + margin + PLANNING_SLACK;
+            push_standing_conflict(&reserved.piece, point, reach, &mut intervals);
+        });
         if let Some(base) = &self.base {
-            let shifted = base.index.unsafe_times_at(point, radius, margin);
+            let shifted = base
+                .index
+                .unsafe_times_from(point, radius, margin, earliest + base.shift);
             intervals.extend(
                 shifted
                     .into_iter()

@@ -96,6 +96,15 @@ struct Entry {
 /// [`Entry::next`] of an entry that is a state.
 const NO_EDGE: usize = usize::MAX;
 
+/// Seconds by which the earliest possible arrival at a vertex (straight line, full speed) is
+/// moved earlier before reservations ending before it are left out: far above the rounding of
+/// summed travel times.
+const EARLIEST_ARRIVAL_SLACK: f64 = 1e-6;
+
+/// Seconds after a state's arrival for which an edge's blocked departures are first worked out
+/// (at least four traversals); doubled as long as no free departure lies within.
+const DEPARTURE_WINDOW: f64 = 10.0;
+
 impl Eq for Entry {}
 
 impl Ord for Entry {
@@ -201,13 +210,30 @@ pub fn plan_earliest_arrival_constrained(
     if !to_goal[query.start].is_finite() {
         return Err(SippFailure::NoConflictFreePath);
     }
+    let start_point = roadmap.point(query.start);
+    // No arrival at `vertex` is earlier than the straight line from the start at full speed
+    // allows (less a slack for rounding); before then only the start is occupied.
+    let earliest_arrival_at = |vertex: usize| {
+        if vertex == query.start {
+            f64::NEG_INFINITY
+        } else {
+            query.departure + distance(start_point, roadmap.point(vertex)) / query.speed
+                - EARLIEST_ARRIVAL_SLACK
+        }
+    };
     let mut intervals: FxHashMap<usize, Vec<Interval>> = FxHashMap::default();
+    // Safe intervals from the earliest arrival on: the one holding it may start earlier than it
+    // would with every reservation counted, which no arrival can tell apart.
     let mut intervals_of = |vertex: usize| -> Vec<Interval> {
         intervals
             .entry(vertex)
             .or_insert_with(|| {
-                let mut unsafe_times =
-                    reserved.unsafe_times_at(roadmap.point(vertex), query.radius, query.margin);
+                let mut unsafe_times = reserved.unsafe_times_from(
+                    roadmap.point(vertex),
+                    query.radius,
+                    query.margin,
+                    earliest_arrival_at(vertex),
+                );
                 if let Some(extra) = forbidden.vertices.get(&vertex) {
                     unsafe_times.extend_from_slice(extra);
                     unsafe_times = merge(unsafe_times);
@@ -222,9 +248,10 @@ pub fn plan_earliest_arrival_constrained(
         .ok_or(SippFailure::StartOccupied)?;
     // A goal never free for the hold can only end in an exhausted search; saying so at once
     // spares flooding the roadmap.
+    let goal_reached = earliest_arrival_at(query.goal);
     if !intervals_of(query.goal)
         .iter()
-        .any(|interval| holds_goal(interval, interval.start, query.goal_hold))
+        .any(|interval| holds_goal(interval, interval.start.max(goal_reached), query.goal_hold))
     {
         return Err(SippFailure::NoConflictFreePath);
     }
@@ -271,35 +298,46 @@ pub fn plan_earliest_arrival_constrained(
             if !improvable {
                 continue;
             }
-            let known = blocked_edges.entry((current.vertex, next)).or_insert((
-                f64::INFINITY,
-                f64::NEG_INFINITY,
-                Vec::new(),
-            ));
-            if known.0 > current.arrival || known.1 < current.interval.end {
-                let mut blocked = reserved.unsafe_departures_within(
-                    from,
-                    to,
-                    duration,
-                    query.radius,
-                    query.margin,
-                    current.arrival,
-                    current.interval.end,
-                );
-                if let Some(extra) = forbidden.departures.get(&(current.vertex, next)) {
+            // Blocked departures are worked out for a window after the arrival first and for a
+            // longer one only when no free departure into a safe interval lies in it: a search
+            // usually departs soon, and the reservations of the minutes after need no answer.
+            let key = (current.vertex, next);
+            let blocked_within = |lo: f64, hi: f64| {
+                let mut blocked =
+                    reserved.unsafe_departures_within(from, to, duration, query.radius, query.margin, lo, hi);
+                if let Some(extra) = forbidden.departures.get(&key) {
                     blocked.extend_from_slice(extra);
                     blocked = merge(blocked);
                 }
-                *known = (current.arrival, current.interval.end, blocked);
+                (lo, hi, blocked)
+            };
+            let known = blocked_edges
+                .entry(key)
+                .or_insert((f64::INFINITY, f64::NEG_INFINITY, Vec::new()));
+            let first_window = current
+                .interval
+                .end
+                .min(current.arrival + DEPARTURE_WINDOW.max(4.0 * duration));
+            if known.0 > current.arrival || known.1 < first_window {
+                *known = blocked_within(current.arrival, first_window);
             }
-            let blocked = &known.2;
             for interval in next_intervals {
                 let earliest = current.arrival.max(interval.start - duration);
                 let latest = current.interval.end.min(interval.end - duration);
                 if earliest > latest {
                     continue;
                 }
-                let Some(depart) = earliest_free_time(blocked, earliest, latest) else {
+                let depart = loop {
+                    if let Some(depart) = earliest_free_time(&known.2, earliest, latest.min(known.1)) {
+                        break Some(depart);
+                    }
+                    if known.1 >= latest {
+                        break None;
+                    }
+                    let wider = known.1 + 2.0 * (known.1 - current.arrival).max(DEPARTURE_WINDOW);
+                    *known = blocked_within(current.arrival, current.interval.end.min(wider.max(earliest)));
+                };
+                let Some(depart) = depart else {
                     continue;
                 };
                 let next_arrival = depart + duration;
@@ -471,6 +509,45 @@ mod tests {
         let approach = closest_approach(&first.motion, &second.motion);
         assert!(approach.distance >= 0.9, "{approach:?}");
         assert!(second.motion.max_speed() <= 1.0 + 1e-9);
+    }
+
+    #[test]
+    fn a_departure_blocked_beyond_the_first_window_waits_for_the_later_robot_too() {
+        // One edge of 5 m at 1 m/s, reach 0.9 m. Robot `a` stands on its middle until t = 24
+        // (departures up to about 22.5 s blocked); robot `b` comes onto it at t = 25.3 and stays
+        // until t = 60, its pieces starting after the first window of departures worked out:
+        // a departure at 22.5 s clears `a` and drives into `b`.
+        let mut edge = Roadmap::new(vec![p(0.0, 0.0), p(5.0, 0.0)]);
+        edge.add_edge(0, 1, 5.0);
+        let at = |t: f64, x: f64, y: f64| TimedPoint { t, point: p(x, y) };
+        let a = Motion::new(vec![at(0.0, 2.5, 0.0), at(24.0, 2.5, 0.0), at(24.5, 2.5, 10.0)]).unwrap();
+        let b = Motion::new(vec![
+            at(0.0, 2.5, 30.0),
+            at(25.2, 2.5, 30.0),
+            at(25.3, 2.5, 0.0),
+            at(60.0, 2.5, 0.0),
+            at(61.0, 2.5, 30.0),
+        ])
+        .unwrap();
+        let reserved = [
+            MovingDisc::for_ever(a.clone(), 0.4),
+            MovingDisc::for_ever(b.clone(), 0.4),
+        ];
+        let plan = plan_earliest_arrival(&query(&edge, 0, 1), &reserved).unwrap();
+        for other in [&a, &b] {
+            let approach = closest_approach(&plan.motion, other);
+            assert!(approach.distance >= 0.9 - 1e-9, "{approach:?}");
+        }
+        assert!(
+            plan.arrival_time > 60.0,
+            "departs before b leaves: {}",
+            plan.arrival_time
+        );
+        assert!(
+            plan.arrival_time < 64.0,
+            "waits longer than b stays: {}",
+            plan.arrival_time
+        );
     }
 
     #[test]
