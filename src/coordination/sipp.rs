@@ -101,10 +101,6 @@ const NO_EDGE: usize = usize::MAX;
 /// summed travel times.
 const EARLIEST_ARRIVAL_SLACK: f64 = 1e-6;
 
-/// Seconds after a state's arrival for which an edge's blocked departures are first worked out
-/// (at least four traversals); doubled as long as no free departure lies within.
-const DEPARTURE_WINDOW: f64 = 10.0;
-
 impl Eq for Entry {}
 
 impl Ord for Entry {
@@ -298,46 +294,35 @@ pub fn plan_earliest_arrival_constrained(
             if !improvable {
                 continue;
             }
-            // Blocked departures are worked out for a window after the arrival first and for a
-            // longer one only when no free departure into a safe interval lies in it: a search
-            // usually departs soon, and the reservations of the minutes after need no answer.
-            let key = (current.vertex, next);
-            let blocked_within = |lo: f64, hi: f64| {
-                let mut blocked =
-                    reserved.unsafe_departures_within(from, to, duration, query.radius, query.margin, lo, hi);
-                if let Some(extra) = forbidden.departures.get(&key) {
+            let known = blocked_edges.entry((current.vertex, next)).or_insert((
+                f64::INFINITY,
+                f64::NEG_INFINITY,
+                Vec::new(),
+            ));
+            if known.0 > current.arrival || known.1 < current.interval.end {
+                let mut blocked = reserved.unsafe_departures_within(
+                    from,
+                    to,
+                    duration,
+                    query.radius,
+                    query.margin,
+                    current.arrival,
+                    current.interval.end,
+                );
+                if let Some(extra) = forbidden.departures.get(&(current.vertex, next)) {
                     blocked.extend_from_slice(extra);
                     blocked = merge(blocked);
                 }
-                (lo, hi, blocked)
-            };
-            let known = blocked_edges
-                .entry(key)
-                .or_insert((f64::INFINITY, f64::NEG_INFINITY, Vec::new()));
-            let first_window = current
-                .interval
-                .end
-                .min(current.arrival + DEPARTURE_WINDOW.max(4.0 * duration));
-            if known.0 > current.arrival || known.1 < first_window {
-                *known = blocked_within(current.arrival, first_window);
+                *known = (current.arrival, current.interval.end, blocked);
             }
+            let blocked = &known.2;
             for interval in next_intervals {
                 let earliest = current.arrival.max(interval.start - duration);
                 let latest = current.interval.end.min(interval.end - duration);
                 if earliest > latest {
                     continue;
                 }
-                let depart = loop {
-                    if let Some(depart) = earliest_free_time(&known.2, earliest, latest.min(known.1)) {
-                        break Some(depart);
-                    }
-                    if known.1 >= latest {
-                        break None;
-                    }
-                    let wider = known.1 + 2.0 * (known.1 - current.arrival).max(DEPARTURE_WINDOW);
-                    *known = blocked_within(current.arrival, current.interval.end.min(wider.max(earliest)));
-                };
-                let Some(depart) = depart else {
+                let Some(depart) = earliest_free_time(blocked, earliest, latest) else {
                     continue;
                 };
                 let next_arrival = depart + duration;
@@ -512,11 +497,11 @@ mod tests {
     }
 
     #[test]
-    fn a_departure_blocked_beyond_the_first_window_waits_for_the_later_robot_too() {
+    fn a_departure_blocked_by_a_robot_arriving_later_waits_for_it_too() {
         // One edge of 5 m at 1 m/s, reach 0.9 m. Robot `a` stands on its middle until t = 24
         // (departures up to about 22.5 s blocked); robot `b` comes onto it at t = 25.3 and stays
-        // until t = 60, its pieces starting after the first window of departures worked out:
-        // a departure at 22.5 s clears `a` and drives into `b`.
+        // until t = 60, its pieces starting more than a traversal after `a`'s last blocked
+        // departure: a departure at 22.5 s clears `a` and drives into `b`.
         let mut edge = Roadmap::new(vec![p(0.0, 0.0), p(5.0, 0.0)]);
         edge.add_edge(0, 1, 5.0);
         let at = |t: f64, x: f64, y: f64| TimedPoint { t, point: p(x, y) };
