@@ -65,22 +65,46 @@ pub fn on_closed_segment(p: Point, q: Point, v: Point) -> bool {
 /// Do the segments (a, b) and (c, d) cross at a single point interior to both? Touching at an
 /// endpoint and collinear overlap are not proper crossings. Exact.
 pub fn segments_cross_properly(a: Point, b: Point, c: Point, d: Point) -> bool {
-    let o1 = orient_sign(a, b, c);
-    let o2 = orient_sign(a, b, d);
-    let o3 = orient_sign(c, d, a);
-    let o4 = orient_sign(c, d, b);
-    o1 * o2 < 0 && o3 * o4 < 0
+    if !boxes_overlap(a, b, c, d) || orient_sign(a, b, c) * orient_sign(a, b, d) >= 0 {
+        return false;
+    }
+    orient_sign(c, d, a) * orient_sign(c, d, b) < 0
+}
+
+/// Do the closed axis-parallel boxes of the segments [a, b] and [c, d] overlap? Exact (only
+/// comparisons); segments whose boxes are apart share no point, which settles most pairs a
+/// query meets before any orientation is computed.
+fn boxes_overlap(a: Point, b: Point, c: Point, d: Point) -> bool {
+    a.x.max(b.x) >= c.x.min(d.x)
+        && c.x.max(d.x) >= a.x.min(b.x)
+        && a.y.max(b.y) >= c.y.min(d.y)
+        && c.y.max(d.y) >= a.y.min(b.y)
 }
 
 /// Do the closed segments [a, b] and [c, d] share at least one point? Exact.
 pub fn segments_intersect(a: Point, b: Point, c: Point, d: Point) -> bool {
-    if segments_cross_properly(a, b, c, d) {
+    if !boxes_overlap(a, b, c, d) {
+        return false;
+    }
+    // c and d strictly on one side of the line through a and b (or a and b of the line through
+    // c and d): no common point.
+    let (o1, o2) = (orient_sign(a, b, c), orient_sign(a, b, d));
+    if o1 * o2 > 0 {
+        return false;
+    }
+    let (o3, o4) = (orient_sign(c, d, a), orient_sign(c, d, b));
+    if o3 * o4 > 0 {
+        return false;
+    }
+    if o1 * o2 < 0 && o3 * o4 < 0 {
         return true;
     }
-    on_closed_segment(a, b, c)
-        || on_closed_segment(a, b, d)
-        || on_closed_segment(c, d, a)
-        || on_closed_segment(c, d, b)
+    // An end on the other segment's line: they meet exactly when it lies on that segment (for
+    // collinear segments also when either holds an end of the other).
+    (o1 == 0 && on_closed_segment(a, b, c))
+        || (o2 == 0 && on_closed_segment(a, b, d))
+        || (o3 == 0 && on_closed_segment(c, d, a))
+        || (o4 == 0 && on_closed_segment(c, d, b))
 }
 
 #[cfg(test)]
@@ -163,6 +187,37 @@ mod tests {
             p(2.0, 0.0),
             p(3.0, 0.0)
         ));
+    }
+
+    /// The definitions, without the early exits: a proper crossing, or an end of one segment on
+    /// the other.
+    fn intersect_by_definition(a: Point, b: Point, c: Point, d: Point) -> bool {
+        cross_by_definition(a, b, c, d)
+            || on_closed_segment(a, b, c)
+            || on_closed_segment(a, b, d)
+            || on_closed_segment(c, d, a)
+            || on_closed_segment(c, d, b)
+    }
+
+    fn cross_by_definition(a: Point, b: Point, c: Point, d: Point) -> bool {
+        orient_sign(a, b, c) * orient_sign(a, b, d) < 0 && orient_sign(c, d, a) * orient_sign(c, d, b) < 0
+    }
+
+    proptest::proptest! {
+        /// Points on a coarse grid, so that shared ends, collinear overlaps, touching ends,
+        /// zero-length segments and axis-parallel boxes that just touch are common.
+        #[test]
+        fn the_early_exits_answer_as_the_definitions(
+            coordinates in proptest::collection::vec(-3i32..=3, 8),
+            scale in proptest::sample::select(vec![1.0, 0.1, 1e-9, 3.7e5]),
+        ) {
+            let point = |i: usize| p(coordinates[2 * i] as f64 * scale, coordinates[2 * i + 1] as f64 * scale);
+            let (a, b, c, d) = (point(0), point(1), point(2), point(3));
+            for (a, b, c, d) in [(a, b, c, d), (c, d, a, b), (b, a, d, c)] {
+                proptest::prop_assert_eq!(segments_intersect(a, b, c, d), intersect_by_definition(a, b, c, d));
+                proptest::prop_assert_eq!(segments_cross_properly(a, b, c, d), cross_by_definition(a, b, c, d));
+            }
+        }
     }
 
     #[test]
