@@ -1,5 +1,6 @@
 //! Whole coordinated fleet plans on a warm cache (configuration spaces and visibility graphs built
-//! beforehand, as the service's cache holds them): the paper map and warehouses of 500 and 2,000
+//! beforehand, as the service's cache holds them, and the map validated once, as when it was
+//! registered): the paper map and warehouses of 500 and 2,000
 //! racks, every robot checked for separation by a checker written here (exact closest approach
 //! per common linear piece of two piecewise-linear tracks), then a scaling run over fleet sizes on
 //! the 2,000-rack map with its growth and a curve drawn into an SVG file.
@@ -17,6 +18,7 @@ use fleetplan::planner::{plan_with, PlanOptions, RequestSpaces};
 use fleetplan::result::{PlanResult, RobotStatus, Solver};
 use fleetplan::sample_maps::{paper_scenario, warehouse_scenario};
 use fleetplan::scenario::{Algorithm, Scenario};
+use fleetplan::validate::validate_fleet;
 
 /// A robot's centre over time: parked at its first point before it, linear between points,
 /// parked at its last point after it.
@@ -131,6 +133,9 @@ struct Row {
     ccbs: Option<(usize, f64)>,
 }
 
+/// Plans `scenario` once to warm the cache, then `repetitions` times as the service plans a
+/// request naming a registered map: the workspace was validated once (at registration, here by
+/// the first plan), so each plan validates only the fleet and its parameters.
 fn measure(scenario: &Scenario, repetitions: usize) -> Row {
     let spaces = RequestSpaces::new();
     let warm = plan_with(scenario, PlanOptions::on(&spaces)).expect("sample scenarios plan");
@@ -138,7 +143,8 @@ fn measure(scenario: &Scenario, repetitions: usize) -> Row {
     let mut result = warm;
     for _ in 0..repetitions {
         let started = Instant::now();
-        result = plan_with(scenario, PlanOptions::on(&spaces)).expect("sample scenarios plan");
+        validate_fleet(scenario).expect("sample fleets are valid");
+        result = plan_with(scenario, PlanOptions::on(&spaces).validated()).expect("sample scenarios plan");
         best = best.min(started.elapsed().as_secs_f64());
     }
     Row {
