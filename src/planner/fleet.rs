@@ -13,7 +13,8 @@ use std::sync::OnceLock;
 
 use super::ccbs_lane::{ccbs_lane, Lane};
 use super::central::{path_is_free, GOAL, START};
-use super::{PreparedScenario, Route};
+use super::side_steps::{path_vertices, with_side_steps, SideStepCache};
+use super::{PreparedScenario, PreparedSpace, Route};
 use crate::coordination::ccbs::{plan_ccbs, CcbsError, CcbsSettings, CcbsStats, ACTION_SPLIT_EXPANSIONS};
 use crate::coordination::motion::Motion;
 use crate::coordination::prioritized::{
@@ -23,7 +24,7 @@ use crate::coordination::safe_intervals::{segment_distance, MovingDisc};
 use crate::coordination::sipp::{SippFailure, TimedPlan};
 use crate::deadline::Deadline;
 use crate::error::PlanError;
-use crate::geometry::{ConfigurationSpace, Point, Vector};
+use crate::geometry::{ConfigurationSpace, Point};
 use crate::graph::{AttachedQuery, ExtendedGraph, Roadmap, SpatialGraph};
 use crate::scenario::{Algorithm, Robot, Scenario, Sequence};
 
@@ -170,128 +171,17 @@ pub fn robot_roadmap<'g>(
     })
 }
 
-/// Distance multiples (of the side-step spacing) at which side-step vertices are placed.
-const SIDE_STEP_LEVELS: [f64; 2] = [1.0, 2.0];
-/// Most stations (points with side steps) per path segment.
-const MAX_STATIONS: usize = 16;
-
-/// `roadmap` with side-step vertices beside `path` (the robot's own route on it): the path's
-/// segments are split into stations about two `spacing`s apart (at most [`MAX_STATIONS`] per
-/// segment), and at every station vertices sit `spacing` and twice `spacing` metres to either
-/// side (around the point for a robot that stays where it is), where free in `cspace`. Each is
-/// joined by free straight edges to its station, to the other level there and to the same level
-/// at the previous station. Edge weights are lengths, metres.
-pub fn with_side_steps<'g>(
-    roadmap: &'g RobotRoadmap<'_>,
-    path: &[Point],
-    cspace: &ConfigurationSpace,
-    spacing: f64,
-) -> ExtendedGraph<'g> {
-    let graph = roadmap.graph();
-    let mut extended = ExtendedGraph::new(graph);
-    let Some(vertices) = path_vertices(graph, roadmap.start, path) else {
-        return extended;
-    };
-    // An OCA route may start or end inside the safety space's obstacles (within the safety
-    // distance): no side steps from there, as the free-segment test needs a free end point.
-    let path_free = path_is_free(cspace, path);
-    if vertices.len() == 1 {
-        let at = vertices[0];
-        if !path_free && !cspace.point_is_free(graph.point(at)) {
-            return extended;
-        }
-        let directions = [(1.0, 0.0), (0.0, 1.0), (-1.0, 0.0), (0.0, -1.0)];
-        for (dx, dy) in directions {
-            let point = graph.point(at) + Vector::new(dx, dy) * spacing;
-            if cspace.step_is_free(graph.point(at), point) {
-                let side = extended.add_vertex(point);
-                extended.add_edge(at, side, spacing);
-            }
-        }
-        return extended;
-    }
-    for pair in vertices.windows(2) {
-        let (from, to) = (graph.point(pair[0]), graph.point(pair[1]));
-        let along = to - from;
-        let length = along.norm();
-        if length == 0.0 {
-            continue;
-        }
-        let normal = Vector::new(-along.y, along.x) / length;
-        let stations = ((length / (2.0 * spacing)).ceil() as usize).clamp(1, MAX_STATIONS);
-        let mut previous: Option<(usize, [[Option<usize>; 2]; 2])> = None;
-        for station in 0..=stations {
-            let on_path = match station {
-                0 => pair[0],
-                last if last == stations => pair[1],
-                _ => extended.add_vertex(from + along * (station as f64 / stations as f64)),
-            };
-            let mut sides = [[None; 2]; 2];
-            let station_free = path_free || cspace.point_is_free(extended.point(on_path));
-            for (side_index, side) in [1.0, -1.0].into_iter().enumerate() {
-                if !station_free {
-                    break;
-                }
-                let mut inner = on_path;
-                for (level, &multiple) in SIDE_STEP_LEVELS.iter().enumerate() {
-                    let point = extended.point(on_path) + normal * (side * multiple * spacing);
-                    let inner_point = extended.point(inner);
-                    if !cspace.step_is_free(inner_point, point) {
-                        break;
-                    }
-                    let vertex = extended.add_vertex(point);
-                    extended.add_edge(inner, vertex, crate::geometry::distance(inner_point, point));
-                    if let Some(before) = previous.and_then(|(_, sides)| sides[side_index][level]) {
-                        join_if_free(&mut extended, cspace, before, vertex);
-                    }
-                    sides[side_index][level] = Some(vertex);
-                    inner = vertex;
-                }
-            }
-            if let Some((before, _)) = previous {
-                if station < stations || stations > 1 {
-                    join_if_free(&mut extended, cspace, before, on_path);
-                }
-            }
-            previous = Some((on_path, sides));
-        }
-    }
-    extended
-}
-
-/// Adds the edge {a, b} when the segment between them is free; says whether it did.
-fn join_if_free(extended: &mut ExtendedGraph<'_>, cspace: &ConfigurationSpace, a: usize, b: usize) -> bool {
-    let (p, q) = (extended.point(a), extended.point(b));
-    let free = cspace.segment_is_free(p, q);
-    if free {
-        extended.add_edge(a, b, crate::geometry::distance(p, q));
-    }
-    free
-}
-
-/// The vertex indices of `path` on `graph`, walking its edges from `start`; `None` when a
-/// waypoint is not a neighbour of the one before (the path was not found on this graph).
-fn path_vertices(graph: &dyn SpatialGraph, start: usize, path: &[Point]) -> Option<Vec<usize>> {
-    let mut vertices = vec![start];
-    let mut neighbours = Vec::new();
-    for &waypoint in path.iter().skip(1) {
-        let current = *vertices.last()?;
-        graph.neighbours_into(current, &mut neighbours);
-        let next = neighbours
-            .iter()
-            .map(|&(vertex, _)| vertex)
-            .find(|&vertex| graph.point(vertex) == waypoint)?;
-        vertices.push(next);
-    }
-    Some(vertices)
-}
-
 /// The roadmap a robot on a shared visibility graph is coordinated on first: its own route
 /// (`path`, free segments) with side steps beside it ([`with_side_steps`]), as one small graph of
 /// its own. Start is vertex 0, the goal the last vertex of the route. Searching this corridor
 /// instead of the whole visibility graph keeps a fleet's space-time searches small; the whole
 /// graph is searched only for the robots that find no conflict-free plan in their corridor.
-pub fn corridor(path: &[Point], cspace: &ConfigurationSpace, spacing: f64) -> RobotRoadmap<'static> {
+pub fn corridor(
+    path: &[Point],
+    cspace: &ConfigurationSpace,
+    spacing: f64,
+    cache: Option<&SideStepCache>,
+) -> RobotRoadmap<'static> {
     let mut route = Roadmap::new(path.to_vec());
     for (index, pair) in path.windows(2).enumerate() {
         route.add_edge(index, index + 1, crate::geometry::distance(pair[0], pair[1]));
@@ -302,7 +192,7 @@ pub fn corridor(path: &[Point], cspace: &ConfigurationSpace, spacing: f64) -> Ro
         goal: path.len().saturating_sub(1),
         cost_per_metre: 1.0,
     };
-    let extended = with_side_steps(&on_route, path, cspace, spacing);
+    let extended = with_side_steps(&on_route, path, cspace, spacing, cache);
     let mut flat = Roadmap::new((0..extended.vertex_count()).map(|v| extended.point(v)).collect());
     let mut neighbours = Vec::new();
     for vertex in 0..extended.vertex_count() {
@@ -337,25 +227,26 @@ pub struct CoordinationRoadmaps<'g> {
 
 impl<'g> CoordinationRoadmaps<'g> {
     /// The roadmaps of a robot on `roadmap` with its route `path`, side steps `spacing` metres
-    /// apart in `cspace`. On a shared visibility graph the side steps are placed once, in the
-    /// corridor, and laid over the whole graph at the route's vertices when it is first needed.
-    pub fn new(
-        roadmap: &'g RobotRoadmap<'_>,
-        path: &[Point],
-        cspace: &ConfigurationSpace,
-        spacing: f64,
-    ) -> Self {
+    /// apart in `space`. On a shared visibility graph the side steps are placed once, in the
+    /// corridor (from the space's [`SideStepCache`]), and laid over the whole graph at the
+    /// route's vertices when it is first needed.
+    pub fn new(roadmap: &'g RobotRoadmap<'_>, path: &[Point], space: &PreparedSpace, spacing: f64) -> Self {
+        let cspace = space.cspace();
         let graph = roadmap.graph();
         let glued = match &roadmap.base {
             RoadmapBase::Attached(_) => path_vertices(graph, roadmap.start, path),
             RoadmapBase::Owned(_) => None,
         };
         let (corridor, on_route, whole) = match glued {
-            Some(on_route) => (Some(corridor(path, cspace, spacing)), on_route, OnceLock::new()),
+            Some(on_route) => (
+                Some(corridor(path, cspace, spacing, Some(space.side_steps()))),
+                on_route,
+                OnceLock::new(),
+            ),
             None => (
                 None,
                 Vec::new(),
-                OnceLock::from(with_side_steps(roadmap, path, cspace, spacing)),
+                OnceLock::from(with_side_steps(roadmap, path, cspace, spacing, None)),
             ),
         };
         Self {
@@ -474,7 +365,7 @@ pub fn reserve(
             Some(CoordinationRoadmaps::new(
                 roadmap,
                 path,
-                spaces.coordination_space(route),
+                spaces.coordination_prepared(route),
                 spacing,
             ))
         })

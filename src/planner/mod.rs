@@ -24,6 +24,7 @@ pub(crate) mod reduced_graph;
 pub(crate) mod report;
 pub(crate) mod reservation;
 pub(crate) mod route;
+pub(crate) mod side_steps;
 pub(crate) mod team;
 
 use std::sync::Arc;
@@ -57,11 +58,16 @@ impl RobotSpaces {
     /// route keeps, unless the route fell back to the radius space and is not free in the safety
     /// space (its `fallback` says so); the robot's space otherwise.
     pub fn coordination_space(&self, route: &Route) -> &crate::geometry::ConfigurationSpace {
+        self.coordination_prepared(route).cspace()
+    }
+
+    /// The prepared space of [`Self::coordination_space`] (with its side-step cache).
+    pub fn coordination_prepared(&self, route: &Route) -> &PreparedSpace {
         match (&self.safety, route.waypoints.as_deref()) {
             (Some(safety), Some(path)) if !route.fallback || central::path_is_free(safety.cspace(), path) => {
-                safety.cspace()
+                safety
             }
-            _ => self.robot.cspace(),
+            _ => &self.robot,
         }
     }
 }

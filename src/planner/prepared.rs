@@ -12,6 +12,8 @@ use crate::error::PlanError;
 use crate::geometry::{ConfigurationSpace, ObstacleMap};
 use crate::graph::VisibilityGraph;
 
+use super::side_steps::SideStepCache;
+
 /// A configuration space with the roadmaps derived from it. The visibility graph is built on first
 /// use, so CA and OCA requests that never fall back do not pay for it.
 #[derive(Debug)]
@@ -24,6 +26,8 @@ pub struct PreparedSpace {
     building: Mutex<()>,
     /// Memory budget of the visibility graph build.
     budget: MemoryBudget,
+    /// Side steps of route segments met in coordinated plans on this space.
+    side_steps: SideStepCache,
 }
 
 impl PreparedSpace {
@@ -36,6 +40,7 @@ impl PreparedSpace {
             visibility: OnceLock::new(),
             building: Mutex::new(()),
             budget: MemoryBudget::UNLIMITED,
+            side_steps: SideStepCache::default(),
         }
     }
 
@@ -69,11 +74,18 @@ impl PreparedSpace {
             visibility: OnceLock::new(),
             building: Mutex::new(()),
             budget,
+            side_steps: SideStepCache::default(),
         })
     }
 
     pub fn cspace(&self) -> &ConfigurationSpace {
         &self.cspace
+    }
+
+    /// The side steps of route segments worked out on this space so far (see
+    /// [`super::side_steps`]).
+    pub fn side_steps(&self) -> &SideStepCache {
+        &self.side_steps
     }
 
     /// Wall-clock time the configuration space took to build (zero when it was given).

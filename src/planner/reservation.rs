@@ -154,7 +154,7 @@ pub fn schedule_robot(
     let margin = scenario.parameters.separation_margin;
     let largest_radius = booked.largest_radius.max(robot.radius);
     let spacing = SIDE_STEP_SLACK * (robot.radius + largest_radius + margin);
-    let graphs = CoordinationRoadmaps::new(&roadmap, path, prepared.robots[0].robot.cspace(), spacing);
+    let graphs = CoordinationRoadmaps::new(&roadmap, path, &prepared.robots[0].robot, spacing);
     let (member, wider) = graphs.member(robot);
     let settings = FleetSettings {
         goal_hold: hold_at_goal,
