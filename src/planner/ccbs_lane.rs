@@ -9,7 +9,7 @@
 //!
 //! - side steps at each station (about two spacings apart, at most [`MAX_STATIONS`] per segment),
 //!   one and two spacings out to either side where free, joined to the station, to each other and
-//!   to the same level at the previous station, as in [`super::fleet::with_side_steps`];
+//!   to the same level at the previous station, as in [`super::side_steps::with_side_steps`];
 //! - wait points: the route is probed every [`PROBE_STEP`] metres for the deepest free point
 //!   straight out to either side among [`DEPTHS`] × spacing (at least one spacing: far enough from
 //!   the lane for a passing robot); each run of consecutive probes with one is an opening (a
@@ -25,6 +25,7 @@
 //! the pocket are the entrance corners, about a radius below the lane, too close for a robot
 //! there to let another pass. Edge weights are lengths, metres.
 
+use super::side_steps::{MAX_STATIONS, SIDE_STEP_LEVELS};
 use crate::geometry::{distance, ConfigurationSpace, Point, Vector};
 use crate::graph::Roadmap;
 
@@ -37,10 +38,6 @@ const DEPTHS: [f64; 5] = [3.0, 2.5, 2.0, 1.5, 1.0];
 /// Wait points between the chain and the deepest one, in multiples of the spacing: a robot pulls
 /// in only as far as it must.
 const WAIT_LEVELS: [f64; 3] = [1.0, 2.0, 3.0];
-/// Side-step levels, in multiples of the spacing.
-const SIDE_STEP_LEVELS: [f64; 2] = [1.0, 2.0];
-/// Most side-step stations per route segment.
-pub const MAX_STATIONS: usize = 16;
 
 /// The chain of a robot's route with side steps and wait points.
 #[derive(Debug, Clone)]
