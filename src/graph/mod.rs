@@ -11,7 +11,7 @@ pub use extended::ExtendedGraph;
 pub use roadmap::Roadmap;
 pub use search::{shortest_path, PathSearch};
 pub use spatial_graph::SpatialGraph;
-pub use visibility::{AttachedQuery, QueryRoadmap, RoadmapPath, VisibilityGraph};
+pub use visibility::{AttachedQuery, Attachment, QueryRoadmap, RoadmapPath, VisibilityGraph};
 
 /// Size of a roadmap: its vertices and edges (a query's start and goal included where it says so).
 /// The result document reports it as [`crate::result::GraphSize`].

@@ -229,6 +229,18 @@ struct Connections {
     direct: bool,
 }
 
+/// How a start and a goal join one visibility graph, worked out by
+/// [`VisibilityGraph::shortest_path_attached`] and kept so that the same query's roadmap
+/// ([`VisibilityGraph::attach_again`]) does not work it out a second time.
+#[derive(Debug, Clone)]
+pub struct Attachment {
+    /// Address of the graph it belongs to: it is used only on that graph.
+    graph: usize,
+    start: Point,
+    goal: Point,
+    connections: Connections,
+}
+
 impl VisibilityGraph {
     /// Builds the graph by triangular expansion (see the module documentation).
     pub fn build(cspace: &ConfigurationSpace) -> Self {
@@ -507,6 +519,24 @@ impl VisibilityGraph {
             Some(sight) => sight.connect(&self.corners, cspace, start, goal),
             None => connect_pairwise(&self.corners, cspace, start, goal),
         }?;
+        Some(self.attach_connected(start, goal, &connections))
+    }
+
+    /// [`Self::attach`] of `start` and `goal` joined as `attachment` says, when it was worked
+    /// out for them on this graph; `None` when it was not.
+    pub fn attach_again(
+        &self,
+        attachment: &Attachment,
+        start: Point,
+        goal: Point,
+    ) -> Option<AttachedQuery<'_>> {
+        let same = attachment.graph == self as *const Self as usize
+            && attachment.start == start
+            && attachment.goal == goal;
+        same.then(|| self.attach_connected(start, goal, &attachment.connections))
+    }
+
+    fn attach_connected(&self, start: Point, goal: Point, connections: &Connections) -> AttachedQuery<'_> {
         let sorted = |joined: &[(u32, f64)]| {
             let mut joined: Vec<(usize, f64)> =
                 joined.iter().map(|&(c, length)| (c as usize, length)).collect();
@@ -520,7 +550,7 @@ impl VisibilityGraph {
             to_goal.iter().copied(),
             Some((from_start.as_slice(), distance(start, goal))),
         );
-        Some(AttachedQuery {
+        AttachedQuery {
             graph: self,
             start_point: start,
             goal_point: goal,
@@ -530,7 +560,7 @@ impl VisibilityGraph {
             goal_bounds,
             start: n,
             goal: n + 1,
-        })
+        }
     }
 
     /// Was the graph built (and are queries answered) by triangular expansion rather than by the
@@ -550,6 +580,19 @@ impl VisibilityGraph {
         goal: Point,
         search: impl Into<Search>,
     ) -> (Option<RoadmapPath>, GraphSize) {
+        let (path, size, _) = self.shortest_path_attached(cspace, start, goal, search);
+        (path, size)
+    }
+
+    /// [`Self::shortest_path`] that also returns how start and goal joined the graph (`None`
+    /// when they could not), for [`Self::attach_again`].
+    pub fn shortest_path_attached(
+        &self,
+        cspace: &ConfigurationSpace,
+        start: Point,
+        goal: Point,
+        search: impl Into<Search>,
+    ) -> (Option<RoadmapPath>, GraphSize, Option<Attachment>) {
         let search = search.into();
         let corner_size = self.size();
         let mut size = GraphSize {
@@ -558,21 +601,27 @@ impl VisibilityGraph {
         };
         let usable = |q: Point| q.x.is_finite() && q.y.is_finite() && cspace.in_bounds(q);
         if !usable(start) || !usable(goal) {
-            return (None, size);
+            return (None, size, None);
         }
         let connections = match &self.sight {
             Some(sight) => sight.connect(&self.corners, cspace, start, goal),
             None => connect_pairwise(&self.corners, cspace, start, goal),
         };
         let Some(connections) = connections else {
-            return (None, size);
+            return (None, size, None);
         };
         size.edges += connections.from_start.len() + connections.to_goal.len() + connections.direct as usize;
         let query = QueryGraph::new(self, start, goal, &connections);
         let path = query
             .shortest_path(search)
             .map(|(waypoints, length)| RoadmapPath { waypoints, length });
-        (path, size)
+        let attachment = Attachment {
+            graph: self as *const Self as usize,
+            start,
+            goal,
+            connections,
+        };
+        (path, size, Some(attachment))
     }
 }
 
@@ -1300,32 +1349,45 @@ mod tests {
     fn attached_queries_have_the_vertices_and_edges_of_the_copied_roadmap() {
         let scenario = crate::sample_maps::paper_scenario();
         let cspace = ConfigurationSpace::build(&scenario.workspace, 0.2, 32).unwrap();
-        for graph in [
+        let graphs = [
             VisibilityGraph::build(&cspace),
             VisibilityGraph::build_naive(&cspace),
-        ] {
+        ];
+        for (graph, other) in [(&graphs[0], &graphs[1]), (&graphs[1], &graphs[0])] {
             let mut queries: Vec<(Point, Point)> =
                 scenario.robots.iter().map(|r| (r.start, r.goal)).collect();
             queries.push((p(0.4, 0.4), p(0.4, 0.4)));
             queries.push((p(0.4, 0.4), p(0.9, 0.4)));
             for (start, goal) in queries {
                 let copied = graph.query_roadmap(&cspace, start, goal).unwrap();
-                let attached = graph.attach(&cspace, start, goal).unwrap();
-                assert_eq!((attached.start, attached.goal), (copied.start, copied.goal));
-                assert_eq!(
-                    SpatialGraph::vertex_count(&attached),
-                    copied.roadmap.vertex_count()
+                let (_, _, attachment) =
+                    graph.shortest_path_attached(&cspace, start, goal, crate::graph::search::Search::Astar);
+                let attachment = attachment.unwrap();
+                assert!(
+                    other.attach_again(&attachment, start, goal).is_none(),
+                    "another graph's"
                 );
-                for vertex in 0..copied.roadmap.vertex_count() {
+                assert!(graph.attach_again(&attachment, goal, start).is_none() || start == goal);
+                for attached in [
+                    graph.attach(&cspace, start, goal).unwrap(),
+                    graph.attach_again(&attachment, start, goal).unwrap(),
+                ] {
+                    assert_eq!((attached.start, attached.goal), (copied.start, copied.goal));
                     assert_eq!(
-                        SpatialGraph::point(&attached, vertex),
-                        copied.roadmap.point(vertex)
+                        SpatialGraph::vertex_count(&attached),
+                        copied.roadmap.vertex_count()
                     );
-                    assert_eq!(
-                        sorted_neighbours(&attached, vertex),
-                        sorted_neighbours(&copied.roadmap, vertex),
-                        "{start:?} -> {goal:?}, vertex {vertex}"
-                    );
+                    for vertex in 0..copied.roadmap.vertex_count() {
+                        assert_eq!(
+                            SpatialGraph::point(&attached, vertex),
+                            copied.roadmap.point(vertex)
+                        );
+                        assert_eq!(
+                            sorted_neighbours(&attached, vertex),
+                            sorted_neighbours(&copied.roadmap, vertex),
+                            "{start:?} -> {goal:?}, vertex {vertex}"
+                        );
+                    }
                 }
             }
         }

@@ -96,6 +96,7 @@ pub fn plan_central(query: &CentralQuery<'_>, cost: &dyn EdgeCost, fallbacks: &[
         candidate_waypoints: reduced.candidate_waypoints(),
         graph_build: Duration::ZERO,
         reduced_graph: None,
+        attachment: None,
     };
     if route.waypoints.is_none() {
         route.fallback = true;

@@ -160,9 +160,12 @@ pub fn robot_roadmap<'g>(
         .as_ref()
         .filter(|safety| route.fallback && path_is_free(safety.cspace(), waypoints))
         .unwrap_or(&spaces.robot);
-    let query = space
-        .visibility_graph()
-        .attach(space.cspace(), robot.start, robot.goal)?;
+    let graph = space.visibility_graph();
+    let query = route
+        .attachment
+        .as_deref()
+        .and_then(|attachment| graph.attach_again(attachment, robot.start, robot.goal))
+        .or_else(|| graph.attach(space.cspace(), robot.start, robot.goal))?;
     Some(RobotRoadmap {
         start: query.start,
         goal: query.goal,

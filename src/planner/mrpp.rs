@@ -13,11 +13,12 @@ pub fn plan_mrpp(start: Point, goal: Point, space: &PreparedSpace, search: Searc
         return Route::stationary(start);
     }
     let (graph, graph_build) = space.visibility_graph_timed();
-    let (path, graph) = graph.shortest_path(space.cspace(), start, goal, search);
+    let (path, graph, attachment) = graph.shortest_path_attached(space.cspace(), start, goal, search);
     Route {
         waypoints: path.map(|path| path.waypoints),
         graph,
         graph_build,
+        attachment: attachment.map(std::sync::Arc::new),
         ..Route::default()
     }
 }

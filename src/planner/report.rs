@@ -60,6 +60,7 @@ pub fn robot_plan(robot: &Robot, route: Route, original: &ConfigurationSpace) ->
         candidate_waypoints,
         graph_build: _,
         reduced_graph: _,
+        attachment: _,
     } = route;
     match waypoints {
         Some(waypoints) => {

@@ -1,11 +1,12 @@
 //! What a single-robot planner (MRPP, CA, OCA) found for one robot: the path, the roadmap it was
 //! found on, and what CA/OCA's completion did; and why a robot has no route.
 
+use std::sync::Arc;
 use std::time::Duration;
 
 use super::reduced_graph::ReducedGraph;
 use crate::geometry::Point;
-use crate::graph::GraphSize;
+use crate::graph::{Attachment, GraphSize};
 
 /// What a single-robot planner found.
 #[derive(Debug, Clone, Default)]
@@ -26,6 +27,9 @@ pub struct Route {
     /// CA/OCA: the reduced graph (also when the path came from the fallback), the roadmap on
     /// which coordination can plan this robot in space-time.
     pub reduced_graph: Option<ReducedGraph>,
+    /// MRPP: how start and goal joined the visibility graph the path was found on, so that
+    /// coordination attaches them to it without working that out again.
+    pub attachment: Option<Arc<Attachment>>,
 }
 
 impl Route {
