@@ -35,12 +35,12 @@ impl PreparedSpace {
     /// [`ConfigurationSpace::from_rings`]).
     pub fn new(cspace: ConfigurationSpace) -> Self {
         Self {
+            side_steps: SideStepCache::for_space(ring_points(&cspace)),
             cspace,
             cspace_build_time: Duration::ZERO,
             visibility: OnceLock::new(),
             building: Mutex::new(()),
             budget: MemoryBudget::UNLIMITED,
-            side_steps: SideStepCache::default(),
         }
     }
 
@@ -69,12 +69,12 @@ impl PreparedSpace {
         let started = Instant::now();
         let cspace = ConfigurationSpace::build_within(workspace, inflation, arc_segments, deadline, budget)?;
         Ok(Self {
+            side_steps: SideStepCache::for_space(ring_points(&cspace)),
             cspace,
             cspace_build_time: started.elapsed(),
             visibility: OnceLock::new(),
             building: Mutex::new(()),
             budget,
-            side_steps: SideStepCache::default(),
         })
     }
 
@@ -136,16 +136,22 @@ impl PreparedSpace {
         self.visibility.get().is_some()
     }
 
-    /// A rough size measure for cache weighing: ring points plus, once built, the visibility
-    /// graph's vertices and edges and one unit per 64 bytes of its landmark table.
+    /// A rough size measure for cache weighing: ring points, the side steps the space may keep
+    /// (one unit each), and, once built, the visibility graph's vertices and edges and one unit
+    /// per 64 bytes of its landmark table.
     pub fn weight(&self) -> usize {
-        let points: usize = self.cspace.rings().iter().map(|ring| ring.len()).sum();
+        let points = ring_points(&self.cspace) + self.side_steps.capacity();
         let graph = self.visibility.get().map_or(0, |(graph, _)| {
             let size = graph.size();
             size.vertices + size.edges + graph.landmarks().memory_bytes().div_ceil(64)
         });
         points + graph
     }
+}
+
+/// Corners of all obstacle rings of `cspace`.
+fn ring_points(cspace: &ConfigurationSpace) -> usize {
+    cspace.rings().iter().map(|ring| ring.len()).sum()
 }
 
 /// Identity of a prepared space within one map: the inflation (metres, compared bit for bit after

@@ -19,9 +19,8 @@ use crate::graph::{ExtendedGraph, SpatialGraph};
 pub const SIDE_STEP_LEVELS: [f64; 2] = [1.0, 2.0];
 /// Most stations (points with side steps) per path segment.
 pub const MAX_STATIONS: usize = 16;
-/// Most side-step vertices a [`SideStepCache`] keeps (with their edges about 2 MB); segments
-/// met after it is full are worked out each time, as without a cache.
-const MAX_CACHED_VERTICES: usize = 1 << 15;
+/// Fewest side-step vertices a [`SideStepCache`] may keep, whatever the size of its space.
+const MIN_CACHED_VERTICES: usize = 4096;
 
 /// The side steps of one route segment as they are added to a roadmap: vertices in the order
 /// added, and edges in the order added between local vertex numbers (0 the segment's first end,
@@ -37,10 +36,13 @@ pub struct SegmentSideSteps {
 type SegmentKey = ([u64; 5], bool);
 
 /// The side steps of segments worked out in one configuration space, kept for the plans that
-/// meet the same segments again (shared by the threads planning on that space).
-#[derive(Debug, Default)]
+/// meet the same segments again (shared by the threads planning on that space). It keeps at
+/// most [`Self::capacity`] vertices (each with its edges about 64 bytes); segments met after it
+/// is full are worked out each time, as without a cache.
+#[derive(Debug)]
 pub struct SideStepCache {
     kept: Mutex<KeptSideSteps>,
+    capacity: usize,
 }
 
 #[derive(Debug, Default)]
@@ -50,6 +52,20 @@ struct KeptSideSteps {
 }
 
 impl SideStepCache {
+    /// An empty cache for a space with `ring_points` obstacle corners: it keeps as many
+    /// side-step vertices as the space has corners, at least [`MIN_CACHED_VERTICES`].
+    pub fn for_space(ring_points: usize) -> Self {
+        Self {
+            kept: Mutex::default(),
+            capacity: ring_points.max(MIN_CACHED_VERTICES),
+        }
+    }
+
+    /// Most side-step vertices kept.
+    pub fn capacity(&self) -> usize {
+        self.capacity
+    }
+
     /// The side steps of the segment `from`–`to` in `cspace` (which must be the space this cache
     /// belongs to), from the cache or worked out and kept while there is room.
     fn segment(
@@ -66,7 +82,8 @@ impl SideStepCache {
         }
         let steps = Arc::new(segment_side_steps(from, to, cspace, spacing, path_free));
         let mut kept = self.lock();
-        if kept.vertices + steps.vertices.len() <= MAX_CACHED_VERTICES {
+        let room = kept.vertices + steps.vertices.len() <= self.capacity;
+        if room && !kept.segments.contains_key(&key) {
             kept.vertices += steps.vertices.len();
             kept.segments.insert(key, Arc::clone(&steps));
         }
@@ -285,6 +302,35 @@ mod tests {
             "every route segment kept: {}",
             cache.len()
         );
+    }
+
+    #[test]
+    fn a_full_cache_keeps_no_more_and_still_answers() {
+        let scenario = paper_scenario();
+        let result = plan(&scenario).unwrap();
+        let radius = scenario.robots[0].radius;
+        let space =
+            PreparedSpace::build(&scenario.workspace, radius, scenario.parameters.arc_segments).unwrap();
+        let tiny = SideStepCache {
+            kept: Mutex::default(),
+            capacity: 10,
+        };
+        for planned in &result.robots {
+            let path = &planned.waypoints;
+            let fresh = layout(corridor(path, space.cspace(), 0.45, None).graph());
+            assert_eq!(
+                layout(corridor(path, space.cspace(), 0.45, Some(&tiny)).graph()),
+                fresh
+            );
+            assert!(tiny.lock().vertices <= 10, "{}", tiny.lock().vertices);
+        }
+        let kept: usize = tiny
+            .lock()
+            .segments
+            .values()
+            .map(|steps| steps.vertices.len())
+            .sum();
+        assert_eq!(kept, tiny.lock().vertices, "the count is of the segments kept");
     }
 
     #[test]
