@@ -264,31 +264,40 @@ mod tests {
             .collect()
     }
 
-    #[test]
-    fn corridors_from_the_cache_are_the_corridors_worked_out_afresh() {
+    /// The paper's routes (its robots are alike) and the space of their radius.
+    fn paper_routes() -> (Vec<Vec<Point>>, f64, PreparedSpace) {
         let scenario = paper_scenario();
         let result = plan(&scenario).unwrap();
         let radius = scenario.robots[0].radius;
+        assert!(scenario.robots.iter().all(|robot| robot.radius == radius));
         let space =
             PreparedSpace::build(&scenario.workspace, radius, scenario.parameters.arc_segments).unwrap();
+        let routes = result
+            .robots
+            .into_iter()
+            .map(|planned| planned.waypoints)
+            .collect();
+        (routes, radius, space)
+    }
+
+    #[test]
+    fn corridors_from_the_cache_are_the_corridors_worked_out_afresh() {
+        let (routes, radius, space) = paper_routes();
         let cache = space.side_steps();
         let mut side_steps = 0;
-        for (robot, planned) in scenario.robots.iter().zip(&result.robots) {
-            assert_eq!(robot.radius, radius, "the paper's robots are alike");
-            let path = &planned.waypoints;
+        for (robot, path) in routes.iter().enumerate() {
             // Two spacings on the same segments: each is kept apart.
             for spacing in [2.0 * radius + 0.05, 3.0 * radius] {
                 let fresh = layout(corridor(path, space.cspace(), spacing, None).graph());
                 let first = layout(corridor(path, space.cspace(), spacing, Some(cache)).graph());
                 let kept = cache.len();
                 let again = layout(corridor(path, space.cspace(), spacing, Some(cache)).graph());
-                assert_eq!(first, fresh, "{} at spacing {spacing}", robot.id);
-                assert_eq!(again, fresh, "{} at spacing {spacing}", robot.id);
+                assert_eq!(first, fresh, "robot {robot} at spacing {spacing}");
+                assert_eq!(again, fresh, "robot {robot} at spacing {spacing}");
                 assert_eq!(
                     cache.len(),
                     kept,
-                    "{}: the second corridor came from the cache",
-                    robot.id
+                    "robot {robot}: the second corridor came from the cache"
                 );
                 side_steps += fresh.len() - path.len();
             }
@@ -298,7 +307,7 @@ mod tests {
             "the paper's routes have room to step aside: {side_steps}"
         );
         assert!(
-            cache.len() > scenario.robots.len(),
+            cache.len() > routes.len(),
             "every route segment kept: {}",
             cache.len()
         );
@@ -306,17 +315,12 @@ mod tests {
 
     #[test]
     fn a_full_cache_keeps_no_more_and_still_answers() {
-        let scenario = paper_scenario();
-        let result = plan(&scenario).unwrap();
-        let radius = scenario.robots[0].radius;
-        let space =
-            PreparedSpace::build(&scenario.workspace, radius, scenario.parameters.arc_segments).unwrap();
+        let (routes, _, space) = paper_routes();
         let tiny = SideStepCache {
             kept: Mutex::default(),
             capacity: 10,
         };
-        for planned in &result.robots {
-            let path = &planned.waypoints;
+        for path in &routes {
             let fresh = layout(corridor(path, space.cspace(), 0.45, None).graph());
             assert_eq!(
                 layout(corridor(path, space.cspace(), 0.45, Some(&tiny)).graph()),
