@@ -195,7 +195,7 @@ pub fn corridor(
         goal: path.len().saturating_sub(1),
         cost_per_metre: 1.0,
     };
-    let extended = with_side_steps(&on_route, path, cspace, spacing, cache);
+    let extended = with_side_steps(on_route.graph(), on_route.start, path, cspace, spacing, cache);
     let mut flat = Roadmap::new((0..extended.vertex_count()).map(|v| extended.point(v)).collect());
     let mut neighbours = Vec::new();
     for vertex in 0..extended.vertex_count() {
@@ -249,7 +249,7 @@ impl<'g> CoordinationRoadmaps<'g> {
             None => (
                 None,
                 Vec::new(),
-                OnceLock::from(with_side_steps(roadmap, path, cspace, spacing, None)),
+                OnceLock::from(with_side_steps(graph, roadmap.start, path, cspace, spacing, None)),
             ),
         };
         Self {

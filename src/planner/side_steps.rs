@@ -11,7 +11,6 @@ use std::sync::{Arc, Mutex};
 use rustc_hash::FxHashMap;
 
 use super::central::path_is_free;
-use super::fleet::RobotRoadmap;
 use crate::geometry::{distance, ConfigurationSpace, Point, Vector};
 use crate::graph::{ExtendedGraph, SpatialGraph};
 
@@ -175,7 +174,8 @@ fn segment_side_steps(
     steps
 }
 
-/// `roadmap` with side-step vertices beside `path` (the robot's own route on it): the path's
+/// `graph` with side-step vertices beside `path` (the robot's own route on it, from vertex
+/// `start`): the path's
 /// segments are split into stations about two `spacing`s apart (at most [`MAX_STATIONS`] per
 /// segment), and at every station vertices sit `spacing` and twice `spacing` metres to either
 /// side (around the point for a robot that stays where it is), where free in `cspace`. Each is
@@ -183,15 +183,15 @@ fn segment_side_steps(
 /// at the previous station. Edge weights are lengths, metres. With `cache` (which must belong to
 /// `cspace`) segments met before are not worked out again; the roadmap is the same either way.
 pub fn with_side_steps<'g>(
-    roadmap: &'g RobotRoadmap<'_>,
+    graph: &'g dyn SpatialGraph,
+    start: usize,
     path: &[Point],
     cspace: &ConfigurationSpace,
     spacing: f64,
     cache: Option<&SideStepCache>,
 ) -> ExtendedGraph<'g> {
-    let graph = roadmap.graph();
     let mut extended = ExtendedGraph::new(graph);
-    let Some(vertices) = path_vertices(graph, roadmap.start, path) else {
+    let Some(vertices) = path_vertices(graph, start, path) else {
         return extended;
     };
     // An OCA route may start or end inside the safety space's obstacles (within the safety
